@@ -1,0 +1,4 @@
+file(GLOB CULLKIT_CULLING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+cullkit_add_module(NAME culling SOURCES ${CULLKIT_CULLING_SOURCES}
+  PUBLIC_DEPS cullkit::spatial cullkit::raster
+  PRIVATE_DEPS TBB::tbb meshoptimizer::meshoptimizer)

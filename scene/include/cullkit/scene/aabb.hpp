@@ -1,0 +1,59 @@
+#pragma once
+// Axis-aligned bounding box. Convention: closed box [min, max]; the default box is empty
+// (min = +inf, max = -inf) so that expanding it by any point gives that point.
+#include <glm/glm.hpp>
+
+#include <limits>
+#include <span>
+
+namespace cullkit {
+
+/// Axis-aligned box [min, max] in whatever space its producer states (usually world units).
+struct Aabb {
+  glm::vec3 min{std::numeric_limits<float>::infinity()};   ///< Lower corner.
+  glm::vec3 max{-std::numeric_limits<float>::infinity()};  ///< Upper corner.
+
+  /// True when the box contains no point (any min > max, or a NaN component).
+  [[nodiscard]] bool empty() const noexcept {
+    return !(min.x <= max.x && min.y <= max.y && min.z <= max.z);
+  }
+  /// Centre (min + max) / 2; meaningless for an empty box.
+  [[nodiscard]] glm::vec3 center() const noexcept { return (min + max) * 0.5f; }
+  /// Half extents (max - min) / 2; meaningless for an empty box.
+  [[nodiscard]] glm::vec3 half_extents() const noexcept { return (max - min) * 0.5f; }
+  /// Edge lengths max - min.
+  [[nodiscard]] glm::vec3 size() const noexcept { return max - min; }
+  /// Surface area 2(xy + yz + zx); 0 for an empty box (used by the SAH).
+  [[nodiscard]] float surface_area() const noexcept;
+  /// Volume xyz; 0 for an empty box.
+  [[nodiscard]] float volume() const noexcept;
+  /// Grows the box to include point p.
+  void expand(const glm::vec3& p) noexcept {
+    min = glm::min(min, p);
+    max = glm::max(max, p);
+  }
+  /// Grows the box to include box b (an empty b changes nothing).
+  void expand(const Aabb& b) noexcept {
+    min = glm::min(min, b.min);
+    max = glm::max(max, b.max);
+  }
+};
+
+/// Exact bounding box of a point set; empty for an empty span.
+[[nodiscard]] Aabb aabb_from_points(std::span<const glm::vec3> points) noexcept;
+/// Smallest box enclosing both boxes.
+[[nodiscard]] Aabb merge(const Aabb& a, const Aabb& b) noexcept;
+/// Box of boxes: smallest box enclosing every box in the span.
+[[nodiscard]] Aabb merge(std::span<const Aabb> boxes) noexcept;
+/// Exact AABB of an AABB transformed by an affine matrix (Arvo's method); empty stays empty.
+[[nodiscard]] Aabb transform(const Aabb& box, const glm::mat4& affine) noexcept;
+/// True when p lies in the closed box.
+[[nodiscard]] bool contains(const Aabb& box, const glm::vec3& p) noexcept;
+/// True when b lies entirely inside a (closed).
+[[nodiscard]] bool contains(const Aabb& a, const Aabb& b) noexcept;
+/// True when the closed boxes share at least one point (touching counts).
+[[nodiscard]] bool overlaps(const Aabb& a, const Aabb& b) noexcept;
+/// Squared distance from p to the box (0 inside).
+[[nodiscard]] float distance_squared(const Aabb& box, const glm::vec3& p) noexcept;
+
+}  // namespace cullkit

@@ -1,0 +1,5 @@
+cmake_minimum_required(VERSION 3.25)
+project(cullkit_consumer LANGUAGES CXX)
+find_package(cullkit CONFIG REQUIRED)
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE cullkit::cullkit)

@@ -1,0 +1,16 @@
+// `cullkit path`: not built yet (its issue owns this file).
+#include "commands.hpp"
+
+#include <cstdio>
+
+namespace cullkit::cli {
+
+CommandRunner add_path_command(CLI::App& root) {
+  root.add_subcommand("path", "(not yet available)");
+  return [] {
+    std::fprintf(stderr, "error: 'cullkit path' is not available in this build yet\n");
+    return 2;
+  };
+}
+
+}  // namespace cullkit::cli

@@ -1,0 +1,16 @@
+// `cullkit render`: not built yet (its issue owns this file).
+#include "commands.hpp"
+
+#include <cstdio>
+
+namespace cullkit::cli {
+
+CommandRunner add_render_command(CLI::App& root) {
+  root.add_subcommand("render", "(not yet available)");
+  return [] {
+    std::fprintf(stderr, "error: 'cullkit render' is not available in this build yet\n");
+    return 2;
+  };
+}
+
+}  // namespace cullkit::cli
