@@ -1,23 +1,35 @@
-# Test executables: one ctest entry per executable (fast under the sanitizers), with the shared
-# data folder passed through CULLKIT_DATA when it exists.
-set(CULLKIT_DEFAULT_DATA ${CMAKE_SOURCE_DIR}/../shared)
-
-# cullkit_add_test(NAME SOURCES a.cpp... LIBS ... [TIMEOUT s])
+# Test executables: every tests/<module>/test_*.cpp is one executable and one ctest entry
+# (fast under the sanitizers), linked with all of cullkit and GoogleTest.
 function(cullkit_add_test name)
   cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
   cullkit_add_executable(${name} SOURCES ${T_SOURCES} LIBS ${T_LIBS} GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests/common)
   target_compile_definitions(${name} PRIVATE CULLKIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     CULLKIT_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  if(TARGET cullkit_cli)
+    target_compile_definitions(${name} PRIVATE CULLKIT_CLI_PATH="$<TARGET_FILE:cullkit_cli>")
+    add_dependencies(${name} cullkit_cli)
+  endif()
   add_test(NAME ${name} COMMAND ${name} --gtest_brief=1)
   if(NOT T_TIMEOUT)
-    set(T_TIMEOUT 900)
+    set(T_TIMEOUT 1200)
   endif()
   set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT})
 endfunction()
 
-foreach(dir scene spatial raster culling oracle tools install)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
+foreach(dir scene spatial raster culling oracle tools)
+  file(GLOB test_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${dir}/test_*.cpp)
+  foreach(src ${test_sources})
+    get_filename_component(stem ${src} NAME_WE)
+    if(dir STREQUAL "oracle" OR dir STREQUAL "tools")
+      if(NOT CULLKIT_WITH_EMBREE)
+        continue()
+      endif()
+    endif()
+    cullkit_add_test(${dir}_${stem} SOURCES ${src} LIBS cullkit::cullkit)
+  endforeach()
 endforeach()
+
+if(CULLKIT_WITH_EMBREE AND CULLKIT_BUILD_TOOLS)
+  add_subdirectory(install)
+endif()

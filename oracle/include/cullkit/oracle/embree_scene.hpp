@@ -1,0 +1,72 @@
+#pragma once
+// Embree 3 as the independent ray-query oracle: the ground truth our indices, rasterizer and
+// culler are tested against. Each EmbreeScene owns its own RTCDevice (no global state); queries
+// are const and safe from many threads.
+#include <cullkit/scene/ray.hpp>
+#include <cullkit/scene/scene.hpp>
+
+#include <glm/glm.hpp>
+
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <span>
+#include <vector>
+
+namespace cullkit {
+
+/// Closest-hit result of an oracle ray.
+struct OracleHit {
+  static constexpr std::uint32_t none = 0xffffffffu;  ///< No hit.
+  float t{std::numeric_limits<float>::infinity()};    ///< Ray parameter (units of |direction|).
+  std::uint32_t triangle{none};  ///< Global triangle id (see EmbreeScene::triangle_ref()).
+  float u{0.0f};                 ///< Barycentric of vertex 1.
+  float v{0.0f};                 ///< Barycentric of vertex 2.
+  glm::vec3 normal{0.0f};        ///< Geometric normal (unnormalised, Embree's Ng).
+
+  /// True when something was hit.
+  [[nodiscard]] bool hit() const noexcept { return triangle != none; }
+};
+
+/// Where a global triangle id comes from.
+struct TriangleRef {
+  NodeId node{invalid_node};      ///< Mesh instance node (invalid_node for raw triangle sets).
+  std::uint32_t primitive{0};     ///< Primitive index inside the node's mesh.
+  std::uint32_t local_triangle{0};///< Triangle index inside that primitive.
+};
+
+/// An Embree scene (flattened world-space triangles), built once, queried many times.
+class EmbreeScene {
+ public:
+  /// Builds from a raw world-space triangle list; global triangle id = index / 3.
+  static EmbreeScene from_triangles(std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices);
+  /// Builds from every mesh instance of a scene (world transforms applied). Global ids run over
+  /// instances in node order, then primitives, then triangles.
+  static EmbreeScene from_scene(const Scene& scene);
+
+  EmbreeScene(EmbreeScene&&) noexcept;
+  EmbreeScene& operator=(EmbreeScene&&) noexcept;
+  ~EmbreeScene();
+
+  /// Closest hit along the ray within [tmin, tmax].
+  [[nodiscard]] OracleHit intersect(const Ray& ray) const;
+  /// True when anything is hit within [tmin, tmax].
+  [[nodiscard]] bool occluded(const Ray& ray) const;
+  /// Closest hits of many rays, in packets of 8 (rtcIntersect8); hits.size() == rays.size().
+  void intersect8(std::span<const Ray> rays, std::span<OracleHit> hits) const;
+  /// Closest hits of many rays, in packets of 16 (rtcIntersect16).
+  void intersect16(std::span<const Ray> rays, std::span<OracleHit> hits) const;
+  /// Number of triangles.
+  [[nodiscard]] std::size_t triangle_count() const noexcept;
+  /// Source of a global triangle id.
+  [[nodiscard]] TriangleRef triangle_ref(std::uint32_t triangle) const noexcept;
+  /// Milliseconds the BVH build took.
+  [[nodiscard]] double build_ms() const noexcept;
+
+ private:
+  struct Impl;
+  explicit EmbreeScene(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cullkit
