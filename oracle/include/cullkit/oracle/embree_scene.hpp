@@ -30,16 +30,23 @@ struct OracleHit {
 
 /// Where a global triangle id comes from.
 struct TriangleRef {
-  NodeId node{invalid_node};      ///< Mesh instance node (invalid_node for raw triangle sets).
-  std::uint32_t primitive{0};     ///< Primitive index inside the node's mesh.
-  std::uint32_t local_triangle{0};///< Triangle index inside that primitive.
+  NodeId node{invalid_node};        ///< Mesh instance node (invalid_node for raw triangle sets).
+  std::uint32_t primitive{0};       ///< Primitive index inside the node's mesh.
+  std::uint32_t local_triangle{0};  ///< Triangle index inside that primitive.
 };
 
 /// An Embree scene (flattened world-space triangles), built once, queried many times.
+/// Building throws (std::invalid_argument / std::out_of_range / std::length_error /
+/// std::runtime_error with a message naming the problem) on NaN/Inf vertices, out-of-range
+/// indices, more than 2^32-2 triangles or an Embree error. Queries never throw: a ray with a
+/// NaN/Inf component, a zero direction, tmin < 0 or tmin > tmax misses. Degenerate triangles are
+/// kept (ids stay 1:1) but never hit. Both faces are hit (no backface culling).
 class EmbreeScene {
  public:
-  /// Builds from a raw world-space triangle list; global triangle id = index / 3.
-  static EmbreeScene from_triangles(std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices);
+  /// Builds from a raw world-space triangle list; global triangle id = index / 3. Empty input
+  /// gives a scene every ray misses.
+  static EmbreeScene from_triangles(std::span<const glm::vec3> positions,
+                                    std::span<const std::uint32_t> indices);
   /// Builds from every mesh instance of a scene (world transforms applied). Global ids run over
   /// instances in node order, then primitives, then triangles.
   static EmbreeScene from_scene(const Scene& scene);
@@ -62,6 +69,10 @@ class EmbreeScene {
   [[nodiscard]] TriangleRef triangle_ref(std::uint32_t triangle) const noexcept;
   /// Milliseconds the BVH build took.
   [[nodiscard]] double build_ms() const noexcept;
+  /// The flattened world-space vertices Embree traces (build our own indices over the same data).
+  [[nodiscard]] std::span<const glm::vec3> positions() const noexcept;
+  /// The flattened triangle list, 3 indices into positions() per global triangle id.
+  [[nodiscard]] std::span<const std::uint32_t> indices() const noexcept;
 
  private:
   struct Impl;
