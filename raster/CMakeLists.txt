@@ -2,3 +2,15 @@ file(GLOB CULLKIT_RASTER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/s
 cullkit_add_module(NAME raster SOURCES ${CULLKIT_RASTER_SOURCES}
   PUBLIC_DEPS cullkit::scene
   PRIVATE_DEPS TBB::tbb PkgConfig::STB)
+# Scalar and SIMD depth kernels must round identically: no FMA contraction anywhere in raster.
+target_compile_options(cullkit_raster PRIVATE -ffp-contract=off)
+foreach(kernel depth_kernel_sse41)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${kernel}.cpp)
+    cullkit_enable_sse41(${CMAKE_CURRENT_SOURCE_DIR}/src/${kernel}.cpp)
+  endif()
+endforeach()
+foreach(kernel depth_kernel_avx2)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/src/${kernel}.cpp)
+    cullkit_enable_avx2(${CMAKE_CURRENT_SOURCE_DIR}/src/${kernel}.cpp)
+  endif()
+endforeach()
