@@ -1,0 +1,145 @@
+#pragma once
+// The culling pipeline. A Culler is built once from a Scene (objects = mesh instances; large
+// primitives split into clusters) and then culls views: stages frustum -> portal -> cluster
+// backface -> occlusion, as configured. Results go into caller-owned buffers: one CullReason per
+// object and per cluster. cull() is const and thread-safe; all per-frame scratch lives in a
+// CullContext (one per thread or view), which allocates nothing after its first frame.
+//
+// Conservativeness (default modes): a unit is culled only when no point of it can be seen from
+// the eye through the viewport beyond the near plane: frustum classification with rounding
+// slack, portal frusta that only ever widen on degenerate cases, backface culling only for
+// closed consistently oriented single-sided primitives whose bounds lie in front of the near
+// plane, occlusion against inner-conservative occluder depth with outer-conservative occludee
+// rectangles. Only OcclusionConfig::fragment_threshold > 0 breaks this (opt-in).
+#include <cullkit/culling/cull_config.hpp>
+#include <cullkit/culling/cull_stats.hpp>
+#include <cullkit/culling/view.hpp>
+#include <cullkit/scene/scene.hpp>
+
+#include <cstdint>
+#include <memory>
+#include <span>
+
+namespace cullkit {
+
+/// Caller-owned per-object and per-cluster results of one view.
+struct CullOutputs {
+  std::span<CullReason> objects;   ///< One per object (size >= Culler::object_count()).
+  std::span<CullReason> clusters;  ///< One per cluster, or empty to skip cluster results.
+};
+
+/// Status of a cull() call (hot path: no exceptions).
+enum class CullStatus : std::uint8_t {
+  ok = 0,               ///< Results written.
+  invalid_view,         ///< Non-finite matrix or eye, or non-positive viewport.
+  output_too_small,     ///< An output span is shorter than the unit count.
+  context_mismatch,     ///< The context was made by another Culler.
+  too_many_views,       ///< More than max_views views in one cull_views() call.
+};
+
+/// Human-readable name of a status.
+[[nodiscard]] const char* to_string(CullStatus status) noexcept;
+/// Name of a cull reason ("visible", "frustum", ...).
+[[nodiscard]] const char* to_string(CullReason reason) noexcept;
+/// Name of a structure ("flat", "graph", "octree", ...).
+[[nodiscard]] const char* to_string(CullStructure structure) noexcept;
+/// Parses a structure name; false when unknown.
+[[nodiscard]] bool parse_structure(const char* name, CullStructure& out) noexcept;
+
+/// One cluster of a primitive: a meshlet of up to ClusterConfig::max_triangles triangles.
+struct ClusterInfo {
+  std::uint32_t object{0};           ///< Owning object index.
+  std::uint32_t primitive{0};        ///< Primitive index inside the object's mesh.
+  std::uint32_t triangle_count{0};   ///< Triangles in the cluster.
+  Sphere sphere;                     ///< World-space bounding sphere.
+  Aabb aabb;                         ///< World-space box.
+  glm::vec3 cone_apex{0.0f};         ///< World-space normal-cone apex.
+  glm::vec3 cone_axis{0.0f};         ///< World-space unit cone axis (mean outward normal).
+  float cone_cutoff{1.0f};           ///< cos of the cone half-angle; >= 1 = cannot cull.
+  bool backface_safe{false};         ///< The primitive is closed, oriented and single-sided.
+};
+
+class Culler;
+
+/// Per-view scratch of a Culler: traversal stacks, coherency hints, occlusion buffers, portal
+/// frusta, sort keys, last frame's visible set. Made by Culler::make_context(); not shared
+/// between threads; movable.
+class CullContext {
+ public:
+  CullContext();
+  CullContext(CullContext&&) noexcept;
+  CullContext& operator=(CullContext&&) noexcept;
+  ~CullContext();
+  /// Bytes of scratch held (capacity), for checking that frames after the first do not grow it.
+  [[nodiscard]] std::size_t capacity_bytes() const noexcept;
+  /// Farthest-depth occlusion buffer of the last frame (view depth w per pixel, +inf = empty),
+  /// row-major, occlusion width x height; empty when occlusion did not run.
+  [[nodiscard]] std::span<const float> occlusion_depth() const noexcept;
+
+ private:
+  friend class Culler;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+/// The culling pipeline over one scene.
+class Culler {
+ public:
+  static constexpr int max_views = 8;  ///< Views per cull_views() call.
+
+  /// Builds objects, clusters and the configured structure. The scene must outlive the culler
+  /// (occluder drawing reads its meshes). Throws std::invalid_argument on a bad configuration
+  /// (e.g. cluster sizes outside meshoptimizer's limits, occlusion size outside [16, 4096]) or
+  /// non-finite scene bounds, naming the problem.
+  [[nodiscard]] static Culler build(const Scene& scene, const CullerConfig& config);
+
+  Culler(Culler&&) noexcept;
+  Culler& operator=(Culler&&) noexcept;
+  ~Culler();
+
+  /// A context sized for this culler (allocations happen here and on the first frame only).
+  [[nodiscard]] CullContext make_context() const;
+  /// Culls one view. Writes every object's (and cluster's, if requested) reason; `stats` may be
+  /// null. Thread-safe with distinct contexts.
+  [[nodiscard]] CullStatus cull(const View& view, CullContext& context, const CullOutputs& outputs,
+                                CullStats* stats = nullptr) const;
+  /// Culls several views (main camera + shadow cascades, say) with one traversal of the
+  /// hierarchy for the frustum stage (per-view plane masks); the other stages then run per view.
+  /// views.size() <= max_views, outputs.size() == views.size(); stats empty or views.size().
+  [[nodiscard]] CullStatus cull_views(std::span<const View> views, CullContext& context,
+                                      std::span<const CullOutputs> outputs, std::span<CullStats> stats = {}) const;
+
+  /// Configuration it was built with.
+  [[nodiscard]] const CullerConfig& config() const noexcept;
+  /// Number of objects (mesh instances, node order).
+  [[nodiscard]] std::size_t object_count() const noexcept;
+  /// Number of clusters over all objects (0 when clustering is off or no mesh is large).
+  [[nodiscard]] std::size_t cluster_count() const noexcept;
+  /// Scene node of object i.
+  [[nodiscard]] NodeId object_node(std::uint32_t object) const noexcept;
+  /// Object index of a node, or 0xffffffff when the node carries no mesh.
+  [[nodiscard]] std::uint32_t object_of_node(NodeId node) const noexcept;
+  /// Triangles of object i (over its primitives).
+  [[nodiscard]] std::uint32_t object_triangles(std::uint32_t object) const noexcept;
+  /// World AABB of object i.
+  [[nodiscard]] const Aabb& object_bounds(std::uint32_t object) const noexcept;
+  /// Clusters of object i: [first, first + count) (count 0 = the object is one unit).
+  [[nodiscard]] std::pair<std::uint32_t, std::uint32_t> object_clusters(std::uint32_t object) const noexcept;
+  /// Cluster data.
+  [[nodiscard]] const ClusterInfo& cluster(std::uint32_t cluster) const noexcept;
+  /// Cluster containing a triangle of an object's primitive, or 0xffffffff when the object is
+  /// not clustered (the visibility oracle uses this to attribute pixels).
+  [[nodiscard]] std::uint32_t cluster_of_triangle(std::uint32_t object, std::uint32_t primitive,
+                                                  std::uint32_t local_triangle) const noexcept;
+  /// Cell index of object i for the portal stage, or 0xffffffff (not inside exactly one cell).
+  [[nodiscard]] std::uint32_t object_cell(std::uint32_t object) const noexcept;
+  /// Milliseconds the build took (objects, clusters and structure).
+  [[nodiscard]] double build_ms() const noexcept;
+
+ private:
+  struct Impl;
+  explicit Culler(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace cullkit
