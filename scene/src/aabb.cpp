@@ -1,0 +1,109 @@
+// Axis-aligned boxes: exact construction, merging, Arvo transformation and distance queries.
+#include <cullkit/scene/aabb.hpp>
+
+#include <cmath>
+#include <limits>
+
+namespace cullkit {
+
+namespace {
+
+// A box whose every component is NaN: empty() is true and no containment or overlap test passes,
+// so a NaN input can never masquerade as a finite, plausible box.
+Aabb nan_box() noexcept {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  return Aabb{glm::vec3(nan), glm::vec3(nan)};
+}
+
+}  // namespace
+
+float Aabb::surface_area() const noexcept {
+  if (empty()) return 0.0f;
+  const glm::vec3 s = size();
+  return 2.0f * (s.x * s.y + s.y * s.z + s.z * s.x);
+}
+
+float Aabb::volume() const noexcept {
+  if (empty()) return 0.0f;
+  const glm::vec3 s = size();
+  return s.x * s.y * s.z;
+}
+
+Aabb aabb_from_points(std::span<const glm::vec3> points) noexcept {
+  // Plain comparisons (not glm::min) so that the loop vectorises; NaN is tracked separately
+  // because min/max comparisons silently drop it.
+  float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+                 std::numeric_limits<float>::infinity()};
+  float hi[3] = {-lo[0], -lo[1], -lo[2]};
+  bool nan_seen = false;
+  for (const glm::vec3& p : points) {
+    for (int k = 0; k < 3; ++k) {
+      const float v = p[k];
+      lo[k] = v < lo[k] ? v : lo[k];
+      hi[k] = v > hi[k] ? v : hi[k];
+      nan_seen |= (v != v);
+    }
+  }
+  if (nan_seen) return nan_box();
+  return Aabb{glm::vec3(lo[0], lo[1], lo[2]), glm::vec3(hi[0], hi[1], hi[2])};
+}
+
+Aabb merge(const Aabb& a, const Aabb& b) noexcept {
+  Aabb r = a;
+  r.expand(b);
+  return r;
+}
+
+Aabb merge(std::span<const Aabb> boxes) noexcept {
+  Aabb r;
+  for (const Aabb& b : boxes) r.expand(b);
+  return r;
+}
+
+Aabb transform(const Aabb& box, const glm::mat4& affine) noexcept {
+  if (box.empty()) return Aabb{};
+  // Arvo (Graphics Gems, 1990): each output coordinate is a sum of independent terms
+  // m[j][i] * x_j with x_j in [min_j, max_j]; its extremes are the sums of the per-term extremes.
+  glm::vec3 lo(affine[3]);
+  glm::vec3 hi(affine[3]);
+  for (int j = 0; j < 3; ++j) {
+    for (int i = 0; i < 3; ++i) {
+      const float a = affine[j][i] * box.min[j];
+      const float b = affine[j][i] * box.max[j];
+      lo[i] += a < b ? a : b;
+      hi[i] += a < b ? b : a;
+    }
+  }
+  return Aabb{lo, hi};
+}
+
+bool contains(const Aabb& box, const glm::vec3& p) noexcept {
+  return box.min.x <= p.x && p.x <= box.max.x && box.min.y <= p.y && p.y <= box.max.y && box.min.z <= p.z &&
+         p.z <= box.max.z;
+}
+
+bool contains(const Aabb& a, const Aabb& b) noexcept {
+  if (glm::any(glm::isnan(b.min)) || glm::any(glm::isnan(b.max))) return false;
+  if (b.empty()) return true;  // The empty set lies inside every box.
+  return a.min.x <= b.min.x && b.max.x <= a.max.x && a.min.y <= b.min.y && b.max.y <= a.max.y &&
+         a.min.z <= b.min.z && b.max.z <= a.max.z;
+}
+
+bool overlaps(const Aabb& a, const Aabb& b) noexcept {
+  return a.min.x <= b.max.x && b.min.x <= a.max.x && a.min.y <= b.max.y && b.min.y <= a.max.y &&
+         a.min.z <= b.max.z && b.min.z <= a.max.z;
+}
+
+float distance_squared(const Aabb& box, const glm::vec3& p) noexcept {
+  if (box.empty()) return std::numeric_limits<float>::infinity();
+  float d2 = 0.0f;
+  for (int k = 0; k < 3; ++k) {
+    const float below = box.min[k] - p[k];
+    const float above = p[k] - box.max[k];
+    const float d = below > 0.0f ? below : (above > 0.0f ? above : 0.0f);
+    d2 += d * d;
+  }
+  return d2;
+}
+
+}  // namespace cullkit
