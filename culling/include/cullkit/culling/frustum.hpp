@@ -18,6 +18,7 @@
 #include <cullkit/scene/aabb.hpp>
 #include <cullkit/scene/obb.hpp>
 #include <cullkit/scene/sphere.hpp>
+#include <cullkit/spatial/query.hpp>  // Containment, PlaneMask (shared with the spatial indices)
 
 #include <glm/glm.hpp>
 
@@ -26,16 +27,6 @@
 #include <span>
 
 namespace cullkit {
-
-/// Result of classifying a volume against a convex plane set.
-enum class Containment : std::uint8_t {
-  outside = 0,       ///< Entirely outside (behind at least one plane): cull.
-  intersecting = 1,  ///< Possibly crosses the boundary: test children / keep.
-  inside = 2,        ///< Entirely inside every plane: keep without further tests.
-};
-
-/// Bit mask over the planes of a PlaneSet: bit i set = plane i still has to be tested.
-using PlaneMask = std::uint32_t;
 
 /// Up to max_planes normalised planes n.x + d >= 0 (inside), with a rounding slack per plane.
 /// Frusta from matrices use the order left, right, bottom, top, near, far.
