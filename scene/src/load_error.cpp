@@ -9,13 +9,12 @@ namespace {
 
 std::string format_load_error(const std::string& file, const std::string& json_path,
                               const std::string& reason) {
-  std::string message = file;
-  message += ": ";
-  if (!json_path.empty()) {
-    message += json_path;
-    message += ": ";
-  }
-  message += reason;
+  // Sized up front and appended piecewise (GCC 12 misreports -Wrestrict on chained operator+).
+  std::string message;
+  message.reserve(file.size() + json_path.size() + reason.size() + 4);
+  message.append(file).append(": ");
+  if (!json_path.empty()) message.append(json_path).append(": ");
+  message.append(reason);
   return message;
 }
 
