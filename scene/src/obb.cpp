@@ -36,7 +36,10 @@ std::array<glm::vec3, 8> corners(const Aabb& box) noexcept {
 
 Obb obb_from_aabb(const Aabb& box) noexcept {
   if (box.empty()) return Obb{};
-  return Obb{box.center(), glm::mat3(1.0f), box.half_extents()};
+  // Half extents measured from the rounded centre with contains()'s own subtraction, so that every
+  // corner of the box passes contains() exactly.
+  const glm::vec3 c = box.center();
+  return Obb{c, glm::mat3(1.0f), glm::max(box.max - c, c - box.min)};
 }
 
 Obb merge(const Obb& a, const Obb& b) {
