@@ -1,4 +1,0 @@
-// Placeholder so the library has a translation unit until the module's sources land.
-namespace cullkit::detail {
-int spatial_module_anchor = 0;
-}
