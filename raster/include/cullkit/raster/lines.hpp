@@ -3,6 +3,7 @@
 #include <glm/glm.hpp>
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace cullkit {
@@ -28,9 +29,9 @@ enum OutcodeBits : std::uint8_t { outcode_left = 1, outcode_right = 2, outcode_b
                                          float& t1) noexcept;
 
 /// Bresenham midpoint line from (x0, y0) to (x1, y1), both endpoints included, all octants, one
-/// pixel per step along the major axis. Symmetric: the pixel set is the same for the reversed
-/// segment (it is always walked from the lexicographically smaller endpoint of the major axis;
-/// midpoint ties go towards the smaller minor coordinate). Calls plot(x, y, i, n) for step i of n.
+/// pixel per step along the major axis (8-connected). Symmetric: the pixel set is the same for the
+/// reversed segment (both are walked from the endpoint with the smaller major coordinate).
+/// Calls plot(x, y, i, n) for step i of n (i = 0 at that canonical start).
 template <class Plot>
 void bresenham_line(int x0, int y0, int x1, int y1, Plot&& plot) {
   const bool steep = (y1 > y0 ? y1 - y0 : y0 - y1) > (x1 > x0 ? x1 - x0 : x0 - x1);
@@ -45,9 +46,9 @@ void bresenham_line(int x0, int y0, int x1, int y1, Plot&& plot) {
   const std::int64_t dx = std::int64_t(x1) - x0;
   const std::int64_t dy = y1 >= y0 ? std::int64_t(y1) - y0 : std::int64_t(y0) - y1;
   const int ystep = y1 >= y0 ? 1 : -1;
-  // Decision variable d = 2 F(M) scaled: F(x, y) = dy (x - x0) - dx |y - y0|; a tie (d == 0) keeps
-  // y for ystep = +1 and moves for ystep = -1, i.e. always towards the smaller y: the same choice
-  // the reversed walk would make, which is what makes the pixel set symmetric.
+  // Midpoint decision d = 2 F(M) with F(x, y) = dy (x - x0) - dx |y - y0| (notes 5.1, all octants by
+  // mirroring); a tie (the line passes through the midpoint) keeps the minor coordinate. Walking
+  // from the canonical endpoint makes the reversed segment produce the same pixels.
   std::int64_t d = 2 * dy - dx;
   int y = y0;
   const int n = int(dx) + 1;
@@ -58,7 +59,7 @@ void bresenham_line(int x0, int y0, int x1, int y1, Plot&& plot) {
     } else {
       plot(x, y, i, n);
     }
-    if (d > 0 || (d == 0 && ystep < 0)) {
+    if (d > 0) {
       y += ystep;
       d -= 2 * dx;
     }

@@ -1,0 +1,593 @@
+// Shaded renderer (see renderer.hpp): per-draw transform and lighting set-up, homogeneous
+// clipping with attributes, fixed-point setup with the same top-left rule as the depth path,
+// binning into 64 x 64 tiles, parallel tile rasterisation with exact 64-bit edge functions per
+// sample, perspective-correct attributes, and a box-filter resolve of the 4 rotated-grid samples.
+#include <cullkit/raster/lines.hpp>
+#include <cullkit/raster/renderer.hpp>
+
+#include "clip_polygon.hpp"
+#include "triangle_setup.hpp"
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <optional>
+#include <stdexcept>
+#include <vector>
+
+namespace cullkit {
+namespace {
+
+constexpr int tile_shift = 6;
+constexpr int tile_size = 1 << tile_shift;
+constexpr int max_lights = 8;
+// Clip-vertex layout: x y z w | world xyz | normal xyz | colour rgba.
+constexpr int attr_floats = 14;
+using ClipVertex = std::array<float, attr_floats>;
+
+// Sample offsets in 1/256 pixel: one centred sample, or the 4-sample rotated grid
+// (0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875).
+constexpr std::array<std::array<int, 2>, 4> rgss = {{{96, 32}, {224, 96}, {32, 160}, {160, 224}}};
+constexpr std::array<std::array<int, 2>, 1> centre = {{{128, 128}}};
+
+struct DrawRecord {
+  DrawOptions options;
+  glm::vec3 ka, kd;
+  float alpha;
+};
+
+struct ShadedTri {
+  std::int64_t a[3], b[3], c[3];  // E'_i(P) = a X + b Y + c (top-left bias included), P in 1/256 px
+  std::int64_t bias[3];
+  double inv_area2;
+  float z[3];
+  float inv_w[3];
+  std::array<float, 10> attr_w[3];  // attributes divided by w
+  int x0, y0, x1, y1;               // pixel box, clamped
+  std::uint32_t draw;
+};
+
+struct LineRecord {
+  int x0, y0, x1, y1;
+  float z0, z1;
+  glm::vec4 color;
+  bool depth_test;
+  float bias;
+};
+
+}  // namespace
+
+struct Renderer::Impl {
+  RendererOptions options;
+  Framebuffer* fb{nullptr};
+  Camera camera;
+  Lighting lighting;
+  std::array<Light, max_lights> lights{};
+  int light_count{0};
+  glm::vec3 eye{0.0f}, forward{0.0f, 0.0f, -1.0f};
+  glm::mat4 view_projection{1.0f};
+  int width{0}, height{0}, tiles_x{0}, tiles_y{0};
+  bool in_frame{false};
+  detail::ClipPlanes planes;
+  std::vector<DrawRecord> draws;
+  std::vector<ShadedTri> tris;
+  std::vector<LineRecord> lines;
+  std::vector<std::vector<std::uint32_t>> opaque_bins, xray_bins, line_bins;
+  std::vector<std::uint8_t> sample_color;  // RGBA per sample
+  std::vector<float> sample_depth;
+  std::vector<ClipVertex> scratch;  // transformed vertices of the current draw
+  RenderStats stats;
+  std::optional<tbb::task_arena> arena;
+  int arena_threads{-1};
+
+  [[nodiscard]] bool reversed() const noexcept {
+    return camera.depth_convention() == DepthConvention::reversed;
+  }
+
+  glm::vec3 shade(const DrawRecord& d, const glm::vec3& p, glm::vec3 n) const noexcept {
+    const Material& m = d.options.material;
+    const glm::vec3 to_eye = eye - p;
+    const float eye_len = glm::length(to_eye);
+    const glm::vec3 v = eye_len > 0.0f ? to_eye / eye_len : -forward;
+    const float nl = glm::length(n);
+    n = nl > 0.0f ? n / nl : v;
+    if (glm::dot(n, v) < 0.0f) n = -n;  // two-sided
+    glm::vec3 c = lighting.ambient_light * d.ka;
+    for (int i = 0; i < light_count; ++i) {
+      const Light& l = lights[i];
+      glm::vec3 L;
+      float att = 1.0f, spot = 1.0f;
+      if (l.kind == Light::Kind::directional) {
+        L = -glm::normalize(l.direction);
+      } else {
+        const glm::vec3 to_light = l.position - p;
+        const float dist = glm::length(to_light);
+        if (dist <= 0.0f) continue;
+        L = to_light / dist;
+        const float denom =
+            l.attenuation_constant + l.attenuation_linear * dist + l.attenuation_quadratic * dist * dist;
+        att = denom > 0.0f ? 1.0f / denom : 0.0f;
+        if (l.kind == Light::Kind::spot) {
+          const float cos_angle = glm::dot(glm::normalize(l.direction), -L);
+          spot = cos_angle >= l.spot_cutoff_cos ? std::pow(std::max(cos_angle, 0.0f), l.spot_exponent) : 0.0f;
+        }
+      }
+      const float ndotl = glm::dot(n, L);
+      if (ndotl <= 0.0f || spot * att <= 0.0f) continue;
+      float spec;
+      if (lighting.blinn) {
+        spec = std::pow(std::max(glm::dot(n, glm::normalize(L + v)), 0.0f), m.shininess);
+      } else {
+        const glm::vec3 r = 2.0f * ndotl * n - L;
+        spec = std::pow(std::max(glm::dot(r, v), 0.0f), m.shininess);
+      }
+      c += spot * att * l.color * (d.kd * ndotl + m.specular * spec);
+    }
+    const DepthCue& cue = lighting.depth_cue;
+    if (cue.enabled) {
+      const float depth = glm::dot(p - eye, forward);
+      const float range = cue.far - cue.near;
+      float b = range > 0.0f ? (cue.far - depth) / range : 1.0f;
+      b = std::clamp(b, cue.b_min, 1.0f);
+      c = b * c + (1.0f - b) * cue.color;
+    }
+    return c;
+  }
+
+  template <class F>
+  void run(F&& f) {
+    if (options.threads == 1) {
+      f(false);
+      return;
+    }
+    if (arena_threads != options.threads) {
+      if (options.threads > 0) {
+        arena.emplace(options.threads);
+      } else {
+        arena.emplace();
+      }
+      arena_threads = options.threads;
+    }
+    arena->execute([&] { f(true); });
+  }
+
+  void bin(std::uint32_t id, int x0, int y0, int x1, int y1, std::vector<std::vector<std::uint32_t>>& bins) {
+    for (int ty = y0 >> tile_shift; ty <= (y1 >> tile_shift); ++ty)
+      for (int tx = x0 >> tile_shift; tx <= (x1 >> tile_shift); ++tx)
+        bins[std::size_t(ty) * tiles_x + tx].push_back(id);
+  }
+
+  void emit(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c, std::uint32_t draw_id,
+            bool mirrored) {
+    const ClipVertex* v[3] = {&a, &b, &c};
+    std::int64_t X[3], Y[3];
+    const double hw = 0.5 * width, hh = 0.5 * height;
+    ShadedTri t;
+    for (int i = 0; i < 3; ++i) {
+      const ClipVertex& p = *v[i];
+      const double inv_w = 1.0 / double(p[3]);
+      X[i] = std::llround((double(p[0]) * inv_w + 1.0) * hw * 256.0);
+      Y[i] = std::llround((1.0 - double(p[1]) * inv_w) * hh * 256.0);
+      t.z[i] = float(double(p[2]) * inv_w);
+      t.inv_w[i] = float(inv_w);
+      for (int k = 0; k < 10; ++k) t.attr_w[i][k] = float(double(p[4 + k]) * inv_w);
+    }
+    std::int64_t area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0]);
+    if (area2 == 0) {
+      ++stats.culled;
+      return;
+    }
+    bool front = area2 < 0;  // pixel y runs down
+    if (mirrored) front = !front;
+    const CullMode cull = draws[draw_id].options.cull;
+    if ((cull == CullMode::back && !front) || (cull == CullMode::front && front)) {
+      ++stats.culled;
+      return;
+    }
+    if (area2 < 0) {
+      std::swap(X[1], X[2]);
+      std::swap(Y[1], Y[2]);
+      std::swap(t.z[1], t.z[2]);
+      std::swap(t.inv_w[1], t.inv_w[2]);
+      std::swap(t.attr_w[1], t.attr_w[2]);
+      area2 = -area2;
+    }
+    const std::int64_t min_x = std::min({X[0], X[1], X[2]}), max_x = std::max({X[0], X[1], X[2]});
+    const std::int64_t min_y = std::min({Y[0], Y[1], Y[2]}), max_y = std::max({Y[0], Y[1], Y[2]});
+    t.x0 = int(std::max<std::int64_t>(0, detail::floor_div(min_x, 256)));
+    t.y0 = int(std::max<std::int64_t>(0, detail::floor_div(min_y, 256)));
+    t.x1 = int(std::min<std::int64_t>(width - 1, detail::floor_div(max_x, 256)));
+    t.y1 = int(std::min<std::int64_t>(height - 1, detail::floor_div(max_y, 256)));
+    if (t.x0 > t.x1 || t.y0 > t.y1) {
+      ++stats.culled;
+      return;
+    }
+    for (int e = 0; e < 3; ++e) {
+      const int f = (e + 1) % 3;
+      t.a[e] = Y[e] - Y[f];
+      t.b[e] = X[f] - X[e];
+      const bool top_left = t.a[e] > 0 || (t.a[e] == 0 && t.b[e] > 0);
+      t.bias[e] = top_left ? 0 : 1;
+      t.c[e] = -t.a[e] * X[e] - t.b[e] * Y[e] - t.bias[e];
+    }
+    t.inv_area2 = 1.0 / double(area2);
+    t.draw = draw_id;
+    const auto id = std::uint32_t(tris.size());
+    tris.push_back(t);
+    ++stats.drawn;
+    bin(id, t.x0, t.y0, t.x1, t.y1, draws[draw_id].options.xray ? xray_bins : opaque_bins);
+  }
+
+  RasterStatus draw(const MeshView& mesh, const DrawOptions& o) {
+    if (!in_frame) return RasterStatus::not_in_frame;
+    const std::size_t nv = mesh.positions.size();
+    if (!mesh.normals.empty() && mesh.normals.size() != nv) return RasterStatus::size_mismatch;
+    if (mesh.indices.empty() ? nv % 3 != 0 : mesh.indices.size() % 3 != 0) return RasterStatus::bad_index;
+    for (auto i : mesh.indices)
+      if (i >= nv) return RasterStatus::bad_index;
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r)
+        if (!std::isfinite(o.model[c][r])) return RasterStatus::non_finite_input;
+    if (!(o.xray_alpha > 0.0f && o.xray_alpha <= 1.0f) || !(o.material.shininess > 0.0f))
+      return RasterStatus::bad_argument;
+    for (const auto& p : mesh.positions)
+      if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+        return RasterStatus::non_finite_input;
+    for (const auto& n : mesh.normals)
+      if (!std::isfinite(n.x) || !std::isfinite(n.y) || !std::isfinite(n.z))
+        return RasterStatus::non_finite_input;
+
+    DrawRecord rec{o, o.material.ambient, o.material.diffuse, 1.0f};
+    if (o.color_override) {
+      rec.kd = glm::vec3(*o.color_override);
+      rec.ka = rec.kd;
+    }
+    if (o.xray) rec.alpha = o.xray_alpha * (o.color_override ? o.color_override->a : 1.0f);
+    const auto draw_id = std::uint32_t(draws.size());
+    draws.push_back(rec);
+
+    const glm::mat3 normal_matrix = glm::transpose(glm::inverse(glm::mat3(o.model)));
+    const bool mirrored = glm::determinant(glm::mat3(o.model)) < 0.0f;
+    scratch.resize(nv);
+    for (std::size_t i = 0; i < nv; ++i) {
+      const glm::vec4 world = o.model * glm::vec4(mesh.positions[i], 1.0f);
+      const glm::vec4 clip = view_projection * world;
+      const glm::vec3 n = mesh.normals.empty() ? glm::vec3(0.0f) : normal_matrix * mesh.normals[i];
+      scratch[i] = {clip.x, clip.y, clip.z, clip.w, world.x, world.y, world.z, n.x, n.y, n.z, 0, 0, 0, 1};
+    }
+    const std::size_t tri_count = mesh.indices.empty() ? nv / 3 : mesh.indices.size() / 3;
+    std::array<ClipVertex, detail::max_clip_vertices> poly, tmp;
+    for (std::size_t t = 0; t < tri_count; ++t) {
+      ++stats.triangles;
+      for (int k = 0; k < 3; ++k)
+        poly[k] = scratch[mesh.indices.empty() ? 3 * t + k : mesh.indices[3 * t + k]];
+      // Trivial reject against the view volume; clip codes against near/far and the guard band.
+      std::uint32_t all_screen = ~0u, all = ~0u, any = 0;
+      for (int k = 0; k < 3; ++k) {
+        const auto& p = poly[k];
+        std::uint32_t s = 0;
+        s |= p[0] > p[3] ? 1u : 0u;
+        s |= p[0] < -p[3] ? 2u : 0u;
+        s |= p[1] > p[3] ? 4u : 0u;
+        s |= p[1] < -p[3] ? 8u : 0u;
+        all_screen &= s;
+        const std::uint32_t code = planes.outcode(p.data());
+        all &= code;
+        any |= code;
+      }
+      if (all_screen != 0 || all != 0) {
+        ++stats.culled;
+        continue;
+      }
+      // Face normal in world space (outward for counter-clockwise model-space winding).
+      const glm::vec3 pa(poly[0][4], poly[0][5], poly[0][6]), pb(poly[1][4], poly[1][5], poly[1][6]),
+          pc(poly[2][4], poly[2][5], poly[2][6]);
+      glm::vec3 face = glm::cross(pb - pa, pc - pa);
+      if (mirrored) face = -face;
+      if (mesh.normals.empty()) {
+        for (int k = 0; k < 3; ++k) poly[k][7] = face.x, poly[k][8] = face.y, poly[k][9] = face.z;
+      }
+      if (o.shading != ShadingModel::phong) {
+        glm::vec3 col[3];
+        if (o.shading == ShadingModel::unlit) {
+          col[0] = col[1] = col[2] = rec.kd;
+        } else if (o.shading == ShadingModel::flat) {
+          col[0] = col[1] = col[2] = shade(rec, (pa + pb + pc) / 3.0f, face);
+        } else {
+          for (int k = 0; k < 3; ++k) {
+            const glm::vec3 p(poly[k][4], poly[k][5], poly[k][6]), n(poly[k][7], poly[k][8], poly[k][9]);
+            col[k] = shade(rec, p, n);
+          }
+        }
+        for (int k = 0; k < 3; ++k) poly[k][10] = col[k].r, poly[k][11] = col[k].g, poly[k][12] = col[k].b;
+      }
+      int n = 3;
+      if (any != 0) n = detail::clip_polygon<attr_floats>(poly, 3, tmp, planes, any);
+      for (int i = 1; i + 1 < n; ++i) emit(poly[0], poly[i], poly[i + 1], draw_id, mirrored);
+    }
+    return RasterStatus::ok;
+  }
+
+  RasterStatus draw_line(const glm::vec3& a, const glm::vec3& b, const LineOptions& o) {
+    if (!in_frame) return RasterStatus::not_in_frame;
+    for (int k = 0; k < 3; ++k)
+      if (!std::isfinite(a[k]) || !std::isfinite(b[k])) return RasterStatus::non_finite_input;
+    const glm::vec4 p0 = view_projection * glm::vec4(a, 1.0f), p1 = view_projection * glm::vec4(b, 1.0f);
+    float t0 = 0.0f, t1 = 1.0f;
+    if (!clip_line_homogeneous(p0, p1, ndc_z_min(camera.depth_convention()), t0, t1)) return RasterStatus::ok;
+    const glm::vec4 c0 = p0 + t0 * (p1 - p0), c1 = p0 + t1 * (p1 - p0);
+    const Viewport vp{width, height, true};
+    const glm::vec3 s0 = vp.to_screen(glm::vec3(c0) / c0.w), s1 = vp.to_screen(glm::vec3(c1) / c1.w);
+    LineRecord l;
+    // Clipped endpoints may sit exactly on the far image border: keep them inside.
+    l.x0 = std::clamp(int(std::floor(s0.x)), 0, width - 1),
+    l.y0 = std::clamp(int(std::floor(s0.y)), 0, height - 1);
+    l.x1 = std::clamp(int(std::floor(s1.x)), 0, width - 1),
+    l.y1 = std::clamp(int(std::floor(s1.y)), 0, height - 1);
+    l.z0 = s0.z, l.z1 = s1.z;
+    l.color = o.color;
+    l.depth_test = o.depth_test;
+    l.bias = o.depth_bias;
+    const auto id = std::uint32_t(lines.size());
+    lines.push_back(l);
+    ++stats.lines;
+    bin(id, std::min(l.x0, l.x1), std::min(l.y0, l.y1), std::max(l.x0, l.x1), std::max(l.y0, l.y1),
+        line_bins);
+    return RasterStatus::ok;
+  }
+
+  template <std::size_t S>
+  void raster_triangle(const ShadedTri& t, const detail::PixelRect& r,
+                       const std::array<std::array<int, 2>, S>& offs) {
+    const DrawRecord& d = draws[t.draw];
+    const DrawOptions& o = d.options;
+    const int xs = std::max(r.x0, t.x0), xe = std::min(r.x1 - 1, t.x1);
+    const int ys = std::max(r.y0, t.y0), ye = std::min(r.y1 - 1, t.y1);
+    for (int py = ys; py <= ye; ++py) {
+      for (int px = xs; px <= xe; ++px) {
+        const std::size_t base = (std::size_t(py) * std::size_t(width) + std::size_t(px)) * S;
+        for (std::size_t s = 0; s < S; ++s) {
+          const std::int64_t X = std::int64_t(px) * 256 + offs[s][0], Y = std::int64_t(py) * 256 + offs[s][1];
+          std::int64_t e[3];
+          bool inside = true;
+          for (int k = 0; k < 3; ++k) {
+            e[k] = t.a[k] * X + t.b[k] * Y + t.c[k];
+            inside = inside && e[k] >= 0;
+          }
+          if (!inside) continue;
+          // Barycentric weight of vertex (k + 2) % 3 is the (unbiased) edge value of edge k.
+          const double l0 = double(e[1] + t.bias[1]) * t.inv_area2;
+          const double l1 = double(e[2] + t.bias[2]) * t.inv_area2;
+          const double l2 = 1.0 - l0 - l1;
+          float z = float(l0 * t.z[0] + l1 * t.z[1] + l2 * t.z[2]);
+          z = std::clamp(z, std::min({t.z[0], t.z[1], t.z[2]}), std::max({t.z[0], t.z[1], t.z[2]}));
+          float& stored = sample_depth[base + s];
+          std::uint8_t* dst = &sample_color[4 * (base + s)];
+          if (!o.additive && !depth_passes(o.compare, z, stored)) continue;
+          // Perspective-correct attributes: interpolate a / w and 1 / w, then divide.
+          const double iw = l0 * t.inv_w[0] + l1 * t.inv_w[1] + l2 * t.inv_w[2];
+          auto attr = [&](int k) {
+            return float((l0 * t.attr_w[0][k] + l1 * t.attr_w[1][k] + l2 * t.attr_w[2][k]) / iw);
+          };
+          glm::vec3 rgb;
+          if (o.shading == ShadingModel::phong) {
+            rgb = shade(d, {attr(0), attr(1), attr(2)}, {attr(3), attr(4), attr(5)});
+          } else {
+            rgb = {attr(6), attr(7), attr(8)};
+          }
+          if (o.additive) {
+            const glm::u8vec4 c = to_rgba8(glm::vec4(rgb, 1.0f));
+            for (int k = 0; k < 3; ++k) dst[k] = std::uint8_t(std::min(255, int(dst[k]) + int(c[k])));
+            continue;
+          }
+          if (o.xray) {
+            const float a = d.alpha;
+            const glm::vec3 old(dst[0] / 255.0f, dst[1] / 255.0f, dst[2] / 255.0f);
+            const glm::u8vec4 c = to_rgba8(glm::vec4(a * rgb + (1.0f - a) * old, 1.0f));
+            dst[0] = c.r, dst[1] = c.g, dst[2] = c.b,
+            dst[3] = std::max<std::uint8_t>(dst[3], std::uint8_t(255 * a));
+            continue;
+          }
+          const glm::u8vec4 c = to_rgba8(glm::vec4(rgb, 1.0f));
+          dst[0] = c.r, dst[1] = c.g, dst[2] = c.b, dst[3] = 255;
+          if (o.depth_write) stored = z;
+        }
+      }
+    }
+  }
+
+  template <std::size_t S>
+  void raster_line(const LineRecord& l, const detail::PixelRect& r) {
+    const bool rev = reversed();
+    // bresenham_line walks from the endpoint with the smaller major coordinate: find which one.
+    const bool steep = std::abs(l.y1 - l.y0) > std::abs(l.x1 - l.x0);
+    const bool from_first = steep ? (l.y0 < l.y1 || (l.y0 == l.y1 && l.x0 <= l.x1))
+                                  : (l.x0 < l.x1 || (l.x0 == l.x1 && l.y0 <= l.y1));
+    bresenham_line(l.x0, l.y0, l.x1, l.y1, [&](int x, int y, int i, int n) {
+      if (x < r.x0 || x >= r.x1 || y < r.y0 || y >= r.y1) return;
+      const float t = n > 1 ? float(i) / float(n - 1) : 0.0f;
+      const float z = from_first ? l.z0 + t * (l.z1 - l.z0) : l.z1 + t * (l.z0 - l.z1);
+      const std::size_t base = (std::size_t(y) * std::size_t(width) + std::size_t(x)) * S;
+      for (std::size_t s = 0; s < S; ++s) {
+        const float stored = sample_depth[base + s];
+        if (l.depth_test && (rev ? z + l.bias < stored : z - l.bias > stored)) continue;
+        std::uint8_t* dst = &sample_color[4 * (base + s)];
+        const float a = l.color.a;
+        for (int k = 0; k < 3; ++k)
+          dst[k] = to_rgba8(glm::vec4(a * l.color[k] + (1.0f - a) * dst[k] / 255.0f))[0];
+        dst[3] = 255;
+      }
+    });
+  }
+
+  template <std::size_t S>
+  void render_tile(std::size_t tile, const std::array<std::array<int, 2>, S>& offs) {
+    const int tx = int(tile % std::size_t(tiles_x)), ty = int(tile / std::size_t(tiles_x));
+    const detail::PixelRect rect{tx * tile_size, ty * tile_size, std::min(width, (tx + 1) * tile_size),
+                                 std::min(height, (ty + 1) * tile_size)};
+    for (auto id : opaque_bins[tile]) raster_triangle<S>(tris[id], rect, offs);
+    for (auto id : xray_bins[tile]) raster_triangle<S>(tris[id], rect, offs);
+    for (auto id : line_bins[tile]) raster_line<S>(lines[id], rect);
+  }
+
+  RasterStatus end() {
+    if (!in_frame) return RasterStatus::not_in_frame;
+    in_frame = false;
+    const std::size_t S = std::size_t(options.samples);
+    const std::size_t pixels = std::size_t(width) * std::size_t(height);
+    sample_color.resize(4 * S * pixels);
+    sample_depth.resize(S * pixels);
+    const float clear = far_depth(camera.depth_convention());
+    auto color = fb->color();
+    auto depth = fb->depth();
+    const std::size_t tiles = std::size_t(tiles_x) * std::size_t(tiles_y);
+    auto for_rows = [&](auto&& f) {
+      run([&](bool parallel) {
+        if (parallel) {
+          tbb::parallel_for(tbb::blocked_range<int>(0, height, 16), [&](const tbb::blocked_range<int>& rr) {
+            for (int y = rr.begin(); y != rr.end(); ++y) f(y);
+          });
+        } else {
+          for (int y = 0; y < height; ++y) f(y);
+        }
+      });
+    };
+    for_rows([&](int y) {
+      for (std::size_t i = std::size_t(y) * width; i < std::size_t(y + 1) * width; ++i) {
+        for (std::size_t s = 0; s < S; ++s) {
+          for (int k = 0; k < 4; ++k) sample_color[4 * (i * S + s) + k] = color[4 * i + k];
+          sample_depth[i * S + s] = depth.empty() ? clear : depth[i];
+        }
+      }
+    });
+    run([&](bool parallel) {
+      auto body = [&](std::size_t t) {
+        if (S == 4) {
+          render_tile<4>(t, rgss);
+        } else {
+          render_tile<1>(t, centre);
+        }
+      };
+      if (parallel) {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tiles, 1),
+                          [&](const tbb::blocked_range<std::size_t>& rr) {
+                            for (std::size_t t = rr.begin(); t != rr.end(); ++t) body(t);
+                          });
+      } else {
+        for (std::size_t t = 0; t < tiles; ++t) body(t);
+      }
+    });
+    const bool rev = reversed();
+    for_rows([&](int y) {
+      for (std::size_t i = std::size_t(y) * width; i < std::size_t(y + 1) * width; ++i) {
+        for (int k = 0; k < 4; ++k) {
+          unsigned sum = 0;
+          for (std::size_t s = 0; s < S; ++s) sum += sample_color[4 * (i * S + s) + k];
+          color[4 * i + k] = std::uint8_t((sum + unsigned(S) / 2) / unsigned(S));
+        }
+        if (!depth.empty()) {
+          float z = sample_depth[i * S];
+          for (std::size_t s = 1; s < S; ++s)
+            z = rev ? std::max(z, sample_depth[i * S + s]) : std::min(z, sample_depth[i * S + s]);
+          depth[i] = z;
+        }
+      }
+    });
+    fb = nullptr;
+    return RasterStatus::ok;
+  }
+
+  RasterStatus begin(Framebuffer& target, const Camera& cam, const Lighting& light) {
+    in_frame = false;
+    if (!target.has_color()) return RasterStatus::bad_argument;
+    const glm::mat4 vp = cam.view_projection();
+    for (int c = 0; c < 4; ++c)
+      for (int r = 0; r < 4; ++r)
+        if (!std::isfinite(vp[c][r])) return RasterStatus::non_finite_input;
+    fb = &target;
+    camera = cam;
+    lighting = light;
+    light_count = int(std::min<std::size_t>(light.lights.size(), max_lights));
+    for (int i = 0; i < light_count; ++i) lights[i] = light.lights[i];
+    lighting.lights = {};
+    eye = cam.eye();
+    forward = cam.forward();
+    view_projection = vp;
+    width = target.width(), height = target.height();
+    tiles_x = (width + tile_size - 1) / tile_size;
+    tiles_y = (height + tile_size - 1) / tile_size;
+    const float gx = 2.0f * float(guard_band_pixels) / float(width) - 1.0f;
+    const float gy = 2.0f * float(guard_band_pixels) / float(height) - 1.0f;
+    planes = detail::make_clip_planes(ndc_z_min(cam.depth_convention()), gx, gy);
+    const std::size_t tiles = std::size_t(tiles_x) * std::size_t(tiles_y);
+    for (auto* bins : {&opaque_bins, &xray_bins, &line_bins}) {
+      if (bins->size() < tiles) bins->resize(tiles);
+      for (auto& b : *bins) b.clear();
+    }
+    draws.clear();
+    tris.clear();
+    lines.clear();
+    stats = {};
+    in_frame = true;
+    return RasterStatus::ok;
+  }
+};
+
+Renderer::Renderer(const RendererOptions& options) : impl_(std::make_unique<Impl>()) {
+  if (options.samples != 1 && options.samples != 4) {
+    throw std::invalid_argument("Renderer: samples must be 1 or 4, got " + std::to_string(options.samples));
+  }
+  if (options.threads < 0) throw std::invalid_argument("Renderer: threads must be >= 0");
+  impl_->options = options;
+}
+Renderer::~Renderer() = default;
+Renderer::Renderer(Renderer&&) noexcept = default;
+Renderer& Renderer::operator=(Renderer&&) noexcept = default;
+
+RasterStatus Renderer::begin(Framebuffer& fb, const Camera& camera, const Lighting& lighting) {
+  return impl_->begin(fb, camera, lighting);
+}
+RasterStatus Renderer::draw(const MeshView& mesh, const DrawOptions& options) {
+  return impl_->draw(mesh, options);
+}
+RasterStatus Renderer::draw_line(const glm::vec3& a, const glm::vec3& b, const LineOptions& options) {
+  return impl_->draw_line(a, b, options);
+}
+RasterStatus Renderer::draw_box(const glm::vec3& lo, const glm::vec3& hi, const glm::mat4& model,
+                                const LineOptions& options) {
+  glm::vec3 c[8];
+  for (int i = 0; i < 8; ++i) {
+    const glm::vec3 p((i & 1) ? hi.x : lo.x, (i & 2) ? hi.y : lo.y, (i & 4) ? hi.z : lo.z);
+    c[i] = glm::vec3(model * glm::vec4(p, 1.0f));
+  }
+  static constexpr int edges[12][2] = {{0, 1}, {2, 3}, {4, 5}, {6, 7}, {0, 2}, {1, 3},
+                                       {4, 6}, {5, 7}, {0, 4}, {1, 5}, {2, 6}, {3, 7}};
+  for (const auto& e : edges) {
+    const RasterStatus s = impl_->draw_line(c[e[0]], c[e[1]], options);
+    if (s != RasterStatus::ok) return s;
+  }
+  return RasterStatus::ok;
+}
+RasterStatus Renderer::end() {
+  return impl_->end();
+}
+const RenderStats& Renderer::stats() const noexcept {
+  return impl_->stats;
+}
+
+void draw_line_2d(Framebuffer& fb, int x0, int y0, int x1, int y1, const glm::vec4& color) noexcept {
+  if (!fb.has_color()) return;
+  const glm::u8vec4 c = to_rgba8(color);
+  auto px = fb.color();
+  bresenham_line(x0, y0, x1, y1, [&](int x, int y, int, int) {
+    if (x < 0 || y < 0 || x >= fb.width() || y >= fb.height()) return;
+    const std::size_t i = 4 * (std::size_t(y) * std::size_t(fb.width()) + std::size_t(x));
+    px[i] = c.r, px[i + 1] = c.g, px[i + 2] = c.b, px[i + 3] = c.a;
+  });
+}
+
+}  // namespace cullkit
