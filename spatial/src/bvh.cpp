@@ -210,20 +210,75 @@ Sphere sphere_of_range(const Aabb& node_box, std::span<const Aabb> prims) {
   return Sphere{c, r};
 }
 
+// Exact box of `points` in the frame `axes` (orthonormal columns), padded for rounding.
+Obb fit_in_frame(std::span<const glm::vec3> points, const glm::mat3& axes) {
+  const glm::mat3 to_local = glm::transpose(axes);
+  glm::vec3 lo(std::numeric_limits<float>::infinity());
+  glm::vec3 hi(-std::numeric_limits<float>::infinity());
+  float scale = 0.0f;
+  for (const glm::vec3& p : points) {
+    const glm::vec3 l = to_local * p;
+    lo = glm::min(lo, l);
+    hi = glm::max(hi, l);
+    scale = std::max(scale, std::max(std::abs(p.x), std::max(std::abs(p.y), std::abs(p.z))));
+  }
+  Obb o;
+  o.axes = axes;
+  o.center = axes * ((lo + hi) * 0.5f);
+  // Rounding of the two rotations is below a few ulp of the largest coordinate.
+  o.half_extents = (hi - lo) * 0.5f + glm::vec3(scale * 8.0f * std::numeric_limits<float>::epsilon());
+  return o;
+}
+
+float volume_of(const Obb& o) {
+  return o.half_extents.x * o.half_extents.y * o.half_extents.z;
+}
+
+// Candidate frames: the world axes and 45-degree turns about each axis (diagonal clusters).
+const std::array<glm::mat3, 4>& candidate_frames() {
+  static const std::array<glm::mat3, 4> frames = [] {
+    const float c = std::sqrt(0.5f);
+    std::array<glm::mat3, 4> f{};
+    f[0] = glm::mat3(1.0f);
+    f[1] = glm::mat3(glm::vec3(1, 0, 0), glm::vec3(0, c, c), glm::vec3(0, -c, c));
+    f[2] = glm::mat3(glm::vec3(c, 0, -c), glm::vec3(0, 1, 0), glm::vec3(c, 0, c));
+    f[3] = glm::mat3(glm::vec3(c, c, 0), glm::vec3(-c, c, 0), glm::vec3(0, 0, 1));
+    return f;
+  }();
+  return frames;
+}
+
+// Smallest-volume fit among the candidate frames plus `extra` frames (the children's axes).
+Obb best_fit(std::span<const glm::vec3> points, std::span<const glm::mat3> extra) {
+  Obb best = fit_in_frame(points, candidate_frames()[0]);
+  for (std::size_t i = 1; i < candidate_frames().size(); ++i) {
+    const Obb o = fit_in_frame(points, candidate_frames()[i]);
+    if (volume_of(o) < volume_of(best)) best = o;
+  }
+  for (const glm::mat3& axes : extra) {
+    const Obb o = fit_in_frame(points, axes);
+    if (volume_of(o) < volume_of(best)) best = o;
+  }
+  return best;
+}
+
 Obb obb_of_boxes(std::span<const Aabb> prims) {
   std::vector<glm::vec3> pts;
   pts.reserve(prims.size() * 8);
   for (const Aabb& p : prims) {
     for (const glm::vec3& c : corners(p)) pts.push_back(c);
   }
-  return obb_from_points(pts);
+  return best_fit(pts, {});
 }
 
-// Grows an OBB by a relative margin so float rounding of the fit never leaves a corner outside.
-Obb padded(Obb o, const Aabb& box) {
-  const float scale = glm::length(box.max - box.min) + glm::length(box.center());
-  o.half_extents += glm::vec3(scale * 2e-6f);
-  return o;
+Obb obb_of_children(const Obb& a, const Obb& b) {
+  std::array<glm::vec3, 16> pts;
+  const auto ca = corners(a);
+  const auto cb = corners(b);
+  std::copy(ca.begin(), ca.end(), pts.begin());
+  std::copy(cb.begin(), cb.end(), pts.begin() + 8);
+  const std::array<glm::mat3, 2> extra = {a.axes, b.axes};
+  return best_fit(pts, extra);
 }
 
 }  // namespace
@@ -302,13 +357,12 @@ void BasicBvh<Volume>::compute_volumes() {
     tbb::parallel_for(std::size_t{0}, nodes_.size(), [&](std::size_t i) {
       if (nodes_[i].count > 0) {
         const BvhNode& node = nodes_[i];
-        volumes_[i] =
-            padded(obb_of_boxes(std::span<const Aabb>(bounds_).subspan(node.first, node.count)), node.box);
+        volumes_[i] = obb_of_boxes(std::span<const Aabb>(bounds_).subspan(node.first, node.count));
       }
     });
     for (std::size_t i = nodes_.size(); i-- > 0;) {
       if (nodes_[i].count == 0) {
-        volumes_[i] = padded(merge(volumes_[i + 1], volumes_[nodes_[i].first]), nodes_[i].box);
+        volumes_[i] = obb_of_children(volumes_[i + 1], volumes_[nodes_[i].first]);
       }
     }
   }
