@@ -10,12 +10,12 @@ namespace cullkit {
 
 /// Culling stages as bit flags (combine with |).
 enum class CullStage : std::uint8_t {
-  none = 0,        ///< No stage: everything is kept.
-  frustum = 1,     ///< Hierarchical view-frustum culling.
-  backface = 2,    ///< Cluster normal-cone backface culling (backface_safe primitives only).
-  portal = 4,      ///< Cell-and-portal visibility (scenes with cells).
-  occlusion = 8,   ///< Hi-Z occlusion culling against inner-conservative occluder depth.
-  all = 15,        ///< Every stage.
+  none = 0,       ///< No stage: everything is kept.
+  frustum = 1,    ///< Hierarchical view-frustum culling.
+  backface = 2,   ///< Cluster normal-cone backface culling (backface_safe primitives only).
+  portal = 4,     ///< Cell-and-portal visibility (scenes with cells).
+  occlusion = 8,  ///< Hi-Z occlusion culling against inner-conservative occluder depth.
+  all = 15,       ///< Every stage.
 };
 /// Union of stage flags.
 [[nodiscard]] constexpr CullStage operator|(CullStage a, CullStage b) noexcept {
@@ -55,24 +55,24 @@ enum class GraphVolume : std::uint8_t {
 
 /// How large meshes are split into clusters (meshoptimizer meshlets).
 struct ClusterConfig {
-  bool enabled{true};                   ///< Split large primitives into clusters.
-  std::uint32_t min_triangles{256};     ///< Primitives with fewer triangles stay one unit.
-  std::uint32_t max_triangles{124};     ///< Triangles per cluster (64..128 recommended, <= 512).
-  std::uint32_t max_vertices{64};       ///< Vertices per cluster (<= 255).
-  float cone_weight{0.25f};             ///< meshopt cone weight: 0 = compact, 1 = narrow cones.
+  bool enabled{true};                ///< Split large primitives into clusters.
+  std::uint32_t min_triangles{256};  ///< Primitives with fewer triangles stay one unit.
+  std::uint32_t max_triangles{124};  ///< Triangles per cluster (64..128 recommended, <= 512).
+  std::uint32_t max_vertices{64};    ///< Vertices per cluster (<= 255).
+  float cone_weight{0.25f};          ///< meshopt cone weight: 0 = compact, 1 = narrow cones.
 };
 
 /// Occlusion-culling parameters.
 struct OcclusionConfig {
-  int width{256};                        ///< Occlusion buffer width, pixels (256..1024 typical).
-  int height{128};                       ///< Occlusion buffer height, pixels (128..512 typical).
-  std::uint32_t max_occluders{64};       ///< Occluders drawn before occludees are tested.
-  float min_occluder_area{0.002f};       ///< Minimum projected area (fraction of screen) to occlude.
+  int width{256};                               ///< Occlusion buffer width, pixels (256..1024 typical).
+  int height{128};                              ///< Occlusion buffer height, pixels (128..512 typical).
+  std::uint32_t max_occluders{64};              ///< Occluders drawn before occludees are tested.
+  float min_occluder_area{0.002f};              ///< Minimum projected area (fraction of screen) to occlude.
   std::uint32_t max_occluder_triangles{65536};  ///< Triangle budget per frame for occluder drawing.
-  std::uint32_t batch_size{64};          ///< Occludees tested per batch before the found-visible
-                                         ///< ones are drawn as occluders (front-to-back).
-  bool visible_become_occluders{true};   ///< Draw visible units as occluders for what lies behind.
-  bool use_previous_visible{false};      ///< Also draw last frame's visible set (kept in context).
+  std::uint32_t batch_size{64};                 ///< Occludees tested per batch before the found-visible
+                                                ///< ones are drawn as occluders (front-to-back).
+  bool visible_become_occluders{true};          ///< Draw visible units as occluders for what lies behind.
+  bool use_previous_visible{false};             ///< Also draw last frame's visible set (kept in context).
   std::vector<std::uint32_t> designated_occluders;  ///< Object indices always drawn as occluders.
   /// NON-CONSERVATIVE when > 0: cull a unit when fewer than n of its occlusion-buffer pixels
   /// would be visible (the notes' LOD threshold). Default 0 = conservative.
@@ -81,21 +81,21 @@ struct OcclusionConfig {
 
 /// Portal-traversal limits (bounded cycles, fixed scratch).
 struct PortalConfig {
-  int max_depth{32};               ///< Longest portal chain followed.
-  int max_frusta{512};             ///< Narrowed frusta per frame; past it the stage keeps all.
+  int max_depth{32};    ///< Longest portal chain followed.
+  int max_frusta{512};  ///< Narrowed frusta per frame; past it the stage keeps all.
 };
 
 /// Everything a Culler is built with.
 struct CullerConfig {
-  CullStage stages{CullStage::frustum};      ///< Stages run by cull().
+  CullStage stages{CullStage::frustum};         ///< Stages run by cull().
   CullStructure structure{CullStructure::bvh};  ///< Traversed structure for the frustum stage.
   GraphVolume graph_volume{GraphVolume::aabb};  ///< Volume for CullStructure::graph.
-  ClusterConfig clusters;                    ///< Mesh splitting.
-  OcclusionConfig occlusion;                 ///< Occlusion stage.
-  PortalConfig portals;                      ///< Portal stage.
-  SimdPath simd{SimdPath::automatic};        ///< Batch kernel choice (tests force scalar).
-  bool plane_coherency{true};                ///< Test last frame's rejecting plane first.
-  std::uint32_t leaf_size{8};                ///< Objects per leaf for the spatial structures.
+  ClusterConfig clusters;                       ///< Mesh splitting.
+  OcclusionConfig occlusion;                    ///< Occlusion stage.
+  PortalConfig portals;                         ///< Portal stage.
+  SimdPath simd{SimdPath::automatic};           ///< Batch kernel choice (tests force scalar).
+  bool plane_coherency{true};                   ///< Test last frame's rejecting plane first.
+  std::uint32_t leaf_size{8};                   ///< Objects per leaf for the spatial structures.
 };
 
 }  // namespace cullkit

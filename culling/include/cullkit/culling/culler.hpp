@@ -30,11 +30,11 @@ struct CullOutputs {
 
 /// Status of a cull() call (hot path: no exceptions).
 enum class CullStatus : std::uint8_t {
-  ok = 0,               ///< Results written.
-  invalid_view,         ///< Non-finite matrix or eye, or non-positive viewport.
-  output_too_small,     ///< An output span is shorter than the unit count.
-  context_mismatch,     ///< The context was made by another Culler.
-  too_many_views,       ///< More than max_views views in one cull_views() call.
+  ok = 0,            ///< Results written.
+  invalid_view,      ///< Non-finite matrix or eye, or non-positive viewport.
+  output_too_small,  ///< An output span is shorter than the unit count.
+  context_mismatch,  ///< The context was made by another Culler.
+  too_many_views,    ///< More than max_views views in one cull_views() call.
 };
 
 /// Human-readable name of a status.
@@ -48,15 +48,15 @@ enum class CullStatus : std::uint8_t {
 
 /// One cluster of a primitive: a meshlet of up to ClusterConfig::max_triangles triangles.
 struct ClusterInfo {
-  std::uint32_t object{0};           ///< Owning object index.
-  std::uint32_t primitive{0};        ///< Primitive index inside the object's mesh.
-  std::uint32_t triangle_count{0};   ///< Triangles in the cluster.
-  Sphere sphere;                     ///< World-space bounding sphere.
-  Aabb aabb;                         ///< World-space box.
-  glm::vec3 cone_apex{0.0f};         ///< World-space normal-cone apex.
-  glm::vec3 cone_axis{0.0f};         ///< World-space unit cone axis (mean outward normal).
-  float cone_cutoff{1.0f};           ///< cos of the cone half-angle; >= 1 = cannot cull.
-  bool backface_safe{false};         ///< The primitive is closed, oriented and single-sided.
+  std::uint32_t object{0};          ///< Owning object index.
+  std::uint32_t primitive{0};       ///< Primitive index inside the object's mesh.
+  std::uint32_t triangle_count{0};  ///< Triangles in the cluster.
+  Sphere sphere;                    ///< World-space bounding sphere.
+  Aabb aabb;                        ///< World-space box.
+  glm::vec3 cone_apex{0.0f};        ///< World-space normal-cone apex.
+  glm::vec3 cone_axis{0.0f};        ///< World-space unit cone axis (mean outward normal).
+  float cone_cutoff{1.0f};          ///< cos of the cone half-angle; >= 1 = cannot cull.
+  bool backface_safe{false};        ///< The primitive is closed, oriented and single-sided.
 };
 
 class Culler;
@@ -85,7 +85,7 @@ class CullContext {
 /// The culling pipeline over one scene.
 class Culler {
  public:
-  static constexpr int max_views = 8;  ///< Views per cull_views() call.
+  static constexpr int max_views = 4;  ///< Views per cull_views() call (8 mask bits each).
 
   /// Builds objects, clusters and the configured structure. The scene must outlive the culler
   /// (occluder drawing reads its meshes). Throws std::invalid_argument on a bad configuration
@@ -107,7 +107,8 @@ class Culler {
   /// hierarchy for the frustum stage (per-view plane masks); the other stages then run per view.
   /// views.size() <= max_views, outputs.size() == views.size(); stats empty or views.size().
   [[nodiscard]] CullStatus cull_views(std::span<const View> views, CullContext& context,
-                                      std::span<const CullOutputs> outputs, std::span<CullStats> stats = {}) const;
+                                      std::span<const CullOutputs> outputs,
+                                      std::span<CullStats> stats = {}) const;
 
   /// Configuration it was built with.
   [[nodiscard]] const CullerConfig& config() const noexcept;

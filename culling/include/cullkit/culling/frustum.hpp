@@ -31,10 +31,10 @@ namespace cullkit {
 /// Up to max_planes normalised planes n.x + d >= 0 (inside), with a rounding slack per plane.
 /// Frusta from matrices use the order left, right, bottom, top, near, far.
 struct PlaneSet {
-  static constexpr int max_planes = 24;          ///< Capacity (portal frusta add edge planes).
-  std::array<glm::vec4, max_planes> planes{};    ///< (n.x, n.y, n.z, d), |n| = 1.
-  std::array<float, max_planes> slack{};         ///< Rounding slack per plane (world units).
-  int count{0};                                   ///< Planes in use.
+  static constexpr int max_planes = 24;        ///< Capacity (portal frusta add edge planes).
+  std::array<glm::vec4, max_planes> planes{};  ///< (n.x, n.y, n.z, d), |n| = 1.
+  std::array<float, max_planes> slack{};       ///< Rounding slack per plane (world units).
+  int count{0};                                ///< Planes in use.
 
   /// Mask with one bit per plane in use.
   [[nodiscard]] PlaneMask full_mask() const noexcept {
@@ -44,7 +44,8 @@ struct PlaneSet {
   bool add(const glm::vec4& plane) noexcept;
   /// Signed distance of a point to plane i (world units).
   [[nodiscard]] float distance(int i, const glm::vec3& p) const noexcept {
-    return glm::dot(glm::vec3(planes[static_cast<std::size_t>(i)]), p) + planes[static_cast<std::size_t>(i)].w;
+    return glm::dot(glm::vec3(planes[static_cast<std::size_t>(i)]), p) +
+           planes[static_cast<std::size_t>(i)].w;
   }
 };
 

@@ -47,8 +47,9 @@ void classify_spheres(const PlaneSet& planes, const SphereSoaView& spheres, std:
                       SimdPath path = SimdPath::automatic) noexcept;
 
 /// Classifies a subset of boxes given by `ids` (out[k] is the result for box ids[k]).
-void classify_aabbs_indexed(const PlaneSet& planes, const AabbSoaView& boxes, std::span<const std::uint32_t> ids,
-                            std::span<Containment> out, SimdPath path = SimdPath::automatic) noexcept;
+void classify_aabbs_indexed(const PlaneSet& planes, const AabbSoaView& boxes,
+                            std::span<const std::uint32_t> ids, std::span<Containment> out,
+                            SimdPath path = SimdPath::automatic) noexcept;
 
 namespace detail {
 /// AVX2 kernels (compiled with -mavx2 in their own file; call only when cpu_has_avx2()).

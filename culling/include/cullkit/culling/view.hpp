@@ -10,11 +10,11 @@ namespace cullkit {
 /// looking down -z as in the notes); `eye` is the camera position in world space (for
 /// orthographic views, any point on the camera plane behind the near plane).
 struct View {
-  glm::mat4 view_projection{1.0f};                            ///< World -> clip (P * V).
-  glm::vec3 eye{0.0f};                                        ///< Camera position, world units.
-  int width{256};                                             ///< Viewport width, pixels (> 0).
-  int height{256};                                            ///< Viewport height, pixels (> 0).
-  DepthConvention depth{DepthConvention::standard};///< Clip depth range of the matrix.
+  glm::mat4 view_projection{1.0f};                   ///< World -> clip (P * V).
+  glm::vec3 eye{0.0f};                               ///< Camera position, world units.
+  int width{256};                                    ///< Viewport width, pixels (> 0).
+  int height{256};                                   ///< Viewport height, pixels (> 0).
+  DepthConvention depth{DepthConvention::standard};  ///< Clip depth range of the matrix.
 };
 
 /// A View from separate view and projection matrices (eye taken from inverse(view)).

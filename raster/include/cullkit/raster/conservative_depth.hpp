@@ -25,10 +25,10 @@ namespace cullkit {
 
 /// Counters of one draw_conservative_depth() call.
 struct ConservativeDepthStats {
-  std::uint64_t triangles{0};           ///< Triangles submitted.
-  std::uint64_t triangles_near{0};      ///< Skipped: a vertex in front of min_w (near plane).
-  std::uint64_t triangles_degenerate{0};///< Skipped: zero screen area or non-finite.
-  std::uint64_t pixels_written{0};      ///< Pixels whose depth decreased.
+  std::uint64_t triangles{0};             ///< Triangles submitted.
+  std::uint64_t triangles_near{0};        ///< Skipped: a vertex in front of min_w (near plane).
+  std::uint64_t triangles_degenerate{0};  ///< Skipped: zero screen area or non-finite.
+  std::uint64_t pixels_written{0};        ///< Pixels whose depth decreased.
 };
 
 /// Sets every pixel to +infinity (no occluder).
@@ -38,7 +38,8 @@ void clear_conservative_depth(std::span<float> depth) noexcept;
 /// clip = clip_from_model * (p, 1) into the width x height buffer `depth` (row-major, row 0 at
 /// the top). Indices out of range or a short buffer are skipped/ignored (no UB). Allocates
 /// nothing; not thread-safe on the same buffer.
-ConservativeDepthStats draw_conservative_depth(const glm::mat4& clip_from_model, std::span<const glm::vec3> positions,
+ConservativeDepthStats draw_conservative_depth(const glm::mat4& clip_from_model,
+                                               std::span<const glm::vec3> positions,
                                                std::span<const std::uint32_t> indices, int width, int height,
                                                std::span<float> depth, float min_w) noexcept;
 

@@ -1,0 +1,191 @@
+#pragma once
+// Internal state of Culler and CullContext (not installed).
+#include <cullkit/culling/culler.hpp>
+#include <cullkit/culling/hiz.hpp>
+#include <cullkit/spatial/bvh.hpp>
+#include <cullkit/spatial/query_scratch.hpp>
+
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace cullkit::detail {
+
+inline constexpr std::uint32_t no_index = 0xffffffffu;
+
+/// Objects (mesh instances) and clusters in flat arrays.
+struct CullUnits {
+  // objects
+  std::vector<NodeId> node;                   // object -> scene node
+  std::vector<std::uint32_t> object_of_node;  // node -> object or no_index
+  std::vector<Aabb> aabb;
+  std::vector<Sphere> sphere;
+  std::vector<Obb> obb;
+  std::vector<float> cx, cy, cz, ex, ey, ez;  // SoA of aabb (centre / half extent)
+  std::vector<std::uint32_t> triangles;       // per object
+  std::vector<std::uint32_t> cluster_begin;   // objects + 1 entries
+  std::vector<std::uint32_t> cell;            // per object: cell or no_index
+  // clusters
+  std::vector<ClusterInfo> clusters;
+  std::vector<std::uint32_t> cluster_local;         // global cluster -> mesh-local cluster table entry
+  std::vector<std::uint32_t> local_index_begin;     // local clusters + 1; into local_indices
+  std::vector<std::uint32_t> local_indices;         // vertex indices into the primitive, 3 per triangle
+  std::vector<float> kcx, kcy, kcz, kex, key, kez;  // SoA of cluster aabbs
+  // triangle -> mesh-local cluster: per mesh, per primitive offsets into tri_cluster
+  std::vector<std::uint32_t> mesh_prim_begin;  // meshes + 1, into prim_tri_begin
+  std::vector<std::uint32_t> prim_tri_begin;   // per (mesh, primitive): offset into tri_cluster, or no_index
+  std::vector<std::uint32_t> tri_cluster;      // mesh-local cluster id per triangle
+  std::vector<std::uint32_t> mesh_cluster_first;  // meshes + 1: first local cluster of each mesh
+  std::vector<std::uint32_t> local_primitive;     // primitive of each local cluster
+
+  [[nodiscard]] AabbSoaView object_soa() const noexcept { return {cx, cy, cz, ex, ey, ez}; }
+  [[nodiscard]] AabbSoaView cluster_soa() const noexcept { return {kcx, kcy, kcz, kex, key, kez}; }
+};
+
+/// Builds objects and clusters from a scene (throws std::invalid_argument on bad input).
+void build_units(const Scene& scene, const ClusterConfig& config, CullUnits& units);
+/// Assigns objects to cells (an object belongs to a cell only when its box lies inside it).
+void assign_cells(const Scene& scene, CullUnits& units);
+
+/// The scene graph hierarchy in preorder: subtree of position p is [p, skip[p]).
+struct GraphHierarchy {
+  std::vector<std::uint32_t> skip;  // end of subtree
+  std::vector<std::uint16_t> depth;
+  std::vector<std::uint32_t> object;  // object at p or no_index
+  std::vector<std::uint32_t>
+      object_begin;  // objects of subtree p: preorder_objects[object_begin[p] .. object_begin[skip[p]])
+  std::vector<std::uint32_t> preorder_objects;
+  std::vector<Sphere> sub_sphere, own_sphere;
+  std::vector<Aabb> sub_aabb, own_aabb;
+  std::vector<Obb> sub_obb, own_obb;
+  std::uint32_t max_depth{0};
+};
+void build_graph_hierarchy(const Scene& scene, const CullUnits& units, GraphHierarchy& h);
+
+/// One portal edge graph for the portal stage.
+struct PortalGraph {
+  std::vector<std::uint32_t> cell_portal_begin;  // cells + 1
+  struct Link {
+    std::uint32_t portal;
+    std::uint32_t to;
+  };
+  std::vector<Link> links;                   // cell -> neighbour via portal
+  std::vector<glm::vec3> polygon_points;     // all portal polygons
+  std::vector<std::uint32_t> polygon_begin;  // portals + 1
+  std::vector<Aabb> cell_bounds;
+  std::vector<glm::vec4> portal_plane;  // plane of each portal (n, d), unit n
+};
+void build_portal_graph(const Scene& scene, PortalGraph& g);
+
+/// Spatial structures (only the configured one is built).
+struct SpatialStructures;
+
+struct CullerImpl {
+  const Scene* scene{nullptr};
+  CullerConfig config;
+  CullUnits units;
+  GraphHierarchy graph;
+  PortalGraph portals;
+  std::unique_ptr<SpatialStructures> spatial;
+  std::size_t structure_nodes{0};
+  double build_ms{0.0};
+};
+
+/// A narrowed frustum of the portal stage, linked per cell.
+struct PortalFrustum {
+  PlaneSet planes;
+  std::uint32_t next;  // next frustum of the same cell or no_index
+};
+
+/// Per-view scratch.
+struct ViewScratch {
+  std::vector<std::uint32_t> survivors;        // visible objects after the frustum stage, then pruned
+  std::vector<std::uint8_t> survivor_inside;   // object fully inside the view frustum
+  std::vector<CoherencyHint> node_hints;       // per hierarchy node
+  std::vector<CoherencyHint> object_hints;     // per object
+  std::vector<CullReason> cluster_reason;      // per cluster
+  std::vector<std::uint8_t> previous_visible;  // per object, last frame
+  bool has_previous{false};
+};
+
+struct ContextImpl {
+  const CullerImpl* owner{nullptr};
+  ViewScratch views[Culler::max_views];
+  std::vector<Containment> containment;      // flat path scratch (objects or clusters)
+  std::vector<std::uint32_t> ids;            // scratch ids
+  std::vector<std::uint32_t> cluster_alive;  // per object: clusters left visible during a frame
+  // portal stage
+  std::vector<PortalFrustum> portal_frusta;
+  std::vector<std::uint32_t> cell_head;  // first frustum per cell
+  std::vector<std::uint8_t> on_path;     // per cell
+  struct PortalItem {
+    std::uint32_t cell;
+    std::uint32_t frustum;
+    std::uint32_t depth;
+    std::uint32_t link_cursor;
+  };
+  std::vector<PortalItem> portal_stack;
+  std::vector<glm::vec3> poly_a, poly_b;
+  // occlusion stage
+  std::vector<float> depth;  // conservative occluder depth
+  HiZPyramid hiz;
+  struct Occludee {
+    float key;           // nearest view depth
+    std::uint32_t unit;  // object index, or cluster index | 0x80000000
+  };
+  std::vector<Occludee> occludees;
+  std::vector<Occludee> candidates;       // occluder candidates, key = -projected area
+  std::vector<std::uint32_t> occluders;   // units drawn this frame
+  std::vector<std::uint8_t> drawn;        // per object: drawn as occluder this frame
+  std::span<const float> depth_view;      // depth of the last occlusion run (or empty)
+  std::vector<std::uint32_t> level_mask;  // graph traversal: child mask per depth
+  QueryScratch query_scratch;             // spatial-index mailbox
+};
+
+/// Everything a stage after the frustum stage needs for one view.
+struct StageFrame {
+  const View* view;
+  PlaneSet frustum;  // view frustum planes
+  bool perspective;  // false for orthographic matrices
+  ViewScratch* scratch;
+  CullReason* objects;  // caller's output
+  CullStats* stats;
+};
+
+/// Removes survivors for which keep(i) is false (order kept); returns removed count.
+template <class Keep>
+std::size_t compact_survivors(ViewScratch& vs, Keep keep) {
+  std::size_t w = 0;
+  const std::size_t n = vs.survivors.size();
+  for (std::size_t r = 0; r < n; ++r) {
+    if (keep(vs.survivors[r], vs.survivor_inside[r] != 0)) {
+      vs.survivors[w] = vs.survivors[r];
+      vs.survivor_inside[w] = vs.survivor_inside[r];
+      ++w;
+    }
+  }
+  vs.survivors.resize(w);
+  vs.survivor_inside.resize(w);
+  return n - w;
+}
+
+/// Portal stage (portal_stage.cpp).
+void run_portal_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
+/// Occlusion stage (occlusion_stage.cpp).
+void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
+/// Culls object o at object level for `reason`: marks its clusters too.
+inline void cull_object(const CullerImpl& c, StageFrame& f, std::uint32_t o, CullReason reason) {
+  f.objects[o] = reason;
+  const std::uint32_t k0 = c.units.cluster_begin[o], k1 = c.units.cluster_begin[o + 1];
+  for (std::uint32_t k = k0; k < k1; ++k) {
+    if (f.scratch->cluster_reason[k] == CullReason::visible) f.scratch->cluster_reason[k] = reason;
+  }
+}
+
+using Clock = std::chrono::steady_clock;
+inline double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+}  // namespace cullkit::detail

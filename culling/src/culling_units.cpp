@@ -1,0 +1,340 @@
+// Culling units: objects (mesh instances) and clusters (meshoptimizer meshlets of large
+// primitives) with world-space bounds and normal cones, plus the graph preorder, portal graph and
+// cell assignment used by the stages.
+#include "culler_impl.hpp"
+
+#include <meshoptimizer.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace cullkit::detail {
+namespace {
+
+struct TriKey {
+  std::uint32_t a, b, c;  // rotation with the smallest index first (winding kept)
+  std::uint32_t tri;
+  bool operator<(const TriKey& o) const noexcept {
+    if (a != o.a) return a < o.a;
+    if (b != o.b) return b < o.b;
+    if (c != o.c) return c < o.c;
+    return tri < o.tri;
+  }
+};
+
+TriKey make_key(std::uint32_t a, std::uint32_t b, std::uint32_t c, std::uint32_t tri) noexcept {
+  if (b < a && b <= c) return {b, c, a, tri};
+  if (c < a && c < b) return {c, a, b, tri};
+  return {a, b, c, tri};
+}
+
+void push_soa(std::vector<float>& cx, std::vector<float>& cy, std::vector<float>& cz, std::vector<float>& ex,
+              std::vector<float>& ey, std::vector<float>& ez, const Aabb& box) {
+  if (box.empty()) {
+    cx.push_back(0.0f), cy.push_back(0.0f), cz.push_back(0.0f);
+    ex.push_back(-1.0f), ey.push_back(-1.0f), ez.push_back(-1.0f);
+    return;
+  }
+  const glm::vec3 c = box.center(), e = box.half_extents();
+  cx.push_back(c.x), cy.push_back(c.y), cz.push_back(c.z);
+  ex.push_back(e.x), ey.push_back(e.y), ez.push_back(e.z);
+}
+
+// Splits one primitive into meshlets; appends local clusters and the triangle -> cluster map.
+void cluster_primitive(const Primitive& prim, std::uint32_t prim_index, const ClusterConfig& cfg,
+                       CullUnits& u, std::uint32_t mesh_first_local) {
+  const std::size_t tri_count = prim.triangle_count();
+  const std::size_t max_meshlets =
+      meshopt_buildMeshletsBound(prim.indices.size(), cfg.max_vertices, cfg.max_triangles);
+  std::vector<meshopt_Meshlet> meshlets(max_meshlets);
+  std::vector<unsigned int> mverts(max_meshlets * cfg.max_vertices);
+  std::vector<unsigned char> mtris(max_meshlets * cfg.max_triangles * 3);
+  const std::size_t count =
+      meshopt_buildMeshlets(meshlets.data(), mverts.data(), mtris.data(), prim.indices.data(),
+                            prim.indices.size(), &prim.positions[0].x, prim.positions.size(),
+                            sizeof(glm::vec3), cfg.max_vertices, cfg.max_triangles, cfg.cone_weight);
+  std::vector<TriKey> keys(tri_count);
+  for (std::size_t t = 0; t < tri_count; ++t) {
+    keys[t] = make_key(prim.indices[3 * t], prim.indices[3 * t + 1], prim.indices[3 * t + 2],
+                       static_cast<std::uint32_t>(t));
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<std::uint8_t> used(tri_count, 0);
+  const std::size_t map_offset = u.tri_cluster.size();
+  u.tri_cluster.resize(map_offset + tri_count, no_index);
+  auto find_tri = [&](std::uint32_t a, std::uint32_t b, std::uint32_t c) -> std::uint32_t {
+    const TriKey k = make_key(a, b, c, 0);
+    auto it = std::lower_bound(keys.begin(), keys.end(), k);
+    for (; it != keys.end() && it->a == k.a && it->b == k.b && it->c == k.c; ++it) {
+      if (!used[it->tri]) {
+        used[it->tri] = 1;
+        return it->tri;
+      }
+    }
+    return no_index;
+  };
+  auto begin_cluster = [&]() {
+    u.local_primitive.push_back(prim_index);
+    u.local_index_begin.push_back(static_cast<std::uint32_t>(u.local_indices.size()));
+  };
+  for (std::size_t m = 0; m < count; ++m) {
+    const meshopt_Meshlet& ml = meshlets[m];
+    const std::uint32_t local = static_cast<std::uint32_t>(u.local_primitive.size()) - mesh_first_local;
+    begin_cluster();
+    for (unsigned t = 0; t < ml.triangle_count; ++t) {
+      const unsigned char* tri = &mtris[ml.triangle_offset + 3 * t];
+      const std::uint32_t a = mverts[ml.vertex_offset + tri[0]], b = mverts[ml.vertex_offset + tri[1]],
+                          c = mverts[ml.vertex_offset + tri[2]];
+      u.local_indices.insert(u.local_indices.end(), {a, b, c});
+      const std::uint32_t orig = find_tri(a, b, c);
+      if (orig != no_index) u.tri_cluster[map_offset + orig] = local;
+    }
+  }
+  // Triangles meshoptimizer did not emit (none expected) go to extra clusters, so every triangle
+  // has a cluster and no geometry is lost for culling or the oracle.
+  std::uint32_t in_extra = cfg.max_triangles;
+  for (std::size_t t = 0; t < tri_count; ++t) {
+    if (used[t]) continue;
+    if (in_extra >= cfg.max_triangles) {
+      begin_cluster();
+      in_extra = 0;
+    }
+    const std::uint32_t local = static_cast<std::uint32_t>(u.local_primitive.size()) - 1u - mesh_first_local;
+    u.local_indices.insert(u.local_indices.end(),
+                           {prim.indices[3 * t], prim.indices[3 * t + 1], prim.indices[3 * t + 2]});
+    u.tri_cluster[map_offset + t] = local;
+    ++in_extra;
+  }
+}
+
+}  // namespace
+
+void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
+  if (cfg.enabled) {
+    if (cfg.max_triangles < 1 || cfg.max_triangles > 512 || cfg.max_triangles % 4 != 0) {
+      throw std::invalid_argument(
+          "ClusterConfig::max_triangles must be in [4, 512] and a multiple of 4 (got " +
+          std::to_string(cfg.max_triangles) + ")");
+    }
+    if (cfg.max_vertices < 3 || cfg.max_vertices > 255) {
+      throw std::invalid_argument("ClusterConfig::max_vertices must be in [3, 255] (got " +
+                                  std::to_string(cfg.max_vertices) + ")");
+    }
+    if (!(cfg.cone_weight >= 0.0f && cfg.cone_weight <= 1.0f)) {
+      throw std::invalid_argument("ClusterConfig::cone_weight must be in [0, 1]");
+    }
+  }
+  const SceneGraph& g = scene.graph;
+  // Mesh-local clusters.
+  u.mesh_prim_begin.assign(1, 0);
+  u.mesh_cluster_first.assign(1, 0);
+  for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
+    const Mesh& mesh = scene.meshes[m];
+    const auto first_local = static_cast<std::uint32_t>(u.local_primitive.size());
+    for (std::size_t p = 0; p < mesh.primitives.size(); ++p) {
+      const Primitive& prim = mesh.primitives[p];
+      if (cfg.enabled && prim.triangle_count() >= cfg.min_triangles && !prim.positions.empty()) {
+        u.prim_tri_begin.push_back(static_cast<std::uint32_t>(u.tri_cluster.size()));
+        cluster_primitive(prim, static_cast<std::uint32_t>(p), cfg, u, first_local);
+      } else {
+        u.prim_tri_begin.push_back(no_index);
+      }
+    }
+    u.mesh_prim_begin.push_back(static_cast<std::uint32_t>(u.prim_tri_begin.size()));
+    u.mesh_cluster_first.push_back(static_cast<std::uint32_t>(u.local_primitive.size()));
+  }
+  u.local_index_begin.push_back(static_cast<std::uint32_t>(u.local_indices.size()));
+
+  // Objects and their clusters in world space.
+  u.object_of_node.assign(g.size(), no_index);
+  std::vector<glm::vec3> world;
+  std::vector<std::uint32_t> flipped;
+  u.cluster_begin.push_back(0);
+  for (NodeId n = 0; n < g.size(); ++n) {
+    const std::int32_t mi = g.mesh(n);
+    if (mi == no_mesh || mi < 0 || static_cast<std::size_t>(mi) >= scene.meshes.size()) continue;
+    const auto obj = static_cast<std::uint32_t>(u.node.size());
+    u.object_of_node[n] = obj;
+    u.node.push_back(n);
+    const BoundingVolumes& b = g.own_bounds(n);
+    for (float v : {b.aabb.min.x, b.aabb.min.y, b.aabb.min.z, b.aabb.max.x, b.aabb.max.y, b.aabb.max.z}) {
+      if (!b.aabb.empty() && !std::isfinite(v)) {
+        throw std::invalid_argument("node " + std::to_string(n) + " ('" + g.name(n) +
+                                    "') has non-finite bounds");
+      }
+    }
+    u.aabb.push_back(b.aabb);
+    u.sphere.push_back(b.sphere);
+    u.obb.push_back(b.obb);
+    push_soa(u.cx, u.cy, u.cz, u.ex, u.ey, u.ez, b.aabb);
+    const Mesh& mesh = scene.meshes[static_cast<std::size_t>(mi)];
+    u.triangles.push_back(static_cast<std::uint32_t>(mesh.triangle_count()));
+    u.cell.push_back(no_index);
+    const glm::mat4& w = g.world(n);
+    const bool mirror = glm::determinant(glm::mat3(w)) < 0.0f;
+    const std::uint32_t lc0 = u.mesh_cluster_first[static_cast<std::size_t>(mi)];
+    const std::uint32_t lc1 = u.mesh_cluster_first[static_cast<std::size_t>(mi) + 1];
+    std::uint32_t world_prim = no_index;
+    for (std::uint32_t lc = lc0; lc < lc1; ++lc) {
+      const std::uint32_t p = u.local_primitive[lc];
+      const Primitive& prim = mesh.primitives[p];
+      if (world_prim != p) {
+        world.resize(prim.positions.size());
+        for (std::size_t i = 0; i < prim.positions.size(); ++i)
+          world[i] = glm::vec3(w * glm::vec4(prim.positions[i], 1.0f));
+        world_prim = p;
+      }
+      const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
+      ClusterInfo ci;
+      ci.object = obj;
+      ci.primitive = p;
+      ci.triangle_count = (i1 - i0) / 3;
+      for (std::uint32_t i = i0; i < i1; ++i) ci.aabb.expand(world[u.local_indices[i]]);
+      float r2 = 0.0f;
+      const glm::vec3 c = ci.aabb.center();
+      for (std::uint32_t i = i0; i < i1; ++i) {
+        const glm::vec3 d = world[u.local_indices[i]] - c;
+        r2 = std::max(r2, glm::dot(d, d));
+      }
+      ci.sphere = Sphere{c, std::sqrt(r2) * (1.0f + 1e-6f) + 1e-6f * glm::length(c)};
+      // Normal cone from the world-space triangles with the winding the renderer treats as
+      // front-facing (a mirroring instance flips it, as in glTF).
+      flipped.assign(u.local_indices.begin() + i0, u.local_indices.begin() + i1);
+      if (mirror) {
+        for (std::size_t t = 0; t + 2 < flipped.size(); t += 3) std::swap(flipped[t + 1], flipped[t + 2]);
+      }
+      const meshopt_Bounds mb = meshopt_computeClusterBounds(flipped.data(), flipped.size(), &world[0].x,
+                                                             world.size(), sizeof(glm::vec3));
+      ci.cone_apex = glm::vec3(mb.cone_apex[0], mb.cone_apex[1], mb.cone_apex[2]);
+      ci.cone_axis = glm::vec3(mb.cone_axis[0], mb.cone_axis[1], mb.cone_axis[2]);
+      ci.cone_cutoff = mb.cone_cutoff;
+      ci.backface_safe = prim.backface_safe && !prim.double_sided;
+      u.cluster_local.push_back(lc);
+      push_soa(u.kcx, u.kcy, u.kcz, u.kex, u.key, u.kez, ci.aabb);
+      u.clusters.push_back(ci);
+    }
+    u.cluster_begin.push_back(static_cast<std::uint32_t>(u.clusters.size()));
+  }
+}
+
+void assign_cells(const Scene& scene, CullUnits& u) {
+  for (std::size_t c = 0; c < scene.cells.size(); ++c) {
+    const Cell& cell = scene.cells[c];
+    if (cell.bounds.empty()) continue;
+    const glm::vec3 pad = 1e-4f * (glm::abs(cell.bounds.min) + glm::abs(cell.bounds.max) + glm::vec3(1.0f));
+    const Aabb grown{cell.bounds.min - pad, cell.bounds.max + pad};
+    for (NodeId n : cell.nodes) {
+      if (n >= u.object_of_node.size()) continue;
+      const std::uint32_t o = u.object_of_node[n];
+      if (o == no_index) continue;
+      // Geometry reaching outside the cell could be seen through another cell's openings: such an
+      // object is left to the frustum stage (conservative).
+      if (!u.aabb[o].empty() && !contains(grown, u.aabb[o])) continue;
+      u.cell[o] = u.cell[o] == no_index ? static_cast<std::uint32_t>(c) : no_index - 1u;  // twice: ambiguous
+    }
+  }
+  for (auto& c : u.cell) {
+    if (c == no_index - 1u) c = no_index;
+  }
+}
+
+void build_graph_hierarchy(const Scene& scene, const CullUnits& u, GraphHierarchy& h) {
+  const SceneGraph& g = scene.graph;
+  const std::size_t n = g.size();
+  h.skip.resize(n);
+  h.depth.resize(n);
+  h.object.resize(n);
+  h.object_begin.resize(n + 1);
+  h.sub_sphere.resize(n), h.own_sphere.resize(n);
+  h.sub_aabb.resize(n), h.own_aabb.resize(n);
+  h.sub_obb.resize(n), h.own_obb.resize(n);
+  h.preorder_objects.clear();
+  h.max_depth = 0;
+  std::vector<std::pair<NodeId, std::uint32_t>> stack;  // node, preorder position once entered
+  std::vector<NodeId> order;
+  order.reserve(n);
+  std::uint32_t pos = 0;
+  // Iterative preorder; subtree end recorded when a node's children are exhausted.
+  struct Frame {
+    NodeId node;
+    std::uint32_t pos;
+    NodeId child;
+  };
+  std::vector<Frame> frames;
+  auto enter = [&](NodeId node, std::uint32_t depth) {
+    const std::uint32_t p = pos++;
+    h.depth[p] = static_cast<std::uint16_t>(std::min<std::uint32_t>(depth, 65535u));
+    h.max_depth = std::max(h.max_depth, depth);
+    h.object[p] = u.object_of_node[node];
+    h.object_begin[p] = static_cast<std::uint32_t>(h.preorder_objects.size());
+    if (h.object[p] != no_index) h.preorder_objects.push_back(h.object[p]);
+    const BoundingVolumes& sb = g.subtree_bounds(node);
+    const BoundingVolumes& ob = g.own_bounds(node);
+    h.sub_sphere[p] = sb.sphere, h.sub_aabb[p] = sb.aabb, h.sub_obb[p] = sb.obb;
+    h.own_sphere[p] = ob.sphere, h.own_aabb[p] = ob.aabb, h.own_obb[p] = ob.obb;
+    frames.push_back({node, p, g.first_child(node)});
+  };
+  for (NodeId r = 0; r < n; ++r) {
+    if (g.parent(r) != invalid_node) continue;
+    enter(r, 0);
+    while (!frames.empty()) {
+      Frame& f = frames.back();
+      if (f.child != invalid_node) {
+        const NodeId c = f.child;
+        f.child = g.next_sibling(c);
+        enter(c, static_cast<std::uint32_t>(frames.size()));
+      } else {
+        h.skip[f.pos] = pos;
+        frames.pop_back();
+      }
+    }
+  }
+  h.object_begin[n] = static_cast<std::uint32_t>(h.preorder_objects.size());
+  // Positions never reached (cannot happen for a valid graph) are given empty subtrees.
+  for (std::uint32_t p = pos; p < n; ++p)
+    h.skip[p] = p + 1, h.object[p] = no_index, h.object_begin[p] = h.object_begin[n];
+  (void)stack;
+  (void)order;
+}
+
+void build_portal_graph(const Scene& scene, PortalGraph& pg) {
+  const std::size_t cells = scene.cells.size();
+  pg.cell_bounds.clear();
+  for (const Cell& c : scene.cells) pg.cell_bounds.push_back(c.bounds);
+  std::vector<std::vector<PortalGraph::Link>> per_cell(cells);
+  pg.polygon_begin.assign(1, 0);
+  for (std::size_t p = 0; p < scene.portals.size(); ++p) {
+    const Portal& portal = scene.portals[p];
+    glm::vec3 normal(0.0f), centre(0.0f);
+    const std::size_t k = portal.polygon.size();
+    for (std::size_t i = 0; i < k; ++i) {
+      const glm::vec3& a = portal.polygon[i];
+      const glm::vec3& b = portal.polygon[(i + 1) % k];
+      normal += glm::vec3((a.y - b.y) * (a.z + b.z), (a.z - b.z) * (a.x + b.x),
+                          (a.x - b.x) * (a.y + b.y));  // Newell
+      centre += a;
+    }
+    pg.polygon_points.insert(pg.polygon_points.end(), portal.polygon.begin(), portal.polygon.end());
+    pg.polygon_begin.push_back(static_cast<std::uint32_t>(pg.polygon_points.size()));
+    const float len = glm::length(normal);
+    if (k > 0) centre /= static_cast<float>(k);
+    pg.portal_plane.push_back(len > 0.0f ? glm::vec4(normal / len, -glm::dot(normal / len, centre))
+                                         : glm::vec4(0.0f));
+    const std::uint32_t a = portal.cells[0], b = portal.cells[1];
+    // A portal with bad cell indices joins nothing; a degenerate polygon is kept and traversed
+    // without narrowing the frustum (conservative).
+    if (a >= cells || b >= cells || a == b) continue;
+    per_cell[a].push_back({static_cast<std::uint32_t>(p), b});
+    per_cell[b].push_back({static_cast<std::uint32_t>(p), a});
+  }
+  pg.cell_portal_begin.assign(1, 0);
+  pg.links.clear();
+  for (auto& v : per_cell) {
+    pg.links.insert(pg.links.end(), v.begin(), v.end());
+    pg.cell_portal_begin.push_back(static_cast<std::uint32_t>(pg.links.size()));
+  }
+}
+
+}  // namespace cullkit::detail

@@ -1,0 +1,249 @@
+// Occlusion stage: occluders drawn depth-only and inner-conservatively into a small farthest-depth
+// buffer (raster/conservative_depth), a Hi-Z max pyramid over it, and occludees (objects, or the
+// clusters of clustered objects) tested front to back with the screen rectangle of their box and
+// its nearest view depth. Units found visible are drawn as occluders for what lies behind them,
+// batch by batch.
+//
+// Conservativeness: the buffer only ever holds depths behind which real geometry covers the whole
+// pixel; an occludee is culled only when its nearest possible depth lies behind the maximum of
+// the pyramid over a rectangle covering its whole projection (plus a pixel of margin), with a
+// relative depth margin of 1e-5. Boxes reaching in front of the near plane are never culled;
+// orthographic views skip the stage. fragment_threshold > 0 is the opt-in exception.
+#include "culler_impl.hpp"
+
+#include <cullkit/raster/conservative_depth.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace cullkit::detail {
+namespace {
+
+constexpr std::uint32_t cluster_flag = 0x80000000u;
+
+struct ScreenRect {
+  int x0, y0, x1, y1;
+  float nearest_w;
+  float area;  // fraction of the screen
+  bool crosses_near;
+  bool offscreen;
+};
+
+ScreenRect project_box(const glm::mat4& vp, const Aabb& b, float near_w, int w, int h) noexcept {
+  ScreenRect r{0, 0, 0, 0, std::numeric_limits<float>::infinity(), 0.0f, false, false};
+  float xmin = std::numeric_limits<float>::infinity(), ymin = xmin, xmax = -xmin, ymax = -xmin;
+  for (int i = 0; i < 8; ++i) {
+    const glm::vec3 p((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y, (i & 4) ? b.max.z : b.min.z);
+    const glm::vec4 c = vp * glm::vec4(p, 1.0f);
+    if (!(c.w > near_w)) {
+      r.crosses_near = true;
+      return r;
+    }
+    r.nearest_w = std::min(r.nearest_w, c.w);
+    const float sx = (c.x / c.w + 1.0f) * 0.5f * static_cast<float>(w);
+    const float sy = (1.0f - c.y / c.w) * 0.5f * static_cast<float>(h);
+    xmin = std::min(xmin, sx), xmax = std::max(xmax, sx);
+    ymin = std::min(ymin, sy), ymax = std::max(ymax, sy);
+  }
+  if (!(xmax >= 0.0f && ymax >= 0.0f && xmin < static_cast<float>(w) && ymin < static_cast<float>(h))) {
+    r.offscreen = true;
+    return r;
+  }
+  r.area = (std::min(xmax, float(w)) - std::max(xmin, 0.0f)) *
+           (std::min(ymax, float(h)) - std::max(ymin, 0.0f)) /
+           (static_cast<float>(w) * static_cast<float>(h));
+  // One pixel of margin absorbs rounding of the projected corners.
+  r.x0 = std::clamp(static_cast<int>(std::floor(xmin)) - 1, 0, w - 1);
+  r.x1 = std::clamp(static_cast<int>(std::floor(xmax)) + 1, 0, w - 1);
+  r.y0 = std::clamp(static_cast<int>(std::floor(ymin)) - 1, 0, h - 1);
+  r.y1 = std::clamp(static_cast<int>(std::floor(ymax)) + 1, 0, h - 1);
+  return r;
+}
+
+struct OcclusionFrame {
+  const CullerImpl& c;
+  ContextImpl& ctx;
+  StageFrame& f;
+  float near_w;
+  int w, h;
+  std::uint64_t budget;
+};
+
+void draw_object(OcclusionFrame& of, std::uint32_t o) {
+  const Scene& scene = *of.c.scene;
+  const NodeId node = of.c.units.node[o];
+  const std::int32_t mi = scene.graph.mesh(node);
+  const Mesh& mesh = scene.meshes[static_cast<std::size_t>(mi)];
+  const glm::mat4 m = of.f.view->view_projection * scene.graph.world(node);
+  for (const Primitive& p : mesh.primitives) {
+    if (p.triangle_count() > of.budget) return;
+    of.budget -= p.triangle_count();
+    (void)draw_conservative_depth(m, p.positions, p.indices, of.w, of.h, of.ctx.depth, of.near_w);
+    of.f.stats->occluder_triangles += p.triangle_count();
+  }
+  ++of.f.stats->occluders_drawn;
+}
+
+void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
+  const CullUnits& u = of.c.units;
+  const ClusterInfo& ci = u.clusters[k];
+  if (ci.triangle_count > of.budget) return;
+  of.budget -= ci.triangle_count;
+  const Scene& scene = *of.c.scene;
+  const NodeId node = u.node[ci.object];
+  const Mesh& mesh = scene.meshes[static_cast<std::size_t>(scene.graph.mesh(node))];
+  const Primitive& p = mesh.primitives[ci.primitive];
+  const std::uint32_t lc = u.cluster_local[k];
+  const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
+  const glm::mat4 m = of.f.view->view_projection * scene.graph.world(node);
+  (void)draw_conservative_depth(m, p.positions,
+                                std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0), of.w,
+                                of.h, of.ctx.depth, of.near_w);
+  of.f.stats->occluder_triangles += ci.triangle_count;
+  ++of.f.stats->occluders_drawn;
+}
+
+}  // namespace
+
+void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
+  ctx.depth_view = {};
+  if (!f.perspective) return;
+  const OcclusionConfig& cfg = c.config.occlusion;
+  const CullUnits& u = c.units;
+  ViewScratch& vs = *f.scratch;
+  const glm::mat4& vp = f.view->view_projection;
+  // Clip w of the near plane: the near plane is w = n for a perspective matrix, and the plane's
+  // distance at the eye is -n (unit normal along the view axis).
+  const float near_w = std::max(-f.frustum.distance(frustum_near_plane, f.view->eye), 0.0f) * (1.0f + 1e-5f);
+  const int w = cfg.width, h = cfg.height;
+  OcclusionFrame of{c, ctx, f, near_w, w, h, cfg.max_occluder_triangles};
+  clear_conservative_depth(ctx.depth);
+  std::fill(ctx.drawn.begin(), ctx.drawn.end(), 0);
+
+  // Occludees (front to back) and occluder candidates by projected area.
+  ctx.occludees.clear();
+  ctx.candidates.clear();
+  for (std::uint32_t o : vs.survivors) {
+    const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
+    const ScreenRect r = project_box(vp, u.aabb[o], near_w, w, h);
+    if (!r.crosses_near && !r.offscreen && r.area >= cfg.min_occluder_area) {
+      ctx.candidates.push_back({-r.area, o});
+    }
+    if (k0 == k1) {
+      if (!r.crosses_near && !r.offscreen) ctx.occludees.push_back({r.nearest_w, o});
+      continue;
+    }
+    for (std::uint32_t k = k0; k < k1; ++k) {
+      if (vs.cluster_reason[k] != CullReason::visible) continue;
+      const ScreenRect rk = project_box(vp, u.clusters[k].aabb, near_w, w, h);
+      if (!rk.crosses_near && !rk.offscreen) ctx.occludees.push_back({rk.nearest_w, k | cluster_flag});
+    }
+  }
+  std::sort(ctx.occludees.begin(), ctx.occludees.end(),
+            [](const ContextImpl::Occludee& a, const ContextImpl::Occludee& b) {
+              return a.key < b.key || (a.key == b.key && a.unit < b.unit);
+            });
+  // Initial occluders: designated, last frame's visible set, then the largest on screen.
+  for (std::uint32_t o : cfg.designated_occluders) {
+    if (!ctx.drawn[o]) draw_object(of, o), ctx.drawn[o] = 1;
+  }
+  if (cfg.use_previous_visible && vs.has_previous) {
+    for (std::uint32_t o : vs.survivors) {
+      if (vs.previous_visible[o] && !ctx.drawn[o]) draw_object(of, o), ctx.drawn[o] = 1;
+    }
+  }
+  const std::size_t k_first = std::min<std::size_t>(ctx.candidates.size(), cfg.max_occluders);
+  if (k_first > 0) {
+    // Largest projected area first (key = -area).
+    std::nth_element(ctx.candidates.begin(),
+                     ctx.candidates.begin() + static_cast<std::ptrdiff_t>(k_first - 1), ctx.candidates.end(),
+                     [](const ContextImpl::Occludee& a, const ContextImpl::Occludee& b) {
+                       return a.key < b.key || (a.key == b.key && a.unit < b.unit);
+                     });
+    for (std::size_t i = 0; i < k_first; ++i) {
+      const std::uint32_t o = ctx.candidates[i].unit;
+      if (!ctx.drawn[o]) draw_object(of, o), ctx.drawn[o] = 1;
+    }
+  }
+  ctx.hiz.build(ctx.depth, w, h);
+
+  // Front-to-back tests in batches; visible units become occluders after each batch.
+  StageCounters& sc = f.stats->occlusion;
+  std::fill(ctx.cluster_alive.begin(), ctx.cluster_alive.end(), 0u);
+  ctx.occluders.clear();
+  const std::size_t total = ctx.occludees.size();
+  for (std::size_t b0 = 0; b0 < total; b0 += cfg.batch_size) {
+    const std::size_t b1 = std::min<std::size_t>(total, b0 + cfg.batch_size);
+    for (std::size_t i = b0; i < b1; ++i) {
+      const std::uint32_t unit = ctx.occludees[i].unit;
+      const bool is_cluster = (unit & cluster_flag) != 0;
+      const std::uint32_t id = unit & ~cluster_flag;
+      const Aabb& box = is_cluster ? u.clusters[id].aabb : u.aabb[id];
+      const ScreenRect r = project_box(vp, box, near_w, w, h);
+      bool occluded = ctx.hiz.max_depth(r.x0, r.y0, r.x1, r.y1) * (1.0f + 1e-5f) < r.nearest_w;
+      if (!occluded && cfg.fragment_threshold > 0) {
+        // NON-CONSERVATIVE (opt-in): count pixels of the rectangle not proven hidden.
+        std::uint32_t open = 0;
+        const std::span<const float> d0 = ctx.hiz.level(0);
+        for (int y = r.y0; y <= r.y1 && open < cfg.fragment_threshold; ++y) {
+          for (int x = r.x0; x <= r.x1 && open < cfg.fragment_threshold; ++x) {
+            open +=
+                d0[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] *
+                    (1.0f + 1e-5f) >=
+                r.nearest_w;
+          }
+        }
+        occluded = open < cfg.fragment_threshold;
+      }
+      if (occluded) {
+        if (is_cluster) {
+          vs.cluster_reason[id] = CullReason::occlusion;
+          ++sc.clusters_culled;
+          sc.triangles_culled += u.clusters[id].triangle_count;
+        } else {
+          f.objects[id] = CullReason::occlusion;
+        }
+        continue;
+      }
+      if (is_cluster) ++ctx.cluster_alive[u.clusters[id].object];
+      if (cfg.visible_become_occluders && r.area >= cfg.min_occluder_area) {
+        const std::uint32_t owner = is_cluster ? u.clusters[id].object : id;
+        if (!ctx.drawn[owner]) ctx.occluders.push_back(unit);
+      }
+    }
+    if (!ctx.occluders.empty() && of.budget > 0) {
+      for (std::uint32_t unit : ctx.occluders) {
+        if (unit & cluster_flag) {
+          draw_cluster(of, unit & ~cluster_flag);
+        } else {
+          draw_object(of, unit);
+          ctx.drawn[unit] = 1;
+        }
+      }
+      ctx.occluders.clear();
+      ctx.hiz.build(ctx.depth, w, h);
+    }
+    ctx.occluders.clear();
+  }
+  // Objects: culled when every remaining cluster was culled (clustered) or the object itself was.
+  sc.objects_culled += compact_survivors(vs, [&](std::uint32_t o, bool) {
+    const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
+    if (k0 == k1) {
+      if (f.objects[o] == CullReason::occlusion) {
+        sc.triangles_culled += u.triangles[o];
+        return false;
+      }
+      return true;
+    }
+    // Clusters crossing the near plane or off screen were not occludees: they stay visible.
+    for (std::uint32_t k = k0; k < k1; ++k) {
+      if (vs.cluster_reason[k] == CullReason::visible) return true;
+    }
+    f.objects[o] = CullReason::occlusion;
+    return false;
+  });
+  ctx.depth_view = ctx.depth;
+}
+
+}  // namespace cullkit::detail
