@@ -2,7 +2,9 @@
 #include <cullkit/scene/obb.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -60,26 +62,38 @@ glm::mat3 orthonormalize(const glm::dmat3& f) {
 }
 
 // The box with the given axes that encloses every point. The half extents are measured with the
-// same expression contains() uses, so every input point passes contains() exactly.
-Obb fit_to_axes(std::span<const glm::vec3> points, const glm::mat3& axes) {
-  glm::vec3 lo(std::numeric_limits<float>::infinity());
-  glm::vec3 hi(-std::numeric_limits<float>::infinity());
-  for (const glm::vec3& p : points) {
-    const glm::vec3 q(glm::dot(p, axes[0]), glm::dot(p, axes[1]), glm::dot(p, axes[2]));
-    lo = glm::min(lo, q);
-    hi = glm::max(hi, q);
+// same expression contains() uses, so every input point passes contains() exactly. When
+// `extremes` is given it receives the indices of the points with the smallest and largest
+// coordinate along each axis (lo0, hi0, lo1, hi1, lo2, hi2).
+Obb fit_to_axes(std::span<const glm::vec3> points, const glm::mat3& axes, std::size_t* extremes = nullptr) {
+  float lo[3] = {std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity(),
+                 std::numeric_limits<float>::infinity()};
+  float hi[3] = {-lo[0], -lo[1], -lo[2]};
+  std::size_t lo_i[3] = {0, 0, 0};
+  std::size_t hi_i[3] = {0, 0, 0};
+  const glm::vec3 a0 = axes[0], a1 = axes[1], a2 = axes[2];
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const glm::vec3& p = points[i];
+    const float q[3] = {glm::dot(p, a0), glm::dot(p, a1), glm::dot(p, a2)};
+    for (int k = 0; k < 3; ++k) {
+      if (q[k] < lo[k]) lo[k] = q[k], lo_i[k] = i;
+      if (q[k] > hi[k]) hi[k] = q[k], hi_i[k] = i;
+    }
+  }
+  if (extremes != nullptr) {
+    for (int k = 0; k < 3; ++k) extremes[2 * k] = lo_i[k], extremes[2 * k + 1] = hi_i[k];
   }
   Obb box;
   box.axes = axes;
-  const glm::vec3 mid = 0.5f * (lo + hi);
-  box.center = axes * mid;
-  glm::vec3 h(0.0f);
+  box.center = axes * glm::vec3(0.5f * (lo[0] + hi[0]), 0.5f * (lo[1] + hi[1]), 0.5f * (lo[2] + hi[2]));
+  float h[3] = {0.0f, 0.0f, 0.0f};
+  const glm::vec3 c = box.center;
   for (const glm::vec3& p : points) {
-    const glm::vec3 d = p - box.center;
-    h = glm::max(h, glm::vec3(std::abs(glm::dot(d, axes[0])), std::abs(glm::dot(d, axes[1])),
-                              std::abs(glm::dot(d, axes[2]))));
+    const glm::vec3 d = p - c;
+    const float q[3] = {std::abs(glm::dot(d, a0)), std::abs(glm::dot(d, a1)), std::abs(glm::dot(d, a2))};
+    for (int k = 0; k < 3; ++k) h[k] = q[k] > h[k] ? q[k] : h[k];
   }
-  box.half_extents = h;
+  box.half_extents = glm::vec3(h[0], h[1], h[2]);
   return box;
 }
 
@@ -208,15 +222,16 @@ Frame best_around_axis(std::span<const glm::dvec3> s, glm::dvec3 u, Scratch& scr
 // problem around the tilted axis, keep improvements; delta shrinks geometrically.
 Frame local_search(std::span<const glm::dvec3> s, Frame f, Scratch& scratch, double delta_start,
                    double delta_end) {
-  for (double delta = delta_start; delta >= delta_end; delta *= 0.4) {
-    for (int round = 0; round < 4; ++round) {
+  for (double delta = delta_start; delta >= delta_end; delta *= 0.25) {
+    const double cd = std::cos(delta);
+    const double sd = std::sin(delta);
+    for (int round = 0; round < 3; ++round) {
       bool improved = false;
       for (int k = 0; k < 3; ++k)
         for (int j = 0; j < 3; ++j) {
           if (j == k) continue;
           for (double sign : {1.0, -1.0}) {
-            const glm::dvec3 u = f.axes[k] * std::cos(delta) + f.axes[j] * (sign * std::sin(delta));
-            const Frame g = best_around_axis(s, u, scratch);
+            const Frame g = best_around_axis(s, f.axes[k] * cd + f.axes[j] * (sign * sd), scratch);
             if (g.cost < f.cost * (1.0 - 1e-9)) {
               f = g;
               improved = true;
@@ -230,44 +245,50 @@ Frame local_search(std::span<const glm::dvec3> s, Frame f, Scratch& scratch, dou
 }
 
 // DiTO-26 style direction set (Larsson and Kallberg 2011): the 13 face, edge and vertex
-// directions of a cube.
+// directions of a cube; with the three PCA axes they pick the working set of large inputs.
 constexpr double kDirs[13][3] = {{1, 0, 0},  {0, 1, 0},   {0, 0, 1}, {1, 1, 1},  {1, 1, -1},
                                  {1, -1, 1}, {1, -1, -1}, {1, 1, 0}, {1, -1, 0}, {1, 0, 1},
                                  {1, 0, -1}, {0, 1, 1},   {0, 1, -1}};
 
-// Full-quality search on the working set s, seeded with the PCA axes.
-Frame search_orientation(std::span<const glm::dvec3> s, const glm::dmat3& pca, Scratch& scratch) {
-  std::vector<glm::dvec3> axis_candidates;
-  for (int i = 0; i < 3; ++i) axis_candidates.push_back(pca[i]);
-  for (const auto& d : kDirs) axis_candidates.push_back(glm::normalize(glm::dvec3(d[0], d[1], d[2])));
-  // DiTO's base triangle: the farthest pair of working points and the point farthest from
-  // their line; its normal and edges are typical face and edge directions of tight boxes.
-  if (s.size() >= 3) {
-    std::size_t a = 0;
-    std::size_t b = 0;
-    double best = -1.0;
-    for (std::size_t i = 0; i < s.size(); ++i)
-      for (std::size_t j = i + 1; j < s.size(); ++j) {
-        const double d2 = glm::dot(s[i] - s[j], s[i] - s[j]);
-        if (d2 > best) best = d2, a = i, b = j;
+// How hard to search: `full` for obb_from_points, `fast` for merge (few candidate axes, no local
+// search), since merging runs once per node of a refitted hierarchy.
+enum class Effort { full, fast };
+
+// Orientation search on the working set s. Every candidate axis u gets the exact best rectangle
+// around it; with full effort the best two are refined by the local search.
+Frame search_orientation(std::span<const glm::dvec3> s, std::span<const glm::dvec3> extra_axes, Effort effort,
+                         Scratch& scratch) {
+  glm::dvec3 cand[32];
+  std::size_t nc = 0;
+  for (const glm::dvec3& a : extra_axes)
+    if (nc < 32) cand[nc++] = a;
+  if (effort == Effort::full) {
+    for (const auto& d : kDirs) cand[nc++] = glm::normalize(glm::dvec3(d[0], d[1], d[2]));
+    // DiTO's base triangle: the farthest pair of working points and the point farthest from
+    // their line; its normal and edges are typical face and edge directions of tight boxes.
+    if (s.size() >= 3 && s.size() <= 512) {
+      std::size_t a = 0, b = 0;
+      double best = -1.0;
+      for (std::size_t i = 0; i < s.size(); ++i)
+        for (std::size_t j = i + 1; j < s.size(); ++j) {
+          const double d2 = glm::dot(s[i] - s[j], s[i] - s[j]);
+          if (d2 > best) best = d2, a = i, b = j;
+        }
+      const glm::dvec3 e0 = s[b] - s[a];
+      std::size_t c = a;
+      best = -1.0;
+      for (std::size_t i = 0; i < s.size(); ++i) {
+        const glm::dvec3 x = glm::cross(e0, s[i] - s[a]);
+        if (glm::dot(x, x) > best) best = glm::dot(x, x), c = i;
       }
-    const glm::dvec3 e0 = s[b] - s[a];
-    std::size_t c = a;
-    best = -1.0;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-      const double d2 = glm::dot(glm::cross(e0, s[i] - s[a]), glm::cross(e0, s[i] - s[a]));
-      if (d2 > best) best = d2, c = i;
-    }
-    const glm::dvec3 n = glm::cross(e0, s[c] - s[a]);
-    for (const glm::dvec3& cand : {n, e0, s[c] - s[a], s[c] - s[b]}) {
-      if (glm::dot(cand, cand) > 0.0) axis_candidates.push_back(glm::normalize(cand));
+      for (const glm::dvec3& v : {glm::cross(e0, s[c] - s[a]), e0, s[c] - s[a], s[c] - s[b]})
+        if (glm::dot(v, v) > 0.0 && nc < 32) cand[nc++] = glm::normalize(v);
     }
   }
-  // Two best distinct starts, each refined by the local search.
-  Frame first;
-  Frame second;
-  for (const glm::dvec3& u : axis_candidates) {
-    const Frame f = best_around_axis(s, u, scratch);
+  Frame first, second;
+  for (std::size_t i = 0; i < nc; ++i) {
+    if (!(glm::dot(cand[i], cand[i]) > 0.0)) continue;
+    const Frame f = best_around_axis(s, cand[i], scratch);
     if (f.cost < first.cost) {
       second = first;
       first = f;
@@ -275,9 +296,11 @@ Frame search_orientation(std::span<const glm::dvec3> s, const glm::dmat3& pca, S
       second = f;
     }
   }
-  Frame best = local_search(s, first, scratch, 0.2, 1e-3);
-  if (second.cost < std::numeric_limits<double>::infinity()) {
-    const Frame other = local_search(s, second, scratch, 0.2, 1e-3);
+  if (effort == Effort::fast) return first;
+  Frame best = local_search(s, first, scratch, 0.1, 4e-3);
+  // A second start only when it is competitive: it guards against a poor local optimum.
+  if (second.cost < first.cost * 1.05) {
+    const Frame other = local_search(s, second, scratch, 0.1, 4e-3);
     if (other.cost < best.cost) best = other;
   }
   return best;
@@ -285,26 +308,54 @@ Frame search_orientation(std::span<const glm::dvec3> s, const glm::dmat3& pca, S
 
 // Working sets up to this size are searched directly; larger inputs are reduced to extremal
 // points (DiTO) plus the points that touch the box in later rounds.
-constexpr std::size_t kDirectLimit = 128;
+constexpr std::size_t kDirectLimit = 32;
 
-void add_extremes(std::span<const glm::vec3> points, std::span<const glm::dvec3> dirs,
-                  std::vector<glm::dvec3>& out) {
-  std::vector<std::size_t> lo_idx(dirs.size(), 0);
-  std::vector<std::size_t> hi_idx(dirs.size(), 0);
-  std::vector<float> lo(dirs.size(), std::numeric_limits<float>::infinity());
-  std::vector<float> hi(dirs.size(), -std::numeric_limits<float>::infinity());
-  std::vector<glm::vec3> fd(dirs.begin(), dirs.end());
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    const glm::vec3& p = points[i];
-    for (std::size_t k = 0; k < fd.size(); ++k) {
-      const float t = glm::dot(p, fd[k]);
-      if (t < lo[k]) lo[k] = t, lo_idx[k] = i;
-      if (t > hi[k]) hi[k] = t, hi_idx[k] = i;
-    }
+// Indices of the extreme points along 16 fixed directions, in one vectorisable pass.
+void extremes16(std::span<const glm::vec3> points, const glm::dvec3 (&dirs)[16], std::size_t (&idx)[32]) {
+  float dx[16], dy[16], dz[16], lo[16], hi[16];
+  std::uint32_t lo_i[16], hi_i[16];
+  for (int k = 0; k < 16; ++k) {
+    dx[k] = static_cast<float>(dirs[k].x), dy[k] = static_cast<float>(dirs[k].y);
+    dz[k] = static_cast<float>(dirs[k].z);
+    lo[k] = std::numeric_limits<float>::infinity(), hi[k] = -lo[k];
+    lo_i[k] = hi_i[k] = 0;
   }
-  for (std::size_t k = 0; k < dirs.size(); ++k) {
-    out.emplace_back(points[lo_idx[k]]);
-    out.emplace_back(points[hi_idx[k]]);
+  // 32-bit indices keep the compare-and-select loop in SIMD lanes; larger inputs go in blocks.
+  constexpr std::size_t kBlock = std::size_t{1} << 31;
+  for (std::size_t base = 0; base < points.size(); base += kBlock) {
+    const std::size_t end = std::min(points.size(), base + kBlock);
+    for (std::size_t i = base; i < end; ++i) {
+      const float px = points[i].x, py = points[i].y, pz = points[i].z;
+      const auto li = static_cast<std::uint32_t>(i - base);
+      for (int k = 0; k < 16; ++k) {
+        const float t = px * dx[k] + py * dy[k] + pz * dz[k];
+        const bool below = t < lo[k];
+        const bool above = t > hi[k];
+        lo[k] = below ? t : lo[k];
+        lo_i[k] = below ? li : lo_i[k];
+        hi[k] = above ? t : hi[k];
+        hi_i[k] = above ? li : hi_i[k];
+      }
+    }
+    for (int k = 0; k < 16; ++k) {
+      // Only the first block's indices survive; later blocks update when strictly better.
+      if (base == 0) {
+        idx[2 * k] = lo_i[k];
+        idx[2 * k + 1] = hi_i[k];
+      } else {
+        if (points[base + lo_i[k]].x * dx[k] + points[base + lo_i[k]].y * dy[k] +
+                points[base + lo_i[k]].z * dz[k] <
+            points[idx[2 * k]].x * dx[k] + points[idx[2 * k]].y * dy[k] + points[idx[2 * k]].z * dz[k])
+          idx[2 * k] = base + lo_i[k];
+        if (points[base + hi_i[k]].x * dx[k] + points[base + hi_i[k]].y * dy[k] +
+                points[base + hi_i[k]].z * dz[k] >
+            points[idx[2 * k + 1]].x * dx[k] + points[idx[2 * k + 1]].y * dy[k] +
+                points[idx[2 * k + 1]].z * dz[k])
+          idx[2 * k + 1] = base + hi_i[k];
+      }
+      lo[k] = std::numeric_limits<float>::infinity(), hi[k] = -lo[k];
+      lo_i[k] = hi_i[k] = 0;
+    }
   }
 }
 
@@ -315,59 +366,113 @@ void dedupe(std::vector<glm::dvec3>& s) {
   s.erase(std::unique(s.begin(), s.end()), s.end());
 }
 
-}  // namespace
+bool all_finite(std::span<const glm::vec3> points) {
+  bool ok = true;
+  for (const glm::vec3& p : points) ok &= std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
+  return ok;
+}
 
-Obb obb_from_points(std::span<const glm::vec3> points) {
+Obb nan_obb() {
+  Obb bad;
+  bad.center = glm::vec3(std::numeric_limits<float>::quiet_NaN());
+  bad.half_extents = glm::vec3(std::numeric_limits<float>::quiet_NaN());
+  return bad;
+}
+
+bool cheaper(const Obb& a, const Obb& b) {
+  return box_cost(glm::dvec3(a.half_extents)) < box_cost(glm::dvec3(b.half_extents));
+}
+
+// The fit shared by obb_from_points and merge; `hint_axes` are extra candidate axes (the input
+// boxes' axes when merging).
+Obb fit_points(std::span<const glm::vec3> points, std::span<const glm::dvec3> hint_axes, Effort effort) {
   if (points.empty()) return Obb{};
-  for (const glm::vec3& p : points) {
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) {
-      Obb bad;
-      bad.center = glm::vec3(std::numeric_limits<float>::quiet_NaN());
-      bad.half_extents = glm::vec3(std::numeric_limits<float>::quiet_NaN());
-      return bad;
-    }
-  }
+  if (!all_finite(points)) return nan_obb();
   glm::dmat3 pca;
   const glm::dvec3 mean = pca_mean_and_axes(points, pca);
   Scratch scratch;
+  std::vector<glm::dvec3> axes(hint_axes.begin(), hint_axes.end());
+  for (int i = 0; i < 3; ++i) axes.push_back(pca[i]);
   // Work relative to the mean: keeps the double arithmetic well conditioned for far-away sets.
   std::vector<glm::dvec3> s;
-  if (points.size() <= kDirectLimit) {
+  const bool direct = points.size() <= kDirectLimit;
+  // Costs of the axis-aligned and PCA boxes, known from the extremal points of large inputs.
+  double alt_cost[2] = {0.0, 0.0};
+  if (direct) {
     for (const glm::vec3& p : points) s.push_back(glm::dvec3(p) - mean);
   } else {
-    std::vector<glm::dvec3> dirs;
-    for (const auto& d : kDirs) dirs.push_back(glm::normalize(glm::dvec3(d[0], d[1], d[2])));
-    for (int i = 0; i < 3; ++i) dirs.push_back(pca[i]);
-    add_extremes(points, dirs, s);
-    for (glm::dvec3& p : s) p -= mean;
+    glm::dvec3 dirs[16];
+    for (int k = 0; k < 13; ++k) dirs[k] = glm::normalize(glm::dvec3(kDirs[k][0], kDirs[k][1], kDirs[k][2]));
+    for (int i = 0; i < 3; ++i) dirs[13 + i] = pca[i];
+    std::size_t idx[32];
+    extremes16(points, dirs, idx);
+    for (std::size_t i : idx) s.push_back(glm::dvec3(points[i]) - mean);
+    for (int alt = 0; alt < 2; ++alt) {
+      glm::dvec3 h;
+      for (int k = 0; k < 3; ++k) {
+        const int d = alt == 0 ? k : 13 + k;
+        h[k] = 0.5 * (glm::dot(glm::dvec3(points[idx[2 * d + 1]]), dirs[d]) -
+                      glm::dot(glm::dvec3(points[idx[2 * d]]), dirs[d]));
+      }
+      alt_cost[alt] = box_cost(h);
+    }
   }
   dedupe(s);
-  Frame best = search_orientation(s, pca, scratch);
-  Obb box = fit_to_axes(points, orthonormalize(best.axes));
-  if (points.size() > kDirectLimit) {
+  Frame best = search_orientation(s, axes, effort, scratch);
+  std::size_t ext[6];
+  Obb box = fit_to_axes(points, orthonormalize(best.axes), ext);
+  if (!direct) {
     // Active-set rounds: the working set may miss points that stick out of the box found for
     // it; add the points touching the true box and re-search locally while that helps.
     for (int round = 0; round < 3; ++round) {
       const std::size_t before = s.size();
-      std::vector<glm::dvec3> dirs(3);
-      for (int i = 0; i < 3; ++i) dirs[static_cast<std::size_t>(i)] = glm::dvec3(box.axes[i]);
-      std::vector<glm::dvec3> extra;
-      add_extremes(points, dirs, extra);
-      for (glm::dvec3& p : extra) s.push_back(p - mean);
+      for (std::size_t i : ext) s.push_back(glm::dvec3(points[i]) - mean);
       dedupe(s);
       if (s.size() == before) break;
       best.cost = frame_cost(s, best.axes);
-      best = local_search(s, best, scratch, 0.05, 1e-3);
-      const Obb next = fit_to_axes(points, orthonormalize(best.axes));
-      if (box_cost(glm::dvec3(next.half_extents)) < box_cost(glm::dvec3(box.half_extents))) box = next;
+      if (effort == Effort::full)
+        best = local_search(s, best, scratch, 0.01, 4e-3);
+      else
+        best = search_orientation(s, axes, effort, scratch);
+      const Obb next = fit_to_axes(points, orthonormalize(best.axes), ext);
+      if (!cheaper(next, box)) break;
+      box = next;
     }
   }
   // The axis-aligned and PCA boxes are cheap to check and guard against a poor local optimum.
-  for (const glm::mat3& axes : {glm::mat3(1.0f), orthonormalize(pca)}) {
-    const Obb alt = fit_to_axes(points, axes);
-    if (box_cost(glm::dvec3(alt.half_extents)) < box_cost(glm::dvec3(box.half_extents))) box = alt;
+  const glm::mat3 alt_axes[2] = {glm::mat3(1.0f), orthonormalize(pca)};
+  for (int alt = 0; alt < 2; ++alt) {
+    // Large inputs skip the full pass unless the extremal estimate says the box could win.
+    if (!direct && !(alt_cost[alt] < box_cost(glm::dvec3(box.half_extents)) * 1.0001)) continue;
+    const Obb candidate = fit_to_axes(points, alt_axes[alt]);
+    if (cheaper(candidate, box)) box = candidate;
   }
   return box;
+}
+
+}  // namespace
+
+Obb obb_from_points(std::span<const glm::vec3> points) {
+  return fit_points(points, {}, Effort::full);
+}
+
+Obb merge(const Obb& a, const Obb& b) {
+  if (a.empty()) return b;
+  if (b.empty()) return a;
+  std::array<glm::vec3, 16> pts{};
+  const auto ca = corners(a);
+  const auto cb = corners(b);
+  std::copy(ca.begin(), ca.end(), pts.begin());
+  std::copy(cb.begin(), cb.end(), pts.begin() + 8);
+  const glm::dvec3 hints[6] = {glm::dvec3(a.axes[0]), glm::dvec3(a.axes[1]), glm::dvec3(a.axes[2]),
+                               glm::dvec3(b.axes[0]), glm::dvec3(b.axes[1]), glm::dvec3(b.axes[2])};
+  Obb m = fit_points(pts, hints, Effort::fast);
+  // Either input box, grown to hold the other, is a candidate too (often best for nested boxes).
+  for (const Obb* src : {&a, &b}) {
+    const Obb alt = fit_to_axes(pts, src->axes);
+    if (cheaper(alt, m)) m = alt;
+  }
+  return m;
 }
 
 }  // namespace cullkit

@@ -1,5 +1,5 @@
 // Oriented boxes: corners, merging, exact transformation, containment and the separating-axis
-// overlap test. Construction from points lives in bounds_obb_fit.cpp.
+// overlap test. Construction from points and merging live in bounds_obb_fit.cpp.
 #include <cullkit/scene/obb.hpp>
 
 #include <algorithm>
@@ -40,17 +40,6 @@ Obb obb_from_aabb(const Aabb& box) noexcept {
   // corner of the box passes contains() exactly.
   const glm::vec3 c = box.center();
   return Obb{c, glm::mat3(1.0f), glm::max(box.max - c, c - box.min)};
-}
-
-Obb merge(const Obb& a, const Obb& b) {
-  if (a.empty()) return b;
-  if (b.empty()) return a;
-  std::array<glm::vec3, 16> pts{};
-  const auto ca = corners(a);
-  const auto cb = corners(b);
-  std::copy(ca.begin(), ca.end(), pts.begin());
-  std::copy(cb.begin(), cb.end(), pts.begin() + 8);
-  return obb_from_points(pts);
 }
 
 namespace {

@@ -6,7 +6,6 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <numeric>
 #include <random>
 #include <vector>
 
@@ -234,22 +233,21 @@ Sphere sphere_from_points_ritter(std::span<const glm::vec3> points) noexcept {
   // Pass 3: grow over every point (Ritter 1990).
   for (const glm::vec3& p : points) grow(c, r, p);
 
-  // Refinement (Ericson, Real-Time Collision Detection 4.3.5): shrink the sphere and regrow it
-  // over the points in a different order; keep the result when it is smaller. Points are visited
-  // with a stride coprime to n so each pass sees a new order without allocating.
+  // Refinement (after Ericson, Real-Time Collision Detection 4.3.5): shrink the sphere and regrow
+  // it over the points in another order; keep the result when it is smaller. The orders are
+  // rotations and reversals of the input, so each pass streams memory sequentially.
   const std::size_t n = points.size();
   constexpr int kPasses = 4;
-  static constexpr std::size_t kStrides[kPasses] = {7919, 104729, 15485863, 2147483647};
   for (int pass = 0; pass < kPasses; ++pass) {
     glm::vec3 c2 = c;
     float r2 = r * 0.95f;
-    std::size_t stride = kStrides[pass] % n;
-    while (stride == 0 || std::gcd(stride, n) != 1) stride = (stride + 1) % (n + 1);
-    std::size_t idx = static_cast<std::size_t>(pass) % n;
-    for (std::size_t k = 0; k < n; ++k) {
-      grow(c2, r2, points[idx]);
-      idx += stride;
-      if (idx >= n) idx -= n;
+    const std::size_t start = n * static_cast<std::size_t>(pass) / kPasses;
+    if (pass % 2 == 0) {
+      for (std::size_t k = start; k-- > 0;) grow(c2, r2, points[k]);
+      for (std::size_t k = n; k-- > start;) grow(c2, r2, points[k]);
+    } else {
+      for (std::size_t k = start; k < n; ++k) grow(c2, r2, points[k]);
+      for (std::size_t k = 0; k < start; ++k) grow(c2, r2, points[k]);
     }
     if (r2 < r) c = c2, r = r2;
   }
