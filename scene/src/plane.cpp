@@ -22,6 +22,7 @@ Plane normalize(const Plane& p) noexcept {
 PlaneSide classify(const Plane& plane, const Aabb& box) noexcept {
   // The p-vertex is the corner farthest along the normal, the n-vertex the nearest one; both are
   // evaluated exactly like a corner would be, so the answer equals the all-corner test.
+  if (box.empty()) return PlaneSide::straddling;  // Empty or NaN: never a confident answer.
   const glm::vec3& n = plane.normal;
   const glm::vec3 p_vertex(n.x >= 0.0f ? box.max.x : box.min.x, n.y >= 0.0f ? box.max.y : box.min.y,
                            n.z >= 0.0f ? box.max.z : box.min.z);
@@ -33,6 +34,7 @@ PlaneSide classify(const Plane& plane, const Aabb& box) noexcept {
 }
 
 PlaneSide classify(const Plane& plane, const Sphere& sphere) noexcept {
+  if (sphere.empty()) return PlaneSide::straddling;
   const float s = plane.distance(sphere.center);
   if (s >= sphere.radius) return PlaneSide::inside;
   if (s < -sphere.radius) return PlaneSide::outside;
@@ -40,6 +42,7 @@ PlaneSide classify(const Plane& plane, const Sphere& sphere) noexcept {
 }
 
 PlaneSide classify(const Plane& plane, const Obb& box) noexcept {
+  if (box.empty()) return PlaneSide::straddling;
   // Projected radius of the box onto the normal: sum_i h_i |n . a_i|.
   const float r = box.half_extents.x * std::abs(glm::dot(plane.normal, box.axes[0])) +
                   box.half_extents.y * std::abs(glm::dot(plane.normal, box.axes[1])) +

@@ -72,6 +72,13 @@ TEST(Plane, AabbClassificationEqualsAllCornerTest) {
   const Plane z{glm::vec3(0, 0, 1), 0.0f};
   EXPECT_EQ(cullkit::classify(z, cullkit::Aabb{glm::vec3(0), glm::vec3(1)}), PlaneSide::inside);
   EXPECT_EQ(cullkit::classify(z, cullkit::Aabb{glm::vec3(-1), glm::vec3(0)}), PlaneSide::straddling);
+  // Empty and NaN volumes are never classified with confidence.
+  const Plane diag = cullkit::normalize(Plane{glm::vec3(1, 1, 1), 0.0f});
+  EXPECT_EQ(cullkit::classify(diag, cullkit::Aabb{}), PlaneSide::straddling);
+  EXPECT_EQ(cullkit::classify(diag, cullkit::Aabb{glm::vec3(std::nanf("")), glm::vec3(1)}),
+            PlaneSide::straddling);
+  EXPECT_EQ(cullkit::classify(diag, cullkit::Sphere{}), PlaneSide::straddling);
+  EXPECT_EQ(cullkit::classify(diag, cullkit::Obb{}), PlaneSide::straddling);
 }
 
 TEST(Plane, SphereClassificationMatchesSampledSurface) {

@@ -1,6 +1,8 @@
 #pragma once
 // Axis-aligned bounding box. Convention: closed box [min, max]; the default box is empty
 // (min = +inf, max = -inf) so that expanding it by any point gives that point.
+// NaN policy: a box built from a point with a NaN coordinate is all-NaN (empty() is true, no
+// containment or overlap test passes), never a plausible finite box. See docs/bounds.md.
 #include <glm/glm.hpp>
 
 #include <limits>
@@ -14,9 +16,7 @@ struct Aabb {
   glm::vec3 max{-std::numeric_limits<float>::infinity()};  ///< Upper corner.
 
   /// True when the box contains no point (any min > max, or a NaN component).
-  [[nodiscard]] bool empty() const noexcept {
-    return !(min.x <= max.x && min.y <= max.y && min.z <= max.z);
-  }
+  [[nodiscard]] bool empty() const noexcept { return !(min.x <= max.x && min.y <= max.y && min.z <= max.z); }
   /// Centre (min + max) / 2; meaningless for an empty box.
   [[nodiscard]] glm::vec3 center() const noexcept { return (min + max) * 0.5f; }
   /// Half extents (max - min) / 2; meaningless for an empty box.
@@ -39,21 +39,24 @@ struct Aabb {
   }
 };
 
-/// Exact bounding box of a point set; empty for an empty span.
+/// Exact bounding box of a point set (per-axis min and max); empty for an empty span. A NaN
+/// coordinate anywhere gives the all-NaN box; infinite coordinates give an infinite extent.
 [[nodiscard]] Aabb aabb_from_points(std::span<const glm::vec3> points) noexcept;
 /// Smallest box enclosing both boxes.
 [[nodiscard]] Aabb merge(const Aabb& a, const Aabb& b) noexcept;
 /// Box of boxes: smallest box enclosing every box in the span.
 [[nodiscard]] Aabb merge(std::span<const Aabb> boxes) noexcept;
-/// Exact AABB of an AABB transformed by an affine matrix (Arvo's method); empty stays empty.
+/// Exact AABB of an AABB transformed by an affine matrix (Arvo's method):
+/// out_i = t_i + sum_j min/max(m_ij * min_j, m_ij * max_j). Empty stays empty. Exact up to float
+/// rounding of the sums (a few ulp); the last row of the matrix is ignored (must be affine).
 [[nodiscard]] Aabb transform(const Aabb& box, const glm::mat4& affine) noexcept;
 /// True when p lies in the closed box.
 [[nodiscard]] bool contains(const Aabb& box, const glm::vec3& p) noexcept;
-/// True when b lies entirely inside a (closed).
+/// True when b lies entirely inside a (closed). An empty b is inside any box; a NaN b is not.
 [[nodiscard]] bool contains(const Aabb& a, const Aabb& b) noexcept;
-/// True when the closed boxes share at least one point (touching counts).
+/// True when the closed boxes share at least one point (touching counts); false if either is empty.
 [[nodiscard]] bool overlaps(const Aabb& a, const Aabb& b) noexcept;
-/// Squared distance from p to the box (0 inside).
+/// Squared distance from p to the box (0 inside, +inf for an empty box).
 [[nodiscard]] float distance_squared(const Aabb& box, const glm::vec3& p) noexcept;
 
 }  // namespace cullkit

@@ -20,7 +20,8 @@ struct BoundingVolumes {
   [[nodiscard]] bool empty() const noexcept { return aabb.empty(); }
 };
 
-/// All three volumes of a point set: exact AABB, minimal (Welzl) sphere, tight OBB.
+/// All three volumes of a point set: exact AABB, minimal (Welzl) sphere, tight OBB. Non-finite
+/// input makes all three NaN (empty() true).
 [[nodiscard]] BoundingVolumes bounding_volumes(std::span<const glm::vec3> points);
 /// The volumes transformed by an affine matrix (each by its own exact/conservative rule).
 [[nodiscard]] BoundingVolumes transform(const BoundingVolumes& v, const glm::mat4& affine);

@@ -1,5 +1,8 @@
 #pragma once
 // Bounding spheres. Convention: radius < 0 means empty; radius 0 is a single point.
+// Constructors reject non-finite input: any NaN or Inf coordinate gives a NaN sphere (empty() is
+// true). Every sphere built from points contains each input point under contains(), bit for bit:
+// the final radius is measured with contains()'s own expression and padded by 4 ulp.
 #include <cullkit/scene/aabb.hpp>
 
 #include <glm/glm.hpp>
@@ -22,13 +25,20 @@ struct Sphere {
 [[nodiscard]] Sphere sphere_from_points_ritter(std::span<const glm::vec3> points) noexcept;
 /// Minimal enclosing sphere (Welzl's algorithm, move-to-front, iterative; expected O(n)).
 /// The radius is padded by a relative epsilon so that every input point is inside in float.
+/// Runs in double on a seeded shuffle (deterministic); recursion only over the support set
+/// (depth <= 4). Degenerate supports (collinear, coplanar) fall back to the smallest ball of the
+/// support points. Allocates O(n) scratch.
 [[nodiscard]] Sphere sphere_from_points_welzl(std::span<const glm::vec3> points);
-/// Smallest sphere enclosing two spheres (exact).
+/// Smallest sphere enclosing two spheres (exact): the larger one when nested, else radius
+/// (d + ra + rb) / 2 on the line of centres; padded by 4 ulp. Empty inputs are ignored.
 [[nodiscard]] Sphere merge(const Sphere& a, const Sphere& b) noexcept;
-/// Sphere of spheres: an enclosing sphere of every sphere in the span (not always minimal).
+/// Sphere of spheres: an enclosing sphere of every sphere in the span (not always minimal; pairwise
+/// merges in order).
 [[nodiscard]] Sphere merge(std::span<const Sphere> spheres) noexcept;
 /// Sphere transformed by an affine matrix: centre mapped, radius scaled by the largest axis scale
-/// (conservative for non-uniform scale and shear).
+/// (conservative for non-uniform scale and shear). The scale is the largest column length of the
+/// 3x3 part when the columns are orthogonal (rotation times scale: tight); with shear it is
+/// min(Frobenius norm, sqrt(||M||_1 ||M||_inf)), an upper bound of the spectral norm.
 [[nodiscard]] Sphere transform(const Sphere& s, const glm::mat4& affine) noexcept;
 /// True when p lies in the closed ball.
 [[nodiscard]] bool contains(const Sphere& s, const glm::vec3& p) noexcept;
