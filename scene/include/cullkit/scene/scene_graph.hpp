@@ -58,8 +58,8 @@ class SceneGraph {
   [[nodiscard]] NodeId first_child(NodeId n) const noexcept { return first_child_[n]; }
   /// Next sibling, or invalid_node.
   [[nodiscard]] NodeId next_sibling(NodeId n) const noexcept { return next_sibling_[n]; }
-  /// Node name.
-  [[nodiscard]] const std::string& name(NodeId n) const noexcept { return name_[n]; }
+  /// Node name (empty when none was given; unnamed nodes store no string).
+  [[nodiscard]] const std::string& name(NodeId n) const noexcept { return names_[name_index_[n]]; }
   /// Mesh index or no_mesh.
   [[nodiscard]] std::int32_t mesh(NodeId n) const noexcept { return mesh_[n]; }
   /// Local transform.
@@ -71,7 +71,9 @@ class SceneGraph {
   /// World-space volumes of the node's subtree (own geometry and all descendants).
   [[nodiscard]] const BoundingVolumes& subtree_bounds(NodeId n) const noexcept { return subtree_bounds_[n]; }
   /// Local-space bounds of a mesh.
-  [[nodiscard]] const BoundingVolumes& mesh_bounds(std::int32_t mesh) const noexcept { return mesh_bounds_[static_cast<std::size_t>(mesh)]; }
+  [[nodiscard]] const BoundingVolumes& mesh_bounds(std::int32_t mesh) const noexcept {
+    return mesh_bounds_[static_cast<std::size_t>(mesh)];
+  }
   /// Parent array (flat, for SoA traversal).
   [[nodiscard]] std::span<const NodeId> parents() const noexcept { return parent_; }
   /// Mesh index array.
@@ -82,18 +84,29 @@ class SceneGraph {
   [[nodiscard]] std::size_t depth() const noexcept;
   /// Nodes recomputed by the last update() (for tests and statistics).
   [[nodiscard]] std::size_t last_update_count() const noexcept { return last_update_count_; }
+  /// Nodes whose subtree bounds the last update() refitted (changed nodes and their ancestors).
+  [[nodiscard]] std::size_t last_refit_count() const noexcept { return last_refit_count_; }
+  /// True when set_local()/add_node() happened since the last update().
+  [[nodiscard]] bool needs_update() const noexcept { return !dirty_list_.empty(); }
 
  private:
   std::vector<NodeId> parent_, first_child_, last_child_, next_sibling_;
-  std::vector<std::string> name_;
+  void recompute_node(NodeId n);
+  void refit_node(NodeId n);
+  void mark_dirty(NodeId n);
+
+  std::vector<std::uint32_t> name_index_;  // into names_; 0 = the empty name (no allocation)
+  std::vector<std::string> names_{std::string()};
   std::vector<std::int32_t> mesh_;
   std::vector<LocalTransform> local_;
   std::vector<glm::mat4> world_;
   std::vector<BoundingVolumes> own_bounds_, subtree_bounds_;
   std::vector<BoundingVolumes> mesh_bounds_;
-  std::vector<std::uint8_t> dirty_;
-  bool any_dirty_{false};
+  std::vector<std::uint8_t> dirty_;  // 0 clean, 1 waiting for update(); other values inside it
+  std::vector<NodeId> dirty_list_;   // nodes passed to set_local()/add_node() since update()
+  std::vector<NodeId> refit_list_;   // scratch: nodes whose subtree bounds need refitting
   std::size_t last_update_count_{0};
+  std::size_t last_refit_count_{0};
 };
 
 }  // namespace cullkit

@@ -1,0 +1,202 @@
+// Halfedge construction and topology analysis. Everything is sort-based (no hashing) so the result
+// is deterministic and O(n log n) in the number of triangles.
+#include <cullkit/scene/halfedge_mesh.hpp>
+
+#include <algorithm>
+#include <bit>
+#include <cstring>
+#include <numeric>
+
+namespace cullkit {
+
+namespace {
+
+/// Union-find with path halving.
+class DisjointSets {
+ public:
+  explicit DisjointSets(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0u); }
+  std::uint32_t find(std::uint32_t x) noexcept {
+    while (parent_[x] != x) {
+      parent_[x] = parent_[parent_[x]];
+      x = parent_[x];
+    }
+    return x;
+  }
+  void unite(std::uint32_t a, std::uint32_t b) noexcept {
+    a = find(a);
+    b = find(b);
+    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
+  }
+
+ private:
+  std::vector<std::uint32_t> parent_;
+};
+
+/// Bit pattern of a coordinate with -0 folded onto +0 so that welding treats them as equal.
+std::uint32_t weld_bits(float v) noexcept {
+  return std::bit_cast<std::uint32_t>(v == 0.0f ? 0.0f : v);
+}
+
+/// Maps every input vertex to a welded id (equal exact positions share an id); returns the count.
+std::uint32_t weld_by_position(std::span<const glm::vec3> positions, std::vector<std::uint32_t>& welded) {
+  std::vector<std::uint32_t> order(positions.size());
+  std::iota(order.begin(), order.end(), 0u);
+  auto key = [&](std::uint32_t i) {
+    const glm::vec3& p = positions[i];
+    return std::array<std::uint32_t, 3>{weld_bits(p.x), weld_bits(p.y), weld_bits(p.z)};
+  };
+  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+  welded.assign(positions.size(), 0);
+  std::uint32_t next = 0;
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    if (i > 0 && key(order[i]) != key(order[i - 1])) ++next;
+    welded[order[i]] = next;
+  }
+  return order.empty() ? 0 : next + 1;
+}
+
+}  // namespace
+
+HalfedgeMesh HalfedgeMesh::build(std::span<const glm::vec3> positions,
+                                 std::span<const std::uint32_t> indices) {
+  HalfedgeMesh m;
+  Topology& t = m.topology_;
+
+  // 1. Welded vertex ids and the non-degenerate faces.
+  std::vector<std::uint32_t> welded;
+  std::uint32_t id_bound = 0;
+  std::vector<std::uint32_t> raw_ids;  // sorted distinct indices when not welding
+  const bool weld = !positions.empty();
+  if (weld) {
+    id_bound = weld_by_position(positions, welded);
+  } else {
+    // Compact the raw indices (they may be sparse or huge) to 0..distinct-1.
+    std::vector<std::uint32_t> distinct(indices.begin(), indices.end());
+    std::sort(distinct.begin(), distinct.end());
+    distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+    raw_ids = std::move(distinct);
+    id_bound = static_cast<std::uint32_t>(raw_ids.size());
+  }
+  const std::size_t triangle_count = indices.size() / 3;
+  m.origin_.reserve(triangle_count * 3);
+  for (std::size_t f = 0; f < triangle_count; ++f) {
+    std::uint32_t v[3];
+    bool valid = true;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t i = indices[f * 3 + static_cast<std::size_t>(k)];
+      if (weld) {
+        if (i >= positions.size()) {
+          valid = false;  // out-of-range index: not part of the surface (loaders reject these)
+          break;
+        }
+        v[k] = welded[i];
+      } else {
+        v[k] =
+            static_cast<std::uint32_t>(std::lower_bound(raw_ids.begin(), raw_ids.end(), i) - raw_ids.begin());
+      }
+    }
+    if (!valid || v[0] == v[1] || v[1] == v[2] || v[0] == v[2]) continue;
+    m.origin_.insert(m.origin_.end(), v, v + 3);
+  }
+  const std::size_t halfedges = m.origin_.size();
+  t.faces = halfedges / 3;
+  m.twin_.assign(halfedges, invalid);
+
+  // 2. Used vertices.
+  std::vector<std::uint8_t> used(id_bound, 0);
+  for (std::uint32_t v : m.origin_) used[v] = 1;
+  t.vertices = static_cast<std::size_t>(std::count(used.begin(), used.end(), std::uint8_t{1}));
+
+  // 3. Undirected edges: sort halfedges by (min, max) vertex pair, then each run is one edge.
+  auto edge_key = [&](std::uint32_t h) {
+    const std::uint64_t a = m.origin_[h], b = m.origin_[next(h)];
+    return a < b ? (a << 32 | b) : (b << 32 | a);
+  };
+  std::vector<std::uint32_t> by_edge(halfedges);
+  std::iota(by_edge.begin(), by_edge.end(), 0u);
+  std::sort(by_edge.begin(), by_edge.end(), [&](std::uint32_t a, std::uint32_t b) {
+    const std::uint64_t ka = edge_key(a), kb = edge_key(b);
+    return ka != kb ? ka < kb : a < b;
+  });
+
+  DisjointSets corners(halfedges);    // corner h = (face of h, origin(h)); joined across edges
+  DisjointSets components(id_bound);  // welded vertices joined by edges
+  bool oriented = true;
+  std::vector<std::uint32_t> edge_rep;  // one halfedge per undirected edge (for component counts)
+  for (std::size_t i = 0; i < halfedges;) {
+    std::size_t j = i + 1;
+    const std::uint64_t k = edge_key(by_edge[i]);
+    while (j < halfedges && edge_key(by_edge[j]) == k) ++j;
+    const std::size_t incident = j - i;
+    edge_rep.push_back(by_edge[i]);
+    const std::uint32_t h0 = by_edge[i];
+    components.unite(m.origin_[h0], m.origin_[next(h0)]);
+    if (incident == 1) {
+      ++t.boundary_edges;
+    } else if (incident > 2) {
+      ++t.non_manifold_edges;
+    } else {
+      const std::uint32_t h1 = by_edge[i + 1];
+      // The two faces meet at both endpoints of the edge: their corners there lie in one fan.
+      const bool opposite = m.origin_[h0] != m.origin_[h1];
+      if (opposite) {
+        m.twin_[h0] = h1;
+        m.twin_[h1] = h0;
+        corners.unite(h0, next(h1));
+        corners.unite(h1, next(h0));
+      } else {
+        oriented = false;  // both faces traverse the edge in the same direction
+        corners.unite(h0, h1);
+        corners.unite(next(h0), next(h1));
+      }
+    }
+    i = j;
+  }
+  t.edges = edge_rep.size();
+  t.euler_characteristic =
+      static_cast<int>(t.vertices) - static_cast<int>(t.edges) + static_cast<int>(t.faces);
+
+  // 4. Vertex manifoldness: the corners around each vertex must form exactly one fan, so the number
+  // of distinct corner sets equals the number of used vertices.
+  bool vertex_manifold = true;
+  if (t.non_manifold_edges == 0) {
+    std::size_t fans = 0;
+    for (std::uint32_t h = 0; h < halfedges; ++h) {
+      if (corners.find(h) == h) ++fans;
+    }
+    vertex_manifold = fans == t.vertices;
+  }
+  t.manifold = t.faces > 0 && t.non_manifold_edges == 0 && vertex_manifold;
+  t.closed = t.manifold && t.boundary_edges == 0;
+  t.consistently_oriented = t.faces > 0 && oriented && t.non_manifold_edges == 0;
+
+  // 5. Components and genus: chi_c = V_c - E_c + F_c per component, genus_c = (2 - chi_c) / 2.
+  std::vector<int> chi(id_bound, 0);
+  std::vector<std::uint8_t> is_root(id_bound, 0);
+  for (std::uint32_t v = 0; v < id_bound; ++v) {
+    if (!used[v]) continue;
+    const std::uint32_t r = components.find(v);
+    chi[r] += 1;
+    if (!is_root[r]) {
+      is_root[r] = 1;
+      ++t.components;
+    }
+  }
+  for (std::uint32_t h : edge_rep) chi[components.find(m.origin_[h])] -= 1;
+  for (std::size_t f = 0; f < t.faces; ++f) chi[components.find(m.origin_[f * 3])] += 1;
+  t.genus = -1;
+  if (t.closed) {
+    int genus = 0;
+    bool orientable_counts = true;
+    for (std::uint32_t v = 0; v < id_bound; ++v) {
+      if (!is_root[v]) continue;
+      const int twice_genus = 2 - chi[v];
+      if (twice_genus < 0 || twice_genus % 2 != 0) orientable_counts = false;
+      genus += twice_genus / 2;
+    }
+    if (orientable_counts) t.genus = genus;
+  }
+  return m;
+}
+
+}  // namespace cullkit
