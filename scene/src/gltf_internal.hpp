@@ -1,0 +1,152 @@
+#pragma once
+// Private to the glTF loader: the stages a file goes through and what they hand each other.
+//   1. gltf_container.cpp: read the bytes (bounded), split a GLB into its JSON and BIN chunks.
+//   2. gltf_schema.cpp:    strict JSON checks tinygltf does not make (types, required properties,
+//                          BOM, nesting depth), plus the rewrites that let tinygltf accept valid
+//                          files it would refuse (see PreparedDocument).
+//   3. gltf_document.cpp:  tinygltf parses the prepared document (images accepted, not decoded).
+//   4. gltf_validate.cpp:  references, byte ranges, strides, formats and the node forest.
+//   5. gltf_accessor.cpp:  typed, bounds-checked reads of accessor data.
+//   6. gltf_loader.cpp:    meshes, nodes, cameras, instancing into a Scene;
+//      gltf_extras.cpp:    cullkit cells and portals from node extras (docs/portals.md).
+#if defined(__GNUC__) && !defined(__clang__)
+// GCC 12 reports false -Wrestrict errors inside std::string's operator+ at -O3 (GCC bug 105329);
+// this header comes first in every loader file, before <string>.
+#pragma GCC diagnostic ignored "-Wrestrict"
+#endif
+#include <cullkit/scene/gltf_loader.hpp>
+#include <cullkit/scene/load_error.hpp>
+
+#include <tiny_gltf.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <span>
+#include <string>
+#include <string_view>
+#include <utility>
+#include <vector>
+
+namespace cullkit::gltf_detail {
+
+/// Where errors and warnings of one load go.
+struct LoadContext {
+  std::string name;                   ///< File name used in every message.
+  GltfLoadOptions options;            ///< Limits.
+  std::vector<std::string> warnings;  ///< Collected warnings (moved into Scene::warnings).
+
+  /// Throws LoadError(name, json_path, reason).
+  [[noreturn]] void fail(std::string json_path, std::string reason) const {
+    throw LoadError(name, std::move(json_path), std::move(reason));
+  }
+  /// Records a warning "PATH: text" (or just text when the path is empty).
+  void warn(const std::string& json_path, const std::string& text) {
+    if (warnings.size() >= kMaxWarnings) return;
+    warnings.push_back(json_path.empty() ? text : json_path + ": " + text);
+    if (warnings.size() == kMaxWarnings) warnings.emplace_back("further warnings suppressed");
+  }
+  /// Warnings beyond this many are dropped (a hostile file must not grow them without bound).
+  static constexpr std::size_t kMaxWarnings = 256;
+};
+
+/// "collection[index]".
+[[nodiscard]] inline std::string json_path(std::string_view collection, std::size_t index) {
+  std::string p(collection);
+  p += '[';
+  p += std::to_string(index);
+  p += ']';
+  return p;
+}
+
+/// The two chunks of a GLB container.
+struct GlbChunks {
+  std::string_view json;               ///< JSON chunk text.
+  std::span<const unsigned char> bin;  ///< BIN chunk (empty span when absent).
+  bool has_bin{false};                 ///< Whether a BIN chunk exists.
+};
+
+/// True when the bytes start with the GLB magic "glTF".
+[[nodiscard]] bool is_glb(std::span<const unsigned char> bytes) noexcept;
+/// Validates a GLB container (header, lengths, chunk order and alignment); throws LoadError.
+[[nodiscard]] GlbChunks parse_glb(std::span<const unsigned char> bytes, LoadContext& ctx);
+/// Reads a whole regular file of at most `max_bytes`; throws LoadError naming `ctx.name`.
+[[nodiscard]] std::vector<unsigned char> read_file_bounded(const std::filesystem::path& file,
+                                                           std::uint64_t max_bytes, const LoadContext& ctx);
+
+/// The JSON after strict checks, possibly rewritten for tinygltf, and what the rewrites hid.
+struct PreparedDocument {
+  std::string json_text;               ///< JSON handed to tinygltf.
+  bool binary{false};                  ///< Came from a GLB (buffer 0 may be the BIN chunk).
+  std::span<const unsigned char> bin;  ///< The GLB BIN chunk.
+  bool has_bin{false};                 ///< Whether the GLB had a BIN chunk.
+  /// Per buffer: true when the file gives no data for it (no uri outside a GLB's first buffer).
+  /// tinygltf refuses such buffers, so they are replaced by a 4-byte stand-in; reading them fails.
+  std::vector<bool> buffer_missing;
+  /// Declared byteLength of every buffer (used for range checks of missing buffers).
+  std::vector<std::uint64_t> buffer_declared_length;
+  /// (mesh, primitive) -> index accessor that has no bufferView (all zeros, maybe sparse). The
+  /// spec allows it but tinygltf refuses it, so the reference is removed before tinygltf and
+  /// restored from here.
+  std::map<std::pair<int, int>, int> detached_indices;
+};
+
+/// JSON nesting deeper than this is refused (tinygltf converts extras recursively).
+inline constexpr int kMaxJsonDepth = 64;
+
+/// Parses and checks the JSON text; throws LoadError with the JSON path of the first problem.
+[[nodiscard]] PreparedDocument prepare_document(std::string_view json_text, bool binary, const GlbChunks* glb,
+                                                LoadContext& ctx);
+
+/// Runs tinygltf on the prepared document; `base_dir` resolves relative URIs. Throws LoadError.
+[[nodiscard]] tinygltf::Model parse_with_tinygltf(const PreparedDocument& doc,
+                                                  const std::filesystem::path& base_dir, LoadContext& ctx);
+
+/// The byte length of buffer `i` as the file declares it (data may be missing).
+[[nodiscard]] std::uint64_t buffer_length(const tinygltf::Model& model, const PreparedDocument& doc,
+                                          std::size_t i) noexcept;
+
+/// Checks every reference, byte range, stride, format and the node forest; throws LoadError.
+/// Sanitisable value problems become warnings (see docs/gltf.md).
+void validate_model(const tinygltf::Model& model, const PreparedDocument& doc, LoadContext& ctx);
+
+/// Size in bytes of one component, 0 for an unknown component type.
+[[nodiscard]] std::uint32_t component_size(int component_type) noexcept;
+/// Components per element (SCALAR 1 ... MAT4 16), 0 for an unknown type.
+[[nodiscard]] std::uint32_t component_count(int type) noexcept;
+/// Bytes of one element including the column padding of small-component matrices; 0 if unknown.
+[[nodiscard]] std::uint32_t element_size(int component_type, int type) noexcept;
+
+/// Bounds-checked typed reads of accessors (validate_model() must have run).
+class AccessorReader {
+ public:
+  AccessorReader(const tinygltf::Model& model, const PreparedDocument& doc, LoadContext& ctx)
+      : model_(model), doc_(doc), ctx_(ctx) {}
+  /// Reads accessor `index` as floats (normalised integers mapped per the glTF rules, others
+  /// converted), `components` per element; `path` names the reference in errors.
+  [[nodiscard]] std::vector<float> read_floats(int index, std::uint32_t components,
+                                               const std::string& path) const;
+  /// Reads a SCALAR unsigned-integer accessor (indices, sparse-aware) as 32-bit values.
+  [[nodiscard]] std::vector<std::uint32_t> read_uints(int index, const std::string& path) const;
+  /// Reads any integer accessor's components as 32-bit values (JOINTS_n and friends).
+  [[nodiscard]] std::vector<std::uint32_t> read_integer_components(int index, const std::string& path) const;
+
+ private:
+  template <typename Out, typename Convert>
+  std::vector<Out> read(int index, const std::string& path, Convert convert) const;
+
+  const tinygltf::Model& model_;
+  const PreparedDocument& doc_;
+  LoadContext& ctx_;
+};
+
+/// True when the node's extras mark it as a portal (its mesh is the portal polygon, not geometry).
+[[nodiscard]] bool is_portal_node(const tinygltf::Node& node);
+
+/// Fills scene.cells and scene.portals from node extras; `node_ids[g]` is the SceneGraph node of
+/// glTF node g (invalid_node when not instanced). Needs an updated graph. Throws LoadError.
+void parse_cells_and_portals(const tinygltf::Model& model, std::span<const NodeId> node_ids, Scene& scene,
+                             LoadContext& ctx);
+
+}  // namespace cullkit::gltf_detail
