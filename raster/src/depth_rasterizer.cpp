@@ -42,7 +42,7 @@ struct Chunk {
   std::vector<detail::DepthTri> tris;
   std::vector<std::uint32_t> offsets;  // per tile, into ids (size tiles + 1)
   std::vector<std::uint32_t> cursor;
-  std::vector<std::uint32_t> ids;
+  std::vector<detail::DepthTri> binned;  // copies in tile-major order: tiles read sequentially
   DepthRasterStats stats;
 };
 
@@ -173,13 +173,13 @@ struct DepthRasterizer::Impl {
           ++c.offsets[std::size_t(ty) * tiles_x + tx + 1];
     }
     for (std::size_t i = 0; i < tiles; ++i) c.offsets[i + 1] += c.offsets[i];
-    c.ids.resize(c.offsets[tiles]);
+    if (c.binned.size() < c.offsets[tiles]) c.binned.resize(c.offsets[tiles]);  // grow only: no re-zeroing
     c.cursor.assign(c.offsets.begin(), c.offsets.end() - 1);
     for (std::uint32_t id = 0; id < c.tris.size(); ++id) {
       const auto& t = c.tris[id];
       for (int ty = t.y0 >> tile_shift; ty <= (t.y1 >> tile_shift); ++ty)
         for (int tx = t.x0 >> tile_shift; tx <= (t.x1 >> tile_shift); ++tx)
-          c.ids[c.cursor[std::size_t(ty) * tiles_x + tx]++] = id;
+          c.binned[c.cursor[std::size_t(ty) * tiles_x + tx]++] = t;
     }
   }
 
@@ -222,7 +222,7 @@ struct DepthRasterizer::Impl {
     for (std::size_t k = 0; k < used; ++k) {
       const Chunk& c = *chunks[k];
       for (std::uint32_t i = c.offsets[tile]; i < c.offsets[tile + 1]; ++i) {
-        kernel(c.tris[c.ids[i]], rect, depth.data(), width, options.compare, counts);
+        kernel(c.binned[i], rect, depth.data(), width, options.compare, counts);
       }
     }
   }
