@@ -1,15 +1,136 @@
-// `cullkit render`: not built yet (its issue owns this file).
+// `cullkit render SCENE --out FILE.png`: what was culled and why, as a picture.
+#include "cli_common.hpp"
+#include "cli_tool_util.hpp"
 #include "commands.hpp"
+#include "cull_run.hpp"
+#include "path_io.hpp"
+#include "scene_source.hpp"
+#include "viz.hpp"
 
 #include <cstdio>
+#include <fstream>
+#include <memory>
+#include <stdexcept>
+#include <string>
 
 namespace cullkit::cli {
 
 CommandRunner add_render_command(CLI::App& root) {
-  root.add_subcommand("render", "(not yet available)");
-  return [] {
-    std::fprintf(stderr, "error: 'cullkit render' is not available in this build yet\n");
-    return 2;
+  struct Options {
+    std::string scene;
+    std::string camera;
+    std::string size{"1280x720"};
+    std::string cull{"all"};
+    std::string structure{"bvh"};
+    std::string out;
+    std::string view{"both"};
+    std::string overlay{"cells,frustum,portals"};
+    std::string stats;
+    bool no_ghosts{false};
+    int samples{4};
+  };
+  auto o = std::make_shared<Options>();
+  CLI::App* cmd = root.add_subcommand("render", "Render what the culler kept and culled (PNG)");
+  cmd->add_option("scene", o->scene, "glTF file or gen:NAME:key=value,...")->required();
+  cmd->add_option("--camera", o->camera,
+                  "eye=X,Y,Z:target=X,Y,Z[:up=X,Y,Z][:fovy=DEG] (default: frames the scene)");
+  cmd->add_option("--size", o->size, "Image size WxH")->capture_default_str();
+  cmd->add_option("--cull", o->cull, "Stages: frustum,backface,portal,occlusion | all | none")
+      ->capture_default_str();
+  cmd->add_option("--structure", o->structure, "flat, graph, octree, quadtree, kdtree, bsp or bvh")
+      ->capture_default_str();
+  cmd->add_option("--out", o->out, "Output PNG")->required();
+  cmd->add_option("--view", o->view, "camera, top or both")
+      ->check(CLI::IsMember({"camera", "top", "both"}))
+      ->capture_default_str();
+  cmd->add_option("--overlay", o->overlay, "cells,frustum,portals,bounds | none")->capture_default_str();
+  cmd->add_option("--stats", o->stats, "Also write the counters as JSON to this file");
+  cmd->add_flag("--no-ghosts", o->no_ghosts, "Do not draw culled objects in x-ray");
+  cmd->add_option("--samples", o->samples, "1 or 4 (anti-aliasing)")
+      ->check(CLI::IsMember({1, 4}))
+      ->capture_default_str();
+  return [o] {
+    return run_with_usage_errors([&] {
+      // Usage errors first (exit 2), before any work.
+      const ImageSize size = parse_size(o->size);
+      const CullStage stages = parse_stages(o->cull);
+      const std::vector<CullStructure> structures = parse_structures(o->structure);
+      if (structures.size() != 1) throw CLI::ValidationError("--structure", "render takes one structure");
+      VizOptions viz;
+      viz.width = size.width;
+      viz.height = size.height;
+      viz.view = o->view == "camera" ? ViewMode::camera : (o->view == "top" ? ViewMode::top : ViewMode::both);
+      viz.overlays = parse_overlays(o->overlay);
+      viz.overlays.ghosts = !o->no_ghosts;
+      viz.samples = o->samples;
+      std::optional<CameraSpec> given;
+      if (!o->camera.empty()) given = parse_camera(o->camera);
+
+      const Scene scene = open_scene_source(o->scene);
+      const Aabb bounds = scene_bounds(scene);
+      const CameraSpec spec = given ? *given : framing_camera(bounds);
+      const glm::ivec2 panel = camera_panel_size(viz);
+      const Camera camera =
+          make_camera(spec, static_cast<float>(panel.x) / static_cast<float>(panel.y), bounds);
+      CullerConfig config;
+      config.stages = stages;
+      config.structure = structures.front();
+      std::unique_ptr<CullRun> run;
+      try {
+        run = std::make_unique<CullRun>(scene, config);
+      } catch (const std::invalid_argument& e) {
+        std::fprintf(stderr, "error: %s: %s\n", o->scene.c_str(), e.what());
+        return 1;
+      }
+      const CullStatus status = run->cull(camera, panel.x, panel.y);
+      if (status != CullStatus::ok) {
+        std::fprintf(stderr, "error: %s: cull failed: %s\n", o->scene.c_str(), to_string(status));
+        return 1;
+      }
+      VizFrame frame;
+      frame.scene = &scene;
+      frame.culler = &run->culler;
+      frame.objects = run->objects;
+      frame.clusters = run->clusters;
+      frame.stats = &run->stats;
+      frame.occlusion_depth = run->context.occlusion_depth();
+      frame.occlusion_width = config.occlusion.width;
+      frame.occlusion_height = config.occlusion.height;
+      frame.camera = camera;
+      frame.bounds = bounds;
+      frame.title = scene_label(o->scene) + "  structure " + to_string(config.structure) + "  cull " +
+                    stages_to_string(stages);
+      const Framebuffer image = render_visualisation(frame, viz);
+      if (const RasterStatus s = write_color_png(image, o->out); s != RasterStatus::ok) {
+        std::fprintf(stderr, "error: %s: cannot write PNG (%s)\n", o->out.c_str(), to_string(s));
+        return 1;
+      }
+      nlohmann::json j = stats_json(run->stats);
+      j["scene"] = o->scene;
+      j["out"] = o->out;
+      j["size"] = {size.width, size.height};
+      j["structure"] = to_string(config.structure);
+      j["cull"] = stages_to_string(stages);
+      j["objects"] = run->culler.object_count();
+      j["clusters"] = run->culler.cluster_count();
+      j["build_ms"] = run->culler.build_ms();
+      j["camera"] = {{"eye", {spec.eye.x, spec.eye.y, spec.eye.z}},
+                     {"target", {spec.target.x, spec.target.y, spec.target.z}},
+                     {"up", {spec.up.x, spec.up.y, spec.up.z}},
+                     {"fovy_deg", spec.fovy_degrees}};
+      if (!o->stats.empty()) {
+        std::ofstream out(o->stats);
+        out << j.dump(2) << "\n";
+        if (!out) {
+          std::fprintf(stderr, "error: %s: cannot write stats\n", o->stats.c_str());
+          return 1;
+        }
+      }
+      std::printf("wrote %s (%dx%d): %zu objects, %llu kept, cull %.3f ms\n", o->out.c_str(), size.width,
+                  size.height, run->culler.object_count(),
+                  static_cast<unsigned long long>(run->stats.objects_visible), run->stats.total_ms);
+      return 0;
+    });
   };
 }
 

@@ -1,0 +1,30 @@
+// Scene sources for the tools.
+#include "scene_source.hpp"
+
+#include <cullkit/scene/load_error.hpp>
+#include <cullkit/scene/scene_generators.hpp>
+
+#include <filesystem>
+#include <stdexcept>
+
+namespace cullkit::cli {
+
+Scene open_scene_source(const std::string& source) {
+  if (source.rfind("gen:", 0) != 0 && !std::filesystem::exists(source)) {
+    throw LoadError(source, "", "no such file (generated scenes are written gen:NAME:key=value,...)");
+  }
+  try {
+    return open_scene(source);
+  } catch (const LoadError&) {
+    throw;
+  } catch (const std::invalid_argument& e) {
+    throw LoadError(source, "", e.what());
+  }
+}
+
+std::string scene_label(const std::string& source) {
+  if (source.rfind("gen:", 0) == 0) return source.substr(4);
+  return std::filesystem::path(source).stem().string();
+}
+
+}  // namespace cullkit::cli
