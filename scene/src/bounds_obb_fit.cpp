@@ -183,24 +183,8 @@ Frame best_around_axis(std::span<const glm::dvec3> s, glm::dvec3 u, Scratch& scr
   const std::size_t h = k > 1 ? k - 1 : k;  // The last point repeats the first.
   const double hu = 0.5 * (uhi - ulo);
   Frame best;
-  auto consider = [&](glm::dvec2 e) {
-    const double len = glm::length(e);
-    if (!(len > 0.0)) return;
-    e /= len;
-    const glm::dvec2 f(-e.y, e.x);
-    double elo = std::numeric_limits<double>::infinity();
-    double ehi = -elo;
-    double flo = elo;
-    double fhi = -elo;
-    for (std::size_t i = 0; i < h; ++i) {
-      const double a = glm::dot(hull[i], e);
-      const double b = glm::dot(hull[i], f);
-      elo = std::min(elo, a);
-      ehi = std::max(ehi, a);
-      flo = std::min(flo, b);
-      fhi = std::max(fhi, b);
-    }
-    const double cost = box_cost(glm::dvec3(0.5 * (ehi - elo), 0.5 * (fhi - flo), hu));
+  auto record = [&](const glm::dvec2& e, const glm::dvec2& f, double ew, double fw) {
+    const double cost = box_cost(glm::dvec3(0.5 * ew, 0.5 * fw, hu));
     if (cost < best.cost) {
       best.cost = cost;
       const glm::dvec3 x = v * e.x + w * e.y;
@@ -208,8 +192,40 @@ Frame best_around_axis(std::span<const glm::dvec3> s, glm::dvec3 u, Scratch& scr
       best.axes = glm::dmat3(x, y, glm::cross(x, y));
     }
   };
-  for (std::size_t i = 0; i + 1 < h || (h == 2 && i == 0); ++i) consider(hull[(i + 1) % h] - hull[i]);
-  if (h >= 3) consider(hull[0] - hull[h - 1]);
+  if (h == 2) {
+    const glm::dvec2 d = hull[1] - hull[0];
+    const double len = glm::length(d);
+    if (len > 0.0) record(d / len, glm::dvec2(-d.y, d.x) / len, len, 0.0);
+  } else if (h >= 3) {
+    // Rotating calipers over the counter-clockwise hull: for edge i the rectangle's sides are the
+    // edge itself (min along the inward normal f) and the support points along +e, -e and +f,
+    // which only move forward as the edge direction turns, so all edges cost O(h) together.
+    std::size_t r = 0, t = 0, l = 0;
+    bool started = false;
+    for (std::size_t i = 0; i < h; ++i) {
+      glm::dvec2 e = hull[(i + 1) % h] - hull[i];
+      const double len = glm::length(e);
+      if (!(len > 0.0)) continue;
+      e /= len;
+      const glm::dvec2 f(-e.y, e.x);
+      if (!started) {
+        for (std::size_t k = 0; k < h; ++k) {
+          if (glm::dot(hull[k], e) > glm::dot(hull[r], e)) r = k;
+          if (glm::dot(hull[k], f) > glm::dot(hull[t], f)) t = k;
+          if (glm::dot(hull[k], e) < glm::dot(hull[l], e)) l = k;
+        }
+        started = true;
+      } else {
+        for (std::size_t g = 0; g < h && glm::dot(hull[(r + 1) % h], e) > glm::dot(hull[r], e); ++g)
+          r = (r + 1) % h;
+        for (std::size_t g = 0; g < h && glm::dot(hull[(t + 1) % h], f) > glm::dot(hull[t], f); ++g)
+          t = (t + 1) % h;
+        for (std::size_t g = 0; g < h && glm::dot(hull[(l + 1) % h], e) < glm::dot(hull[l], e); ++g)
+          l = (l + 1) % h;
+      }
+      record(e, f, glm::dot(hull[r] - hull[l], e), glm::dot(hull[t] - hull[i], f));
+    }
+  }
   if (!(best.cost < std::numeric_limits<double>::infinity())) {
     // All points project to one spot: any rectangle orientation is optimal.
     best.axes = glm::dmat3(v, w, u);
@@ -430,10 +446,11 @@ Obb fit_points(std::span<const glm::vec3> points, std::span<const glm::dvec3> hi
       dedupe(s);
       if (s.size() == before) break;
       best.cost = frame_cost(s, best.axes);
-      if (effort == Effort::full)
+      if (effort == Effort::full) {
         best = local_search(s, best, scratch, 0.01, 4e-3);
-      else
+      } else {
         best = search_orientation(s, axes, effort, scratch);
+      }
       const Obb next = fit_to_axes(points, orthonormalize(best.axes), ext);
       if (!cheaper(next, box)) break;
       box = next;
