@@ -143,28 +143,29 @@ std::vector<Out> AccessorReader::read(int index, const std::string& path, Conver
   const tinygltf::Accessor& a = model_.accessors[static_cast<std::size_t>(index)];
   const std::uint32_t comps = component_count(a.type);
   const std::uint32_t esize = element_size(a.componentType, a.type);
-  if (comps == 0 || esize == 0) ctx_.fail(apath, "unknown accessor type or component type");
+  if (comps == 0 || esize == 0) ctx_.fail(path, apath + " unknown accessor type or component type");
   // Budget before allocating: count * comps values, bounded by the scene's triangle limit.
   const std::uint64_t values = static_cast<std::uint64_t>(a.count) * comps;
   const std::uint64_t budget = ctx_.options.max_triangles * 12ull;
   if (a.count > (1ull << 32) || values > budget) {
-    ctx_.fail(apath, "count " + std::to_string(a.count) + " exceeds the loader's limit");
+    ctx_.fail(path, apath + " count " + std::to_string(a.count) + " exceeds the loader's limit");
   }
   std::vector<Out> out(static_cast<std::size_t>(values), Out{});
 
   const auto buffer_bytes = [&](int view_index, const std::string& where) -> std::span<const unsigned char> {
     if (view_index < 0 || static_cast<std::size_t>(view_index) >= model_.bufferViews.size()) {
-      ctx_.fail(where, "bufferView " + std::to_string(view_index) + " does not exist");
+      ctx_.fail(path, where + ": bufferView " + std::to_string(view_index) + " does not exist");
     }
     const tinygltf::BufferView& view = model_.bufferViews[static_cast<std::size_t>(view_index)];
     const auto b = static_cast<std::size_t>(view.buffer);
-    if (view.buffer < 0 || b >= model_.buffers.size()) ctx_.fail(where, "buffer does not exist");
+    if (view.buffer < 0 || b >= model_.buffers.size()) ctx_.fail(path, where + ": buffer does not exist");
     if (b < doc_.buffer_missing.size() && doc_.buffer_missing[b]) {
-      ctx_.fail(where, "reads " + json_path("buffers", b) + ", which has no uri and hence no data");
+      ctx_.fail(path, where + ": reads " + json_path("buffers", b) + ", which has no uri and hence no data");
     }
     const std::vector<unsigned char>& data = model_.buffers[b].data;
     if (view.byteOffset > data.size() || view.byteLength > data.size() - view.byteOffset) {
-      ctx_.fail(json_path("bufferViews", static_cast<std::size_t>(view_index)), "range exceeds its buffer");
+      ctx_.fail(path,
+                json_path("bufferViews", static_cast<std::size_t>(view_index)) + " range exceeds its buffer");
     }
     return std::span<const unsigned char>(data).subspan(view.byteOffset, view.byteLength);
   };
@@ -175,7 +176,7 @@ std::vector<Out> AccessorReader::read(int index, const std::string& path, Conver
     const std::uint64_t stride = declared_stride > 0 ? static_cast<std::uint64_t>(declared_stride) : esize;
     const std::uint64_t needed = a.byteOffset + stride * (a.count - 1) + esize;  // no overflow: count < 2^32
     if (a.byteOffset > bytes.size() || needed > bytes.size())
-      ctx_.fail(apath, "data runs past its bufferView");
+      ctx_.fail(path, apath + " data runs past its bufferView");
     for (std::size_t i = 0; i < a.count; ++i) {
       const unsigned char* element = bytes.data() + a.byteOffset + i * stride;
       for (std::uint32_t c = 0; c < comps; ++c) {
@@ -187,28 +188,30 @@ std::vector<Out> AccessorReader::read(int index, const std::string& path, Conver
     const std::string spath = apath + ".sparse";
     const auto sparse_count = static_cast<std::uint64_t>(a.sparse.count);
     if (a.sparse.count < 1 || sparse_count > a.count)
-      ctx_.fail(spath + ".count", "outside [1, accessor count]");
+      ctx_.fail(path, spath + ".count: outside [1, accessor count]");
     const std::uint32_t isize = component_size(a.sparse.indices.componentType);
     const int itype = a.sparse.indices.componentType;
     if (itype != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE && itype != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
         itype != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT) {
-      ctx_.fail(spath + ".indices.componentType", "must be an unsigned integer type");
+      ctx_.fail(path, spath + ".indices.componentType: must be an unsigned integer type");
     }
     const auto ibytes = buffer_bytes(a.sparse.indices.bufferView, spath + ".indices.bufferView");
     const auto vbytes = buffer_bytes(a.sparse.values.bufferView, spath + ".values.bufferView");
     const auto ioff = static_cast<std::uint64_t>(a.sparse.indices.byteOffset);
     const auto voff = static_cast<std::uint64_t>(a.sparse.values.byteOffset);
     if (ioff > ibytes.size() || sparse_count * isize > ibytes.size() - ioff) {
-      ctx_.fail(spath + ".indices", "indices run past their bufferView");
+      ctx_.fail(path, spath + ".indices: indices run past their bufferView");
     }
     if (voff > vbytes.size() || sparse_count * esize > vbytes.size() - voff) {
-      ctx_.fail(spath + ".values", "values run past their bufferView");
+      ctx_.fail(path, spath + ".values: values run past their bufferView");
     }
     std::uint64_t previous = 0;
     for (std::size_t k = 0; k < sparse_count; ++k) {
       const std::uint32_t target = read_index(ibytes.data() + ioff + k * isize, itype);
-      if (target >= a.count) ctx_.fail(spath + ".indices", "index " + std::to_string(target) + " >= count");
-      if (k > 0 && target <= previous) ctx_.fail(spath + ".indices", "indices are not strictly increasing");
+      if (target >= a.count)
+        ctx_.fail(path, spath + ".indices: index " + std::to_string(target) + " >= count");
+      if (k > 0 && target <= previous)
+        ctx_.fail(path, spath + ".indices: indices are not strictly increasing");
       previous = target;
       const unsigned char* element = vbytes.data() + voff + k * esize;
       for (std::uint32_t c = 0; c < comps; ++c) {
@@ -240,6 +243,12 @@ std::vector<std::uint32_t> AccessorReader::read_uints(int index, const std::stri
   }
   return read<std::uint32_t>(index, path, [](const unsigned char* p, const tinygltf::Accessor& acc) {
     return read_index(p, acc.componentType);
+  });
+}
+
+std::vector<double> AccessorReader::read_raw(int index, const std::string& path) const {
+  return read<double>(index, path, [](const unsigned char* p, const tinygltf::Accessor& acc) {
+    return read_component(p, acc.componentType, false);
   });
 }
 

@@ -129,6 +129,8 @@ class AccessorReader {
                                                const std::string& path) const;
   /// Reads a SCALAR unsigned-integer accessor (indices, sparse-aware) as 32-bit values.
   [[nodiscard]] std::vector<std::uint32_t> read_uints(int index, const std::string& path) const;
+  /// Reads any accessor's components as stored (integers not normalised), for min/max checks.
+  [[nodiscard]] std::vector<double> read_raw(int index, const std::string& path) const;
   /// Reads any integer accessor's components as 32-bit values (JOINTS_n and friends).
   [[nodiscard]] std::vector<std::uint32_t> read_integer_components(int index, const std::string& path) const;
 

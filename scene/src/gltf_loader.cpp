@@ -118,7 +118,7 @@ class SceneBuilder {
         !uses_extension(m_, "KHR_mesh_quantization")) {
       ctx_.warn(pos_path, "integer positions without KHR_mesh_quantization declared; read as quantized");
     }
-    check_min_max(pos_acc, out.positions, pos_path);
+    check_min_max(pos_acc, pos_path);
 
     if (const auto n_it = prim.attributes.find("NORMAL"); n_it != prim.attributes.end()) {
       read_normals(n_it->second, vertex_count, path + ".attributes.NORMAL", out);
@@ -182,26 +182,11 @@ class SceneBuilder {
     return true;
   }
 
-  /// Accessor min/max are often wrong; bounds come from the data, a mismatch is only reported.
-  void check_min_max(const tinygltf::Accessor& a, const std::vector<glm::vec3>& positions,
-                     const std::string& path) {
-    if (a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT) return;  // quantized min/max are in raw units
+  /// glTF requires min/max on POSITION; bounds come from the data anyway (validate_model()
+  /// compared declared min/max against it).
+  void check_min_max(const tinygltf::Accessor& a, const std::string& path) {
     if (a.minValues.size() != 3 || a.maxValues.size() != 3) {
-      ctx_.warn(path, "accessor has no min/max (bounds computed from the data)");
-      return;
-    }
-    glm::vec3 lo(std::numeric_limits<float>::infinity());
-    glm::vec3 hi(-std::numeric_limits<float>::infinity());
-    for (const glm::vec3& p : positions) {
-      lo = glm::min(lo, p);
-      hi = glm::max(hi, p);
-    }
-    for (int k = 0; k < 3; ++k) {
-      if (static_cast<float>(a.minValues[static_cast<std::size_t>(k)]) != lo[k] ||
-          static_cast<float>(a.maxValues[static_cast<std::size_t>(k)]) != hi[k]) {
-        ctx_.warn(path, "accessor min/max do not match the data; ignored");
-        return;
-      }
+      ctx_.warn(path, "POSITION accessor has no min/max (bounds computed from the data)");
     }
   }
 
@@ -263,9 +248,10 @@ class SceneBuilder {
     return LocalTransform::from_trs(t, r, s);
   }
 
+  /// Camera parameters, sanitised where the projection could not use them (validate_model()
+  /// already warned about each).
   void add_camera(Scene& scene, const tinygltf::Node& node, NodeId id) {
     const tinygltf::Camera& cam = m_.cameras[static_cast<std::size_t>(node.camera)];
-    const std::string path = json_path("cameras", static_cast<std::size_t>(node.camera));
     CameraDesc d;
     d.name = !cam.name.empty() ? cam.name : node.name;
     d.node = id;
@@ -275,41 +261,15 @@ class SceneBuilder {
       d.kind = CameraDesc::Kind::orthographic;
       d.xmag = good(o.xmag) && o.xmag != 0.0 ? static_cast<float>(std::abs(o.xmag)) : 1.0f;
       d.ymag = good(o.ymag) && o.ymag != 0.0 ? static_cast<float>(std::abs(o.ymag)) : 1.0f;
-      if (d.xmag != static_cast<float>(std::abs(o.xmag)) || d.ymag != static_cast<float>(std::abs(o.ymag))) {
-        ctx_.warn(path, "orthographic xmag/ymag must be finite and non-zero; 1 used");
-      }
       d.znear = good(o.znear) && o.znear >= 0.0 ? static_cast<float>(o.znear) : 0.0f;
       d.zfar = good(o.zfar) && o.zfar > d.znear ? static_cast<float>(o.zfar) : d.znear + 1000.0f;
-      if (d.znear != static_cast<float>(o.znear) || d.zfar != static_cast<float>(o.zfar)) {
-        ctx_.warn(path, "orthographic znear/zfar invalid (need 0 <= znear < zfar); sanitised");
-      }
     } else {
       const auto& p = cam.perspective;
       d.kind = CameraDesc::Kind::perspective;
-      if (good(p.yfov) && p.yfov > 0.0 && p.yfov < 3.14159) {
-        d.yfov = static_cast<float>(p.yfov);
-      } else {
-        ctx_.warn(path + ".perspective.yfov", "must be in (0, pi); 0.8 used");
-      }
-      if (good(p.znear) && p.znear > 0.0) {
-        d.znear = static_cast<float>(p.znear);
-      } else {
-        ctx_.warn(path + ".perspective.znear", "must be finite and > 0; 0.1 used");
-      }
-      if (p.zfar != 0.0) {
-        if (good(p.zfar) && p.zfar > d.znear) {
-          d.zfar = static_cast<float>(p.zfar);
-        } else {
-          ctx_.warn(path + ".perspective.zfar", "must be finite and > znear; infinite far plane used");
-        }
-      }
-      if (p.aspectRatio != 0.0) {
-        if (good(p.aspectRatio) && p.aspectRatio > 0.0) {
-          d.aspect = static_cast<float>(p.aspectRatio);
-        } else {
-          ctx_.warn(path + ".perspective.aspectRatio", "must be > 0; viewport aspect used");
-        }
-      }
+      if (good(p.yfov) && p.yfov > 0.0 && p.yfov < 3.14159) d.yfov = static_cast<float>(p.yfov);
+      if (good(p.znear) && p.znear > 0.0) d.znear = static_cast<float>(p.znear);
+      if (p.zfar != 0.0 && good(p.zfar) && p.zfar > d.znear) d.zfar = static_cast<float>(p.zfar);
+      if (good(p.aspectRatio) && p.aspectRatio > 0.0) d.aspect = static_cast<float>(p.aspectRatio);
     }
     scene.cameras.push_back(std::move(d));
   }

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <limits>
 
 namespace cullkit::gltf_detail {
@@ -68,6 +69,7 @@ class SchemaChecker {
     for_each_object(root, "buffers", "", [&](const json& o, const std::string& p) {
       check_string(o, "uri", p, false);
       check_bytes(o, "byteLength", p, true);
+      if (o["byteLength"] == 0) ctx_.warn(p + ".byteLength", "zero-length buffer");
     });
     for_each_object(root, "materials", "",
                     [&](const json& o, const std::string& p) { check_material(o, p); });
@@ -91,6 +93,7 @@ class SchemaChecker {
     });
     for_each_object(root, "animations", "",
                     [&](const json& o, const std::string& p) { check_animation(o, p); });
+    check_declared_extensions(root);
   }
 
  private:
@@ -180,6 +183,7 @@ class SchemaChecker {
     const std::string p = member(path, key);
     if (!v->is_array()) ctx_.fail(p, "expected an array of objects");
     if (non_empty && v->empty()) ctx_.fail(p, "must not be empty");
+    if (v->empty()) ctx_.warn(p, "empty array (omit it instead)");
     for (std::size_t i = 0; i < v->size(); ++i) {
       if (!(*v)[i].is_object()) ctx_.fail(json_path(p, i), "expected an object");
       f((*v)[i], json_path(p, i));
@@ -193,6 +197,43 @@ class SchemaChecker {
     }
   }
 
+  /// Every extension object used anywhere must be listed in extensionsUsed (warning otherwise).
+  void check_declared_extensions(const json& root) const {
+    std::vector<std::string> used;
+    if (const auto it = root.find("extensionsUsed"); it != root.end()) {
+      for (const auto& e : *it) used.push_back(e.get<std::string>());
+    }
+    std::vector<std::string> sorted = used;
+    std::sort(sorted.begin(), sorted.end());
+    if (std::adjacent_find(sorted.begin(), sorted.end()) != sorted.end()) {
+      ctx_.warn("extensionsUsed", "lists an extension twice");
+    }
+    std::vector<std::string> reported;
+    std::vector<const json*> stack{&root};
+    while (!stack.empty()) {
+      const json* v = stack.back();
+      stack.pop_back();
+      if (v->is_object()) {
+        if (const auto ext = v->find("extensions"); ext != v->end() && ext->is_object()) {
+          for (const auto& [name, value] : ext->items()) {
+            if (std::find(used.begin(), used.end(), name) == used.end() &&
+                std::find(reported.begin(), reported.end(), name) == reported.end()) {
+              reported.push_back(name);
+              ctx_.warn("extensionsUsed", "extension " + name + " is used but not declared");
+            }
+          }
+        }
+        for (const auto& [key, value] : v->items()) {
+          if (value.is_structured() && key != "extras") stack.push_back(&value);
+        }
+      } else if (v->is_array()) {
+        for (const auto& e : *v) {
+          if (e.is_structured()) stack.push_back(&e);
+        }
+      }
+    }
+  }
+
   void check_asset(const json& root) const {
     const json* asset = find(root, "asset", "", true);
     if (!asset->is_object()) ctx_.fail("asset", "expected an object");
@@ -203,9 +244,14 @@ class SchemaChecker {
       ctx_.fail("asset.version", "unsupported glTF version '" + version + "' (need 2.x)");
     }
     if (version != "2.0") ctx_.warn("asset.version", "unknown minor version '" + version + "', read as 2.0");
+    if (const auto it = asset->find("minVersion"); it != asset->end() && it->get<std::string>() > version) {
+      ctx_.warn("asset.minVersion", "greater than asset.version");
+    }
   }
   void check_node(const json& o, const std::string& p) const {
     check_uint_array(o, "children", p, false);
+    if (const auto it = o.find("children"); it != o.end() && it->empty())
+      ctx_.warn(p + ".children", "empty array");
     check_uint(o, "mesh", p, false);
     check_uint(o, "camera", p, false);
     check_uint(o, "skin", p, false);
@@ -240,6 +286,9 @@ class SchemaChecker {
   void check_accessor(const json& o, const std::string& p) const {
     check_uint(o, "bufferView", p, false);
     check_bytes(o, "byteOffset", p, false);
+    if (o.contains("byteOffset") && !o.contains("bufferView")) {
+      ctx_.warn(p + ".byteOffset", "given without a bufferView; ignored");
+    }
     check_uint(o, "componentType", p, true);
     check_bool(o, "normalized", p);
     check_uint(o, "count", p, true);
@@ -358,7 +407,10 @@ bool apply_rewrites(json& root, PreparedDocument& doc, const LoadContext& ctx) {
         auto indices = prims[p].find("indices");
         if (indices == prims[p].end()) continue;
         const auto a = indices->get<std::uint64_t>();
-        if (accessors == root.end() || a >= accessors->size()) continue;  // validate_model() reports it
+        if (accessors == root.end() || a >= accessors->size()) {
+          ctx.fail(json_path("meshes", m) + "." + json_path("primitives", p) + ".indices",
+                   "accessor " + std::to_string(a) + " does not exist");
+        }
         if ((*accessors)[a].contains("bufferView")) continue;
         doc.detached_indices[{static_cast<int>(m), static_cast<int>(p)}] = static_cast<int>(a);
         prims[p].erase(indices);

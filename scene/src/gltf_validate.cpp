@@ -5,6 +5,8 @@
 #include "gltf_internal.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <limits>
 #include <string_view>
 
 namespace cullkit::gltf_detail {
@@ -29,6 +31,8 @@ class ModelValidator {
     check_nodes();
     check_scenes();
     check_skinned_joints();
+    check_accessor_data();
+    check_cameras();
   }
 
  private:
@@ -46,6 +50,13 @@ class ModelValidator {
     static constexpr std::string_view kGeometryChanging[] = {
         "EXT_meshopt_compression", "KHR_meshopt_compression", "KHR_draco_mesh_compression"};
     static constexpr std::string_view kSupported[] = {"KHR_mesh_quantization", "EXT_mesh_gpu_instancing"};
+    const auto listed = [](const std::vector<std::string>& list, std::string_view name) {
+      return std::find(list.begin(), list.end(), name) != list.end();
+    };
+    if (listed(m_.extensionsUsed, "KHR_mesh_quantization") &&
+        !listed(m_.extensionsRequired, "KHR_mesh_quantization")) {
+      ctx_.warn("extensionsRequired", "KHR_mesh_quantization is used but not required");
+    }
     for (std::size_t i = 0; i < m_.extensionsRequired.size(); ++i) {
       const std::string& e = m_.extensionsRequired[i];
       if (std::find(std::begin(kGeometryChanging), std::end(kGeometryChanging), e) !=
@@ -78,6 +89,9 @@ class ModelValidator {
       }
       if (v.target != 0 && v.target != kTargetArrayBuffer && v.target != kTargetElementArrayBuffer) {
         ctx_.fail(p + ".target", "unknown target " + std::to_string(v.target));
+      }
+      if (v.byteStride != 0 && static_cast<std::size_t>(v.byteStride) > v.byteLength) {
+        ctx_.fail(p + ".byteStride", "larger than byteLength " + std::to_string(v.byteLength));
       }
       if (v.target == kTargetElementArrayBuffer && v.byteStride != 0) {
         ctx_.fail(p + ".byteStride", "an index buffer view must not define byteStride");
@@ -355,6 +369,80 @@ class ModelValidator {
                                " (used by " + json_path("nodes", i) + ")");
             }
           }
+        }
+      }
+    }
+  }
+
+  /// Declared min/max against the data and non-finite float elements: warnings (bounds always
+  /// come from the data; non-finite positions are refused when the mesh is built).
+  void check_accessor_data() const {
+    const AccessorReader reader(m_, doc_, ctx_);
+    for (std::size_t i = 0; i < m_.accessors.size(); ++i) {
+      const tinygltf::Accessor& a = m_.accessors[i];
+      const bool has_bounds = !a.minValues.empty() || !a.maxValues.empty();
+      if (!has_bounds && a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT) continue;
+      if (a.bufferView >= 0) {
+        const auto b =
+            static_cast<std::size_t>(m_.bufferViews[static_cast<std::size_t>(a.bufferView)].buffer);
+        if (b < doc_.buffer_missing.size() && doc_.buffer_missing[b]) continue;
+      }
+      const std::uint64_t values = a.count * component_count(a.type);
+      if (values > (1u << 26) || values > ctx_.options.max_triangles * 12ull)
+        continue;  // only checked where read
+      const std::string p = json_path("accessors", i);
+      const std::vector<double> raw = reader.read_raw(static_cast<int>(i), p);
+      const std::size_t comps = component_count(a.type);
+      std::vector<double> lo(comps, std::numeric_limits<double>::infinity());
+      std::vector<double> hi(comps, -std::numeric_limits<double>::infinity());
+      bool finite = true;
+      for (std::size_t k = 0; k < raw.size(); ++k) {
+        finite = finite && std::isfinite(raw[k]);
+        lo[k % comps] = std::min(lo[k % comps], raw[k]);
+        hi[k % comps] = std::max(hi[k % comps], raw[k]);
+      }
+      if (!finite) ctx_.warn(p, "contains NaN or infinite elements");
+      if (has_bounds && (a.minValues.size() != comps || a.maxValues.size() != comps)) {
+        ctx_.warn(p, "min/max have the wrong number of components; ignored");
+        continue;
+      }
+      for (std::size_t c = 0; c < comps && has_bounds && finite; ++c) {
+        const bool is_float = a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT;
+        const double declared_lo = is_float ? static_cast<float>(a.minValues[c]) : a.minValues[c];
+        const double declared_hi = is_float ? static_cast<float>(a.maxValues[c]) : a.maxValues[c];
+        if (declared_lo != lo[c] || declared_hi != hi[c]) {
+          ctx_.warn(p, "min/max do not match the data; ignored (bounds come from the data)");
+          break;
+        }
+      }
+    }
+  }
+
+  /// Camera parameters the projection cannot use; the loader replaces them (see docs/gltf.md).
+  void check_cameras() const {
+    const auto bad = [](double v) { return !std::isfinite(v) || !std::isfinite(static_cast<float>(v)); };
+    for (std::size_t i = 0; i < m_.cameras.size(); ++i) {
+      const tinygltf::Camera& c = m_.cameras[i];
+      const std::string p = json_path("cameras", i);
+      if (c.type == "orthographic") {
+        const auto& o = c.orthographic;
+        if (bad(o.xmag) || bad(o.ymag) || o.xmag == 0.0 || o.ymag == 0.0) {
+          ctx_.warn(p + ".orthographic", "xmag/ymag must be finite and non-zero; 1 used");
+        }
+        if (bad(o.znear) || bad(o.zfar) || o.znear < 0.0 || o.zfar <= o.znear) {
+          ctx_.warn(p + ".orthographic", "need 0 <= znear < zfar, finite; sanitised");
+        }
+      } else {
+        const auto& q = c.perspective;
+        if (bad(q.yfov) || q.yfov <= 0.0 || q.yfov >= 3.14159)
+          ctx_.warn(p + ".perspective.yfov", "must be in (0, pi); 0.8 used");
+        if (bad(q.znear) || q.znear <= 0.0)
+          ctx_.warn(p + ".perspective.znear", "must be finite and > 0; 0.1 used");
+        if (q.zfar != 0.0 && (bad(q.zfar) || q.zfar <= q.znear)) {
+          ctx_.warn(p + ".perspective.zfar", "must be finite and > znear; infinite far plane used");
+        }
+        if (q.aspectRatio != 0.0 && (bad(q.aspectRatio) || q.aspectRatio < 0.0)) {
+          ctx_.warn(p + ".perspective.aspectRatio", "must be > 0; viewport aspect used");
         }
       }
     }
