@@ -54,7 +54,7 @@ Framebuffer draw_plot(const std::vector<PlotPanel>& panels, const std::string& t
   const int scale = width >= 900 ? 2 : 1;
   const int left = 60 * scale;
   const int right = 14 * scale;
-  const int top = 22 * scale;
+  const int top = 36 * scale;
   const int bottom = 30 * scale;
   draw_text(fb, left, 6 * scale, title, ink, scale);
   const int n = static_cast<int>(std::max<std::size_t>(1, panels.size()));
