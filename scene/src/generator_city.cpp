@@ -1,4 +1,5 @@
-// City generator: a square street grid of box buildings grouped into districts of 8 x 8 lots.
+// City generator: a square street grid of box buildings, grouped into districts of 4 x 4 lots and
+// quarters of 4 x 4 districts.
 #include <cullkit/scene/mesh_generators.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 
@@ -13,7 +14,8 @@ namespace cullkit {
 
 namespace {
 
-constexpr std::size_t kDistrictLots = 8;  // lots per district side (subtree granularity)
+constexpr std::size_t kDistrictLots = 4;      // lots per district side (subtree granularity)
+constexpr std::size_t kQuarterDistricts = 4;  // districts per quarter side
 
 /// A unit-footprint building with a setback: a full box up to 70% of the height, then a narrower
 /// one (two closed boxes in one primitive), base at y = 0, top at y = 1.
@@ -70,7 +72,7 @@ Scene generate_city(const CityParams& params) {
   const float max_dist = std::sqrt(half_w * half_w + half_d * half_d);
   const std::size_t districts_x = (side + kDistrictLots - 1) / kDistrictLots;
   const std::size_t districts_z = (rows + kDistrictLots - 1) / kDistrictLots;
-  scene.graph.reserve(n + districts_x * districts_z + 2);
+  scene.graph.reserve(n + 2 * districts_x * districts_z + 2);
 
   const NodeId root = scene.graph.add_node(invalid_node, "city", LocalTransform{});
   // Ground slab: top face at y = 0, one street width beyond the outer lots.
@@ -81,30 +83,46 @@ Scene generate_city(const CityParams& params) {
                                {2.0f * half_w + 2.0f * margin, 1.0f, 2.0f * half_d + 2.0f * margin}),
       ground_mesh);
   const float footprint = params.block - params.street;
-  for (std::size_t dz = 0; dz < districts_z; ++dz) {
-    for (std::size_t dx = 0; dx < districts_x; ++dx) {
-      const glm::vec3 corner(static_cast<float>(dx * kDistrictLots) * pitch - half_w, 0.0f,
-                             static_cast<float>(dz * kDistrictLots) * pitch - half_d);
-      NodeId district = invalid_node;
-      for (std::size_t lz = dz * kDistrictLots; lz < std::min(rows, (dz + 1) * kDistrictLots); ++lz) {
-        for (std::size_t lx = dx * kDistrictLots; lx < std::min(side, (dx + 1) * kDistrictLots); ++lx) {
-          if (lz * side + lx >= n) continue;
-          if (district == invalid_node) {
-            district = scene.graph.add_node(
-                root, {}, LocalTransform::from_trs(corner, {1.0f, 0.0f, 0.0f, 0.0f}, glm::vec3(1.0f)));
+  const glm::quat identity(1.0f, 0.0f, 0.0f, 0.0f);
+  // Districts of 4 x 4 lots inside quarters of 4 x 4 districts; nodes are created when their first
+  // building is, so parents always precede children.
+  const std::size_t quarter_lots = kDistrictLots * kQuarterDistricts;
+  for (std::size_t qz = 0; qz * quarter_lots < rows; ++qz) {
+    for (std::size_t qx = 0; qx * quarter_lots < side; ++qx) {
+      const glm::vec3 quarter_corner(static_cast<float>(qx * quarter_lots) * pitch - half_w, 0.0f,
+                                     static_cast<float>(qz * quarter_lots) * pitch - half_d);
+      NodeId quarter = invalid_node;
+      for (std::size_t dz = qz * kQuarterDistricts; dz < (qz + 1) * kQuarterDistricts; ++dz) {
+        for (std::size_t dx = qx * kQuarterDistricts; dx < (qx + 1) * kQuarterDistricts; ++dx) {
+          const glm::vec3 corner(static_cast<float>(dx * kDistrictLots) * pitch - half_w, 0.0f,
+                                 static_cast<float>(dz * kDistrictLots) * pitch - half_d);
+          NodeId district = invalid_node;
+          for (std::size_t lz = dz * kDistrictLots; lz < std::min(rows, (dz + 1) * kDistrictLots); ++lz) {
+            for (std::size_t lx = dx * kDistrictLots; lx < std::min(side, (dx + 1) * kDistrictLots); ++lx) {
+              if (lz * side + lx >= n) continue;
+              if (quarter == invalid_node) {
+                quarter = scene.graph.add_node(
+                    root, {}, LocalTransform::from_trs(quarter_corner, identity, glm::vec3(1.0f)));
+              }
+              if (district == invalid_node) {
+                district = scene.graph.add_node(
+                    quarter, {},
+                    LocalTransform::from_trs(corner - quarter_corner, identity, glm::vec3(1.0f)));
+              }
+              const glm::vec3 centre((static_cast<float>(lx) + 0.5f) * pitch - half_w, 0.0f,
+                                     (static_cast<float>(lz) + 0.5f) * pitch - half_d);
+              // Taller towards the centre, with a heavy tail of tall buildings (u^3).
+              const float centrality = 1.0f - 0.7f * glm::length(glm::vec2(centre.x, centre.z)) / max_dist;
+              const float u = rng.uniform();
+              const float height =
+                  params.max_height * std::max(0.05f, centrality * (0.1f + 0.9f * u * u * u));
+              const glm::vec3 scale(footprint * rng.uniform(0.6f, 1.0f), height,
+                                    footprint * rng.uniform(0.6f, 1.0f));
+              const bool is_tower = height > 0.45f * params.max_height && rng.uniform() < 0.5f;
+              scene.graph.add_node(district, {}, LocalTransform::from_trs(centre - corner, identity, scale),
+                                   is_tower ? tower : box);
+            }
           }
-          const glm::vec3 centre((static_cast<float>(lx) + 0.5f) * pitch - half_w, 0.0f,
-                                 (static_cast<float>(lz) + 0.5f) * pitch - half_d);
-          // Taller towards the centre, with a heavy tail of tall buildings (u^3).
-          const float centrality = 1.0f - 0.7f * glm::length(glm::vec2(centre.x, centre.z)) / max_dist;
-          const float u = rng.uniform();
-          const float height = params.max_height * std::max(0.05f, centrality * (0.1f + 0.9f * u * u * u));
-          const glm::vec3 scale(footprint * rng.uniform(0.6f, 1.0f), height,
-                                footprint * rng.uniform(0.6f, 1.0f));
-          const bool is_tower = height > 0.45f * params.max_height && rng.uniform() < 0.5f;
-          scene.graph.add_node(district, {},
-                               LocalTransform::from_trs(centre - corner, {1.0f, 0.0f, 0.0f, 0.0f}, scale),
-                               is_tower ? tower : box);
         }
       }
     }

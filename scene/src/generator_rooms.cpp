@@ -170,39 +170,59 @@ Scene generate_rooms(const RoomsParams& params) {
   const NodeId root = scene.graph.add_node(invalid_node, "rooms", LocalTransform{});
   const glm::quat identity(1.0f, 0.0f, 0.0f, 0.0f);
   const float inner_lo = thick + 0.2f, inner_hi = size - thick - 0.2f;
-  for (std::uint32_t r = 0; r < R; ++r) {
-    Cell& cell = scene.cells[r];
-    cell.name = "room_" + std::to_string(r);
-    cell.bounds.min = origin(r);
-    cell.bounds.max = origin(r) + glm::vec3(size, height, size);
-    const NodeId room =
-        scene.graph.add_node(root, cell.name, LocalTransform::from_trs(origin(r), identity, glm::vec3(1.0f)));
-    const std::size_t own_furniture = furniture / R + (r < furniture % R ? 1 : 0);
-    cell.nodes.reserve(walls[r].size() + own_furniture);
-    for (const WallBox& w : walls[r]) {
-      cell.nodes.push_back(
-          scene.graph.add_node(room, {}, LocalTransform::from_trs(w.lo, identity, w.hi - w.lo), wall_mesh));
-    }
-    for (std::size_t f = 0; f < own_furniture; ++f) {
-      const std::uint32_t kind = rng.below(10);
-      std::int32_t mesh = cabinet_mesh;
-      glm::vec3 scale;
-      if (kind < 4) {
-        scale = {rng.uniform(0.4f, 1.2f), rng.uniform(0.5f, std::min(2.2f, 0.9f * height)),
-                 rng.uniform(0.4f, 0.8f)};
-      } else if (kind < 8) {
-        mesh = table_mesh;
-        scale = {rng.uniform(0.8f, 1.8f), rng.uniform(0.7f, 0.8f), rng.uniform(0.6f, 1.0f)};
-      } else {
-        mesh = lamp_mesh;
-        scale = glm::vec3(rng.uniform(0.2f, 0.5f));
+  // Rooms are grouped in blocks of 4 x 4 (graph only; cells stay indexed by room).
+  constexpr std::uint32_t kBlock = 4;
+  const std::uint32_t rows = (R + cols - 1) / cols;
+  for (std::uint32_t bz = 0; bz * kBlock < rows; ++bz) {
+    for (std::uint32_t bx = 0; bx * kBlock < cols; ++bx) {
+      const glm::vec3 block_origin(static_cast<float>(bx * kBlock) * size, 0.0f,
+                                   static_cast<float>(bz * kBlock) * size);
+      NodeId block = invalid_node;
+      for (std::uint32_t rz = bz * kBlock; rz < std::min(rows, (bz + 1) * kBlock); ++rz) {
+        for (std::uint32_t rx = bx * kBlock; rx < std::min(cols, (bx + 1) * kBlock); ++rx) {
+          const std::uint32_t r = rz * cols + rx;
+          if (r >= R) continue;
+          if (block == invalid_node) {
+            block = scene.graph.add_node(root, {},
+                                         LocalTransform::from_trs(block_origin, identity, glm::vec3(1.0f)));
+          }
+          Cell& cell = scene.cells[r];
+          cell.name = "room_" + std::to_string(r);
+          cell.bounds.min = origin(r);
+          cell.bounds.max = origin(r) + glm::vec3(size, height, size);
+          const NodeId room = scene.graph.add_node(
+              block, cell.name,
+              LocalTransform::from_trs(origin(r) - block_origin, identity, glm::vec3(1.0f)));
+          const std::size_t own_furniture = furniture / R + (r < furniture % R ? 1 : 0);
+          cell.nodes.reserve(walls[r].size() + own_furniture);
+          for (const WallBox& w : walls[r]) {
+            cell.nodes.push_back(scene.graph.add_node(
+                room, {}, LocalTransform::from_trs(w.lo, identity, w.hi - w.lo), wall_mesh));
+          }
+          for (std::size_t f = 0; f < own_furniture; ++f) {
+            const std::uint32_t kind = rng.below(10);
+            std::int32_t mesh = cabinet_mesh;
+            glm::vec3 scale;
+            if (kind < 4) {
+              scale = {rng.uniform(0.4f, 1.2f), rng.uniform(0.5f, std::min(2.2f, 0.9f * height)),
+                       rng.uniform(0.4f, 0.8f)};
+            } else if (kind < 8) {
+              mesh = table_mesh;
+              scale = {rng.uniform(0.8f, 1.8f), rng.uniform(0.7f, 0.8f), rng.uniform(0.6f, 1.0f)};
+            } else {
+              mesh = lamp_mesh;
+              scale = glm::vec3(rng.uniform(0.2f, 0.5f));
+            }
+            // Keep the footprint inside the room whatever the quarter turn (radius of the footprint).
+            const float reach = 0.5f * std::max(scale.x, scale.z) * 1.4143f;
+            const float lo = std::min(inner_lo + reach, 0.5f * size),
+                        hi = std::max(inner_hi - reach, 0.5f * size);
+            const glm::vec3 pos(rng.uniform(lo, hi), 0.0f, rng.uniform(lo, hi));
+            cell.nodes.push_back(scene.graph.add_node(
+                room, {}, LocalTransform::from_trs(pos, detail::quarter_turn_y(rng.below(4)), scale), mesh));
+          }
+        }
       }
-      // Keep the footprint inside the room whatever the quarter turn (radius of the footprint).
-      const float reach = 0.5f * std::max(scale.x, scale.z) * 1.4143f;
-      const float lo = std::min(inner_lo + reach, 0.5f * size), hi = std::max(inner_hi - reach, 0.5f * size);
-      const glm::vec3 pos(rng.uniform(lo, hi), 0.0f, rng.uniform(lo, hi));
-      cell.nodes.push_back(scene.graph.add_node(
-          room, {}, LocalTransform::from_trs(pos, detail::quarter_turn_y(rng.below(4)), scale), mesh));
     }
   }
   // Portals: the door opening on the shared boundary plane of the two cells.

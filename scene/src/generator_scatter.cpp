@@ -1,5 +1,5 @@
 // Scatter generator: instances of four shared meshes in a cube, uniform or in Gaussian clusters,
-// grouped under one node per occupied cell of a coarse grid (about 64 objects per group) so that
+// grouped under a two-level grid (cells of about 8 objects in blocks of 4 x 4 x 4 cells) so that
 // subtree bounds are spatially coherent.
 #include <cullkit/scene/mesh_generators.hpp>
 #include <cullkit/scene/scene_generators.hpp>
@@ -83,49 +83,76 @@ Scene generate_scatter(const ScatterParams& params) {
     in.mesh = rng.below(4);
   }
 
-  // Group by grid cell (counting sort keeps generation order inside a group).
+  // Two-level grouping: fine grid cells of about 8 objects, inside coarse blocks of 4 x 4 x 4 fine
+  // cells. A moved object then refits a small group, its block and the root instead of a group of
+  // hundreds (the refit cost is the child count of every ancestor).
+  constexpr std::uint32_t kBlock = 4;
   const auto g =
-      static_cast<std::uint32_t>(std::max(1.0, std::round(std::cbrt(static_cast<double>(n) / 64.0))));
+      static_cast<std::uint32_t>(std::max(1.0, std::round(std::cbrt(static_cast<double>(n) / 8.0))));
+  const std::uint32_t gc = (g + kBlock - 1) / kBlock;
   const float cell = 2.0f * extent / static_cast<float>(g);
-  auto cell_of = [&](const glm::vec3& p) {
+  auto fine_of = [&](const glm::vec3& p) {
     auto axis = [&](float v) {
       const auto i = static_cast<std::int64_t>(std::floor((v + extent) / cell));
       return static_cast<std::uint32_t>(std::clamp<std::int64_t>(i, 0, g - 1));
     };
-    return (axis(p.z) * g + axis(p.y)) * g + axis(p.x);
+    return glm::uvec3(axis(p.x), axis(p.y), axis(p.z));
   };
-  const std::size_t cells = static_cast<std::size_t>(g) * g * g;
-  std::vector<std::uint32_t> start(cells + 1, 0);
-  for (const Instance& in : instances) ++start[cell_of(in.position) + 1];
-  for (std::size_t c = 0; c < cells; ++c) start[c + 1] += start[c];
+  // Sort key: block index * 64 + fine cell inside the block, so blocks and cells are contiguous.
+  auto key_of = [&](const glm::uvec3& f) {
+    const glm::uvec3 b = f / kBlock, s = f % kBlock;
+    return ((b.z * gc + b.y) * gc + b.x) * kBlock * kBlock * kBlock + (s.z * kBlock + s.y) * kBlock + s.x;
+  };
+  const std::size_t keys = static_cast<std::size_t>(gc) * gc * gc * kBlock * kBlock * kBlock;
+  std::vector<std::uint32_t> start(keys + 1, 0);
+  std::vector<std::uint32_t> key(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    key[i] = key_of(fine_of(instances[i].position));
+    ++start[key[i] + 1];
+  }
+  for (std::size_t k = 0; k < keys; ++k) start[k + 1] += start[k];
   std::vector<std::uint32_t> order(n);
   {
     std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-    for (std::uint32_t i = 0; i < n; ++i) order[fill[cell_of(instances[i].position)]++] = i;
+    for (std::uint32_t i = 0; i < n; ++i) order[fill[key[i]]++] = i;
   }
-  std::size_t occupied = 0;
-  for (std::size_t c = 0; c < cells; ++c) occupied += start[c + 1] > start[c] ? 1 : 0;
+  auto fine_centre = [&](std::size_t k) {
+    const auto b = static_cast<std::uint32_t>(k / (kBlock * kBlock * kBlock));
+    const auto s = static_cast<std::uint32_t>(k % (kBlock * kBlock * kBlock));
+    const glm::uvec3 f = glm::uvec3(b % gc, b / gc % gc, b / gc / gc) * kBlock +
+                         glm::uvec3(s % kBlock, s / kBlock % kBlock, s / kBlock / kBlock);
+    return glm::vec3(-extent) + (glm::vec3(f) + 0.5f) * cell;
+  };
+  constexpr std::size_t kPerBlock = kBlock * kBlock * kBlock;
+  const std::size_t blocks = keys / kPerBlock;
 
-  scene.graph.reserve(n + occupied + 1);
+  scene.graph.reserve(n + keys / 4 + blocks + 1);
   const NodeId root = scene.graph.add_node(invalid_node, "scatter", LocalTransform{});
   const glm::quat identity(1.0f, 0.0f, 0.0f, 0.0f);
-  // All groups first, then their members group by group: parents precede children and each
-  // group's children are contiguous.
-  std::vector<NodeId> group_node(cells, invalid_node);
-  for (std::size_t c = 0; c < cells; ++c) {
-    if (start[c + 1] == start[c]) continue;
-    const auto ix = static_cast<std::uint32_t>(c % g), iy = static_cast<std::uint32_t>(c / g % g),
-               iz = static_cast<std::uint32_t>(c / g / g);
-    const glm::vec3 centre = glm::vec3(-extent) + (glm::vec3(ix, iy, iz) + 0.5f) * cell;
-    group_node[c] =
-        scene.graph.add_node(root, {}, LocalTransform::from_trs(centre, identity, glm::vec3(1.0f)));
+  // Parents first: the blocks, then the fine groups, then the instances group by group.
+  std::vector<NodeId> block_node(blocks, invalid_node), group_node(keys, invalid_node);
+  std::vector<glm::vec3> block_centre(blocks);
+  for (std::size_t b = 0; b < blocks; ++b) {
+    if (start[(b + 1) * kPerBlock] == start[b * kPerBlock]) continue;
+    const auto bi = static_cast<std::uint32_t>(b);
+    const glm::uvec3 c(bi % gc, bi / gc % gc, bi / gc / gc);
+    block_centre[b] = glm::vec3(-extent) + (glm::vec3(c * kBlock) + 0.5f * static_cast<float>(kBlock)) * cell;
+    block_node[b] =
+        scene.graph.add_node(root, {}, LocalTransform::from_trs(block_centre[b], identity, glm::vec3(1.0f)));
   }
-  for (std::size_t c = 0; c < cells; ++c) {
-    if (group_node[c] == invalid_node) continue;
-    const glm::vec3 centre = scene.graph.local(group_node[c]).translation;
-    for (std::uint32_t k = start[c]; k < start[c + 1]; ++k) {
-      const Instance& in = instances[order[k]];
-      scene.graph.add_node(group_node[c], {},
+  for (std::size_t k = 0; k < keys; ++k) {
+    if (start[k + 1] == start[k]) continue;
+    const std::size_t b = k / kPerBlock;
+    group_node[k] = scene.graph.add_node(
+        block_node[b], {},
+        LocalTransform::from_trs(fine_centre(k) - block_centre[b], identity, glm::vec3(1.0f)));
+  }
+  for (std::size_t k = 0; k < keys; ++k) {
+    if (group_node[k] == invalid_node) continue;
+    const glm::vec3 centre = fine_centre(k);
+    for (std::uint32_t i = start[k]; i < start[k + 1]; ++i) {
+      const Instance& in = instances[order[i]];
+      scene.graph.add_node(group_node[k], {},
                            LocalTransform::from_trs(in.position - centre, in.rotation, glm::vec3(in.scale)),
                            meshes[in.mesh]);
     }

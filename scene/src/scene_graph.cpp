@@ -166,62 +166,75 @@ void SceneGraph::refit_node(NodeId n) {
     out = own;
     return;
   }
-  // One pass over the inputs (own volumes + each child's subtree volumes) gathers the AABB, the
-  // box of the input spheres, and which input OBB is largest (a candidate frame).
-  Aabb aabb = own.aabb;
-  Aabb sphere_box = own.sphere.empty() ? Aabb{} : to_aabb(own.sphere);
-  std::size_t inputs = own.empty() ? 0 : 1;
-  const Obb* largest = own.obb.empty() ? nullptr : &own.obb;
-  const BoundingVolumes* single = own.empty() ? nullptr : &own;
-  for (NodeId c = first; c != invalid_node; c = next_sibling_[c]) {
-    const BoundingVolumes& b = subtree_bounds_[c];
-    if (b.empty()) continue;
+  // Pass 1 over the inputs (own volumes + each child's subtree volumes): the AABB, the box of the
+  // input spheres, the world-axes box of the input OBBs, and the largest input OBB (a candidate
+  // frame for pass 2).
+  Aabb aabb, sphere_box, obb_box;
+  std::size_t inputs = 0;
+  const BoundingVolumes* single = nullptr;
+  const Obb* largest = nullptr;
+  float largest_volume = -1.0f;
+  auto gather = [&](const BoundingVolumes& b) {
+    if (b.empty()) return;
     ++inputs;
     single = &b;
     aabb.expand(b.aabb);
-    if (!b.sphere.empty()) sphere_box.expand(to_aabb(b.sphere));
-    if (!b.obb.empty() && (largest == nullptr || b.obb.volume() > largest->volume())) largest = &b.obb;
-  }
-  if (inputs == 0) {
-    out = BoundingVolumes{};
-    return;
-  }
-  if (inputs == 1) {
-    out = *single;
+    if (!b.sphere.empty()) {
+      sphere_box.expand(b.sphere.center - b.sphere.radius);
+      sphere_box.expand(b.sphere.center + b.sphere.radius);
+    }
+    if (!b.obb.empty()) {
+      const glm::vec3 h = b.obb.half_extents;
+      const glm::mat3& u = b.obb.axes;
+      const glm::vec3 e = glm::abs(u[0]) * h.x + glm::abs(u[1]) * h.y + glm::abs(u[2]) * h.z;
+      obb_box.expand(b.obb.center - e);
+      obb_box.expand(b.obb.center + e);
+      const float v = h.x * h.y * h.z;
+      if (v > largest_volume) {
+        largest_volume = v;
+        largest = &b.obb;
+      }
+    }
+  };
+  gather(own);
+  for (NodeId c = first; c != invalid_node; c = next_sibling_[c]) gather(subtree_bounds_[c]);
+  if (inputs <= 1) {
+    out = inputs == 0 ? BoundingVolumes{} : *single;
     return;
   }
   out.aabb = aabb;
 
-  // Sphere: centred on the box of the input spheres, radius reaching the farthest input sphere.
-  // Not minimal (a sphere of spheres costs a Welzl run), but encloses every input and is O(k).
+  // Pass 2. Sphere: centred on the box of the input spheres, radius reaching the farthest input
+  // sphere; not minimal (a sphere of spheres costs a Welzl run) but enclosing and O(k).
+  // OBB: a tight OBB of all child corners (obb_from_points) is far too slow for per-frame refits,
+  // so the box is the exact enclosure of the inputs in the best of three frames: the world axes
+  // (from pass 1), the largest input OBB's axes and the node's own OBB axes.
   const glm::vec3 centre = sphere_box.center();
   float radius = 0.0f;
-  auto reach = [&](const Sphere& s) {
-    if (!s.empty()) radius = std::max(radius, glm::length(s.center - centre) + s.radius);
+  std::array<FrameFit, 2> fits;
+  std::size_t frames = 0;
+  if (largest != nullptr) fits[frames++].axes = largest->axes;
+  if (!own.obb.empty() && largest != &own.obb) fits[frames++].axes = own.obb.axes;
+  auto reach = [&](const BoundingVolumes& b) {
+    if (b.empty()) return;
+    if (!b.sphere.empty()) radius = std::max(radius, glm::length(b.sphere.center - centre) + b.sphere.radius);
+    if (!b.obb.empty()) {
+      for (std::size_t f = 0; f < frames; ++f) fits[f].add(b.obb);
+    }
   };
-  reach(own.sphere);
-  for (NodeId c = first; c != invalid_node; c = next_sibling_[c]) reach(subtree_bounds_[c].sphere);
+  reach(own);
+  for (NodeId c = first; c != invalid_node; c = next_sibling_[c]) reach(subtree_bounds_[c]);
   out.sphere.center = centre;
   out.sphere.radius = radius * (1.0f + kPad) + kPad * glm::length(centre);
 
-  // OBB: a tight OBB of all child corners (obb_from_points) is far too slow for per-frame refits,
-  // so the box is the exact enclosure of the inputs in the best of a few candidate frames: the
-  // world axes (= the AABB), the largest input OBB's axes and the node's own OBB axes.
-  std::array<FrameFit, 3> fits;
-  std::size_t frames = 1;
-  if (largest != nullptr) fits[frames++].axes = largest->axes;
-  if (!own.obb.empty() && largest != &own.obb) fits[frames++].axes = own.obb.axes;
-  auto add_obb = [&](const Obb& b) {
-    if (b.empty()) return;
-    for (std::size_t f = 0; f < frames; ++f) fits[f].add(b);
-  };
-  add_obb(own.obb);
-  for (NodeId c = first; c != invalid_node; c = next_sibling_[c]) add_obb(subtree_bounds_[c].obb);
-  std::size_t best = 0;
-  for (std::size_t f = 1; f < frames; ++f) {
-    if (fits[f].volume() < fits[best].volume()) best = f;
+  FrameFit world_fit;
+  world_fit.lo = obb_box.min;
+  world_fit.hi = obb_box.max;
+  const FrameFit* best = &world_fit;
+  for (std::size_t f = 0; f < frames; ++f) {
+    if (fits[f].volume() < best->volume()) best = &fits[f];
   }
-  out.obb = fits[best].box();
+  out.obb = best->box();
 }
 
 void SceneGraph::update() {
