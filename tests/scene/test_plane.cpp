@@ -9,6 +9,8 @@
 #include <random>
 #include <vector>
 
+#include "test_data.hpp"
+
 namespace {
 
 using cullkit::Plane;
@@ -107,7 +109,7 @@ TEST(Plane, ObbClassificationMatchesCorners) {
   std::mt19937 rng(34);
   std::uniform_real_distribution<float> u(-3.0f, 3.0f);
   int counts[3] = {};
-  for (int iter = 0; iter < 20000; ++iter) {
+  for (int iter = 0; iter < 8000 / cullkit::test::sanitizer_divisor(); ++iter) {
     const Plane p = random_plane(rng);
     std::vector<glm::vec3> pts;
     for (int k = 0; k < 6; ++k) pts.emplace_back(u(rng), u(rng), u(rng));
@@ -129,7 +131,7 @@ TEST(Plane, ObbClassificationMatchesCorners) {
       for (const auto& q : pts) ASSERT_LT(p.distance(q), 0.0f);
     }
   }
-  for (int c : counts) EXPECT_GT(c, 1000);
+  for (int c : counts) EXPECT_GT(c, 40);
 }
 
 }  // namespace

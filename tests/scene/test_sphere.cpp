@@ -161,6 +161,38 @@ TEST(Sphere, LargeSetsWelzlStaysMinimal) {
   for (const auto& p : pts) ASSERT_TRUE(cullkit::contains(s, p));
 }
 
+TEST(Sphere, LargeDegenerateSetsHaveKnownMinimalBalls) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  const int n = 100000 / cullkit::test::sanitizer_divisor();
+  std::vector<glm::vec3> circle, segment, dup;
+  for (int i = 0; i < n; ++i) {
+    const float a = 6.2831853f * u(rng);
+    circle.emplace_back(2 + 5 * std::cos(a), -1.0f, 3 + 5 * std::sin(a));  // Coplanar, cocircular.
+    segment.push_back(glm::vec3(1, 2, 3) + u(rng) * glm::vec3(6, -8, 0));  // Collinear, length 10.
+    dup.emplace_back(7.0f, 7.0f, 7.0f);
+  }
+  segment.push_back(glm::vec3(1, 2, 3));
+  segment.push_back(glm::vec3(7, -6, 3));
+  for (auto* build : {&cullkit::sphere_from_points_welzl}) {
+    const Sphere c = (*build)(circle);
+    EXPECT_NEAR(c.radius, 5.0f, 1e-3f);
+    const Sphere s = (*build)(segment);
+    EXPECT_NEAR(s.radius, 5.0f, 1e-4f);
+    EXPECT_NEAR(glm::length(s.center - glm::vec3(4, -2, 3)), 0.0f, 1e-4f);
+    const Sphere d = (*build)(dup);
+    EXPECT_LE(d.radius, 1e-5f);
+    for (const auto* pts : {&circle, &segment, &dup}) {
+      const Sphere b = (*build)(*pts);
+      for (const auto& p : *pts) ASSERT_TRUE(cullkit::contains(b, p));
+    }
+  }
+  for (const auto* pts : {&circle, &segment, &dup}) {
+    const Sphere r = cullkit::sphere_from_points_ritter(*pts);
+    for (const auto& p : *pts) ASSERT_TRUE(cullkit::contains(r, p));
+  }
+}
+
 TEST(Sphere, NonFiniteAndEmpty) {
   EXPECT_TRUE(cullkit::sphere_from_points_ritter({}).empty());
   EXPECT_TRUE(cullkit::sphere_from_points_welzl({}).empty());
