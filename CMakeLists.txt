@@ -21,6 +21,13 @@ list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(CullkitDependencies)
 include(CullkitTargets)
 
+if(CULLKIT_BUILD_FUZZERS AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  # Coverage feedback and sanitizers in our libraries for the fuzzers (fuzz/); everything else in
+  # such a build links the sanitizer runtimes too.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 add_subdirectory(scene)
 add_subdirectory(spatial)
 add_subdirectory(raster)

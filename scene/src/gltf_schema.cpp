@@ -399,6 +399,29 @@ bool apply_rewrites(json& root, PreparedDocument& doc, const LoadContext& ctx) {
       }
     }
   }
+  // tinygltf hands image bufferViews to the image callback without a range check, so those
+  // ranges are checked here, against the declared lengths tinygltf enforces on buffer data.
+  if (auto images = root.find("images"); images != root.end()) {
+    const auto views = root.find("bufferViews");
+    for (std::size_t i = 0; i < images->size(); ++i) {
+      const auto view_ref = (*images)[i].find("bufferView");
+      if (view_ref == (*images)[i].end()) continue;
+      const std::string p = json_path("images", i) + ".bufferView";
+      const auto v = view_ref->get<std::uint64_t>();
+      if (views == root.end() || v >= views->size())
+        ctx.fail(p, "bufferView " + std::to_string(v) + " does not exist");
+      const json& view = (*views)[v];
+      const auto b = view["buffer"].get<std::uint64_t>();
+      if (b >= doc.buffer_declared_length.size())
+        ctx.fail(p, "its bufferView names a buffer that does not exist");
+      if (doc.buffer_missing[b]) ctx.fail(p, "its buffer has no uri and hence no data");
+      const std::uint64_t offset = view.value("byteOffset", std::uint64_t{0});
+      const std::uint64_t length = view["byteLength"].get<std::uint64_t>();
+      if (offset > doc.buffer_declared_length[b] || length > doc.buffer_declared_length[b] - offset) {
+        ctx.fail(p, "its bufferView range exceeds buffer " + std::to_string(b));
+      }
+    }
+  }
   const auto accessors = root.find("accessors");
   if (auto meshes = root.find("meshes"); meshes != root.end()) {
     for (std::size_t m = 0; m < meshes->size(); ++m) {
