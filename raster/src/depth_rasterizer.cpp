@@ -92,6 +92,11 @@ struct DepthRasterizer::Impl {
       const double xs = (double(v[i]->x) * inv_w + 1.0) * hw;
       const double ndc_y = double(v[i]->y) * inv_w;
       const double ys = options.y_down ? (1.0 - ndc_y) * hh : (ndc_y + 1.0) * hh;
+      // Only degenerate input (w ~ 0 on the clip boundary) can land outside the guard band.
+      if (!(std::abs(xs) <= 2.0 * guard_band_pixels && std::abs(ys) <= 2.0 * guard_band_pixels)) {
+        ++c.stats.culled;
+        return;
+      }
       f[i].x = std::llround(xs * (1 << subpixel_bits));
       f[i].y = std::llround(ys * (1 << subpixel_bits));
       f[i].z = float(double(v[i]->z) * inv_w);

@@ -170,8 +170,14 @@ struct Renderer::Impl {
     for (int i = 0; i < 3; ++i) {
       const ClipVertex& p = *v[i];
       const double inv_w = 1.0 / double(p[3]);
-      X[i] = std::llround((double(p[0]) * inv_w + 1.0) * hw * 256.0);
-      Y[i] = std::llround((1.0 - double(p[1]) * inv_w) * hh * 256.0);
+      const double xs = (double(p[0]) * inv_w + 1.0) * hw, ys = (1.0 - double(p[1]) * inv_w) * hh;
+      // Only degenerate input (w ~ 0 on the clip boundary) can land outside the guard band.
+      if (!(std::abs(xs) <= 2.0 * guard_band_pixels && std::abs(ys) <= 2.0 * guard_band_pixels)) {
+        ++stats.culled;
+        return;
+      }
+      X[i] = std::llround(xs * 256.0);
+      Y[i] = std::llround(ys * 256.0);
       t.z[i] = float(double(p[2]) * inv_w);
       t.inv_w[i] = float(inv_w);
       for (int k = 0; k < 10; ++k) t.attr_w[i][k] = float(double(p[4 + k]) * inv_w);

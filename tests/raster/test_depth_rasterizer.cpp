@@ -279,6 +279,10 @@ TEST(DepthRasterizer, RejectsBadInput) {
   EXPECT_EQ(r.add(tri, idx), RasterStatus::bad_index);
   EXPECT_EQ(r.end(), RasterStatus::ok);
   EXPECT_EQ(r.end(), RasterStatus::not_in_frame);
+  // Degenerate clip coordinates (w = 0 on every plane) are dropped, not divided by zero.
+  const std::vector<glm::vec4> degenerate = {{0, 0, 0, 0}, {1, 0, 0, 1}, {0, 1, 0, 1},
+                                             {0, 0, 0, 0}, {0, 0, 0, 0}, {0, 0, 0, 0}};
+  EXPECT_EQ(r.render(degenerate, depth, 16, 16, {}), RasterStatus::ok);
   std::vector<glm::vec4> out(2);
   std::vector<glm::vec3> pts(3);
   EXPECT_EQ(transform_to_clip(pts, glm::mat4(1.0f), out), RasterStatus::size_mismatch);
