@@ -4,6 +4,7 @@
 #include <tiny_gltf.h>
 
 #include <cstring>
+#include <filesystem>
 #include <map>
 #include <stdexcept>
 #include <string>
@@ -164,18 +165,19 @@ GltfWriteStats write_gltf(const Scene& scene, const std::filesystem::path& file)
     if (cs == -1) continue;
     ps = ps == -1 ? cs : (ps == cs ? ps : -2);
   }
-  std::vector<std::uint8_t> cell_done(scene.cells.size(), 0);
-  auto tag = [&](NodeId n, std::size_t c) {
+  // The loader reads a cell box in the tagged node's space and unions the boxes of every node
+  // tagged with the same name. Tagged member nodes carry a one-point box at the cell's centre
+  // (exact under any node transform, and inside the cell); one extra root node per cell, with
+  // the identity transform and no mesh, carries the exact world box. The union is the cell.
+  auto tag = [&](NodeId n, std::size_t c, bool region) {
     Value::Object extras;
     extras["cullkit_cell"] = Value(cell_name(scene, c));
-    // The loader reads the box in node space: take the world box back through the node's
-    // world matrix (exact for the translate/scale transforms of generated scenes; a rotated
-    // node gets the enclosing box of the rotated region).
     const Aabb& b = scene.cells[c].bounds;
     if (!b.empty()) {
-      const Aabb local = n < g.size() ? transform(b, glm::inverse(g.world(n))) : b;
-      extras["cullkit_cell_min"] = vec_value(local.min);
-      extras["cullkit_cell_max"] = vec_value(local.max);
+      const glm::vec3 lo = region ? b.min : glm::vec3(glm::inverse(g.world(n)) * glm::vec4(b.center(), 1.0f));
+      const glm::vec3 hi = region ? b.max : lo;
+      extras["cullkit_cell_min"] = vec_value(lo);
+      extras["cullkit_cell_max"] = vec_value(hi);
     }
     m.nodes[n].extras = Value(std::move(extras));
   };
@@ -185,17 +187,14 @@ GltfWriteStats write_gltf(const Scene& scene, const std::filesystem::path& file)
     const NodeId p = g.parent(n);
     const bool parent_same = p != invalid_node && subtree_cell[p] == c && !has_unassigned[p];
     if (parent_same) continue;  // an ancestor carries the tag
-    tag(n, static_cast<std::size_t>(c));
-    cell_done[static_cast<std::size_t>(c)] = 1;
+    tag(n, static_cast<std::size_t>(c), false);
   }
-  // Cells without any node still exist as regions: an empty node carries their name and bounds.
   for (std::size_t c = 0; c < scene.cells.size(); ++c) {
-    if (cell_done[c]) continue;
     tinygltf::Node node;
     node.name = "cell_region_" + std::to_string(c);
     m.nodes.push_back(node);
-    tag(static_cast<NodeId>(m.nodes.size() - 1), c);
     gs.nodes.push_back(static_cast<int>(m.nodes.size() - 1));
+    tag(static_cast<NodeId>(m.nodes.size() - 1), c, true);
   }
   for (std::size_t p = 0; p < scene.portals.size(); ++p) {
     const Portal& portal = scene.portals[p];
@@ -220,8 +219,15 @@ GltfWriteStats write_gltf(const Scene& scene, const std::filesystem::path& file)
   if (m.buffers[0].data.empty()) m.buffers.clear();
 
   GltfWriteStats stats{m.nodes.size(), m.meshes.size(), m.buffers.empty() ? 0 : m.buffers[0].data.size()};
+  // tinygltf does not report every stream failure (a missing directory), so check around it.
+  const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : std::filesystem::path(".");
+  if (!std::filesystem::is_directory(dir)) {
+    throw std::runtime_error(file.string() + ": cannot write glTF (no directory " + dir.string() + ")");
+  }
   tinygltf::TinyGLTF writer;
-  if (!writer.WriteGltfSceneToFile(&m, file.string(), false, binary, !binary, binary)) {
+  std::error_code ec;
+  if (!writer.WriteGltfSceneToFile(&m, file.string(), false, binary, !binary, binary) ||
+      !std::filesystem::is_regular_file(file, ec) || std::filesystem::file_size(file, ec) == 0) {
     throw std::runtime_error(file.string() + ": cannot write glTF");
   }
   return stats;

@@ -1,0 +1,125 @@
+#pragma once
+// Helpers for the CLI tests: run the built `cullkit` program, capture exit code, stdout and
+// stderr, read PNG headers and decode PNGs, and make scratch directories.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <stb/stb_image.h>
+
+namespace cullkit::test {
+
+/// Result of one program run.
+struct CliResult {
+  int code{-1};     ///< Exit code (-1 when it did not exit normally).
+  std::string out;  ///< stdout.
+  std::string err;  ///< stderr.
+};
+
+/// Whole file as a string (empty when missing).
+inline std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+/// A fresh scratch directory under the build tree (removed by the caller's TempDir).
+struct TempDir {
+  std::filesystem::path path;  ///< The directory.
+  explicit TempDir(const std::string& tag) {
+    std::random_device rd;
+    path = std::filesystem::path(CULLKIT_BINARY_DIR) / "test-scratch" / (tag + "-" + std::to_string(rd()));
+    std::filesystem::create_directories(path);
+  }
+  ~TempDir() {
+    std::error_code ec;
+    std::filesystem::remove_all(path, ec);
+  }
+  /// A file inside the directory.
+  [[nodiscard]] std::string file(const std::string& name) const { return (path / name).string(); }
+};
+
+/// Runs `cullkit ARGS` (ARGS already shell-quoted where needed) and captures its output.
+inline CliResult run_cli(const std::string& args, const TempDir& dir) {
+  const std::string out = dir.file("stdout.txt");
+  const std::string err = dir.file("stderr.txt");
+  const std::string cmd =
+      std::string("'") + CULLKIT_CLI_PATH + "' " + args + " >'" + out + "' 2>'" + err + "'";
+  const int status = std::system(cmd.c_str());
+  CliResult r;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = slurp(out);
+  r.err = slurp(err);
+  return r;
+}
+
+/// Number of lines in a string (a final line without '\n' counts).
+inline std::size_t line_count(const std::string& s) {
+  std::size_t n = 0;
+  for (char c : s) n += c == '\n' ? 1 : 0;
+  return n + (!s.empty() && s.back() != '\n' ? 1 : 0);
+}
+
+/// Width and height from a PNG's IHDR chunk; {0, 0} when the file is not a PNG.
+inline std::pair<int, int> png_size(const std::filesystem::path& p) {
+  const std::string d = slurp(p);
+  static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  if (d.size() < 33 || d.compare(0, 8, std::string(reinterpret_cast<const char*>(sig), 8)) != 0 ||
+      d.compare(12, 4, "IHDR") != 0) {
+    return {0, 0};
+  }
+  auto be32 = [&](std::size_t o) {
+    return static_cast<int>((static_cast<std::uint32_t>(static_cast<unsigned char>(d[o])) << 24) |
+                            (static_cast<std::uint32_t>(static_cast<unsigned char>(d[o + 1])) << 16) |
+                            (static_cast<std::uint32_t>(static_cast<unsigned char>(d[o + 2])) << 8) |
+                            static_cast<std::uint32_t>(static_cast<unsigned char>(d[o + 3])));
+  };
+  return {be32(16), be32(20)};
+}
+
+/// A decoded RGBA image.
+struct Image {
+  int width{0};                     ///< Pixels.
+  int height{0};                    ///< Pixels.
+  std::vector<unsigned char> rgba;  ///< 4 bytes per pixel.
+  /// Number of distinct colours (a blank image has 1).
+  [[nodiscard]] std::size_t distinct_colors() const {
+    std::vector<std::uint32_t> c;
+    for (std::size_t i = 0; i + 3 < rgba.size(); i += 4) {
+      c.push_back(rgba[i] | (rgba[i + 1] << 8) | (rgba[i + 2] << 16) |
+                  (static_cast<std::uint32_t>(rgba[i + 3]) << 24));
+    }
+    std::sort(c.begin(), c.end());
+    return static_cast<std::size_t>(std::unique(c.begin(), c.end()) - c.begin());
+  }
+};
+
+/// Decodes a PNG fully with stb_image (fails the test when it cannot).
+inline Image decode_png(const std::filesystem::path& p) {
+  Image img;
+  int channels = 0;
+  unsigned char* data = stbi_load(p.string().c_str(), &img.width, &img.height, &channels, 4);
+  EXPECT_NE(data, nullptr) << p << ": " << (stbi_failure_reason() ? stbi_failure_reason() : "");
+  if (data == nullptr) return img;
+  img.rgba.assign(data, data + static_cast<std::size_t>(img.width) * img.height * 4);
+  stbi_image_free(data);
+  return img;
+}
+
+/// True when `err` is exactly one line starting with "error: ".
+inline bool one_line_error(const std::string& err) {
+  return err.rfind("error: ", 0) == 0 && line_count(err) == 1;
+}
+
+}  // namespace cullkit::test
