@@ -152,6 +152,7 @@ TEST(Obb, WithinTenPercentOfBruteForceMinimum) {
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   const int dirs = cullkit::test::sanitizer_divisor() > 1 ? 300 : 700;
   double worst = 0.0;
+  double sum = 0.0;
   const int sets = 20 / cullkit::test::sanitizer_divisor() + 4;
   for (int iter = 0; iter < sets; ++iter) {
     const int n = 20 + (iter * 37) % 181;
@@ -179,9 +180,12 @@ TEST(Obb, WithinTenPercentOfBruteForceMinimum) {
     const double ref = brute_min_volume(pts, dirs);
     const double ratio = box.volume() / ref;
     worst = std::max(worst, ratio);
+    sum += ratio;
     EXPECT_LE(ratio, 1.10) << "set " << iter << " n=" << n;
   }
-  std::printf("OBB volume / brute-force minimum, worst: %.4f\n", worst);
+  // The contract is 10% per set; the mean guards the search quality against regressions.
+  EXPECT_LE(sum / sets, 1.03);
+  std::printf("OBB volume / brute-force minimum, worst: %.4f, mean %.4f\n", worst, sum / sets);
 }
 
 TEST(Obb, DegenerateInputs) {

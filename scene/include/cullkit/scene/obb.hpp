@@ -34,7 +34,7 @@ struct Obb {
 /// orientation search; within 10% of the minimum volume on typical sets. Empty span: empty.
 /// Each candidate axis gets the exact minimum-area rectangle of the projected points (2D hull,
 /// a side on a hull edge). Every input point passes contains() exactly. Non-finite input gives
-/// a NaN box (empty() true). O(n) passes plus a search on <= ~40 working points (~0.1 ms).
+/// a NaN box (empty() true). O(n) passes plus a search on <= ~50 working points (0.1-0.2 ms).
 [[nodiscard]] Obb obb_from_points(std::span<const glm::vec3> points);
 /// OBB of OBBs: a tight OBB of all their corners (fast search: the inputs' axes, PCA and their
 /// exact 2D rectangles; no local search). Empty inputs are ignored. Encloses both exactly.
