@@ -1,15 +1,153 @@
-// `cullkit raster`: not built yet (its issue owns this file).
+// `cullkit raster`: depth-only fill rate of a clip-space triangle set, or per-pixel depth of a
+// scene compared with Embree rays through the pixel centres.
+#include "../tests/raster/raster_vs_embree.hpp"
+#include "cli_common.hpp"
 #include "commands.hpp"
 
+#include <cullkit/raster/depth_rasterizer.hpp>
+#include <cullkit/scene/scene_generators.hpp>
+
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <memory>
+#include <string>
+#include <vector>
 
 namespace cullkit::cli {
+namespace {
+
+struct RasterArgs {
+  std::string input;
+  std::string size{"1920x1080"};
+  int threads{0};
+  bool json{false};
+  bool compare_embree{false};
+  int views{4};
+};
+
+// Reads N x 3 x (x, y, z, w) little-endian float32 (../shared/bench layout).
+bool read_f32_triangles(const std::string& path, std::vector<glm::vec4>& out, std::string& error) {
+  std::ifstream f(path, std::ios::binary | std::ios::ate);
+  if (!f) {
+    error = "cannot open";
+    return false;
+  }
+  const auto bytes = static_cast<std::uint64_t>(f.tellg());
+  if (bytes == 0 || bytes % 48 != 0) {
+    error =
+        "size " + std::to_string(bytes) + " bytes is not a positive multiple of 48 (3 vertices x 4 floats)";
+    return false;
+  }
+  if (bytes > (1ull << 32)) {
+    error = "file larger than 4 GiB";
+    return false;
+  }
+  out.resize(bytes / 16);
+  f.seekg(0);
+  f.read(reinterpret_cast<char*>(out.data()), std::streamsize(bytes));
+  if (!f) {
+    error = "read failed";
+    return false;
+  }
+  return true;
+}
+
+int run_fill(const RasterArgs& a) {
+  const ImageSize size = parse_size(a.size);
+  std::vector<glm::vec4> clip;
+  std::string error;
+  if (!read_f32_triangles(a.input, clip, error)) {
+    std::fprintf(stderr, "error: %s: %s\n", a.input.c_str(), error.c_str());
+    return 1;
+  }
+  const int threads = a.threads > 0 ? a.threads : tbb::this_task_arena::max_concurrency();
+  std::vector<float> depth(std::size_t(size.width) * std::size_t(size.height));
+  DepthRasterizer r;
+  DepthRasterOptions o;
+  o.cull = CullMode::none;
+  o.threads = threads;
+  std::vector<double> ms;
+  for (int rep = 0; rep < 12; ++rep) {
+    std::fill(depth.begin(), depth.end(), 1.0f);
+    const auto t0 = std::chrono::steady_clock::now();
+    const RasterStatus s = r.render(clip, depth, size.width, size.height, o);
+    const auto t1 = std::chrono::steady_clock::now();
+    if (s != RasterStatus::ok) {
+      std::fprintf(stderr, "error: %s: %s\n", a.input.c_str(), to_string(s));
+      return 1;
+    }
+    if (rep >= 2) ms.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());  // 2 warm-up
+  }
+  std::sort(ms.begin(), ms.end());
+  const double median = 0.5 * (ms[ms.size() / 2] + ms[(ms.size() - 1) / 2]);
+  const std::size_t tris = clip.size() / 3;
+  const double mtris = double(tris) / (median * 1e-3) / 1e6;
+  if (a.json) {
+    print_json({{"triangles", tris},
+                {"size", std::to_string(size.width) + "x" + std::to_string(size.height)},
+                {"threads", threads},
+                {"median_ms", median},
+                {"mtris_per_s", mtris}});
+  } else {
+    std::printf("%zu triangles at %dx%d, %d thread(s): median %.3f ms over %zu runs, %.2f Mtris/s\n", tris,
+                size.width, size.height, threads, median, ms.size(), mtris);
+  }
+  return 0;
+}
+
+int run_compare(const RasterArgs& a) {
+  const ImageSize size = parse_size(a.size);
+  if (a.views < 1 || a.views > 1000) {
+    std::fprintf(stderr, "error: --views must be in 1..1000\n");
+    return 2;
+  }
+  const Scene scene = open_scene(a.input);
+  if (scene.mesh_instances().empty()) {
+    std::fprintf(stderr, "error: %s: scene has no mesh instances\n", a.input.c_str());
+    return 1;
+  }
+  const EmbreeScene oracle = EmbreeScene::from_scene(scene);
+  const auto c = test::compare_with_embree(scene, oracle, a.views, size.width, size.height);
+  const bool pass = c.agree_fraction() >= 0.995 && c.disagree_off_silhouette == 0;
+  if (a.json) {
+    print_json({{"views", c.views},
+                {"pixels", c.pixels},
+                {"agree_fraction", c.agree_fraction()},
+                {"disagree_off_silhouette", c.disagree_off_silhouette}});
+  } else {
+    std::printf("%llu views, %llu pixels: %.5f agree, %llu disagreeing off silhouettes: %s\n",
+                static_cast<unsigned long long>(c.views), static_cast<unsigned long long>(c.pixels),
+                c.agree_fraction(), static_cast<unsigned long long>(c.disagree_off_silhouette),
+                pass ? "PASS" : "FAIL");
+  }
+  return c.agree_fraction() >= 0.995 ? 0 : 1;
+}
+
+}  // namespace
 
 CommandRunner add_raster_command(CLI::App& root) {
-  root.add_subcommand("raster", "(not yet available)");
-  return [] {
-    std::fprintf(stderr, "error: 'cullkit raster' is not available in this build yet\n");
-    return 2;
+  auto args = std::make_shared<RasterArgs>();
+  CLI::App* cmd = root.add_subcommand(
+      "raster",
+      "Depth-only fill rate of a triangle set (FILE.f32), or a scene's depth vs Embree (--compare-embree)");
+  cmd->add_option("input", args->input, "FILE.f32 (N x 3 x xyzw clip space) or a scene (glTF or gen:...)")
+      ->required();
+  cmd->add_option("--size", args->size, "Image size WxH (default 1920x1080; 256x192 for --compare-embree)");
+  cmd->add_option("--threads", args->threads, "Threads for the fill (default: all)")
+      ->check(CLI::Range(1, 1024));
+  cmd->add_flag("--json", args->json, "Print JSON");
+  cmd->add_flag("--compare-embree", args->compare_embree, "Compare every pixel's depth with an Embree ray");
+  cmd->add_option("--views", args->views, "Seeded views for --compare-embree (default 4)");
+  return [args, cmd] {
+    if (args->compare_embree) {
+      if (cmd->count("--size") == 0) args->size = "256x192";
+      return run_compare(*args);
+    }
+    return run_fill(*args);
   };
 }
 
