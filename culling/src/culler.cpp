@@ -330,9 +330,11 @@ Culler Culler::build(const Scene& scene, const CullerConfig& config) {
       }
       BvhConfig bc;
       bc.max_leaf_size = std::max<std::uint32_t>(1, config.leaf_size);
-      Bvh bvh = Bvh::build(prims, bc);
-      impl->structure_nodes = bvh.stats().nodes;
-      impl->spatial->index = std::move(bvh);
+      if (!prims.empty()) {  // an empty scene keeps the empty variant: nothing to traverse
+        Bvh bvh = Bvh::build(prims, bc);
+        impl->structure_nodes = bvh.stats().nodes;
+        impl->spatial->index = std::move(bvh);
+      }
       break;
     }
     default:

@@ -26,6 +26,8 @@ struct CullUnits {
   std::vector<std::uint32_t> triangles;       // per object
   std::vector<std::uint32_t> cluster_begin;   // objects + 1 entries
   std::vector<std::uint32_t> cell;            // per object: cell or no_index
+  std::vector<std::uint32_t> touch_begin;     // objects + 1: cells whose closed bounds the box touches
+  std::vector<std::uint32_t> touch_cells;
   // clusters
   std::vector<ClusterInfo> clusters;
   std::vector<std::uint32_t> cluster_local;         // global cluster -> mesh-local cluster table entry

@@ -3,6 +3,8 @@
 // cell assignment used by the stages.
 #include "culler_impl.hpp"
 
+#include <cullkit/spatial/bvh.hpp>
+
 #include <meshoptimizer.h>
 
 #include <algorithm>
@@ -237,6 +239,27 @@ void assign_cells(const Scene& scene, CullUnits& u) {
   }
   for (auto& c : u.cell) {
     if (c == no_index - 1u) c = no_index;
+  }
+  // Geometry on a shared cell boundary (a wall face coplanar with the neighbour's boundary) is
+  // seen from both cells, also by a camera whose near plane lies inside the wall: an object is
+  // tested against the frusta of every cell its box touches.
+  u.touch_begin.assign(1, 0);
+  u.touch_cells.clear();
+  std::vector<BoxPrimitive> cell_boxes;
+  for (std::size_t c = 0; c < scene.cells.size(); ++c) {
+    const Aabb& b = scene.cells[c].bounds;
+    if (b.empty()) continue;
+    const glm::vec3 pad = 1e-4f * (glm::abs(b.min) + glm::abs(b.max) + glm::vec3(1.0f));
+    cell_boxes.push_back({static_cast<PrimitiveId>(c), Aabb{b.min - pad, b.max + pad}});
+  }
+  const Bvh bvh = cell_boxes.empty() ? Bvh() : Bvh::build(cell_boxes);
+  QueryScratch scratch;
+  for (std::size_t o = 0; o < u.cell.size(); ++o) {
+    if (u.cell[o] != no_index && !cell_boxes.empty()) {
+      bvh.overlap(
+          u.aabb[o], [&](PrimitiveId id) { u.touch_cells.push_back(id); }, scratch);
+    }
+    u.touch_begin.push_back(static_cast<std::uint32_t>(u.touch_cells.size()));
   }
 }
 

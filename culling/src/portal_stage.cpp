@@ -24,8 +24,13 @@ namespace {
 
 // Clips polygon `in` against every plane of `ps` into `out` (uses `tmp`); returns false when the
 // polygon would exceed the scratch capacity (caller then treats the portal as unclipped).
-bool clip_polygon(const PlaneSet& ps, std::vector<glm::vec3>& poly, std::vector<glm::vec3>& tmp) {
+// Only planes through (or behind) the eye clip: a line of sight crosses the portal between the
+// eye and the visible point, so the near plane must not cut the portal (a portal closer than the
+// near plane still lets the rays that start beyond it through).
+bool clip_polygon(const PlaneSet& ps, const glm::vec3& eye, float eye_tol, std::vector<glm::vec3>& poly,
+                  std::vector<glm::vec3>& tmp) {
   for (int i = 0; i < ps.count && poly.size() >= 3; ++i) {
+    if (ps.distance(i, eye) < -eye_tol) continue;
     tmp.clear();
     const std::size_t n = poly.size();
     const float slack = ps.slack[static_cast<std::size_t>(i)];
@@ -115,7 +120,7 @@ void run_portal_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
       bool narrow = !degenerate && std::fabs(glm::dot(glm::vec3(pp), eye) + pp.w) > rn;
       if (!degenerate) {
         ctx.poly_a.assign(g.polygon_points.begin() + p0, g.polygon_points.begin() + p1);
-        if (!clip_polygon(current, ctx.poly_a, ctx.poly_b)) {
+        if (!clip_polygon(current, eye, 1e-3f * rn, ctx.poly_a, ctx.poly_b)) {
           narrow = false;
         } else if (ctx.poly_a.size() < 3) {
           continue;  // the portal is not seen through the current frustum
@@ -167,10 +172,16 @@ void run_portal_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
     }
     return false;
   };
+  auto seen_any = [&](std::uint32_t o, const Aabb& box) {
+    for (std::uint32_t t = u.touch_begin[o]; t < u.touch_begin[o + 1]; ++t) {
+      if (seen(u.touch_cells[t], box)) return true;
+    }
+    return false;
+  };
   sc.objects_culled += compact_survivors(vs, [&](std::uint32_t o, bool) {
     const std::uint32_t cell = u.cell[o];
     if (cell == no_index) return true;
-    if (!seen(cell, u.aabb[o])) {
+    if (!seen_any(o, u.aabb[o])) {
       cull_object(c, f, o, CullReason::portal);
       const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
       sc.triangles_culled += u.triangles[o];
@@ -182,7 +193,7 @@ void run_portal_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
     std::size_t alive = 0;
     for (std::uint32_t k = k0; k < k1; ++k) {
       if (vs.cluster_reason[k] != CullReason::visible) continue;
-      if (seen(cell, u.clusters[k].aabb)) {
+      if (seen_any(o, u.clusters[k].aabb)) {
         ++alive;
       } else {
         vs.cluster_reason[k] = CullReason::portal;
