@@ -255,7 +255,7 @@ RayHit BasicBvh<Volume>::closest_hit(const Ray& ray_in, I&& isect) const {
     if (node.count > 0) {
       for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
         const float t = isect(ids_[i], ray);
-        if (t >= ray.tmin && t <= ray.tmax) {
+        if (detail::accepts(ray, t)) {
           ray.tmax = t;
           best.t = t;
           best.id = ids_[i];
@@ -301,7 +301,7 @@ bool BasicBvh<Volume>::any_hit(const Ray& ray, I&& isect) const {
     if (node.count > 0) {
       for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
         const float t = isect(ids_[i], ray);
-        if (t >= ray.tmin && t <= ray.tmax) return true;
+        if (detail::accepts(ray, t)) return true;
       }
       continue;
     }

@@ -234,7 +234,7 @@ class LooseTree {
       float t0, t1;
       if (!tester.hit(obj_bounds_[o], ray.tmin, ray.tmax, t0, t1)) return;
       const float t = isect(obj_id_[o], ray);
-      if (t >= ray.tmin && t <= ray.tmax) {
+      if (detail::accepts(ray, t)) {
         ray.tmax = t;
         best = RayHit{obj_id_[o], t};
       }
@@ -281,7 +281,7 @@ class LooseTree {
         [&](PrimitiveId id) {
           if (found) return;
           const float t = isect(id, ray);
-          found = t >= ray.tmin && t <= ray.tmax;
+          found = detail::accepts(ray, t);
         });
     return found;
   }

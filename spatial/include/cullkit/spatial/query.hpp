@@ -72,7 +72,7 @@ concept FrustumVisitor = requires(V& v, NodeIndex node, const NodeBounds& nb, co
 template <class S>
 concept PrimitiveSink = std::invocable<S&, PrimitiveId>;
 
-/// Ray-primitive test supplied by the caller: returns the hit parameter t in [ray.tmin, ray.tmax]
+/// Ray-primitive test supplied by the caller: returns the finite hit parameter t in [tmin, tmax]
 /// or +infinity (or anything outside that range) for a miss. During closest_hit, ray.tmax is the
 /// best t so far, so every accepted call improves on the previous one: a stateful intersector may
 /// record extra data (barycentrics) on each accepted hit and the last record is the closest.

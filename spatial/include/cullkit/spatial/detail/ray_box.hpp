@@ -65,6 +65,11 @@ struct RayBoxTester {
          r.tmin <= r.tmax && !std::isnan(r.tmin) && !std::isnan(r.tmax);
 }
 
+/// True when an intersector's t is a hit: finite and within [tmin, tmax] (a miss is +inf).
+[[nodiscard]] inline bool accepts(const Ray& r, float t) noexcept {
+  return t >= r.tmin && t <= r.tmax && t < std::numeric_limits<float>::infinity();
+}
+
 /// Squared distance from p to a box (0 inside).
 [[nodiscard]] inline float box_distance_squared(const Aabb& b, const glm::vec3& p) noexcept {
   const glm::vec3 d = glm::max(glm::max(b.min - p, p - b.max), glm::vec3(0.0f));

@@ -1,0 +1,314 @@
+#pragma once
+// Binary space partitioning tree with arbitrary split planes chosen by a cost heuristic among
+// candidates: the planes of sampled triangles (geometry BSP, build from a TriangleMeshView) or
+// object-separating planes (object BSP, build from boxes: faces of sampled boxes and bisector
+// planes between sampled box centres). Cost of a candidate = split_weight * straddling
+// primitives + balance_weight * |front - back|. Primitives lying in a node's plane (within
+// epsilon) stay at that node; straddling ones are referenced on both sides (not cut).
+//
+// Queries: exact back-to-front / front-to-back order from any eye point (the painter's order: at
+// every node the far side, then the node's coplanar primitives, then the near side; a primitive
+// referenced on both sides of some plane is reported once, at its first occurrence, so the order
+// is exact for every primitive that no plane straddles), point location (the leaf cell holding a
+// point), ray traversal front to back with early exit, and the common frustum/overlap queries.
+#include <cullkit/scene/plane.hpp>
+#include <cullkit/spatial/detail/inline_stack.hpp>
+#include <cullkit/spatial/detail/ray_box.hpp>
+#include <cullkit/spatial/query.hpp>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace cullkit {
+
+/// Build quality of a BSP.
+struct BspConfig {
+  std::uint32_t candidates{24};      ///< Candidate planes evaluated per node.
+  float split_weight{6.0f};          ///< Cost per straddling primitive.
+  float balance_weight{1.0f};        ///< Cost per unit of |front - back|.
+  std::uint32_t max_leaf_size{4};    ///< Leaves hold at most this many (unless stuck); inside
+                                     ///< a leaf the order is storage order, so use 1 for an
+                                     ///< exact painter's order.
+  std::uint32_t max_depth{48};       ///< Depth limit (bounds traversal stacks).
+  float coplanar_epsilon{1e-5f};     ///< Plane thickness, relative to the scene diagonal.
+  float max_reference_factor{4.0f};  ///< Stop splitting once references exceed this x primitives.
+};
+
+/// A BSP node. Inner: plane n.(x - origin) + d = 0 (front = positive side; origin = the centre of
+/// the input bounds, so planes stay precise far from the world origin), children, and the primitives
+/// lying in the plane as references [first, first + count). Leaf: front == back == none,
+/// references [first, first + count).
+struct BspNode {
+  static constexpr std::uint32_t none = 0xffffffffu;  ///< No child.
+  Plane plane;                                        ///< Split plane (unit normal).
+  std::uint32_t front{none};                          ///< Front child.
+  std::uint32_t back{none};                           ///< Back child.
+  std::uint32_t first{0};                             ///< First reference.
+  std::uint32_t count{0};                             ///< References (coplanar ones for inner nodes).
+
+  /// True for a leaf.
+  [[nodiscard]] bool leaf() const noexcept { return front == none; }
+};
+
+/// BSP tree over triangles (geometry BSP) or boxes (object BSP).
+class Bsp {
+ public:
+  /// Traversal stack bound.
+  static constexpr std::size_t stack_capacity = 3 * 64;
+
+  /// Empty tree.
+  Bsp() = default;
+  /// Object BSP over boxes; throws SpatialBuildError on bad bounds or counts.
+  [[nodiscard]] static Bsp build(std::span<const BoxPrimitive> primitives, const BspConfig& config = {});
+  /// Geometry BSP over triangles (id = triangle index); throws SpatialBuildError on bad input.
+  [[nodiscard]] static Bsp build(const TriangleMeshView& mesh, const BspConfig& config = {});
+
+  /// Leaf cell containing p (front side when p is on a plane); BspNode::none for an empty tree.
+  [[nodiscard]] NodeIndex locate(const glm::vec3& p) const noexcept;
+  /// Back-to-front (painter's) order from `eye`: fn(PrimitiveId) -> bool (false stops).
+  template <class F>
+  void back_to_front(const glm::vec3& eye, F&& fn, QueryScratch& scratch) const {
+    ordered<true>(eye, fn, scratch);
+  }
+  /// Front-to-back order from `eye` with the OrderedVisitor interface (enter() may prune).
+  template <class O>
+  void front_to_back(const glm::vec3& eye, O& visitor, QueryScratch& scratch) const;
+
+  /// See FrustumVisitor; node bounds are the bounds of the subtree's primitives.
+  template <class V>
+  void frustum(V& visitor, QueryScratch& scratch) const;
+  /// Primitives whose box overlaps q, each once.
+  template <class S>
+  void overlap(const Aabb& q, S&& sink, QueryScratch& scratch) const {
+    walk([&](const Aabb& b) { return detail::boxes_overlap(b, q); }, sink, scratch);
+  }
+  /// Primitives whose box overlaps the ball q, each once.
+  template <class S>
+  void overlap(const Sphere& q, S&& sink, QueryScratch& scratch) const {
+    if (!(q.radius >= 0.0f)) return;
+    walk([&](const Aabb& b) { return detail::sphere_box_overlap(q, b); }, sink, scratch);
+  }
+  /// Closest hit, front to back along the ray with early exit.
+  template <class I>
+  [[nodiscard]] RayHit closest_hit(const Ray& ray, I&& isect) const {
+    return trace<false>(ray, isect);
+  }
+  /// Any hit in [tmin, tmax].
+  template <class I>
+  [[nodiscard]] bool any_hit(const Ray& ray, I&& isect) const {
+    return trace<true>(ray, isect).hit();
+  }
+
+  /// Statistics (SAH cost over the subtree content boxes).
+  [[nodiscard]] IndexStats stats() const;
+  /// Nodes (root first).
+  [[nodiscard]] std::span<const BspNode> nodes() const noexcept { return nodes_; }
+  /// Number of primitives.
+  [[nodiscard]] std::size_t size() const noexcept { return ids_.size(); }
+  /// Point the node planes are relative to (plane.distance(x - origin())).
+  [[nodiscard]] const glm::vec3& origin() const noexcept { return origin_; }
+  /// Number of references of primitive `input_index` (1 = never split).
+  [[nodiscard]] std::uint32_t reference_count(std::uint32_t input_index) const noexcept {
+    return ref_count_[input_index];
+  }
+
+ private:
+  friend struct BspBuilder;
+  template <bool BackToFront, class F>
+  void ordered(const glm::vec3& eye, F& fn, QueryScratch& scratch) const;
+  template <bool Any, class I>
+  RayHit trace(const Ray& ray, I& isect) const;
+  template <class Test, class S>
+  void walk(Test&& test, S& sink, QueryScratch& scratch) const;
+
+  BspConfig config_;
+  glm::vec3 origin_{0.0f};  // planes are stored relative to this point (precision far from 0)
+  std::vector<BspNode> nodes_;
+  std::vector<Aabb> content_;
+  std::vector<std::uint32_t> depth_;
+  std::vector<std::uint32_t> refs_;
+  std::vector<std::uint32_t> ref_count_;
+  std::vector<PrimitiveId> ids_;
+  std::vector<Aabb> bounds_;
+};
+
+template <bool BackToFront, class F>
+void Bsp::ordered(const glm::vec3& eye, F& fn, QueryScratch& scratch) const {
+  if (nodes_.empty()) return;
+  scratch.begin(ids_.size());
+  struct Item {
+    std::uint32_t node;
+    bool own_only;  // emit this node's own references only
+  };
+  detail::InlineStack<Item, stack_capacity> stack;
+  stack.push({0u, false});
+  while (!stack.empty()) {
+    const Item it = stack.pop();
+    const BspNode& node = nodes_[it.node];
+    if (it.own_only || node.leaf()) {
+      for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
+        const std::uint32_t p = refs_[r];
+        if (scratch.first_visit(p) && !fn(ids_[p])) return;
+      }
+      continue;
+    }
+    const bool eye_front = node.plane.distance(eye - origin_) >= 0.0f;
+    const std::uint32_t first = (eye_front == BackToFront) ? node.back : node.front;
+    const std::uint32_t second = (eye_front == BackToFront) ? node.front : node.back;
+    stack.push({second, false});
+    stack.push({it.node, true});
+    stack.push({first, false});
+  }
+}
+
+template <class O>
+void Bsp::front_to_back(const glm::vec3& eye, O& visitor, QueryScratch& scratch) const {
+  static_assert(OrderedVisitor<O, Aabb>, "visitor must satisfy OrderedVisitor<O, Aabb>");
+  if (nodes_.empty()) return;
+  scratch.begin(ids_.size());
+  struct Item {
+    std::uint32_t node;
+    bool own_only;
+  };
+  detail::InlineStack<Item, stack_capacity> stack;
+  stack.push({0u, false});
+  while (!stack.empty()) {
+    const Item it = stack.pop();
+    const BspNode& node = nodes_[it.node];
+    if (!it.own_only && !visitor.enter(it.node, content_[it.node])) continue;
+    if (it.own_only || node.leaf()) {
+      for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
+        const std::uint32_t p = refs_[r];
+        if (scratch.first_visit(p) && !visitor.visit(ids_[p])) return;
+      }
+      continue;
+    }
+    const bool eye_front = node.plane.distance(eye - origin_) >= 0.0f;
+    stack.push({eye_front ? node.back : node.front, false});
+    stack.push({it.node, true});
+    stack.push({eye_front ? node.front : node.back, false});
+  }
+}
+
+template <class V>
+void Bsp::frustum(V& visitor, QueryScratch& scratch) const {
+  static_assert(FrustumVisitor<V, Aabb, Aabb>, "visitor must satisfy FrustumVisitor<V, Aabb, Aabb>");
+  if (nodes_.empty()) return;
+  scratch.begin(ids_.size());
+  struct Item {
+    std::uint32_t node;
+    PlaneMask mask;
+    bool inside;
+  };
+  detail::InlineStack<Item, stack_capacity> stack;
+  stack.push({0u, all_planes, false});
+  while (!stack.empty()) {
+    const Item it = stack.pop();
+    const BspNode& node = nodes_[it.node];
+    PlaneMask mask = it.mask;
+    bool inside = it.inside;
+    if (!inside) {
+      const NodeClassification c = visitor.classify_node(it.node, content_[it.node], it.mask);
+      if (c.containment == Containment::outside) continue;
+      inside = c.containment == Containment::inside;
+      mask = c.child_mask;
+    }
+    for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
+      const std::uint32_t p = refs_[r];
+      if (!scratch.first_visit(p)) continue;
+      if (inside) {
+        visitor.emit(ids_[p], Containment::inside);
+      } else {
+        const NodeClassification pc = visitor.classify_primitive(ids_[p], bounds_[p], mask);
+        if (pc.containment != Containment::outside) visitor.emit(ids_[p], pc.containment);
+      }
+    }
+    if (!node.leaf()) {
+      stack.push({node.back, mask, inside});
+      stack.push({node.front, mask, inside});
+    }
+  }
+}
+
+template <class Test, class S>
+void Bsp::walk(Test&& test, S& sink, QueryScratch& scratch) const {
+  static_assert(PrimitiveSink<S>, "sink must be callable with a PrimitiveId");
+  if (nodes_.empty()) return;
+  scratch.begin(ids_.size());
+  detail::InlineStack<std::uint32_t, stack_capacity> stack;
+  stack.push(0u);
+  while (!stack.empty()) {
+    const std::uint32_t n = stack.pop();
+    if (!test(content_[n])) continue;
+    const BspNode& node = nodes_[n];
+    for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
+      const std::uint32_t p = refs_[r];
+      if (test(bounds_[p]) && scratch.first_visit(p)) sink(ids_[p]);
+    }
+    if (!node.leaf()) {
+      stack.push(node.back);
+      stack.push(node.front);
+    }
+  }
+}
+
+template <bool Any, class I>
+RayHit Bsp::trace(const Ray& ray_in, I& isect) const {
+  static_assert(RayIntersector<I>, "intersector must be callable as float(PrimitiveId, const Ray&)");
+  RayHit best;
+  if (nodes_.empty() || !detail::ray_is_traceable(ray_in)) return best;
+  Ray ray = ray_in;
+  const detail::RayBoxTester tester(ray);
+  float t_enter, t_exit;
+  if (!tester.hit(content_[0], ray.tmin, ray.tmax, t_enter, t_exit)) return best;
+  struct Item {
+    std::uint32_t node;
+    float t0, t1;
+  };
+  detail::InlineStack<Item, stack_capacity> stack;
+  stack.push({0u, t_enter, t_exit});
+  auto test_refs = [&](const BspNode& node) {
+    for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
+      const std::uint32_t p = refs_[r];
+      const float t = isect(ids_[p], ray);
+      if (detail::accepts(ray, t)) {
+        ray.tmax = t;
+        best = RayHit{ids_[p], t};
+        if constexpr (Any) return true;
+      }
+    }
+    return false;
+  };
+  while (!stack.empty()) {
+    Item it = stack.pop();
+    if (it.t0 > ray.tmax) continue;
+    std::uint32_t n = it.node;
+    float t0 = it.t0;
+    float t1 = it.t1;
+    for (;;) {
+      const BspNode& node = nodes_[n];
+      if (test_refs(node)) return best;
+      if (node.leaf()) break;
+      const float d0 = node.plane.distance(ray.origin - origin_);
+      const float dd = glm::dot(node.plane.normal, ray.direction);
+      const bool front_first = d0 > 0.0f || (d0 == 0.0f && dd >= 0.0f);
+      const std::uint32_t near_child = front_first ? node.front : node.back;
+      const std::uint32_t far_child = front_first ? node.back : node.front;
+      const float ts = dd != 0.0f ? -d0 / dd : -1.0f;
+      if (!(ts > 0.0f) || ts > t1) {
+        n = near_child;
+      } else if (ts < t0) {
+        n = far_child;
+      } else {
+        stack.push({far_child, ts, t1});
+        n = near_child;
+        t1 = ts;
+      }
+    }
+    if (best.hit() && best.t <= t1 * (1.0f - 4.0f * std::numeric_limits<float>::epsilon())) return best;
+  }
+  return best;
+}
+
+}  // namespace cullkit

@@ -1,0 +1,283 @@
+#pragma once
+// KD-tree with the surface area heuristic: axis-aligned splits chosen by binned SAH over the
+// references' extents (O(N log N) build), or at the spatial median as an option. A primitive
+// that straddles a split is referenced in both children (so references >= primitives); for
+// triangle input the children can instead keep the box of the triangle clipped to their cell
+// (split clipping: fewer, tighter references). Ray traversal visits cells front to back and
+// stops at the first cell that contains the closest hit so far (early exit). Object queries
+// report each primitive once (QueryScratch mailbox).
+//
+// Layout: 8-byte nodes in depth-first preorder (left child = next node), plus per-node bounds of
+// the referenced primitives for frustum/overlap queries, plus one flat reference array.
+#include <cullkit/spatial/detail/inline_stack.hpp>
+#include <cullkit/spatial/detail/ray_box.hpp>
+#include <cullkit/spatial/query.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace cullkit {
+
+/// How KD-tree splits are chosen.
+enum class KdSplit : std::uint8_t {
+  sah,     ///< Binned surface area heuristic (default).
+  median,  ///< Spatial median of the longest cell axis.
+};
+
+/// Build quality of a KD-tree.
+struct KdTreeConfig {
+  KdSplit split{KdSplit::sah};     ///< Split selection.
+  std::uint32_t bins{32};          ///< SAH candidate planes per axis (4..128).
+  std::uint32_t max_leaf_size{4};  ///< Median splits stop at this many references.
+  std::uint32_t max_depth{40};     ///< Depth limit (also bounds traversal stacks).
+  float traversal_cost{1.0f};      ///< SAH cost of an inner node.
+  float intersection_cost{1.5f};   ///< SAH cost of one reference.
+  bool clip_triangles{false};      ///< Triangle input: clip to the child cells (split clipping).
+};
+
+/// One KD node (8 bytes). Inner: `split` plane on `axis()`, left child = this + 1, right child =
+/// `payload()`. Leaf (axis() == 3): references [first_ref, first_ref + payload()).
+struct KdNode {
+  union {
+    float split;              ///< Inner: split coordinate.
+    std::uint32_t first_ref;  ///< Leaf: first reference.
+  };
+  std::uint32_t bits{3};  ///< axis in bits 0..1 (3 = leaf), payload in bits 2..31.
+
+  /// Split axis, or 3 for a leaf.
+  [[nodiscard]] std::uint32_t axis() const noexcept { return bits & 3u; }
+  /// Right child (inner) or reference count (leaf).
+  [[nodiscard]] std::uint32_t payload() const noexcept { return bits >> 2; }
+  /// True for a leaf.
+  [[nodiscard]] bool leaf() const noexcept { return axis() == 3u; }
+};
+
+/// SAH KD-tree over boxes or triangles.
+class KdTree {
+ public:
+  /// Traversal stack bound.
+  static constexpr std::size_t stack_capacity = 64;
+
+  /// Empty tree.
+  KdTree() = default;
+  /// Builds over boxes. Throws SpatialBuildError on NaN/Inf/inverted bounds or too many
+  /// primitives (or references: at most 2^30 nodes and 2^32 - 2 references).
+  [[nodiscard]] static KdTree build(std::span<const BoxPrimitive> primitives,
+                                    const KdTreeConfig& config = {});
+  /// Builds over triangles (id = triangle index); honours config.clip_triangles.
+  [[nodiscard]] static KdTree build(const TriangleMeshView& mesh, const KdTreeConfig& config = {});
+
+  /// See FrustumVisitor; node bounds are the bounds of the node's referenced primitives.
+  template <class V>
+  void frustum(V& visitor, QueryScratch& scratch) const;
+  /// Primitives whose box overlaps q, each once.
+  template <class S>
+  void overlap(const Aabb& q, S&& sink, QueryScratch& scratch) const {
+    walk([&](const Aabb& b) { return detail::boxes_overlap(b, q); }, sink, scratch);
+  }
+  /// Primitives whose box overlaps the ball q, each once.
+  template <class S>
+  void overlap(const Sphere& q, S&& sink, QueryScratch& scratch) const {
+    if (!(q.radius >= 0.0f)) return;
+    walk([&](const Aabb& b) { return detail::sphere_box_overlap(q, b); }, sink, scratch);
+  }
+  /// Closest hit: cells front to back, early exit once the best hit lies in the current cell.
+  template <class I>
+  [[nodiscard]] RayHit closest_hit(const Ray& ray, I&& isect) const {
+    return trace<false>(ray, isect);
+  }
+  /// Any hit in [tmin, tmax].
+  template <class I>
+  [[nodiscard]] bool any_hit(const Ray& ray, I&& isect) const {
+    return trace<true>(ray, isect).hit();
+  }
+  /// Cells in exact front-to-back order from the eye (near side of every split first).
+  template <class O>
+  void front_to_back(const glm::vec3& eye, O& visitor, QueryScratch& scratch) const;
+
+  /// Statistics (SAH cost over cell areas with the configured costs).
+  [[nodiscard]] IndexStats stats() const;
+  /// Nodes in preorder.
+  [[nodiscard]] std::span<const KdNode> nodes() const noexcept { return nodes_; }
+  /// References (build-input indices) of all leaves.
+  [[nodiscard]] std::span<const std::uint32_t> references() const noexcept { return refs_; }
+  /// The root cell.
+  [[nodiscard]] const Aabb& bounds() const noexcept { return root_box_; }
+  /// Number of primitives.
+  [[nodiscard]] std::size_t size() const noexcept { return ids_.size(); }
+
+ private:
+  friend struct KdBuilder;
+  template <bool Any, class I>
+  RayHit trace(const Ray& ray, I& isect) const;
+  template <class Test, class S>
+  void walk(Test&& test, S& sink, QueryScratch& scratch) const;
+
+  KdTreeConfig config_;
+  std::vector<KdNode> nodes_;
+  std::vector<Aabb> content_;  // per node: bounds of referenced primitives
+  std::vector<Aabb> cells_;    // per node: the cell (for stats)
+  std::vector<std::uint32_t> depth_;
+  std::vector<std::uint32_t> refs_;
+  std::vector<PrimitiveId> ids_;  // by input index
+  std::vector<Aabb> bounds_;      // by input index
+  Aabb root_box_;
+};
+
+template <class V>
+void KdTree::frustum(V& visitor, QueryScratch& scratch) const {
+  static_assert(FrustumVisitor<V, Aabb, Aabb>, "visitor must satisfy FrustumVisitor<V, Aabb, Aabb>");
+  if (nodes_.empty()) return;
+  scratch.begin(ids_.size());
+  struct Item {
+    std::uint32_t node;
+    PlaneMask mask;
+    bool inside;
+  };
+  detail::InlineStack<Item, stack_capacity * 2> stack;
+  stack.push({0u, all_planes, false});
+  while (!stack.empty()) {
+    const Item it = stack.pop();
+    const KdNode& node = nodes_[it.node];
+    PlaneMask mask = it.mask;
+    bool inside = it.inside;
+    if (!inside) {
+      const NodeClassification c = visitor.classify_node(it.node, content_[it.node], it.mask);
+      if (c.containment == Containment::outside) continue;
+      inside = c.containment == Containment::inside;
+      mask = c.child_mask;
+    }
+    if (node.leaf()) {
+      for (std::uint32_t r = node.first_ref; r < node.first_ref + node.payload(); ++r) {
+        const std::uint32_t p = refs_[r];
+        if (!scratch.first_visit(p)) continue;
+        if (inside) {
+          visitor.emit(ids_[p], Containment::inside);
+        } else {
+          const NodeClassification pc = visitor.classify_primitive(ids_[p], bounds_[p], mask);
+          if (pc.containment != Containment::outside) visitor.emit(ids_[p], pc.containment);
+        }
+      }
+      continue;
+    }
+    stack.push({node.payload(), mask, inside});
+    stack.push({it.node + 1u, mask, inside});
+  }
+}
+
+template <class Test, class S>
+void KdTree::walk(Test&& test, S& sink, QueryScratch& scratch) const {
+  static_assert(PrimitiveSink<S>, "sink must be callable with a PrimitiveId");
+  if (nodes_.empty()) return;
+  scratch.begin(ids_.size());
+  detail::InlineStack<std::uint32_t, stack_capacity * 2> stack;
+  stack.push(0u);
+  while (!stack.empty()) {
+    const std::uint32_t n = stack.pop();
+    if (!test(content_[n])) continue;
+    const KdNode& node = nodes_[n];
+    if (node.leaf()) {
+      for (std::uint32_t r = node.first_ref; r < node.first_ref + node.payload(); ++r) {
+        const std::uint32_t p = refs_[r];
+        if (test(bounds_[p]) && scratch.first_visit(p)) sink(ids_[p]);
+      }
+      continue;
+    }
+    stack.push(node.payload());
+    stack.push(n + 1u);
+  }
+}
+
+template <bool Any, class I>
+RayHit KdTree::trace(const Ray& ray_in, I& isect) const {
+  static_assert(RayIntersector<I>, "intersector must be callable as float(PrimitiveId, const Ray&)");
+  RayHit best;
+  if (nodes_.empty() || !detail::ray_is_traceable(ray_in)) return best;
+  Ray ray = ray_in;
+  const detail::RayBoxTester tester(ray);
+  float t_enter, t_exit;
+  if (!tester.hit(root_box_, ray.tmin, ray.tmax, t_enter, t_exit)) return best;
+  struct Item {
+    std::uint32_t node;
+    float t0, t1;
+  };
+  detail::InlineStack<Item, stack_capacity> stack;
+  std::uint32_t n = 0;
+  float t0 = t_enter;
+  float t1 = t_exit;
+  for (;;) {
+    const KdNode* node = &nodes_[n];
+    while (!node->leaf()) {
+      const std::uint32_t a = node->axis();
+      const float o = ray.origin[static_cast<int>(a)];
+      const float d = ray.direction[static_cast<int>(a)];
+      const bool left_first = o < node->split || (o == node->split && d <= 0.0f);
+      const std::uint32_t near_child = left_first ? n + 1u : node->payload();
+      const std::uint32_t far_child = left_first ? node->payload() : n + 1u;
+      if (d == 0.0f) {  // parallel to the plane: only the side the ray runs in
+        n = near_child;
+      } else {
+        const float ts = (node->split - o) * tester.inv[static_cast<int>(a)];
+        if (!(ts > 0.0f) || ts > t1) {  // plane behind the origin (or NaN): near side only
+          n = near_child;
+        } else if (ts < t0) {
+          n = far_child;
+        } else {
+          stack.push({far_child, ts, t1});
+          n = near_child;
+          t1 = ts;
+        }
+      }
+      node = &nodes_[n];
+    }
+    for (std::uint32_t r = node->first_ref; r < node->first_ref + node->payload(); ++r) {
+      const std::uint32_t p = refs_[r];
+      const float t = isect(ids_[p], ray);
+      if (detail::accepts(ray, t)) {
+        ray.tmax = t;
+        best = RayHit{ids_[p], t};
+        if constexpr (Any) return best;
+      }
+    }
+    // Early exit: the best hit lies before this cell's exit, so no later cell can beat it
+    // (a small margin covers rounding of the split parameters).
+    if (best.hit() && best.t <= t1 * (1.0f - 4.0f * std::numeric_limits<float>::epsilon())) return best;
+    for (;;) {
+      if (stack.empty()) return best;
+      const Item it = stack.pop();
+      if (it.t0 > ray.tmax) continue;
+      n = it.node;
+      t0 = it.t0;
+      t1 = it.t1;
+      break;
+    }
+  }
+}
+
+template <class O>
+void KdTree::front_to_back(const glm::vec3& eye, O& visitor, QueryScratch& scratch) const {
+  static_assert(OrderedVisitor<O, Aabb>, "visitor must satisfy OrderedVisitor<O, Aabb>");
+  if (nodes_.empty()) return;
+  scratch.begin(ids_.size());
+  detail::InlineStack<std::uint32_t, stack_capacity * 2> stack;
+  stack.push(0u);
+  while (!stack.empty()) {
+    const std::uint32_t n = stack.pop();
+    if (!visitor.enter(n, content_[n])) continue;
+    const KdNode& node = nodes_[n];
+    if (node.leaf()) {
+      for (std::uint32_t r = node.first_ref; r < node.first_ref + node.payload(); ++r) {
+        const std::uint32_t p = refs_[r];
+        if (scratch.first_visit(p) && !visitor.visit(ids_[p])) return;
+      }
+      continue;
+    }
+    const bool left_near = eye[static_cast<int>(node.axis())] < node.split;
+    stack.push(left_near ? node.payload() : n + 1u);
+    stack.push(left_near ? n + 1u : node.payload());
+  }
+}
+
+}  // namespace cullkit
