@@ -1,0 +1,153 @@
+// `cullkit bench`: CSV, Markdown and plot outputs with the documented fields, frames-out PNGs,
+// validation against the oracle, and error exit codes.
+#include "cli_util.hpp"
+
+#include <gtest/gtest.h>
+
+#include <sstream>
+
+namespace {
+
+using cullkit::test::line_count;
+using cullkit::test::one_line_error;
+using cullkit::test::png_size;
+using cullkit::test::run_cli;
+using cullkit::test::slurp;
+using cullkit::test::TempDir;
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  std::istringstream in(s);
+  while (std::getline(in, cur, sep)) out.push_back(cur);
+  return out;
+}
+
+// One CSV record (RFC 4180 quoting: "a,b" is one field, "" is a quote).
+std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        out.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        out.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
+TEST(CliBench, OutputsHoldTheDocumentedFields) {
+  TempDir dir("bench");
+  const std::string csv = dir.file("b.csv");
+  const std::string md = dir.file("b.md");
+  const std::string plot = dir.file("b.png");
+  const std::string frames = dir.file("frames");
+  const auto r = run_cli(
+      "bench gen:city:n=300,seed=1 gen:rooms:n=200,seed=1 --frames 6 --structure bvh,flat"
+      " --cull frustum,portal,occlusion --size 160x96 --validate --csv '" +
+          csv + "' --md '" + md + "' --plot '" + plot + "' --frames-out '" + frames + "' --every 3",
+      dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("100%"), std::string::npos) << "progress bar on stderr";
+  // CSV: header + 2 scenes x 2 structures x 6 frames.
+  const auto lines = split(slurp(csv), '\n');
+  ASSERT_EQ(lines.size(), 1u + 24u);
+  const auto header = split(lines[0], ',');
+  const std::vector<std::string> expected = {
+      "scene",           "structure",        "frame",          "build_ms",
+      "bytes",           "objects",          "frustum_ms",     "portal_ms",
+      "backface_ms",     "occlusion_ms",     "cull_ms",        "objects_kept",
+      "clusters_kept",   "triangles_kept",   "frustum_culled", "portal_culled",
+      "backface_culled", "occlusion_culled", "raster_ms",      "oracle_visible",
+      "false_culls",     "tightness"};
+  ASSERT_EQ(header, expected);
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const auto f = csv_fields(lines[i]);
+    ASSERT_EQ(f.size(), expected.size()) << lines[i];
+    EXPECT_TRUE(f[0] == "city:n=300,seed=1" || f[0] == "rooms:n=200,seed=1") << f[0];
+    const double objects = std::stod(f[5]);
+    const double kept = std::stod(f[11]);
+    EXPECT_GT(objects, 0.0);
+    EXPECT_LE(kept, objects);
+    EXPECT_GE(std::stod(f[10]), 0.0);
+    EXPECT_GE(std::stod(f[18]), 0.0) << "raster_ms";
+    EXPECT_EQ(f[20], "0") << "false culls in " << lines[i];
+    const double tight = std::stod(f[21]);
+    EXPECT_GE(tight, 0.0);
+    EXPECT_LE(tight, 1.0);
+    double culled = 0.0;
+    for (int k = 14; k <= 17; ++k) culled += std::stod(f[static_cast<std::size_t>(k)]);
+    EXPECT_EQ(culled + kept, objects) << "every object is kept or culled by one stage: " << lines[i];
+  }
+  // Markdown: header, separator, one row per scene x structure.
+  const std::string mdtext = slurp(md);
+  std::size_t rows = 0;
+  for (const auto& l : split(mdtext, '\n')) rows += l.rfind("| ", 0) == 0 ? 1 : 0;
+  EXPECT_EQ(rows, 1u + 4u);
+  EXPECT_NE(mdtext.find("build ms"), std::string::npos);
+  EXPECT_NE(mdtext.find("false culls"), std::string::npos);
+  EXPECT_NE(mdtext.find("| city:n=300,seed=1 | bvh |"), std::string::npos);
+  EXPECT_EQ(png_size(plot), std::make_pair(1000, 640));
+  EXPECT_GT(cullkit::test::decode_png(plot).distinct_colors(), 4u);
+  // frames-out: frames 0 and 3 of each run.
+  std::size_t pngs = 0;
+  for (const auto& e : std::filesystem::directory_iterator(frames)) {
+    EXPECT_EQ(png_size(e.path()), std::make_pair(160, 96)) << e.path();
+    ++pngs;
+  }
+  EXPECT_EQ(pngs, 8u);
+}
+
+TEST(CliBench, PathFileIsUsed) {
+  TempDir dir("bench");
+  const std::string path = dir.file("p.json");
+  {
+    std::ofstream(path) << R"({"format": "cullkit-camera-path", "version": 1, "spline": "c1_catmull_rom",
+    "closed": false, "look": "target", "target": [0, 0, 0], "up": [0, 1, 0], "fovy_deg": 60,
+    "waypoints": [[500, 40, 500], [400, 40, 500], [300, 40, 400]]})";
+  }
+  const std::string csv = dir.file("b.csv");
+  const auto r = run_cli("bench gen:city:n=500 --path '" + path +
+                             "' --frames 3 --structure graph --no-raster --csv '" + csv + "'",
+                         dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(line_count(slurp(csv)), 4u);
+}
+
+TEST(CliBench, BadInputAndUsage) {
+  TempDir dir("bench");
+  const std::string path = dir.file("bad.json");
+  { std::ofstream(path) << R"({"format": "cullkit-camera-path", "version": 1, "waypoints": [[0,0,0]]})"; }
+  auto r = run_cli("bench gen:city:n=50 --path '" + path + "' --frames 2", dir);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(one_line_error(r.err)) << r.err;
+  { std::ofstream(path) << "{not json"; }
+  r = run_cli("bench gen:city:n=50 --path '" + path + "' --frames 2", dir);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(one_line_error(r.err)) << r.err;
+  r = run_cli("bench '" + dir.file("none.glb") + "' --frames 2", dir);
+  EXPECT_EQ(r.code, 1);
+  EXPECT_TRUE(one_line_error(r.err)) << r.err;
+  r = run_cli("bench gen:city:n=50 --frames 2 --structure bogus", dir);
+  EXPECT_EQ(r.code, 2);
+  EXPECT_TRUE(one_line_error(r.err)) << r.err;
+  r = run_cli("bench gen:city:n=50 --frames 0", dir);
+  EXPECT_EQ(r.code, 2);
+  r = run_cli("bench --frames 3", dir);
+  EXPECT_EQ(r.code, 2);
+}
+
+}  // namespace
