@@ -143,11 +143,16 @@ CommandRunner add_raster_command(CLI::App& root) {
   cmd->add_flag("--compare-embree", args->compare_embree, "Compare every pixel's depth with an Embree ray");
   cmd->add_option("--views", args->views, "Seeded views for --compare-embree (default 4)");
   return [args, cmd] {
-    if (args->compare_embree) {
-      if (cmd->count("--size") == 0) args->size = "256x192";
-      return run_compare(*args);
+    try {
+      if (args->compare_embree) {
+        if (cmd->count("--size") == 0) args->size = "256x192";
+        return run_compare(*args);
+      }
+      return run_fill(*args);
+    } catch (const CLI::ValidationError& e) {  // a bad --size is a usage error
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 2;
     }
-    return run_fill(*args);
   };
 }
 
