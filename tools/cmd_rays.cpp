@@ -1,16 +1,171 @@
-// `cullkit rays`: not built yet (its issue owns this file).
+// `cullkit rays SCENE --structure kdtree|bsp|bvh --count N --seed S [--threads T] [--json]`:
+// builds the index over the scene's flattened triangles, casts the seeded ray mix of
+// ray_check.hpp through it and through Embree (both single-threaded, closest hit) and compares
+// every hit. Exit 1 when any ray mismatches (edge ties are reported, not failures).
+#include "cli_common.hpp"
 #include "commands.hpp"
+#include "scene_source.hpp"
 
+#include <cullkit/oracle/embree_scene.hpp>
+#include <cullkit/oracle/ray_check.hpp>
+#include <cullkit/spatial/bsp.hpp>
+#include <cullkit/spatial/bvh.hpp>
+#include <cullkit/spatial/kd_tree.hpp>
+#include <cullkit/spatial/triangle_intersector.hpp>
+
+#include <tbb/global_control.h>
+
+#include <chrono>
 #include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
 
 namespace cullkit::cli {
 
-CommandRunner add_rays_command(CLI::App& root) {
-  root.add_subcommand("rays", "(not yet available)");
-  return [] {
-    std::fprintf(stderr, "error: 'cullkit rays' is not available in this build yet\n");
-    return 2;
+namespace {
+
+struct RaysOptions {
+  std::string scene;
+  std::string structure{"bvh"};
+  std::size_t count{100000};
+  std::uint64_t seed{1};
+  int threads{0};
+  bool json{false};
+};
+
+double ms_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+struct Traced {
+  std::vector<RayHit> hits;
+  std::vector<TriangleHit> barycentrics;
+  double ms{0.0};
+  IndexStats stats;
+  double build_ms{0.0};
+};
+
+template <class Index, class Build>
+Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<Ray>& rays, int threads) {
+  Traced out;
+  const auto t0 = std::chrono::steady_clock::now();
+  Index index = [&] {
+    if (threads > 0) {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                                static_cast<std::size_t>(threads));
+      return build();
+    }
+    return build();
+  }();
+  out.build_ms = ms_since(t0);
+  out.stats = index.stats();
+  out.hits.resize(rays.size());
+  out.barycentrics.resize(rays.size());
+  const auto t1 = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    TriangleIntersector isect{mesh};
+    out.hits[i] = index.closest_hit(rays[i], isect);
+    out.barycentrics[i] = isect.last;
+  }
+  out.ms = ms_since(t1);
+  return out;
+}
+
+int run_rays(const RaysOptions& o) {
+  const Scene scene = open_scene_source(o.scene);
+  const EmbreeScene oracle = [&] {
+    if (o.threads > 0) {
+      tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                                static_cast<std::size_t>(o.threads));
+      return EmbreeScene::from_scene(scene);
+    }
+    return EmbreeScene::from_scene(scene);
+  }();
+  const TriangleMeshView mesh{oracle.positions(), oracle.indices()};
+  const std::vector<Ray> rays = make_ray_mix(mesh.positions, mesh.indices, o.count, o.seed);
+  Traced ours;
+  if (o.structure == "bvh") {
+    ours = run_index<Bvh>([&] { return Bvh::build(mesh); }, mesh, rays, o.threads);
+  } else if (o.structure == "kdtree") {
+    ours = run_index<KdTree>([&] { return KdTree::build(mesh); }, mesh, rays, o.threads);
+  } else {
+    ours = run_index<Bsp>([&] { return Bsp::build(mesh); }, mesh, rays, o.threads);
+  }
+  std::vector<OracleHit> reference(rays.size());
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < rays.size(); ++i) reference[i] = oracle.intersect(rays[i]);
+  const double embree_ms = ms_since(t0);
+  std::size_t mismatches = 0;
+  std::size_t ties = 0;
+  std::size_t hits = 0;
+  long first_mismatch = -1;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    hits += reference[i].hit() ? 1 : 0;
+    const HitAgreement a = compare_hits(rays[i], reference[i], ours.hits[i].id, ours.hits[i].t,
+                                        ours.barycentrics[i].u, ours.barycentrics[i].v);
+    if (a == HitAgreement::edge_tie) ++ties;
+    if (a == HitAgreement::mismatch) {
+      if (first_mismatch < 0) first_mismatch = static_cast<long>(i);
+      ++mismatches;
+    }
+  }
+  const auto rate = [&](double ms) {
+    return ms > 0.0 ? static_cast<double>(rays.size()) / (ms * 1000.0) : 0.0;
   };
+  if (o.json) {
+    nlohmann::json j;
+    j["scene"] = o.scene;
+    j["structure"] = o.structure;
+    j["triangles"] = oracle.triangle_count();
+    j["rays"] = rays.size();
+    j["hits"] = hits;
+    j["mismatches"] = mismatches;
+    j["edge_ties"] = ties;
+    j["build_ms"] = ours.build_ms;
+    j["embree_build_ms"] = oracle.build_ms();
+    j["mrays_per_s"] = rate(ours.ms);
+    j["embree_mrays_per_s"] = rate(embree_ms);
+    j["nodes"] = ours.stats.nodes;
+    j["max_depth"] = ours.stats.max_depth;
+    j["references_per_primitive"] = ours.stats.references_per_primitive;
+    j["sah_cost"] = ours.stats.sah_cost;
+    print_json(j);
+  } else {
+    std::printf("%s over %zu triangles: %zu rays, %zu hits, %zu mismatches, %zu edge ties\n",
+                o.structure.c_str(), oracle.triangle_count(), rays.size(), hits, mismatches, ties);
+    std::printf("build %.2f ms (Embree %.2f ms); %.2f Mrays/s (Embree %.2f Mrays/s)\n", ours.build_ms,
+                oracle.build_ms(), rate(ours.ms), rate(embree_ms));
+  }
+  if (mismatches > 0) {
+    const auto i = static_cast<std::size_t>(first_mismatch);
+    std::fprintf(
+        stderr,
+        "error: %zu of %zu rays differ from Embree; first: ray %zu origin (%g, %g, %g) direction (%g, %g, "
+        "%g): ours triangle %u t %g, Embree triangle %u t %g\n",
+        mismatches, rays.size(), i, rays[i].origin.x, rays[i].origin.y, rays[i].origin.z, rays[i].direction.x,
+        rays[i].direction.y, rays[i].direction.z, ours.hits[i].id, ours.hits[i].t, reference[i].triangle,
+        reference[i].t);
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+CommandRunner add_rays_command(CLI::App& root) {
+  auto opts = std::make_shared<RaysOptions>();
+  CLI::App* sub =
+      root.add_subcommand("rays", "Cast seeded random rays through a spatial index and Embree; compare hits");
+  sub->add_option("scene", opts->scene, "glTF file or generator spec (gen:city:n=1000,...)")->required();
+  sub->add_option("--structure", opts->structure, "Index: kdtree, bsp or bvh")
+      ->check(CLI::IsMember({"kdtree", "bsp", "bvh"}));
+  sub->add_option("--count", opts->count, "Number of rays")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{100000000}));
+  sub->add_option("--seed", opts->seed, "Ray seed");
+  sub->add_option("--threads", opts->threads, "Build threads (0 = all)")->check(CLI::Range(0, 1024));
+  sub->add_flag("--json", opts->json, "JSON output");
+  return [opts] { return run_rays(*opts); };
 }
 
 }  // namespace cullkit::cli

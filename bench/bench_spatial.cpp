@@ -1,0 +1,322 @@
+// Spatial indices: build time (10k/100k/1M generated objects, 1 and 2 threads; the largest
+// shared scene's triangles), frustum and overlap queries against brute force, closest-hit ray
+// throughput against Embree's rtcIntersect1, and dynamic updates (loose octree moves, BVH refit).
+// Ratios (index vs brute force, ours vs Embree) come from the medians of these benchmarks.
+#include <cullkit/oracle/embree_scene.hpp>
+#include <cullkit/oracle/ray_check.hpp>
+#include <cullkit/scene/gltf_loader.hpp>
+#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/spatial/bsp.hpp>
+#include <cullkit/spatial/bvh.hpp>
+#include <cullkit/spatial/kd_tree.hpp>
+#include <cullkit/spatial/loose_octree.hpp>
+#include <cullkit/spatial/loose_quadtree.hpp>
+#include <cullkit/spatial/plane_set_visitor.hpp>
+#include <cullkit/spatial/triangle_intersector.hpp>
+
+#include <benchmark/benchmark.h>
+#include <tbb/global_control.h>
+#include <glm/gtc/matrix_transform.hpp>
+
+#include "test_data.hpp"
+
+#include <array>
+#include <map>
+#include <memory>
+#include <random>
+
+namespace {
+
+using namespace cullkit;
+
+// Object boxes of a generated scene (cached per kind and size).
+const std::vector<BoxPrimitive>& objects(int kind, std::size_t n) {
+  static std::map<std::pair<int, std::size_t>, std::vector<BoxPrimitive>> cache;
+  auto& v = cache[{kind, n}];
+  if (v.empty()) {
+    const Scene scene =
+        kind == 0 ? generate_scatter(ScatterParams{n, 1, false, 0.0f}) : generate_city(CityParams{n, 1});
+    for (NodeId node = 0; node < scene.graph.size(); ++node) {
+      if (scene.graph.mesh(node) == no_mesh) continue;
+      v.push_back({static_cast<PrimitiveId>(node), scene.graph.own_bounds(node).aabb});
+    }
+  }
+  return v;
+}
+
+Aabb bounds_of(std::span<const BoxPrimitive> prims) {
+  Aabb b;
+  for (const BoxPrimitive& p : prims) b.expand(p.bounds);
+  return b;
+}
+
+template <class Index>
+void BM_Build(benchmark::State& state) {
+  const auto& prims = objects(static_cast<int>(state.range(2)), static_cast<std::size_t>(state.range(0)));
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<std::size_t>(state.range(1)));
+  for (auto _ : state) {
+    Index index = Index::build(prims);
+    benchmark::DoNotOptimize(index.stats().nodes);
+  }
+  state.counters["ns_per_object"] =
+      benchmark::Counter(static_cast<double>(prims.size()),
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.SetLabel(state.range(2) == 0 ? "scatter" : "city");
+}
+#define CULLKIT_BUILD_ARGS                                \
+  ArgsProduct({{10000, 100000, 1000000}, {1, 2}, {0, 1}}) \
+      ->Unit(benchmark::kMillisecond)                     \
+      ->UseRealTime()                                     \
+      ->Iterations(1)                                     \
+      ->Repetitions(3)                                    \
+      ->ReportAggregatesOnly(true)
+BENCHMARK(BM_Build<Bvh>)->CULLKIT_BUILD_ARGS;
+BENCHMARK(BM_Build<KdTree>)->CULLKIT_BUILD_ARGS;
+BENCHMARK(BM_Build<LooseOctree>)->CULLKIT_BUILD_ARGS;
+BENCHMARK(BM_Build<LooseQuadtree>)->CULLKIT_BUILD_ARGS;
+BENCHMARK(BM_Build<Bsp>)
+    ->ArgsProduct({{10000, 100000}, {1}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+
+// Triangles of the largest shared scene (by triangle count), flattened.
+struct SharedTriangles {
+  std::unique_ptr<EmbreeScene> oracle;
+  std::string name;
+};
+const SharedTriangles& shared_triangles() {
+  static SharedTriangles s = [] {
+    SharedTriangles out;
+    const auto dir = cullkit::test::shared_data_dir();
+    Scene scene;
+    if (dir) {
+      try {
+        scene = load_gltf(*dir / "scenes/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf");
+        out.name = "MetalRoughSpheresNoTextures";
+      } catch (const std::exception&) {
+      }
+    }
+    if (out.name.empty()) {
+      scene = generate_city(CityParams{20000, 1});
+      out.name = "gen:city:n=20000";
+    }
+    out.oracle = std::make_unique<EmbreeScene>(EmbreeScene::from_scene(scene));
+    return out;
+  }();
+  return s;
+}
+
+template <class Index>
+void BM_BuildSharedTriangles(benchmark::State& state) {
+  const SharedTriangles& s = shared_triangles();
+  const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
+                            static_cast<std::size_t>(state.range(0)));
+  for (auto _ : state) {
+    Index index = Index::build(mesh);
+    benchmark::DoNotOptimize(index.stats().nodes);
+  }
+  state.SetLabel(s.name + " " + std::to_string(mesh.triangle_count()) + " triangles");
+}
+BENCHMARK(BM_BuildSharedTriangles<Bvh>)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+BENCHMARK(BM_BuildSharedTriangles<KdTree>)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1)
+    ->Repetitions(3)
+    ->ReportAggregatesOnly(true);
+
+// 64 random frusta over the scene box.
+std::vector<std::array<Plane, 6>> frusta(const Aabb& box) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<std::array<Plane, 6>> out;
+  for (int i = 0; i < 64; ++i) {
+    const glm::vec3 eye = box.min + glm::vec3(u(rng), 0.1f + 0.2f * u(rng), u(rng)) * (box.max - box.min);
+    const glm::vec3 target = box.min + glm::vec3(u(rng), 0.0f, u(rng)) * (box.max - box.min);
+    const glm::mat4 vp = glm::perspective(1.0f, 1.6f, 0.5f, glm::length(box.max - box.min) * 0.3f) *
+                         glm::lookAt(eye, target + glm::vec3(0.01f), glm::vec3(0, 1, 0));
+    const glm::mat4 m = glm::transpose(vp);
+    const glm::vec4 p[6] = {m[3] + m[0], m[3] - m[0], m[3] + m[1], m[3] - m[1], m[3] + m[2], m[3] - m[2]};
+    std::array<Plane, 6> planes;
+    for (int k = 0; k < 6; ++k) {
+      const float len = glm::length(glm::vec3(p[k]));
+      planes[static_cast<std::size_t>(k)] = Plane{glm::vec3(p[k]) / len, p[k].w / len};
+    }
+    out.push_back(planes);
+  }
+  return out;
+}
+
+template <class Index>
+void BM_Frustum(benchmark::State& state) {
+  const auto& prims = objects(1, 100000);
+  const Index index = Index::build(prims);
+  const auto fr = frusta(bounds_of(prims));
+  std::vector<PrimitiveId> out(prims.size());
+  QueryScratch scratch;
+  std::size_t i = 0;
+  std::size_t emitted = 0;
+  for (auto _ : state) {
+    PlaneSetCollector c{fr[i++ % fr.size()], out};
+    index.frustum(c, scratch);
+    emitted += c.count;
+    benchmark::DoNotOptimize(c.count);
+  }
+  state.counters["visible_avg"] = static_cast<double>(emitted) / static_cast<double>(state.iterations());
+}
+void BM_FrustumBruteForce(benchmark::State& state) {
+  const auto& prims = objects(1, 100000);
+  const auto fr = frusta(bounds_of(prims));
+  std::vector<PrimitiveId> out(prims.size());
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const auto& planes = fr[i++ % fr.size()];
+    std::size_t count = 0;
+    for (const BoxPrimitive& p : prims) {
+      if (classify_planes(planes, p.bounds, all_planes).containment != Containment::outside)
+        out[count++] = p.id;
+    }
+    benchmark::DoNotOptimize(count);
+  }
+}
+BENCHMARK(BM_Frustum<Bvh>)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Frustum<BvhSphere>)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Frustum<KdTree>)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Frustum<LooseOctree>)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Frustum<LooseQuadtree>)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Frustum<Bsp>)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_FrustumBruteForce)->Unit(benchmark::kMicrosecond);
+
+std::vector<Aabb> query_boxes(const Aabb& box) {
+  std::mt19937 rng(6);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  std::vector<Aabb> out;
+  const glm::vec3 size = box.max - box.min;
+  for (int i = 0; i < 256; ++i) {
+    const glm::vec3 c = box.min + glm::vec3(u(rng), u(rng), u(rng)) * size;
+    out.push_back(Aabb{c - size * 0.02f, c + size * 0.02f});
+  }
+  return out;
+}
+
+template <class Index>
+void BM_Overlap(benchmark::State& state) {
+  const auto& prims = objects(1, 100000);
+  const Index index = Index::build(prims);
+  const auto qs = query_boxes(bounds_of(prims));
+  QueryScratch scratch;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    std::size_t count = 0;
+    index.overlap(
+        qs[i++ % qs.size()], [&](PrimitiveId) { ++count; }, scratch);
+    benchmark::DoNotOptimize(count);
+  }
+}
+void BM_OverlapBruteForce(benchmark::State& state) {
+  const auto& prims = objects(1, 100000);
+  const auto qs = query_boxes(bounds_of(prims));
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const Aabb& q = qs[i++ % qs.size()];
+    std::size_t count = 0;
+    for (const BoxPrimitive& p : prims) count += detail::boxes_overlap(p.bounds, q) ? 1 : 0;
+    benchmark::DoNotOptimize(count);
+  }
+}
+BENCHMARK(BM_Overlap<Bvh>)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Overlap<KdTree>)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Overlap<LooseOctree>)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Overlap<Bsp>)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_OverlapBruteForce)->Unit(benchmark::kMicrosecond);
+
+// Ray throughput: 100,000 rays of the standard mix, single thread, closest hit.
+template <class Index>
+void BM_RaysIndex(benchmark::State& state) {
+  const SharedTriangles& s = shared_triangles();
+  const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
+  const Index index = Index::build(mesh);
+  const auto rays = make_ray_mix(mesh.positions, mesh.indices, 100000, 1);
+  for (auto _ : state) {
+    std::size_t hits = 0;
+    for (const Ray& r : rays) {
+      TriangleIntersector isect{mesh};
+      hits += index.closest_hit(r, isect).hit() ? 1 : 0;
+    }
+    benchmark::DoNotOptimize(hits);
+  }
+  state.counters["Mrays_per_s"] = benchmark::Counter(static_cast<double>(rays.size()) * 1e-6,
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+  state.SetLabel(s.name);
+}
+void BM_RaysEmbree(benchmark::State& state) {
+  const SharedTriangles& s = shared_triangles();
+  const auto rays = make_ray_mix(s.oracle->positions(), s.oracle->indices(), 100000, 1);
+  for (auto _ : state) {
+    std::size_t hits = 0;
+    for (const Ray& r : rays) hits += s.oracle->intersect(r).hit() ? 1 : 0;
+    benchmark::DoNotOptimize(hits);
+  }
+  state.counters["Mrays_per_s"] = benchmark::Counter(static_cast<double>(rays.size()) * 1e-6,
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+  state.SetLabel(s.name);
+}
+BENCHMARK(BM_RaysIndex<Bvh>)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RaysIndex<KdTree>)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RaysEmbree)->Unit(benchmark::kMillisecond);
+
+// Dynamic: move 10% of 100k objects per frame.
+void BM_LooseOctreeMove10Percent(benchmark::State& state) {
+  const auto& prims = objects(0, 100000);
+  LooseOctree tree = LooseOctree::build(prims);
+  std::vector<Aabb> boxes(prims.size());
+  for (std::size_t i = 0; i < prims.size(); ++i) boxes[i] = prims[i].bounds;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> step(-1.0f, 1.0f);
+  std::size_t frame = 0;
+  for (auto _ : state) {
+    for (std::size_t i = frame % 10; i < boxes.size(); i += 10) {
+      const glm::vec3 d(step(rng), step(rng), step(rng));
+      boxes[i].min += d;
+      boxes[i].max += d;
+      benchmark::DoNotOptimize(tree.move(static_cast<ObjectHandle>(i), boxes[i]));
+    }
+    ++frame;
+  }
+}
+void BM_BvhRefit(benchmark::State& state) {
+  const auto& prims = objects(0, 100000);
+  Bvh bvh = Bvh::build(prims);
+  std::vector<Aabb> boxes(prims.size());
+  for (std::size_t i = 0; i < prims.size(); ++i) boxes[i] = prims[i].bounds;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> step(-1.0f, 1.0f);
+  std::size_t frame = 0;
+  for (auto _ : state) {
+    for (std::size_t i = frame % 10; i < boxes.size(); i += 10) {
+      const glm::vec3 d(step(rng), step(rng), step(rng));
+      boxes[i].min += d;
+      boxes[i].max += d;
+    }
+    benchmark::DoNotOptimize(bvh.refit(boxes));
+    ++frame;
+  }
+}
+BENCHMARK(BM_LooseOctreeMove10Percent)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BvhRefit)->Unit(benchmark::kMillisecond);
+
+}  // namespace
