@@ -1,0 +1,150 @@
+// Culler pipeline: edge cases (empty scene, one object, camera inside an object, axis-aligned
+// views, bad input), multi-view equality, status codes, and no growth of scratch after frame 1.
+#include <cullkit/culling/culler.hpp>
+#include <cullkit/raster/camera.hpp>
+#include <cullkit/scene/mesh_generators.hpp>
+#include <cullkit/scene/scene_generators.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <vector>
+
+namespace cullkit {
+namespace {
+
+View view_at(const glm::vec3& eye, const glm::vec3& dir, int w = 64, int h = 48) {
+  const glm::vec3 up = std::fabs(dir.y) > 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
+  View v = make_view(look_at_matrix(eye, eye + dir, up),
+                     perspective_matrix(1.0f, float(w) / float(h), 0.1f, 500.0f), w, h);
+  v.eye = eye;
+  return v;
+}
+
+Scene one_box_scene() {
+  Scene s;
+  Mesh m;
+  m.primitives.push_back(make_box(glm::vec3(1.0f)));
+  const std::int32_t mi = s.add_mesh(std::move(m));
+  (void)s.graph.add_node(invalid_node, "box", LocalTransform{}, mi);
+  s.graph.update_all();
+  return s;
+}
+
+TEST(Culler, EmptySceneEveryStructure) {
+  const Scene scene;
+  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::bvh}) {
+    CullerConfig cfg;
+    cfg.structure = st;
+    cfg.stages = CullStage::all;
+    const Culler c = Culler::build(scene, cfg);
+    CullContext ctx = c.make_context();
+    EXPECT_EQ(c.object_count(), 0u);
+    CullStats stats;
+    EXPECT_EQ(c.cull(view_at(glm::vec3(0), glm::vec3(0, 0, -1)), ctx, {}, &stats), CullStatus::ok);
+    EXPECT_EQ(stats.objects_visible, 0u);
+  }
+}
+
+TEST(Culler, OneObjectInFrontBehindAndInside) {
+  const Scene scene = one_box_scene();
+  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::bvh}) {
+    CullerConfig cfg;
+    cfg.structure = st;
+    cfg.stages = CullStage::all;
+    const Culler c = Culler::build(scene, cfg);
+    CullContext ctx = c.make_context();
+    std::vector<CullReason> out(1);
+    ASSERT_EQ(c.cull(view_at(glm::vec3(0, 0, 5), glm::vec3(0, 0, -1)), ctx, {out, {}}), CullStatus::ok);
+    EXPECT_EQ(out[0], CullReason::visible);
+    ASSERT_EQ(c.cull(view_at(glm::vec3(0, 0, 5), glm::vec3(0, 0, 1)), ctx, {out, {}}), CullStatus::ok);
+    EXPECT_EQ(out[0], CullReason::frustum);
+    // Camera inside the object, looking straight down each axis: never culled.
+    for (const glm::vec3 d :
+         {glm::vec3(1, 0, 0), glm::vec3(0, -1, 0), glm::vec3(0, 0, 1), glm::vec3(0, 1, 0)}) {
+      ASSERT_EQ(c.cull(view_at(glm::vec3(0.2f, 0.1f, 0.0f), d), ctx, {out, {}}), CullStatus::ok);
+      EXPECT_EQ(out[0], CullReason::visible);
+    }
+  }
+}
+
+TEST(Culler, StatusCodes) {
+  const Scene scene = one_box_scene();
+  const Culler c = Culler::build(scene, CullerConfig{});
+  CullContext ctx = c.make_context();
+  std::vector<CullReason> out(1);
+  View bad = view_at(glm::vec3(0, 0, 5), glm::vec3(0, 0, -1));
+  bad.view_projection[1][1] = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_EQ(c.cull(bad, ctx, {out, {}}), CullStatus::invalid_view);
+  EXPECT_EQ(c.cull(view_at(glm::vec3(0, 0, 5), glm::vec3(0, 0, -1)), ctx, {{}, {}}),
+            CullStatus::output_too_small);
+  const Culler other = Culler::build(scene, CullerConfig{});
+  EXPECT_EQ(other.cull(view_at(glm::vec3(0, 0, 5), glm::vec3(0, 0, -1)), ctx, {out, {}}),
+            CullStatus::context_mismatch);
+  std::vector<View> many(5, view_at(glm::vec3(0, 0, 5), glm::vec3(0, 0, -1)));
+  std::vector<CullOutputs> outs(5, CullOutputs{out, {}});
+  EXPECT_EQ(c.cull_views(many, ctx, outs), CullStatus::too_many_views);
+  CullerConfig badcfg;
+  badcfg.occlusion.width = 4;
+  EXPECT_THROW((void)Culler::build(scene, badcfg), std::invalid_argument);
+  badcfg = CullerConfig{};
+  badcfg.clusters.max_triangles = 1000;
+  EXPECT_THROW((void)Culler::build(scene, badcfg), std::invalid_argument);
+  badcfg = CullerConfig{};
+  badcfg.occlusion.designated_occluders = {7};
+  EXPECT_THROW((void)Culler::build(scene, badcfg), std::invalid_argument);
+}
+
+TEST(Culler, MultiViewEqualsSingleViews) {
+  const Scene scene = open_scene("gen:city:n=3000,seed=4");
+  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::bvh}) {
+    CullerConfig cfg;
+    cfg.structure = st;
+    cfg.stages = CullStage::frustum | CullStage::occlusion;
+    const Culler c = Culler::build(scene, cfg);
+    CullContext ctx = c.make_context();
+    const std::size_t n = c.object_count();
+    const glm::vec3 centre = compute_stats(scene).bounds.center();
+    std::vector<View> views = {view_at(centre + glm::vec3(0, 30, 0), glm::vec3(1, -0.2f, 0)),
+                               view_at(centre + glm::vec3(0, 80, 0), glm::vec3(0, -1, 0)),
+                               view_at(centre, glm::vec3(0, 0, 1)), view_at(centre, glm::vec3(-1, 0, 0.3f))};
+    std::vector<std::vector<CullReason>> multi(4, std::vector<CullReason>(n)),
+        single(4, std::vector<CullReason>(n));
+    std::vector<CullOutputs> outs;
+    for (auto& m : multi) outs.push_back({m, {}});
+    ASSERT_EQ(c.cull_views(views, ctx, outs), CullStatus::ok);
+    for (int v = 0; v < 4; ++v) {
+      CullContext solo = c.make_context();
+      ASSERT_EQ(c.cull(views[v], solo, {single[v], {}}), CullStatus::ok);
+      EXPECT_EQ(multi[v], single[v]) << to_string(st) << " view " << v;
+    }
+  }
+}
+
+TEST(Culler, NoScratchGrowthAfterFirstFrame) {
+  const Scene scene = open_scene("gen:rooms:n=400,seed=3");
+  CullerConfig cfg;
+  cfg.structure = CullStructure::bvh;
+  cfg.stages = CullStage::all;
+  cfg.occlusion.use_previous_visible = true;
+  const Culler c = Culler::build(scene, cfg);
+  CullContext ctx = c.make_context();
+  std::vector<CullReason> out(c.object_count()), clusters(c.cluster_count());
+  const glm::vec3 centre = compute_stats(scene).bounds.center();
+  ASSERT_EQ(c.cull(view_at(centre + glm::vec3(0.3f, 0, 0.2f), glm::vec3(1, 0, 0)), ctx, {out, clusters}),
+            CullStatus::ok);
+  const std::size_t after_first = ctx.capacity_bytes();
+  for (int f = 0; f < 50; ++f) {
+    const float a = 0.37f * static_cast<float>(f);
+    CullStats stats;
+    ASSERT_EQ(c.cull(view_at(centre + glm::vec3(std::cos(a) * 3.0f, 0.0f, std::sin(a) * 3.0f),
+                             glm::vec3(std::sin(a), -0.05f, std::cos(a))),
+                     ctx, {out, clusters}, &stats),
+              CullStatus::ok);
+    EXPECT_EQ(ctx.capacity_bytes(), after_first) << "frame " << f;
+  }
+}
+
+}  // namespace
+}  // namespace cullkit
