@@ -57,9 +57,15 @@ double tightness(std::uint64_t objects, std::uint64_t visible, std::uint64_t kep
 }
 
 int run_validate(const ValidateOptions& o) {
-  const ImageSize size = parse_size(o.size);
+  ImageSize size;
   CullerConfig config;
-  config.stages = parse_stages(o.cull);
+  try {
+    size = parse_size(o.size);
+    config.stages = parse_stages(o.cull);
+  } catch (const CLI::ValidationError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;  // usage
+  }
   if (!parse_structure(o.structure.c_str(), config.structure) || config.structure == CullStructure::flat) {
     if (o.structure != "flat") {
       std::fprintf(stderr,
