@@ -135,9 +135,16 @@ void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
   for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
     const Mesh& mesh = scene.meshes[m];
     const auto first_local = static_cast<std::uint32_t>(u.local_primitive.size());
+    // A clustered object is culled when all of its clusters are, so once one primitive of a mesh
+    // is clustered every primitive with triangles must be too: a small primitive left out of the
+    // clusters would be culled with the others while it is still in view.
+    const bool cluster_mesh =
+        cfg.enabled && std::any_of(mesh.primitives.begin(), mesh.primitives.end(), [&](const Primitive& q) {
+          return q.triangle_count() >= cfg.min_triangles && !q.positions.empty();
+        });
     for (std::size_t p = 0; p < mesh.primitives.size(); ++p) {
       const Primitive& prim = mesh.primitives[p];
-      if (cfg.enabled && prim.triangle_count() >= cfg.min_triangles && !prim.positions.empty()) {
+      if (cluster_mesh && prim.triangle_count() > 0 && !prim.positions.empty()) {
         u.prim_tri_begin.push_back(static_cast<std::uint32_t>(u.tri_cluster.size()));
         cluster_primitive(prim, static_cast<std::uint32_t>(p), cfg, u, first_local);
       } else {
