@@ -3,11 +3,16 @@
 #include "culler_impl.hpp"
 #include "frustum_visitor.hpp"
 
+#include <cullkit/spatial/bsp.hpp>
 #include <cullkit/spatial/bvh.hpp>
+#include <cullkit/spatial/kd_tree.hpp>
+#include <cullkit/spatial/loose_octree.hpp>
+#include <cullkit/spatial/loose_quadtree.hpp>
 
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <variant>
@@ -15,12 +20,55 @@
 namespace cullkit {
 namespace detail {
 
+// The spatial index the frustum stage traverses (monostate: flat, graph or an empty scene). Every
+// alternative offers frustum(visitor, QueryScratch&) over object AABBs (primitive id = object
+// index), with plane masks handed down and fully-inside subtrees emitted without tests. Node
+// bounds always contain the full boxes of the objects below them (KD-tree/BSP content boxes are
+// unions of unclipped object boxes; loose boxes contain their objects), so a subtree rejected for
+// a view holds nothing that view can see: the result is conservative, and each object is emitted
+// at most once (KD-tree/BSP references are de-duplicated by the context's QueryScratch).
 struct SpatialStructures {
-  std::variant<std::monostate, Bvh> index;
-  QueryScratch scratch_template;  // copied into contexts (KD-tree/BSP mailboxes)
+  std::variant<std::monostate, Bvh, LooseOctree, LooseQuadtree, KdTree, Bsp> index;
 };
 
 namespace {
+
+// Builds the index of `structure` over the objects' boxes (leaf = objects per leaf).
+void build_spatial_index(CullStructure structure, std::span<const BoxPrimitive> prims, std::uint32_t leaf,
+                         SpatialStructures& out) {
+  switch (structure) {
+    case CullStructure::octree:
+    case CullStructure::quadtree: {
+      // Lazy subdivision at `leaf` objects per cell; the world is the objects' bounds.
+      LooseTreeConfig lc;
+      lc.leaf_capacity = leaf;
+      if (structure == CullStructure::octree) {
+        out.index = LooseOctree::build(prims, lc);
+      } else {
+        out.index = LooseQuadtree::build(prims, lc);
+      }
+      break;
+    }
+    case CullStructure::kdtree: {
+      KdTreeConfig kc;
+      kc.max_leaf_size = leaf;
+      out.index = KdTree::build(prims, kc);
+      break;
+    }
+    case CullStructure::bsp: {
+      BspConfig bc;
+      bc.max_leaf_size = leaf;
+      out.index = Bsp::build(prims, bc);
+      break;
+    }
+    default: {
+      BvhConfig bc;
+      bc.max_leaf_size = leaf;
+      out.index = Bvh::build(prims, bc);
+      break;
+    }
+  }
+}
 
 bool is_perspective(const glm::mat4& m) noexcept {
   // Row 3 of P * V is (0, 0, 0, 1) for an affine (orthographic) projection.
@@ -322,19 +370,34 @@ Culler Culler::build(const Scene& scene, const CullerConfig& config) {
       detail::build_graph_hierarchy(scene, impl->units, impl->graph);
       impl->structure_nodes = impl->graph.skip.size();
       break;
+    case CullStructure::octree:
+    case CullStructure::quadtree:
+    case CullStructure::kdtree:
+    case CullStructure::bsp:
     case CullStructure::bvh: {
+      // Objects with empty bounds (no triangles) are never visible and stay out of the index.
       std::vector<BoxPrimitive> prims;
       prims.reserve(impl->units.node.size());
       for (std::uint32_t o = 0; o < impl->units.node.size(); ++o) {
         if (!impl->units.aabb[o].empty()) prims.push_back({o, impl->units.aabb[o]});
       }
-      BvhConfig bc;
-      bc.max_leaf_size = std::max<std::uint32_t>(1, config.leaf_size);
-      if (!prims.empty()) {  // an empty scene keeps the empty variant: nothing to traverse
-        Bvh bvh = Bvh::build(prims, bc);
-        impl->structure_nodes = bvh.stats().nodes;
-        impl->spatial->index = std::move(bvh);
+      if (prims.empty()) break;  // an empty scene keeps the empty variant: nothing to traverse
+      const std::uint32_t leaf = std::max<std::uint32_t>(1, config.leaf_size);
+      try {
+        detail::build_spatial_index(config.structure, prims, leaf, *impl->spatial);
+      } catch (const SpatialBuildError& e) {
+        throw std::invalid_argument(std::string("building the ") + to_string(config.structure) +
+                                    " for culling failed: " + e.what());
       }
+      impl->structure_nodes = std::visit(
+          [](const auto& index) -> std::size_t {
+            if constexpr (std::is_same_v<std::decay_t<decltype(index)>, std::monostate>) {
+              return 0;
+            } else {
+              return index.stats().nodes;
+            }
+          },
+          impl->spatial->index);
       break;
     }
     default:
@@ -382,6 +445,8 @@ CullContext Culler::make_context() const {
   c.occluders.reserve(n + k);
   c.drawn.assign(n, 0);
   c.cluster_alive.resize(n);
+  // Size the KD-tree/BSP mailbox now so that no frame allocates (one stamp per object).
+  c.query_scratch.begin(n);
   return ctx;
 }
 

@@ -34,7 +34,8 @@ Scene one_box_scene() {
 
 TEST(Culler, EmptySceneEveryStructure) {
   const Scene scene;
-  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::bvh}) {
+  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::octree, CullStructure::quadtree,
+                  CullStructure::kdtree, CullStructure::bsp, CullStructure::bvh}) {
     CullerConfig cfg;
     cfg.structure = st;
     cfg.stages = CullStage::all;
@@ -49,7 +50,8 @@ TEST(Culler, EmptySceneEveryStructure) {
 
 TEST(Culler, OneObjectInFrontBehindAndInside) {
   const Scene scene = one_box_scene();
-  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::bvh}) {
+  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::octree, CullStructure::quadtree,
+                  CullStructure::kdtree, CullStructure::bsp, CullStructure::bvh}) {
     CullerConfig cfg;
     cfg.structure = st;
     cfg.stages = CullStage::all;
@@ -98,7 +100,8 @@ TEST(Culler, StatusCodes) {
 
 TEST(Culler, MultiViewEqualsSingleViews) {
   const Scene scene = open_scene("gen:city:n=3000,seed=4");
-  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::bvh}) {
+  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::octree, CullStructure::quadtree,
+                  CullStructure::kdtree, CullStructure::bsp, CullStructure::bvh}) {
     CullerConfig cfg;
     cfg.structure = st;
     cfg.stages = CullStage::frustum | CullStage::occlusion;

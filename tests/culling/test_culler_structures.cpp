@@ -1,0 +1,248 @@
+// Frustum culling through every spatial structure (loose octree, loose quadtree, KD-tree, BSP,
+// BVH) against the flat brute-force pass and an independent clip-space point test, on generated
+// city / scatter / rooms scenes with random perspective and orthographic views: a structure may
+// keep more than the flat pass but never culls an object the flat pass keeps, never culls an
+// object with a point inside the view volume, and reports each survivor once. Also: multi-view
+// traversal equals single views, and scratch does not grow after the first frame.
+#include <cullkit/culling/culler.hpp>
+#include <cullkit/raster/camera.hpp>
+#include <cullkit/scene/scene_generators.hpp>
+
+#include <gtest/gtest.h>
+#include <test_data.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdlib>
+#include <random>
+#include <string>
+#include <vector>
+
+#if defined(CULLKIT_CLI_PATH)
+#include <sys/wait.h>
+#endif
+
+namespace cullkit {
+namespace {
+
+constexpr CullStructure spatial_structures[] = {CullStructure::octree, CullStructure::quadtree,
+                                                CullStructure::kdtree, CullStructure::bsp,
+                                                CullStructure::bvh};
+
+// Random view over a scene box: eye inside the (slightly grown) box, random direction, random
+// field of view and far distance; every fourth view orthographic.
+View random_view(std::mt19937& rng, const Aabb& bounds, int index) {
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  const glm::vec3 ext = bounds.max - bounds.min;
+  const glm::vec3 eye = bounds.min - 0.1f * ext + glm::vec3(u01(rng), u01(rng), u01(rng)) * 1.2f * ext;
+  glm::vec3 dir(u01(rng) * 2 - 1, u01(rng) * 1.4f - 0.9f, u01(rng) * 2 - 1);
+  if (glm::length(dir) < 1e-3f) dir = glm::vec3(0, 0, -1);
+  dir = glm::normalize(dir);
+  const glm::vec3 up = std::fabs(dir.y) > 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
+  const float diag = glm::length(ext) + 1.0f;
+  const float far = diag * (0.1f + u01(rng));
+  glm::mat4 proj;
+  if (index % 4 == 3) {
+    const float half = diag * (0.02f + 0.2f * u01(rng));
+    proj = orthographic_matrix(-half * 1.3f, half * 1.3f, -half, half, 0.1f, far);
+  } else {
+    proj = perspective_matrix(0.3f + 1.5f * u01(rng), 4.0f / 3.0f, 0.05f + u01(rng), far);
+  }
+  View v = make_view(look_at_matrix(eye, eye + dir, up), proj, 64, 48);
+  v.eye = eye;
+  return v;
+}
+
+// Independent reference: a point of the box strictly inside the clip volume (with a small margin
+// against rounding) proves that the box intersects the view volume. Samples a 5x5x5 lattice of
+// the box, which includes its corners and centre.
+bool box_definitely_visible(const View& view, const Aabb& box) {
+  if (box.empty()) return false;
+  const float zmin = ndc_z_min(view.depth);
+  for (int i = 0; i < 5; ++i) {
+    for (int j = 0; j < 5; ++j) {
+      for (int k = 0; k < 5; ++k) {
+        const glm::vec3 t(float(i) / 4.0f, float(j) / 4.0f, float(k) / 4.0f);
+        const glm::vec3 p = box.min + t * (box.max - box.min);
+        const glm::vec4 c = view.view_projection * glm::vec4(p, 1.0f);
+        if (!(c.w > 0.0f)) continue;
+        const float m = 0.999f * c.w;
+        if (std::fabs(c.x) < m && std::fabs(c.y) < m && c.z < m && c.z > zmin * m) return true;
+      }
+    }
+  }
+  return false;
+}
+
+struct SceneCase {
+  const char* spec;
+  int views;
+};
+
+std::vector<SceneCase> scene_cases() {
+  const int d = test::sanitizer_divisor();
+  return {{"gen:city:n=4000,seed=11", 60 / d},
+          {"gen:scatter:n=6000,seed=5", 60 / d},
+          {"gen:scatter:n=6000,seed=6,clustered=1", 40 / d},
+          {"gen:rooms:n=3000,seed=2", 60 / d}};
+}
+
+TEST(CullerStructures, NeverCullsWhatFlatOrBruteForceKeeps) {
+  for (const SceneCase& sc : scene_cases()) {
+    const Scene scene = open_scene(sc.spec);
+    CullerConfig flat_cfg;
+    flat_cfg.structure = CullStructure::flat;
+    flat_cfg.simd = SimdPath::scalar;
+    // Object-level results only: with clusters, an object whose box meets the frustum may still be
+    // culled because all its (tighter) cluster boxes miss it, which the box reference cannot see.
+    flat_cfg.clusters.enabled = false;
+    const Culler flat = Culler::build(scene, flat_cfg);
+    CullContext flat_ctx = flat.make_context();
+    const std::size_t n = flat.object_count();
+    ASSERT_GT(n, 100u) << sc.spec;
+    const Aabb bounds = compute_stats(scene).bounds;
+
+    std::vector<Culler> cullers;
+    std::vector<CullContext> contexts;
+    for (CullStructure st : spatial_structures) {
+      CullerConfig cfg;
+      cfg.structure = st;
+      cfg.clusters.enabled = false;
+      cullers.push_back(Culler::build(scene, cfg));
+      contexts.push_back(cullers.back().make_context());
+      ASSERT_EQ(cullers.back().object_count(), n);
+    }
+
+    std::mt19937 rng(1234);
+    std::vector<CullReason> ref(n), got(n);
+    std::size_t ref_visible_total = 0;
+    std::vector<std::size_t> extra(cullers.size(), 0);
+    for (int v = 0; v < sc.views; ++v) {
+      const View view = random_view(rng, bounds, v);
+      ASSERT_EQ(flat.cull(view, flat_ctx, {ref, {}}), CullStatus::ok);
+      std::vector<char> must_see(n, 0);
+      for (std::uint32_t o = 0; o < n; ++o) {
+        must_see[o] = box_definitely_visible(view, flat.object_bounds(o)) ? 1 : 0;
+        // The brute-force reference itself is conservative.
+        if (must_see[o]) {
+          const Aabb& b = flat.object_bounds(o);
+          ASSERT_EQ(ref[o], CullReason::visible)
+              << sc.spec << " view " << v << " object " << o << " box (" << b.min.x << " " << b.min.y << " "
+              << b.min.z << ") (" << b.max.x << " " << b.max.y << " " << b.max.z << ") eye " << view.eye.x
+              << " " << view.eye.y << " " << view.eye.z;
+        }
+        ref_visible_total += ref[o] == CullReason::visible;
+      }
+      for (std::size_t s = 0; s < cullers.size(); ++s) {
+        CullStats stats;
+        ASSERT_EQ(cullers[s].cull(view, contexts[s], {got, {}}, &stats), CullStatus::ok);
+        const char* name = to_string(spatial_structures[s]);
+        std::size_t visible = 0;
+        for (std::uint32_t o = 0; o < n; ++o) {
+          const bool kept = got[o] == CullReason::visible;
+          visible += kept;
+          if (!kept) {
+            ASSERT_NE(ref[o], CullReason::visible)
+                << name << " culls an object the flat pass keeps: " << sc.spec << " view " << v << " object "
+                << o;
+            ASSERT_FALSE(must_see[o])
+                << name << " culls an object with a point in the view volume: " << sc.spec << " view " << v
+                << " object " << o;
+          } else if (ref[o] != CullReason::visible) {
+            ++extra[s];
+          }
+        }
+        // Each survivor reported exactly once (the KD-tree/BSP mailbox works).
+        EXPECT_EQ(stats.objects_visible, visible) << name << " " << sc.spec << " view " << v;
+        EXPECT_GT(stats.nodes_visited, 0u) << name;
+      }
+    }
+    EXPECT_GT(ref_visible_total, 0u) << sc.spec << ": views see nothing, the test would be vacuous";
+    // Same planes, same box test, node bounds containing the object boxes: in practice the sets
+    // are equal; allow a sliver of extra survivors from rounding in the masked plane tests.
+    for (std::size_t s = 0; s < cullers.size(); ++s) {
+      EXPECT_LE(extra[s], ref_visible_total / 100 + 5) << to_string(spatial_structures[s]) << " " << sc.spec;
+    }
+  }
+}
+
+TEST(CullerStructures, MultiViewEqualsSingleViews) {
+  const Scene scene = open_scene("gen:scatter:n=3000,seed=9");
+  const Aabb bounds = compute_stats(scene).bounds;
+  for (CullStructure st : spatial_structures) {
+    CullerConfig cfg;
+    cfg.structure = st;
+    const Culler c = Culler::build(scene, cfg);
+    CullContext ctx = c.make_context();
+    const std::size_t n = c.object_count();
+    std::mt19937 rng(77);
+    for (int round = 0; round < 8; ++round) {
+      std::vector<View> views;
+      for (int v = 0; v < Culler::max_views; ++v) views.push_back(random_view(rng, bounds, v));
+      std::vector<std::vector<CullReason>> multi(views.size(), std::vector<CullReason>(n)),
+          single(views.size(), std::vector<CullReason>(n));
+      std::vector<CullOutputs> outs;
+      for (auto& m : multi) outs.push_back({m, {}});
+      ASSERT_EQ(c.cull_views(views, ctx, outs), CullStatus::ok);
+      for (std::size_t v = 0; v < views.size(); ++v) {
+        CullContext solo = c.make_context();
+        ASSERT_EQ(c.cull(views[v], solo, {single[v], {}}), CullStatus::ok);
+        EXPECT_EQ(multi[v], single[v]) << to_string(st) << " round " << round << " view " << v;
+      }
+    }
+  }
+}
+
+TEST(CullerStructures, EdgeCasesAndNoScratchGrowth) {
+  // Empty scene: builds and culls nothing.
+  for (CullStructure st : spatial_structures) {
+    CullerConfig cfg;
+    cfg.structure = st;
+    cfg.stages = CullStage::all;
+    const Scene empty;
+    const Culler c = Culler::build(empty, cfg);
+    CullContext ctx = c.make_context();
+    std::mt19937 rng(3);
+    CullStats stats;
+    ASSERT_EQ(c.cull(random_view(rng, Aabb{glm::vec3(-1), glm::vec3(1)}, 0), ctx, {}, &stats),
+              CullStatus::ok);
+    EXPECT_EQ(stats.objects_visible, 0u) << to_string(st);
+  }
+  const Scene scene = open_scene("gen:rooms:n=400,seed=3");
+  const Aabb bounds = compute_stats(scene).bounds;
+  for (CullStructure st : spatial_structures) {
+    for (std::uint32_t leaf : {1u, 8u, 64u}) {
+      CullerConfig cfg;
+      cfg.structure = st;
+      cfg.stages = CullStage::all;
+      cfg.leaf_size = leaf;
+      const Culler c = Culler::build(scene, cfg);
+      CullContext ctx = c.make_context();
+      std::vector<CullReason> out(c.object_count()), clusters(c.cluster_count());
+      std::mt19937 rng(5);
+      ASSERT_EQ(c.cull(random_view(rng, bounds, 0), ctx, {out, clusters}), CullStatus::ok);
+      const std::size_t after_first = ctx.capacity_bytes();
+      for (int f = 1; f < 30; ++f) {
+        ASSERT_EQ(c.cull(random_view(rng, bounds, f), ctx, {out, clusters}), CullStatus::ok);
+        EXPECT_EQ(ctx.capacity_bytes(), after_first) << to_string(st) << " leaf " << leaf << " frame " << f;
+      }
+    }
+  }
+}
+
+#if defined(CULLKIT_CLI_PATH)
+TEST(CullerStructures, CliValidateEveryStructure) {
+  for (const char* st : {"octree", "quadtree", "kdtree", "bsp"}) {
+    const std::string cmd =
+        std::string(CULLKIT_CLI_PATH) +
+        " validate gen:city:n=200,seed=3 --views 3 --size 64x48 --cull frustum --structure " + st +
+        " > /dev/null 2>&1";
+    const int rc = std::system(cmd.c_str());
+    ASSERT_NE(rc, -1);
+    EXPECT_EQ(WEXITSTATUS(rc), 0) << st;
+  }
+}
+#endif
+
+}  // namespace
+}  // namespace cullkit
