@@ -29,6 +29,10 @@ namespace detail {
 // at most once (KD-tree/BSP references are de-duplicated by the context's QueryScratch).
 struct SpatialStructures {
   std::variant<std::monostate, Bvh, LooseOctree, LooseQuadtree, KdTree, Bsp> index;
+  // KD-tree/BSP only: objects too large for the index (box diagonal > 1/4 of the scene's), tested
+  // directly each frame. One such object (a ground plane) is referenced by nearly every leaf and
+  // would make every node's content box span the scene, so no subtree could ever be rejected.
+  std::vector<std::uint32_t> overflow;
 };
 
 namespace {
@@ -381,6 +385,22 @@ Culler Culler::build(const Scene& scene, const CullerConfig& config) {
       for (std::uint32_t o = 0; o < impl->units.node.size(); ++o) {
         if (!impl->units.aabb[o].empty()) prims.push_back({o, impl->units.aabb[o]});
       }
+      if ((config.structure == CullStructure::kdtree || config.structure == CullStructure::bsp) &&
+          prims.size() > 1) {
+        Aabb all;
+        for (const BoxPrimitive& p : prims) all.expand(p.bounds);
+        const float limit = 0.25f * glm::length(all.max - all.min);
+        std::vector<BoxPrimitive> kept;
+        kept.reserve(prims.size());
+        for (const BoxPrimitive& p : prims) {
+          if (glm::length(p.bounds.max - p.bounds.min) > limit) {
+            impl->spatial->overflow.push_back(p.id);
+          } else {
+            kept.push_back(p);
+          }
+        }
+        prims = std::move(kept);
+      }
       if (prims.empty()) break;  // an empty scene keeps the empty variant: nothing to traverse
       const std::uint32_t leaf = std::max<std::uint32_t>(1, config.leaf_size);
       try {
@@ -515,6 +535,10 @@ CullStatus Culler::cull_views(std::span<const View> views, CullContext& context,
         detail::frustum_graph(s, vis, ctx.level_mask.data());
         break;
       default:
+        for (const std::uint32_t o : s.spatial->overflow) {
+          const NodeClassification c = vis.classify_primitive(o, s.units.aabb[o], all_planes);
+          if (c.containment != Containment::outside) vis.emit(o, c.containment);
+        }
         std::visit(
             [&](const auto& index) {
               using T = std::decay_t<decltype(index)>;
