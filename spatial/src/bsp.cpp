@@ -26,6 +26,24 @@ struct BspBuilder {
   std::size_t reference_budget{0};
   std::size_t references{0};
 
+  // Shared by both Bsp::build overloads once bounds and ids are filled: the whole tree from
+  // every primitive, planes relative to the centre of all bounds (better float precision).
+  void build_root() {
+    bsp.ref_count_.assign(bsp.ids_.size(), 0u);
+    if (bsp.ids_.empty()) return;
+    Aabb all;
+    for (const Aabb& b : bsp.bounds_) all.expand(b);
+    bsp.origin_ = all.center();
+    if (mesh != nullptr) eps = cfg.coplanar_epsilon * glm::length(all.max - all.min);
+    std::vector<std::uint32_t> refs(bsp.ids_.size());
+    for (std::size_t i = 0; i < refs.size(); ++i) refs[i] = static_cast<std::uint32_t>(i);
+    references = refs.size();
+    reference_budget = static_cast<std::size_t>(static_cast<double>(cfg.max_reference_factor) *
+                                                static_cast<double>(refs.size()));
+    make_node(0);
+    build(0, std::move(refs), 0);
+  }
+
   Side side_of(std::uint32_t p, const Plane& pl) const noexcept {
     if (mesh != nullptr) {
       float lo = std::numeric_limits<float>::infinity();
@@ -173,19 +191,7 @@ Bsp Bsp::build(std::span<const BoxPrimitive> primitives, const BspConfig& config
   Bsp bsp;
   bsp.config_ = config;
   detail::boxes_from("Bsp", primitives, bsp.bounds_, bsp.ids_);
-  bsp.ref_count_.assign(bsp.ids_.size(), 0u);
-  if (bsp.ids_.empty()) return bsp;
-  Aabb all;
-  for (const Aabb& b : bsp.bounds_) all.expand(b);
-  bsp.origin_ = all.center();
-  std::vector<std::uint32_t> refs(bsp.ids_.size());
-  for (std::size_t i = 0; i < refs.size(); ++i) refs[i] = static_cast<std::uint32_t>(i);
-  BspBuilder builder{bsp, bsp.config_, nullptr};
-  builder.references = refs.size();
-  builder.reference_budget = static_cast<std::size_t>(static_cast<double>(config.max_reference_factor) *
-                                                      static_cast<double>(refs.size()));
-  builder.make_node(0);
-  builder.build(0, std::move(refs), 0);
+  BspBuilder{bsp, bsp.config_, nullptr}.build_root();
   return bsp;
 }
 
@@ -193,20 +199,7 @@ Bsp Bsp::build(const TriangleMeshView& mesh, const BspConfig& config) {
   Bsp bsp;
   bsp.config_ = config;
   detail::boxes_from("Bsp", mesh, bsp.bounds_, bsp.ids_);
-  bsp.ref_count_.assign(bsp.ids_.size(), 0u);
-  if (bsp.ids_.empty()) return bsp;
-  Aabb all;
-  for (const Aabb& b : bsp.bounds_) all.expand(b);
-  bsp.origin_ = all.center();
-  std::vector<std::uint32_t> refs(bsp.ids_.size());
-  for (std::size_t i = 0; i < refs.size(); ++i) refs[i] = static_cast<std::uint32_t>(i);
-  BspBuilder builder{bsp, bsp.config_, &mesh};
-  builder.eps = config.coplanar_epsilon * glm::length(all.max - all.min);
-  builder.references = refs.size();
-  builder.reference_budget = static_cast<std::size_t>(static_cast<double>(config.max_reference_factor) *
-                                                      static_cast<double>(refs.size()));
-  builder.make_node(0);
-  builder.build(0, std::move(refs), 0);
+  BspBuilder{bsp, bsp.config_, &mesh}.build_root();
   return bsp;
 }
 

@@ -64,6 +64,18 @@ struct KdBuilder {
   const KdTreeConfig& cfg;
   const TriangleMeshView* mesh;  // non-null when clipping triangles
 
+  // Shared by both KdTree::build overloads once bounds and ids are filled.
+  void build_root() {
+    const std::size_t n = tree.ids_.size();
+    if (n == 0) return;
+    std::vector<Ref> refs(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      refs[i] = Ref{static_cast<std::uint32_t>(i), tree.bounds_[i]};
+      tree.root_box_.expand(tree.bounds_[i]);
+    }
+    build(std::move(refs), tree.root_box_, 0);
+  }
+
   void leaf(std::uint32_t index, const std::vector<Ref>& refs) {
     if (tree.refs_.size() + refs.size() > max_index_primitives) {
       throw SpatialBuildError("KdTree: more than " + std::to_string(max_index_primitives) + " references");
@@ -189,42 +201,18 @@ struct KdBuilder {
 };
 
 KdTree KdTree::build(std::span<const BoxPrimitive> primitives, const KdTreeConfig& config) {
-  std::vector<Aabb> boxes;
-  std::vector<PrimitiveId> ids;
-  detail::boxes_from("KdTree", primitives, boxes, ids);
   KdTree tree;
   tree.config_ = config;
-  tree.ids_ = std::move(ids);
-  tree.bounds_ = std::move(boxes);
-  const std::size_t n = tree.ids_.size();
-  if (n == 0) return tree;
-  std::vector<Ref> refs(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    refs[i] = Ref{static_cast<std::uint32_t>(i), tree.bounds_[i]};
-    tree.root_box_.expand(tree.bounds_[i]);
-  }
-  KdBuilder builder{tree, tree.config_, nullptr};
-  builder.build(std::move(refs), tree.root_box_, 0);
+  detail::boxes_from("KdTree", primitives, tree.bounds_, tree.ids_);
+  KdBuilder{tree, tree.config_, nullptr}.build_root();
   return tree;
 }
 
 KdTree KdTree::build(const TriangleMeshView& mesh, const KdTreeConfig& config) {
-  std::vector<Aabb> boxes;
-  std::vector<PrimitiveId> ids;
-  detail::boxes_from("KdTree", mesh, boxes, ids);
   KdTree tree;
   tree.config_ = config;
-  tree.ids_ = std::move(ids);
-  tree.bounds_ = std::move(boxes);
-  const std::size_t n = tree.ids_.size();
-  if (n == 0) return tree;
-  std::vector<Ref> refs(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    refs[i] = Ref{static_cast<std::uint32_t>(i), tree.bounds_[i]};
-    tree.root_box_.expand(tree.bounds_[i]);
-  }
-  KdBuilder builder{tree, tree.config_, config.clip_triangles ? &mesh : nullptr};
-  builder.build(std::move(refs), tree.root_box_, 0);
+  detail::boxes_from("KdTree", mesh, tree.bounds_, tree.ids_);
+  KdBuilder{tree, tree.config_, config.clip_triangles ? &mesh : nullptr}.build_root();
   return tree;
 }
 
