@@ -56,7 +56,7 @@ enum class GraphVolume : std::uint8_t {
 /// How large meshes are split into clusters (meshoptimizer meshlets).
 struct ClusterConfig {
   bool enabled{true};                ///< Split large primitives into clusters.
-  std::uint32_t min_triangles{256};  ///< Primitives with fewer triangles stay one unit.
+  std::uint32_t min_triangles{256};  ///< A mesh with a primitive this large is clustered (all its primitives, so every triangle of a clustered object is in a cluster).
   std::uint32_t max_triangles{124};  ///< Triangles per cluster (64..128 recommended, <= 512).
   std::uint32_t max_vertices{64};    ///< Vertices per cluster (<= 255).
   float cone_weight{0.25f};          ///< meshopt cone weight: 0 = compact, 1 = narrow cones.
