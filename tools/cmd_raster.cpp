@@ -1,6 +1,6 @@
 // `cullkit raster`: depth-only fill rate of a clip-space triangle set, or per-pixel depth of a
 // scene compared with Embree rays through the pixel centres.
-#include "../tests/raster/raster_vs_embree.hpp"
+#include <cullkit/oracle/raster_check.hpp>
 #include "cli_common.hpp"
 #include "commands.hpp"
 
@@ -111,7 +111,7 @@ int run_compare(const RasterArgs& a) {
     return 1;
   }
   const EmbreeScene oracle = EmbreeScene::from_scene(scene);
-  const auto c = test::compare_with_embree(scene, oracle, a.views, size.width, size.height);
+  const auto c = compare_with_embree(scene, oracle, a.views, size.width, size.height);
   const bool pass = c.agree_fraction() >= 0.995 && c.disagree_off_silhouette == 0;
   if (a.json) {
     print_json({{"views", c.views},

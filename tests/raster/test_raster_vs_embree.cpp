@@ -1,12 +1,12 @@
 // Depth of the rasterizer against Embree rays through pixel centres: clipping cases with raw
-// triangles, and every shared scene from seeded views (contract in raster_vs_embree.hpp).
+// triangles, and every shared scene from seeded views (contract in <cullkit/oracle/raster_check.hpp>).
 #include <cullkit/oracle/embree_scene.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 
 #include <gtest/gtest.h>
 
 #include "raster_test_util.hpp"
-#include "raster_vs_embree.hpp"
+#include <cullkit/oracle/raster_check.hpp>
 #include "test_data.hpp"
 
 #include <nlohmann/json.hpp>
@@ -68,7 +68,7 @@ TEST(RasterVsEmbree, TrianglesCrossingTheNearPlaneAndBehindTheCamera) {
 TEST(RasterVsEmbree, GeneratedSceneAgreesOnSilhouettesOnly) {
   const Scene scene = open_scene("gen:city:n=60,seed=3");
   const EmbreeScene oracle = EmbreeScene::from_scene(scene);
-  const auto c = test::compare_with_embree(scene, oracle, 4, 160, 120);
+  const auto c = cullkit::compare_with_embree(scene, oracle, 4, 160, 120);
   EXPECT_GT(c.covered, c.pixels / 10);
   EXPECT_GE(c.agree_fraction(), 0.995);
   EXPECT_EQ(c.disagree_off_silhouette, 0u);
@@ -89,7 +89,7 @@ TEST(RasterVsEmbree, EverySharedScene) {
     if (scene.mesh_instances().empty()) continue;
     const EmbreeScene oracle = EmbreeScene::from_scene(scene);
     const int views = 3;
-    const auto c = test::compare_with_embree(scene, oracle, views, 128, 96);
+    const auto c = cullkit::compare_with_embree(scene, oracle, views, 128, 96);
     EXPECT_GE(c.agree_fraction(), 0.995);
     EXPECT_EQ(c.disagree_off_silhouette, 0u);
     ++compared;

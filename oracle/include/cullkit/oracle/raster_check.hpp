@@ -1,6 +1,7 @@
 #pragma once
 // Per-pixel comparison of the depth-only rasterizer with Embree rays through pixel centres.
-// Used by tests/raster/test_raster_vs_embree.cpp and `cullkit raster --compare-embree`.
+// Used by tests/raster/test_raster_vs_embree.cpp and `cullkit raster --compare-embree`; engines
+// can run the same check on their own scenes.
 //
 // Contract:
 //  - A pixel agrees when both miss, or both hit and |d_raster - d_oracle| <= 1e-3 d_oracle +
@@ -22,7 +23,7 @@
 #include <random>
 #include <vector>
 
-namespace cullkit::test {
+namespace cullkit {
 
 /// Result of comparing views.
 struct RasterOracleComparison {
@@ -144,4 +145,4 @@ inline RasterOracleComparison compare_with_embree(const Scene& scene, const Embr
   return out;
 }
 
-}  // namespace cullkit::test
+}  // namespace cullkit
