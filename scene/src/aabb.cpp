@@ -66,15 +66,22 @@ Aabb transform(const Aabb& box, const glm::mat4& affine) noexcept {
   // m[j][i] * x_j with x_j in [min_j, max_j]; its extremes are the sums of the per-term extremes.
   glm::vec3 lo(affine[3]);
   glm::vec3 hi(affine[3]);
+  glm::vec3 magnitude = glm::abs(glm::vec3(affine[3]));
   for (int j = 0; j < 3; ++j) {
     for (int i = 0; i < 3; ++i) {
       const float a = affine[j][i] * box.min[j];
       const float b = affine[j][i] * box.max[j];
       lo[i] += a < b ? a : b;
       hi[i] += a < b ? b : a;
+      magnitude[i] += std::fabs(a) > std::fabs(b) ? std::fabs(a) : std::fabs(b);
     }
   }
-  return Aabb{lo, hi};
+  // Round outward. Our sum (3 products, 3 additions) and anyone else's float evaluation of
+  // world * v (glm: 3 products, 3 additions, in another order) each err by at most about
+  // 4u * sum|terms| (u = 2^-24), so their difference stays below 8u * sum|terms|: padding by 2^-20
+  // relative keeps every float-transformed corner and vertex inside the box.
+  const glm::vec3 pad = magnitude * 0x1p-20f;
+  return Aabb{lo - pad, hi + pad};
 }
 
 bool contains(const Aabb& box, const glm::vec3& p) noexcept {

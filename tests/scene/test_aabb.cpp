@@ -137,31 +137,36 @@ TEST(Aabb, MergeEnclosesBothAndIsSmallest) {
   EXPECT_TRUE(cullkit::merge(std::span<const Aabb>{}).empty());
 }
 
-TEST(Aabb, ArvoTransformEqualsBoxOfTransformedCorners) {
+TEST(Aabb, ArvoTransformIsTightAndRoundsOutward) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> u(0.0f, 1.0f);
   for (int iter = 0; iter < 2000; ++iter) {
-    const auto pts = random_points(rng, 2, 4.0f, glm::vec3(iter % 7));
+    const auto pts = random_points(rng, 2, 4.0f, glm::vec3(iter % 7) * (iter % 3 == 0 ? 1e4f : 1.0f));
     Aabb box = cullkit::aabb_from_points(pts);
     if (iter % 10 == 0) box.max.y = box.min.y;  // Zero extent.
     const glm::mat4 m = random_affine(rng, iter % 2 == 0);
     const Aabb t = cullkit::transform(box, m);
     Aabb ref;
-    for (const auto& c : cullkit::corners(box))
-      ref.expand(glm::vec3(glm::dvec4(glm::dmat4(m) * glm::dvec4(glm::dvec3(c), 1.0))));
-    const float tol = 1e-5f * (1.0f + glm::length(ref.max - ref.min) + glm::length(glm::vec3(m[3])));
+    for (const auto& c : cullkit::corners(box)) {
+      const glm::vec3 exact(glm::dmat4(m) * glm::dvec4(glm::dvec3(c), 1.0));
+      const glm::vec3 in_float(m * glm::vec4(c, 1.0f));
+      ref.expand(exact);
+      // Conservative with no tolerance: the exact image and the float image of every corner.
+      EXPECT_TRUE(cullkit::contains(t, exact)) << iter;
+      EXPECT_TRUE(cullkit::contains(t, in_float)) << iter;
+    }
+    // Tight: within 1e-5 relative of the exact box.
+    const float scale = 1.0f + glm::length(ref.max) + glm::length(ref.min) + glm::length(glm::vec3(m[3]));
+    const float tol = 1e-5f * scale;
     for (int k = 0; k < 3; ++k) {
       EXPECT_NEAR(t.min[k], ref.min[k], tol);
       EXPECT_NEAR(t.max[k], ref.max[k], tol);
     }
-    // Interior points map inside.
+    // Interior points transformed in float map inside, exactly.
     for (int s = 0; s < 8; ++s) {
       const glm::vec3 p = box.min + (box.max - box.min) * glm::vec3(u(rng), u(rng), u(rng));
-      const glm::vec3 q(m * glm::vec4(p, 1.0f));
-      EXPECT_LE(t.min.x - tol, q.x);
-      EXPECT_LE(q.x, t.max.x + tol);
-      EXPECT_LE(t.min.z - tol, q.z);
-      EXPECT_LE(q.z, t.max.z + tol);
+      if (!cullkit::contains(box, p)) continue;  // Float rounding of the lerp itself.
+      EXPECT_TRUE(cullkit::contains(t, glm::vec3(m * glm::vec4(p, 1.0f)))) << iter;
     }
   }
 }

@@ -49,9 +49,10 @@ TEST(GltfExtras, CellsAndPortals) {
   ASSERT_EQ(s.cells[0].nodes.size(), 1u);
   EXPECT_EQ(s.graph.mesh(s.cells[0].nodes[0]), 0);
   // Cell a's box is its subtree's bounds; cell b's is the explicit box.
-  EXPECT_FLOAT_EQ(s.cells[0].bounds.max.x, 1.0f);
-  EXPECT_FLOAT_EQ(s.cells[1].bounds.min.x, 3.0f);
-  EXPECT_FLOAT_EQ(s.cells[1].bounds.max.x, 6.0f);
+  // (Bounds are rounded outward by ~1e-6 relative, hence NEAR.)
+  EXPECT_NEAR(s.cells[0].bounds.max.x, 1.0f, 1e-5f);
+  EXPECT_NEAR(s.cells[1].bounds.min.x, 3.0f, 1e-5f);
+  EXPECT_NEAR(s.cells[1].bounds.max.x, 6.0f, 1e-5f);
 
   ASSERT_EQ(s.portals.size(), 2u);
   EXPECT_EQ(s.portals[0].cells[0], 0u);

@@ -247,7 +247,8 @@ TEST(SceneGraph, MovingOnePercentOfALargeFlatHierarchyIsLocal) {
   g.update();
   EXPECT_EQ(g.last_update_count(), moved.size());
   EXPECT_EQ(g.last_refit_count(), moved.size() + parents.size() + 1);
-  for (NodeId n : moved) EXPECT_FLOAT_EQ(g.subtree_bounds(n).aabb.max.z, 3.0f + 0.25f);
+  for (NodeId n : moved)
+    EXPECT_NEAR(g.subtree_bounds(n).aabb.max.z, 3.0f + 0.25f, 1e-5f);  // Rounded outward.
   EXPECT_GE(g.subtree_bounds(root).aabb.max.z, 3.25f - 1e-5f);
   expect_equal_to_full_update(g);
 }
@@ -258,12 +259,12 @@ TEST(SceneGraph, SetMeshBoundsUpdatesInstances) {
   const NodeId a = g.add_node(invalid_node, {}, {}, m);
   const NodeId b = g.add_node(a, {}, LocalTransform::from_trs({10, 0, 0}, {1, 0, 0, 0}, glm::vec3(1)), m);
   g.update();
-  EXPECT_NEAR(g.subtree_bounds(a).aabb.max.x, 11.0f, 1e-5f);
+  EXPECT_NEAR(g.subtree_bounds(a).aabb.max.x, 11.0f, 1e-4f);  // Rounded outward (~1e-6 relative).
   g.set_mesh_bounds(m, bounding_volumes(make_box(glm::vec3(2.0f)).positions));
   g.update();
   EXPECT_EQ(g.last_update_count(), 2u);
-  EXPECT_NEAR(g.own_bounds(b).aabb.max.x, 12.0f, 1e-5f);
-  EXPECT_NEAR(g.subtree_bounds(a).aabb.max.x, 12.0f, 1e-5f);
+  EXPECT_NEAR(g.own_bounds(b).aabb.max.x, 12.0f, 1e-4f);
+  EXPECT_NEAR(g.subtree_bounds(a).aabb.max.x, 12.0f, 1e-4f);
 }
 
 TEST(SceneGraph, StructureAndErrors) {

@@ -46,9 +46,10 @@ struct Aabb {
 [[nodiscard]] Aabb merge(const Aabb& a, const Aabb& b) noexcept;
 /// Box of boxes: smallest box enclosing every box in the span.
 [[nodiscard]] Aabb merge(std::span<const Aabb> boxes) noexcept;
-/// Exact AABB of an AABB transformed by an affine matrix (Arvo's method):
-/// out_i = t_i + sum_j min/max(m_ij * min_j, m_ij * max_j). Empty stays empty. Exact up to float
-/// rounding of the sums (a few ulp); the last row of the matrix is ignored (must be affine).
+/// AABB of an AABB transformed by an affine matrix (Arvo's method), rounded outward:
+/// out_i = t_i + sum_j min/max(m_ij * min_j, m_ij * max_j), then widened by 2^-20 * (|t_i| +
+/// sum_j max|m_ij * x_j|) so it also holds every box corner or inner point transformed in float
+/// (conservative; tight to ~1e-6 relative). Empty stays empty; the last row is ignored (affine).
 [[nodiscard]] Aabb transform(const Aabb& box, const glm::mat4& affine) noexcept;
 /// True when p lies in the closed box.
 [[nodiscard]] bool contains(const Aabb& box, const glm::vec3& p) noexcept;
