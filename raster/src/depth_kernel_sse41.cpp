@@ -72,7 +72,7 @@ void depth_tile_sse41(const DepthTri& t, const PixelRect& r, float* depth, int s
         row_lo[e] = _mm_add_epi32(se, a_lo[e]);
         row_hi[e] = _mm_add_epi32(se, a_hi[e]);
       }
-      for (int dy = 0; dy < rows; ++dy) {
+      for (int dy = std::max(0, t.y0 - by), dy_end = std::min(rows, t.y1 - by + 1); dy < dy_end; ++dy) {
         __m128i out_lo = _mm_setzero_si128(), out_hi = _mm_setzero_si128();
         for (int e = 0; e < 3; ++e) {
           if ((partial & (1 << e)) == 0) continue;

@@ -46,6 +46,13 @@ struct Chunk {
   DepthRasterStats stats;
 };
 
+// Snaps a guard-band pixel coordinate to 1/2^subpixel_bits pixel, rounding half away from zero.
+// A truncating conversion (one instruction) instead of std::llround (a libm call per vertex).
+std::int64_t round_to_fixed(double pixels) noexcept {
+  const double scaled = pixels * double(1 << subpixel_bits);
+  return static_cast<std::int64_t>(scaled + (scaled < 0.0 ? -0.5 : 0.5));
+}
+
 bool finite4(const glm::vec4& v) noexcept {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && std::isfinite(v.w);
 }
@@ -97,8 +104,8 @@ struct DepthRasterizer::Impl {
         ++c.stats.culled;
         return;
       }
-      f[i].x = std::llround(xs * (1 << subpixel_bits));
-      f[i].y = std::llround(ys * (1 << subpixel_bits));
+      f[i].x = round_to_fixed(xs);
+      f[i].y = round_to_fixed(ys);
       f[i].z = float(double(v[i]->z) * inv_w);
     }
     const std::int64_t area2 = (f[1].x - f[0].x) * (f[2].y - f[0].y) - (f[1].y - f[0].y) * (f[2].x - f[0].x);
