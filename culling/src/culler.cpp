@@ -33,6 +33,8 @@ struct SpatialStructures {
   // directly each frame. One such object (a ground plane) is referenced by nearly every leaf and
   // would make every node's content box span the scene, so no subtree could ever be rejected.
   std::vector<std::uint32_t> overflow;
+  // BVH only: the single-view fast path's layout (frustum_bvh.cpp).
+  FlatBvh flat_bvh;
 };
 
 namespace {
@@ -364,6 +366,7 @@ Culler Culler::build(const Scene& scene, const CullerConfig& config) {
     }
   }
   detail::assign_cells(scene, impl->units);
+  for (const std::uint32_t t : impl->units.triangles) impl->total_triangles += t;
   detail::build_portal_graph(scene, impl->portals);
   impl->spatial = std::make_unique<detail::SpatialStructures>();
   switch (config.structure) {
@@ -408,6 +411,9 @@ Culler Culler::build(const Scene& scene, const CullerConfig& config) {
       } catch (const SpatialBuildError& e) {
         throw std::invalid_argument(std::string("building the ") + to_string(config.structure) +
                                     " for culling failed: " + e.what());
+      }
+      if (const Bvh* bvh = std::get_if<Bvh>(&impl->spatial->index)) {
+        impl->spatial->flat_bvh.build(*bvh, impl->units.triangles);
       }
       impl->structure_nodes = std::visit(
           [](const auto& index) -> std::size_t {
@@ -526,6 +532,7 @@ CullStatus Culler::cull_views(std::span<const View> views, CullContext& context,
 
   // Frustum stage: one traversal for all views.
   const auto t_frustum = detail::Clock::now();
+  std::uint64_t fast_kept_triangles = ~std::uint64_t{0};  // set by the BVH fast path
   if (frustum_on) {
     switch (s.config.structure) {
       case CullStructure::flat:
@@ -534,6 +541,17 @@ CullStatus Culler::cull_views(std::span<const View> views, CullContext& context,
       case CullStructure::graph:
         detail::frustum_graph(s, vis, ctx.level_mask.data());
         break;
+      case CullStructure::bvh:
+        if (views.size() == 1 && !s.spatial->flat_bvh.nodes.empty()) {
+          const detail::FlatBvhResult r = detail::frustum_flat_bvh(
+              s.spatial->flat_bvh, frames[0].frustum, vis.node_hints[0], s.config.simd, *frames[0].scratch,
+              frames[0].objects, ctx.containment.data());
+          vis.nodes_visited = r.nodes_visited;
+          vis.nodes_inside = r.nodes_inside;
+          fast_kept_triangles = r.triangles_kept;
+          break;
+        }
+        [[fallthrough]];
       default:
         for (const std::uint32_t o : s.spatial->overflow) {
           const NodeClassification c = vis.classify_primitive(o, s.units.aabb[o], all_planes);
@@ -567,20 +585,23 @@ CullStatus Culler::cull_views(std::span<const View> views, CullContext& context,
       st.frustum.objects_tested = n;
       st.frustum.objects_culled = n - f.scratch->survivors.size();
       st.frustum.clusters_tested = nk;
-      std::uint64_t tris = 0, culled_tris = 0, culled_clusters = 0;
-      for (std::uint32_t o = 0; o < n; ++o) {
-        tris += s.units.triangles[o];
-        if (f.objects[o] != CullReason::visible) {
-          culled_tris += s.units.triangles[o];
-          culled_clusters += s.units.cluster_begin[o + 1] - s.units.cluster_begin[o];
+      // Culled = total - kept, summed over the survivors only: a pass over every object would
+      // cost more than the hierarchical traversal itself at 1M objects.
+      std::uint64_t kept_tris = 0, kept_clusters = 0;
+      if (nk == 0 && fast_kept_triangles != ~std::uint64_t{0}) {
+        kept_tris = fast_kept_triangles;
+      } else {
+        for (const std::uint32_t o : f.scratch->survivors) {
+          kept_tris += s.units.triangles[o];
+          kept_clusters += s.units.cluster_begin[o + 1] - s.units.cluster_begin[o];
         }
       }
-      st.frustum.triangles_tested = tris;
-      st.frustum.triangles_culled = culled_tris;
-      st.frustum.clusters_culled = culled_clusters;
+      st.frustum.triangles_tested = s.total_triangles;
+      st.frustum.triangles_culled = s.total_triangles - kept_tris;
+      st.frustum.clusters_culled = nk - kept_clusters;
       const std::uint64_t before = st.frustum.objects_culled;
       st.frustum.objects_culled = 0;
-      detail::frustum_clusters(s, ctx, f);
+      if (nk > 0) detail::frustum_clusters(s, ctx, f);
       st.frustum.objects_culled += before;
     } else {
       for (std::uint32_t o = 0; o < n; ++o) {
@@ -611,7 +632,11 @@ CullStatus Culler::cull_views(std::span<const View> views, CullContext& context,
     }
     // Totals and the caller's cluster buffer.
     st.objects_visible = f.scratch->survivors.size();
-    for (std::uint32_t o : f.scratch->survivors) {
+    // Without clusters, when no stage after the frustum removed anything, the frustum's kept
+    // triangles are the total (saves a pass over every survivor).
+    const bool frustum_totals = frustum_on && nk == 0 && st.objects_visible == st.frustum.objects_kept();
+    if (frustum_totals) st.triangles_visible = st.frustum.triangles_kept();
+    for (std::uint32_t o : frustum_totals ? std::span<const std::uint32_t>() : f.scratch->survivors) {
       const std::uint32_t k0 = s.units.cluster_begin[o], k1 = s.units.cluster_begin[o + 1];
       if (k0 == k1) {
         st.triangles_visible += s.units.triangles[o];

@@ -83,6 +83,29 @@ void build_portal_graph(const Scene& scene, PortalGraph& g);
 /// Spatial structures (only the configured one is built).
 struct SpatialStructures;
 
+/// The BVH re-laid for the single-view frustum fast path (frustum_bvh.cpp): nodes as built,
+/// leaf-order ids and SoA boxes, subtree slot ranges, prefix sums of triangles in leaf order.
+struct FlatBvh {
+  std::vector<BvhNode> nodes;
+  std::vector<std::uint32_t> ids;
+  std::vector<std::uint32_t> range_begin, range_end;  // per node: subtree leaf slots
+  std::vector<float> cx, cy, cz, ex, ey, ez;          // leaf-order boxes (centre / half extent)
+  std::vector<std::uint64_t> triangle_prefix;         // slots + 1
+  void build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles);
+  [[nodiscard]] std::size_t bytes() const noexcept;
+};
+/// What the fast path counted.
+struct FlatBvhResult {
+  std::uint64_t nodes_visited{0};
+  std::uint64_t nodes_inside{0};
+  std::uint64_t triangles_kept{0};
+};
+struct ViewScratch;
+/// One view through FlatBvh: marks kept objects visible in `out` and appends them to the
+/// survivors. `scratch` holds >= max_leaf_size Containment bytes; node_hints may be null.
+FlatBvhResult frustum_flat_bvh(const FlatBvh& tree, const PlaneSet& planes, CoherencyHint* node_hints,
+                               SimdPath simd, ViewScratch& vs, CullReason* out, Containment* scratch);
+
 struct CullerImpl {
   const Scene* scene{nullptr};
   CullerConfig config;
@@ -91,6 +114,7 @@ struct CullerImpl {
   PortalGraph portals;
   std::unique_ptr<SpatialStructures> spatial;
   std::size_t structure_nodes{0};
+  std::uint64_t total_triangles{0};  // over all objects (frustum counters derive culled = total - kept)
   double build_ms{0.0};
 };
 

@@ -230,6 +230,49 @@ TEST(CullerStructures, EdgeCasesAndNoScratchGrowth) {
   }
 }
 
+// The single-view BVH path emits fully-inside subtrees as ranges and counts kept triangles from a
+// prefix sum: its counters must agree with the per-object output, in the scalar and SIMD kernels,
+// and it must keep exactly what the generic multi-view traversal keeps.
+TEST(CullerStructures, BvhFastPathCountersMatchOutputs) {
+  const Scene scene = open_scene("gen:city:n=5000,seed=4");
+  const Aabb bounds = compute_stats(scene).bounds;
+  for (SimdPath simd : {SimdPath::scalar, SimdPath::automatic}) {
+    CullerConfig cfg;
+    cfg.structure = CullStructure::bvh;
+    cfg.clusters.enabled = false;
+    cfg.simd = simd;
+    const Culler c = Culler::build(scene, cfg);
+    CullContext ctx = c.make_context(), pair_ctx = c.make_context();
+    const std::size_t n = c.object_count();
+    std::uint64_t total_tris = 0;
+    for (std::uint32_t o = 0; o < n; ++o) total_tris += c.object_triangles(o);
+    std::vector<CullReason> out(n), pair0(n), pair1(n);
+    std::mt19937 rng(99);
+    std::uint64_t inside_nodes = 0;
+    for (int v = 0; v < 40; ++v) {
+      const View view = random_view(rng, bounds, v);
+      CullStats st;
+      ASSERT_EQ(c.cull(view, ctx, {out, {}}, &st), CullStatus::ok);
+      std::uint64_t visible = 0, tris = 0;
+      for (std::uint32_t o = 0; o < n; ++o) {
+        if (out[o] != CullReason::visible) continue;
+        ++visible;
+        tris += c.object_triangles(o);
+      }
+      EXPECT_EQ(st.objects_visible, visible) << "view " << v;
+      EXPECT_EQ(st.triangles_visible, tris) << "view " << v;
+      EXPECT_EQ(st.frustum.triangles_culled, total_tris - tris) << "view " << v;
+      inside_nodes += st.nodes_inside;
+      // Two views take the generic visitor traversal.
+      const CullOutputs outs[2] = {{pair0, {}}, {pair1, {}}};
+      const View views[2] = {view, view};
+      ASSERT_EQ(c.cull_views(views, pair_ctx, outs), CullStatus::ok);
+      EXPECT_EQ(pair0, out) << "view " << v;
+    }
+    EXPECT_GT(inside_nodes, 0u) << "no fully-inside subtree: the range path is untested";
+  }
+}
+
 #if defined(CULLKIT_CLI_PATH)
 TEST(CullerStructures, CliValidateEveryStructure) {
   for (const char* st : {"octree", "quadtree", "kdtree", "bsp"}) {

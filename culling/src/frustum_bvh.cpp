@@ -1,0 +1,125 @@
+// Single-view frustum traversal of the BVH, specialised for speed at a million objects: node
+// tests with plane masking and plane coherency (the same classify() as the generic visitor, so
+// results are identical), intersecting leaves classified by the SIMD batch kernel over leaf-order
+// SoA boxes against only the planes still in the mask, and fully-inside subtrees emitted as one
+// contiguous range of leaf slots (ids copied with one insert, kept triangles from a prefix sum)
+// instead of one visitor call per object.
+#include "culler_impl.hpp"
+
+#include <cullkit/spatial/bvh.hpp>
+
+#include <algorithm>
+
+namespace cullkit::detail {
+
+void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles) {
+  const std::span<const BvhNode> ns = bvh.nodes();
+  const std::span<const PrimitiveId> lid = bvh.leaf_ids();
+  const std::span<const Aabb> lb = bvh.leaf_bounds();
+  nodes.assign(ns.begin(), ns.end());
+  ids.assign(lid.begin(), lid.end());
+  const std::size_t n = ids.size();
+  cx.resize(n), cy.resize(n), cz.resize(n), ex.resize(n), ey.resize(n), ez.resize(n);
+  triangle_prefix.assign(n + 1, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::vec3 c = lb[i].center(), e = lb[i].half_extents();
+    cx[i] = c.x, cy[i] = c.y, cz[i] = c.z, ex[i] = e.x, ey[i] = e.y, ez[i] = e.z;
+    triangle_prefix[i + 1] = triangle_prefix[i] + object_triangles[ids[i]];
+  }
+  // Subtree slot ranges: preorder, so a node's range ends where its last descendant's ends.
+  // Children follow their parent, so a reverse sweep sees both children before the parent.
+  range_begin.assign(nodes.size(), 0);
+  range_end.assign(nodes.size(), 0);
+  for (std::size_t k = nodes.size(); k-- > 0;) {
+    const BvhNode& nd = nodes[k];
+    if (nd.count > 0) {
+      range_begin[k] = nd.first;
+      range_end[k] = nd.first + nd.count;
+    } else {
+      range_begin[k] = std::min(range_begin[k + 1], range_begin[nd.first]);
+      range_end[k] = std::max(range_end[k + 1], range_end[nd.first]);
+    }
+  }
+}
+
+std::size_t FlatBvh::bytes() const noexcept {
+  return nodes.capacity() * sizeof(BvhNode) +
+         (ids.capacity() + range_begin.capacity() + range_end.capacity()) * 4 +
+         (cx.capacity() + cy.capacity() + cz.capacity() + ex.capacity() + ey.capacity() + ez.capacity()) * 4 +
+         triangle_prefix.capacity() * 8;
+}
+
+FlatBvhResult frustum_flat_bvh(const FlatBvh& t, const PlaneSet& planes, CoherencyHint* node_hints,
+                               SimdPath simd, ViewScratch& vs, CullReason* out, Containment* scratch) {
+  FlatBvhResult res;
+  if (t.nodes.empty()) return res;
+  struct Item {
+    std::uint32_t node;
+    PlaneMask mask;
+  };
+  // Depth <= BvhConfig::max_depth (60) and each pop pushes at most two: 128 entries suffice.
+  Item stack[Bvh::stack_capacity];
+  std::size_t top = 0;
+  stack[top++] = {0u, planes.full_mask()};
+  const AabbSoaView leaf_soa{t.cx, t.cy, t.cz, t.ex, t.ey, t.ez};
+  while (top > 0) {
+    const Item it = stack[--top];
+    const BvhNode& nd = t.nodes[it.node];
+    PlaneMask mask = it.mask;
+    ++res.nodes_visited;
+    const Containment c =
+        mask == 0 ? Containment::inside
+                  : classify(planes, nd.box, mask, node_hints != nullptr ? node_hints + it.node : nullptr);
+    if (c == Containment::outside) continue;
+    if (c == Containment::inside) {
+      ++res.nodes_inside;
+      const std::uint32_t b = t.range_begin[it.node], e = t.range_end[it.node];
+      vs.survivors.insert(vs.survivors.end(), t.ids.begin() + b, t.ids.begin() + e);
+      vs.survivor_inside.insert(vs.survivor_inside.end(), e - b, std::uint8_t{1});
+      for (std::uint32_t i = b; i < e; ++i) out[t.ids[i]] = CullReason::visible;
+      res.triangles_kept += t.triangle_prefix[e] - t.triangle_prefix[b];
+      continue;
+    }
+    if (nd.count == 0) {
+      if (top + 2 > Bvh::stack_capacity) {
+        // Cannot happen for a tree within max_depth; stay conservative anyway.
+        const std::uint32_t b = t.range_begin[it.node], e = t.range_end[it.node];
+        for (std::uint32_t i = b; i < e; ++i) {
+          out[t.ids[i]] = CullReason::visible;
+          vs.survivors.push_back(t.ids[i]);
+          vs.survivor_inside.push_back(0);
+        }
+        res.triangles_kept += t.triangle_prefix[e] - t.triangle_prefix[b];
+        continue;
+      }
+      stack[top++] = {nd.first, mask};
+      stack[top++] = {it.node + 1u, mask};
+      continue;
+    }
+    // Intersecting leaf: batch-test its boxes against the planes still in the mask only (the
+    // node box contains them, so they pass every other plane).
+    PlaneSet sub;
+    for (int k = 0; k < planes.count; ++k) {
+      if ((mask & (PlaneMask{1} << k)) == 0) continue;
+      const auto i = static_cast<std::size_t>(k), j = static_cast<std::size_t>(sub.count);
+      sub.planes[j] = planes.planes[i];
+      sub.slack[j] = planes.slack[i];
+      ++sub.count;
+    }
+    const AabbSoaView leaf{leaf_soa.cx.subspan(nd.first, nd.count), leaf_soa.cy.subspan(nd.first, nd.count),
+                           leaf_soa.cz.subspan(nd.first, nd.count), leaf_soa.ex.subspan(nd.first, nd.count),
+                           leaf_soa.ey.subspan(nd.first, nd.count), leaf_soa.ez.subspan(nd.first, nd.count)};
+    classify_aabbs(sub, leaf, std::span<Containment>(scratch, nd.count), simd);
+    for (std::uint32_t l = 0; l < nd.count; ++l) {
+      if (scratch[l] == Containment::outside) continue;
+      const std::uint32_t id = t.ids[nd.first + l];
+      out[id] = CullReason::visible;
+      vs.survivors.push_back(id);
+      vs.survivor_inside.push_back(scratch[l] == Containment::inside ? 1 : 0);
+      res.triangles_kept += t.triangle_prefix[nd.first + l + 1] - t.triangle_prefix[nd.first + l];
+    }
+  }
+  return res;
+}
+
+}  // namespace cullkit::detail
