@@ -4,15 +4,16 @@
 #include <cullkit/scene/cpu_features.hpp>
 
 #include "clip_polygon.hpp"
+#include "thread_arena.hpp"
 #include "triangle_setup.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <utility>
 #include <vector>
 
 namespace cullkit {
@@ -46,13 +47,6 @@ struct Chunk {
   DepthRasterStats stats;
 };
 
-// Snaps a guard-band pixel coordinate to 1/2^subpixel_bits pixel, rounding half away from zero.
-// A truncating conversion (one instruction) instead of std::llround (a libm call per vertex).
-std::int64_t round_to_fixed(double pixels) noexcept {
-  const double scaled = pixels * double(1 << subpixel_bits);
-  return static_cast<std::int64_t>(scaled + (scaled < 0.0 ? -0.5 : 0.5));
-}
-
 bool finite4(const glm::vec4& v) noexcept {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && std::isfinite(v.w);
 }
@@ -70,24 +64,11 @@ struct DepthRasterizer::Impl {
   std::vector<std::unique_ptr<Chunk>> chunks;
   std::size_t used{0};
   DepthRasterStats stats;
-  std::optional<tbb::task_arena> arena;
-  int arena_threads{-1};
+  detail::ThreadArena arena;
 
   template <class F>
   void run(F&& f) {
-    if (options.threads == 1) {
-      f(false);
-      return;
-    }
-    if (arena_threads != options.threads) {
-      if (options.threads > 0) {
-        arena.emplace(options.threads);
-      } else {
-        arena.emplace();
-      }
-      arena_threads = options.threads;
-    }
-    arena->execute([&] { f(true); });
+    arena.run(options.threads, std::forward<F>(f));
   }
 
   void emit(Chunk& c, const glm::vec4& a, const glm::vec4& b, const glm::vec4& d) {
@@ -104,8 +85,8 @@ struct DepthRasterizer::Impl {
         ++c.stats.culled;
         return;
       }
-      f[i].x = round_to_fixed(xs);
-      f[i].y = round_to_fixed(ys);
+      f[i].x = detail::round_to_fixed(xs);
+      f[i].y = detail::round_to_fixed(ys);
       f[i].z = float(double(v[i]->z) * inv_w);
     }
     const std::int64_t area2 = (f[1].x - f[0].x) * (f[2].y - f[0].y) - (f[1].y - f[0].y) * (f[2].x - f[0].x);

@@ -6,17 +6,18 @@
 #include <cullkit/raster/renderer.hpp>
 
 #include "clip_polygon.hpp"
+#include "thread_arena.hpp"
 #include "triangle_setup.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <optional>
 #include <stdexcept>
+#include <utility>
 #include <vector>
 
 namespace cullkit {
@@ -81,8 +82,7 @@ struct Renderer::Impl {
   std::vector<float> sample_depth;
   std::vector<ClipVertex> scratch;  // transformed vertices of the current draw
   RenderStats stats;
-  std::optional<tbb::task_arena> arena;
-  int arena_threads{-1};
+  detail::ThreadArena arena;
 
   [[nodiscard]] bool reversed() const noexcept {
     return camera.depth_convention() == DepthConvention::reversed;
@@ -140,19 +140,7 @@ struct Renderer::Impl {
 
   template <class F>
   void run(F&& f) {
-    if (options.threads == 1) {
-      f(false);
-      return;
-    }
-    if (arena_threads != options.threads) {
-      if (options.threads > 0) {
-        arena.emplace(options.threads);
-      } else {
-        arena.emplace();
-      }
-      arena_threads = options.threads;
-    }
-    arena->execute([&] { f(true); });
+    arena.run(options.threads, std::forward<F>(f));
   }
 
   void bin(std::uint32_t id, int x0, int y0, int x1, int y1, std::vector<std::vector<std::uint32_t>>& bins) {
@@ -176,8 +164,8 @@ struct Renderer::Impl {
         ++stats.culled;
         return;
       }
-      X[i] = std::llround(xs * 256.0);
-      Y[i] = std::llround(ys * 256.0);
+      X[i] = detail::round_to_fixed(xs);
+      Y[i] = detail::round_to_fixed(ys);
       t.z[i] = float(double(p[2]) * inv_w);
       t.inv_w[i] = float(inv_w);
       for (int k = 0; k < 10; ++k) t.attr_w[i][k] = float(double(p[4 + k]) * inv_w);

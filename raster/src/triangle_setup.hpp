@@ -43,6 +43,13 @@ struct PixelRect {
   int x0, y0, x1, y1;  ///< Bounds.
 };
 
+/// Snaps a guard-band pixel coordinate to 1/256 pixel (subpixel_bits), rounding half away from
+/// zero: a truncating conversion (one instruction) rather than std::llround (a libm call).
+inline std::int64_t round_to_fixed(double pixels) noexcept {
+  const double scaled = pixels * double(1 << subpixel_bits);
+  return static_cast<std::int64_t>(scaled + (scaled < 0.0 ? -0.5 : 0.5));
+}
+
 /// Floor division for a positive divisor.
 inline std::int64_t floor_div(std::int64_t a, std::int64_t d) noexcept {
   const std::int64_t q = a / d;
