@@ -341,9 +341,17 @@ struct Renderer::Impl {
     const DrawOptions& o = d.options;
     const int xs = std::max(r.x0, t.x0), xe = std::min(r.x1 - 1, t.x1);
     const int ys = std::max(r.y0, t.y0), ye = std::min(r.y1 - 1, t.y1);
+    // Multisampling for opaque draws: coverage and depth per sample, one shading per pixel at
+    // its first covered sample that passes the depth test (so attributes are evaluated inside
+    // the triangle), written to every passing sample. X-ray and additive draws blend per sample.
+    const bool blend = o.additive || o.xray;
+    const float zlo = std::min({t.z[0], t.z[1], t.z[2]}), zhi = std::max({t.z[0], t.z[1], t.z[2]});
     for (int py = ys; py <= ye; ++py) {
       for (int px = xs; px <= xe; ++px) {
         const std::size_t base = (std::size_t(py) * std::size_t(width) + std::size_t(px)) * S;
+        float sample_z[S];
+        double shade_l0 = 0.0, shade_l1 = 0.0;
+        unsigned passing = 0;
         for (std::size_t s = 0; s < S; ++s) {
           const std::int64_t X = std::int64_t(px) * 256 + offs[s][0], Y = std::int64_t(py) * 256 + offs[s][1];
           std::int64_t e[3];
@@ -357,41 +365,53 @@ struct Renderer::Impl {
           const double l0 = double(e[1] + t.bias[1]) * t.inv_area2;
           const double l1 = double(e[2] + t.bias[2]) * t.inv_area2;
           const double l2 = 1.0 - l0 - l1;
-          float z = float(l0 * t.z[0] + l1 * t.z[1] + l2 * t.z[2]);
-          z = std::clamp(z, std::min({t.z[0], t.z[1], t.z[2]}), std::max({t.z[0], t.z[1], t.z[2]}));
-          float& stored = sample_depth[base + s];
+          const float z = std::clamp(float(l0 * t.z[0] + l1 * t.z[1] + l2 * t.z[2]), zlo, zhi);
+          if (!o.additive && !depth_passes(o.compare, z, sample_depth[base + s])) continue;
+          if (blend) {
+            blend_sample(d, t, l0, l1, &sample_color[4 * (base + s)]);
+            continue;
+          }
+          if (passing == 0) shade_l0 = l0, shade_l1 = l1;
+          passing |= 1u << s;
+          sample_z[s] = z;
+        }
+        if (passing == 0) continue;
+        const glm::u8vec4 c = to_rgba8(glm::vec4(shade_at(d, t, shade_l0, shade_l1), 1.0f));
+        for (std::size_t s = 0; s < S; ++s) {
+          if ((passing & (1u << s)) == 0) continue;
           std::uint8_t* dst = &sample_color[4 * (base + s)];
-          if (!o.additive && !depth_passes(o.compare, z, stored)) continue;
-          // Perspective-correct attributes: interpolate a / w and 1 / w, then divide.
-          const double iw = l0 * t.inv_w[0] + l1 * t.inv_w[1] + l2 * t.inv_w[2];
-          auto attr = [&](int k) {
-            return float((l0 * t.attr_w[0][k] + l1 * t.attr_w[1][k] + l2 * t.attr_w[2][k]) / iw);
-          };
-          glm::vec3 rgb;
-          if (o.shading == ShadingModel::phong) {
-            rgb = shade(d, {attr(0), attr(1), attr(2)}, {attr(3), attr(4), attr(5)});
-          } else {
-            rgb = {attr(6), attr(7), attr(8)};
-          }
-          if (o.additive) {
-            const glm::u8vec4 c = to_rgba8(glm::vec4(rgb, 1.0f));
-            for (int k = 0; k < 3; ++k) dst[k] = std::uint8_t(std::min(255, int(dst[k]) + int(c[k])));
-            continue;
-          }
-          if (o.xray) {
-            const float a = d.alpha;
-            const glm::vec3 old(dst[0] / 255.0f, dst[1] / 255.0f, dst[2] / 255.0f);
-            const glm::u8vec4 c = to_rgba8(glm::vec4(a * rgb + (1.0f - a) * old, 1.0f));
-            dst[0] = c.r, dst[1] = c.g, dst[2] = c.b,
-            dst[3] = std::max<std::uint8_t>(dst[3], std::uint8_t(255 * a));
-            continue;
-          }
-          const glm::u8vec4 c = to_rgba8(glm::vec4(rgb, 1.0f));
           dst[0] = c.r, dst[1] = c.g, dst[2] = c.b, dst[3] = 255;
-          if (o.depth_write) stored = z;
+          if (o.depth_write) sample_depth[base + s] = sample_z[s];
         }
       }
     }
+  }
+
+  // Colour of a triangle at barycentrics (l0, l1): perspective-correct attributes (interpolate
+  // a / w and 1 / w, then divide), then Phong shading or the interpolated vertex colour.
+  glm::vec3 shade_at(const DrawRecord& d, const ShadedTri& t, double l0, double l1) const {
+    const double l2 = 1.0 - l0 - l1;
+    const double iw = l0 * t.inv_w[0] + l1 * t.inv_w[1] + l2 * t.inv_w[2];
+    auto attr = [&](int k) {
+      return float((l0 * t.attr_w[0][k] + l1 * t.attr_w[1][k] + l2 * t.attr_w[2][k]) / iw);
+    };
+    if (d.options.shading == ShadingModel::phong)
+      return shade(d, {attr(0), attr(1), attr(2)}, {attr(3), attr(4), attr(5)});
+    return {attr(6), attr(7), attr(8)};
+  }
+
+  // Additive or translucent (x-ray) blend of one sample.
+  void blend_sample(const DrawRecord& d, const ShadedTri& t, double l0, double l1, std::uint8_t* dst) const {
+    const glm::vec3 rgb = shade_at(d, t, l0, l1);
+    if (d.options.additive) {
+      const glm::u8vec4 c = to_rgba8(glm::vec4(rgb, 1.0f));
+      for (int k = 0; k < 3; ++k) dst[k] = std::uint8_t(std::min(255, int(dst[k]) + int(c[k])));
+      return;
+    }
+    const float a = d.alpha;
+    const glm::vec3 old(dst[0] / 255.0f, dst[1] / 255.0f, dst[2] / 255.0f);
+    const glm::u8vec4 c = to_rgba8(glm::vec4(a * rgb + (1.0f - a) * old, 1.0f));
+    dst[0] = c.r, dst[1] = c.g, dst[2] = c.b, dst[3] = std::max<std::uint8_t>(dst[3], std::uint8_t(255 * a));
   }
 
   template <std::size_t S>

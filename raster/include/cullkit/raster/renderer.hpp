@@ -1,7 +1,7 @@
 #pragma once
 // Shaded rasteriser for visualisation images: triangle meshes with a model matrix, flat / Gouraud /
 // Phong shading with the Phong or Blinn-Phong lighting model of the notes (6.1), per-object colour
-// override, x-ray (translucent) mode, optional 4x rotated-grid supersampling, and 3D lines.
+// override, x-ray (translucent) mode, optional 4x rotated-grid multisampling, and 3D lines.
 //
 // Frame model: begin(framebuffer, camera, lighting), any number of draw()/draw_line() calls (these
 // only transform, clip, set up and bin), then end() rasterises all 64 x 64 tiles in parallel with
@@ -110,7 +110,7 @@ struct LineOptions {
 
 /// Construction options of a Renderer.
 struct RendererOptions {
-  int samples{1};  ///< 1 or 4 (4 = rotated-grid supersampling, shaded per sample).
+  int samples{1};  ///< 1 or 4 (4 = rotated-grid multisampling: per-sample depth, one shade per pixel).
   int threads{0};  ///< 0 = TBB's default, 1 = calling thread, n = at most n.
 };
 
