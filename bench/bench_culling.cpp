@@ -1,7 +1,9 @@
 // Per-frame culling cost on generated scenes: frustum only per structure, frustum + occlusion,
 // portal vs frustum only (rooms), against brute force (scalar test of every object's AABB).
 // Views cycle through 64 seeded random cameras so the branch predictor cannot memorise a frame.
-// Counters: culled fraction per stage (frustum_culled, occlusion_culled, portal_culled).
+// Counters: culled fraction per stage (frustum_culled, occlusion_culled, portal_culled) and mean
+// stage times. Run: bin/cullkit_bench --benchmark_filter=Cull --benchmark_repetitions=5
+//   --benchmark_report_aggregates_only=true (medians; the ratio to BruteForce is the speed-up).
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/scene/scene_generators.hpp>
@@ -42,7 +44,7 @@ void run_culler(benchmark::State& state, const std::string& spec, CullStage stag
   const std::vector<View> views = bench_views(scene);
   std::vector<CullReason> out(culler.object_count());
   std::size_t i = 0;
-  double frustum = 0, occlusion = 0, portal = 0, frames = 0;
+  double frustum = 0, occlusion = 0, portal = 0, frames = 0, frustum_ms = 0, occlusion_ms = 0, portal_ms = 0;
   for (auto _ : state) {
     CullStats st;
     const CullStatus s = culler.cull(views[i++ % views.size()], ctx, {out, {}}, &st);
@@ -52,12 +54,19 @@ void run_culler(benchmark::State& state, const std::string& spec, CullStage stag
     frustum += static_cast<double>(st.frustum.objects_culled) / n;
     occlusion += static_cast<double>(st.occlusion.objects_culled) / n;
     portal += static_cast<double>(st.portal.objects_culled) / n;
+    frustum_ms += st.frustum.ms;
+    occlusion_ms += st.occlusion.ms;
+    portal_ms += st.portal.ms;
     frames += 1;
   }
   state.counters["objects"] = static_cast<double>(culler.object_count());
   state.counters["frustum_culled"] = frustum / frames;
   state.counters["occlusion_culled"] = occlusion / frames;
   state.counters["portal_culled"] = portal / frames;
+  // Mean stage times (ms) from CullStats, to split the frame time per stage.
+  state.counters["frustum_ms"] = frustum_ms / frames;
+  if (has_stage(stages, CullStage::occlusion)) state.counters["occlusion_ms"] = occlusion_ms / frames;
+  if (has_stage(stages, CullStage::portal)) state.counters["portal_ms"] = portal_ms / frames;
 }
 
 // Brute force: every object's AABB against the six planes, scalar, no hierarchy.
@@ -90,19 +99,37 @@ const char* const rooms = "gen:rooms:n=20000,seed=1";
   }                                               \
   BENCHMARK(name)->Unit(benchmark::kMillisecond)
 
-CULL_BENCH(BM_CullCity100k_Frustum_Flat, city100k, CullStage::frustum, CullStructure::flat);
-CULL_BENCH(BM_CullCity100k_Frustum_Graph, city100k, CullStage::frustum, CullStructure::graph);
-CULL_BENCH(BM_CullCity100k_Frustum_Bvh, city100k, CullStage::frustum, CullStructure::bvh);
+#define CULL_STRUCTURES(prefix, spec, stages)                           \
+  CULL_BENCH(prefix##_Flat, spec, stages, CullStructure::flat);         \
+  CULL_BENCH(prefix##_Graph, spec, stages, CullStructure::graph);       \
+  CULL_BENCH(prefix##_Bvh, spec, stages, CullStructure::bvh);           \
+  CULL_BENCH(prefix##_Octree, spec, stages, CullStructure::octree);     \
+  CULL_BENCH(prefix##_Quadtree, spec, stages, CullStructure::quadtree); \
+  CULL_BENCH(prefix##_Kdtree, spec, stages, CullStructure::kdtree);     \
+  CULL_BENCH(prefix##_Bsp, spec, stages, CullStructure::bsp)
+
+// Frustum only, every structure (ratio to BM_CullCity*_BruteForce below).
+CULL_STRUCTURES(BM_CullCity100k_Frustum, city100k, CullStage::frustum);
+CULL_STRUCTURES(BM_CullCity1M_Frustum, city1m, CullStage::frustum);
+// Frustum + occlusion for the hierarchies the occlusion stage is usually paired with.
 CULL_BENCH(BM_CullCity100k_FrustumOcclusion_Bvh, city100k, CullStage::frustum | CullStage::occlusion,
            CullStructure::bvh);
-CULL_BENCH(BM_CullCity1M_Frustum_Flat, city1m, CullStage::frustum, CullStructure::flat);
-CULL_BENCH(BM_CullCity1M_Frustum_Graph, city1m, CullStage::frustum, CullStructure::graph);
-CULL_BENCH(BM_CullCity1M_Frustum_Bvh, city1m, CullStage::frustum, CullStructure::bvh);
+CULL_BENCH(BM_CullCity100k_FrustumOcclusion_Octree, city100k, CullStage::frustum | CullStage::occlusion,
+           CullStructure::octree);
+CULL_BENCH(BM_CullCity100k_FrustumOcclusion_Kdtree, city100k, CullStage::frustum | CullStage::occlusion,
+           CullStructure::kdtree);
 CULL_BENCH(BM_CullCity1M_FrustumOcclusion_Bvh, city1m, CullStage::frustum | CullStage::occlusion,
            CullStructure::bvh);
+CULL_BENCH(BM_CullCity1M_FrustumOcclusion_Octree, city1m, CullStage::frustum | CullStage::occlusion,
+           CullStructure::octree);
+CULL_BENCH(BM_CullCity1M_FrustumOcclusion_Kdtree, city1m, CullStage::frustum | CullStage::occlusion,
+           CullStructure::kdtree);
+// Rooms: portal culling against frustum only.
 CULL_BENCH(BM_CullRooms20k_Frustum_Bvh, rooms, CullStage::frustum, CullStructure::bvh);
 CULL_BENCH(BM_CullRooms20k_PortalFrustum_Bvh, rooms, CullStage::portal | CullStage::frustum,
            CullStructure::bvh);
+CULL_BENCH(BM_CullRooms20k_PortalFrustumOcclusion_Bvh, rooms,
+           CullStage::portal | CullStage::frustum | CullStage::occlusion, CullStructure::bvh);
 
 void BM_CullCity100k_BruteForce(benchmark::State& s) {
   run_brute(s, city100k);

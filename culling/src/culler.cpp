@@ -185,12 +185,20 @@ bool cluster_backfacing(const ClusterInfo& k, const glm::vec3& eye) noexcept {
   return glm::dot(d, k.cone_axis) >= (k.cone_cutoff + 1e-3f) * len;
 }
 
+// Orthographic form (meshoptimizer): with parallel view rays along unit `dir`, every triangle
+// faces away when dot(dir, axis) >= cutoff (same margin).
+bool cluster_backfacing_ortho(const ClusterInfo& k, const glm::vec3& dir) noexcept {
+  if (!k.backface_safe || !(k.cone_cutoff < 0.999f)) return false;
+  return glm::dot(dir, k.cone_axis) >= k.cone_cutoff + 1e-3f;
+}
+
 void backface_stage(const CullerImpl& c, StageFrame& f) {
   const CullUnits& u = c.units;
   ViewScratch& vs = *f.scratch;
   StageCounters& sc = f.stats->backface;
-  if (!f.perspective) return;  // the cone test needs an eye point; orthographic views keep all
   const glm::vec4 near = f.frustum.planes[frustum_near_plane];
+  // Orthographic views: every view ray runs along the near plane's inward normal.
+  const glm::vec3 view_dir(near);
   PlaneSet near_only;
   (void)near_only.add(near);
   const std::size_t removed = compact_survivors(vs, [&](std::uint32_t o, bool) {
@@ -204,7 +212,9 @@ void backface_stage(const CullerImpl& c, StageFrame& f) {
       if (vs.cluster_reason[k] != CullReason::visible) continue;
       ++sc.clusters_tested;
       sc.triangles_tested += u.clusters[k].triangle_count;
-      if (cluster_backfacing(u.clusters[k], f.view->eye)) {
+      const bool away = f.perspective ? cluster_backfacing(u.clusters[k], f.view->eye)
+                                      : cluster_backfacing_ortho(u.clusters[k], view_dir);
+      if (away) {
         vs.cluster_reason[k] = CullReason::backface;
         ++sc.clusters_culled;
         sc.triangles_culled += u.clusters[k].triangle_count;
@@ -324,7 +334,8 @@ std::size_t CullContext::capacity_bytes() const noexcept {
                   (c.poly_a.capacity() + c.poly_b.capacity()) * sizeof(glm::vec3) + c.depth.capacity() * 4 +
                   c.hiz.capacity_bytes() +
                   (c.occludees.capacity() + c.candidates.capacity()) * sizeof(ContextImpl::Occludee) +
-                  c.occluders.capacity() * 4 + c.drawn.capacity() + c.level_mask.capacity() * 4;
+                  c.occluders.capacity() * 4 + c.drawn.capacity() + c.level_mask.capacity() * 4 +
+                  c.ortho_positions.capacity() * sizeof(glm::vec3);
   for (const auto& v : c.views) {
     b += v.survivors.capacity() * 4 + v.survivor_inside.capacity() + v.node_hints.capacity() +
          v.object_hints.capacity() + v.cluster_reason.capacity() + v.previous_visible.capacity();
@@ -470,6 +481,14 @@ CullContext Culler::make_context() const {
   c.candidates.reserve(n);
   c.occluders.reserve(n + k);
   c.drawn.assign(n, 0);
+  if (has_stage(s.config.stages, CullStage::occlusion)) {
+    // Orthographic occluders are re-encoded vertex by vertex (occlusion_stage.cpp).
+    std::size_t max_vertices = 0;
+    for (const Mesh& m : s.scene->meshes) {
+      for (const Primitive& p : m.primitives) max_vertices = std::max(max_vertices, p.positions.size());
+    }
+    c.ortho_positions.resize(max_vertices);
+  }
   c.cluster_alive.resize(n);
   // Size the KD-tree/BSP mailbox now so that no frame allocates (one stamp per object).
   c.query_scratch.begin(n);

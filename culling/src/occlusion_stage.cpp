@@ -7,8 +7,17 @@
 // Conservativeness: the buffer only ever holds depths behind which real geometry covers the whole
 // pixel; an occludee is culled only when its nearest possible depth lies behind the maximum of
 // the pyramid over a rectangle covering its whole projection (plus a pixel of margin), with a
-// relative depth margin of 1e-5. Boxes reaching in front of the near plane are never culled;
-// orthographic views skip the stage. fragment_threshold > 0 is the opt-in exception.
+// relative depth margin of 1e-5. Boxes reaching in front of the near plane are never culled.
+// fragment_threshold > 0 is the opt-in exception.
+//
+// Orthographic views: clip w is 1 everywhere, so w carries no depth. The normalised depth
+// t = (z_ndc + 1) / 2 (standard) or 1 - z_ndc (reversed-Z), 0 at the near plane and 1 at the far
+// plane, is affine in world space and therefore in screen space; the stage stores
+// w' = 1 / (4 - t) instead (strictly increasing in t, so farther = larger as before, and 1/w' is
+// affine in screen space, which is exactly what the inner-conservative rasterizer interpolates).
+// Occluder vertices are re-encoded as (x_ndc w', y_ndc w', w') and drawn with a matrix that maps
+// them to clip (x, y, 0, w'); occludee boxes use the same encoding for their nearest depth. The
+// near plane is w' = 1/4; vertices past t = 3.5 (far behind the far plane) are skipped.
 #include "culler_impl.hpp"
 
 #include <cullkit/raster/conservative_depth.hpp>
@@ -30,17 +39,37 @@ struct ScreenRect {
   bool offscreen;
 };
 
-ScreenRect project_box(const glm::mat4& vp, const Aabb& b, float near_w, int w, int h) noexcept {
+// Orthographic depth encoding (see the file comment): w' = 1 / (4 - t), or -1 (rejected by
+// every near test) when t is non-finite or past 3.5.
+constexpr float ortho_near_w = 0.25f;
+inline float ortho_encoded_w(float z_ndc, DepthConvention depth) noexcept {
+  const float t = depth == DepthConvention::standard ? (z_ndc + 1.0f) * 0.5f : 1.0f - z_ndc;
+  if (!(t < 3.5f)) return -1.0f;
+  return 1.0f / (4.0f - t);
+}
+
+// The depth this stage stores for a clip-space point: w (perspective) or w' (orthographic).
+struct DepthEncoding {
+  bool ortho;
+  DepthConvention depth;
+  [[nodiscard]] float operator()(const glm::vec4& c) const noexcept {
+    return ortho ? ortho_encoded_w(c.z / c.w, depth) : c.w;
+  }
+};
+
+ScreenRect project_box(const glm::mat4& vp, const Aabb& b, float near_w, int w, int h,
+                       DepthEncoding enc) noexcept {
   ScreenRect r{0, 0, 0, 0, std::numeric_limits<float>::infinity(), 0.0f, false, false};
   float xmin = std::numeric_limits<float>::infinity(), ymin = xmin, xmax = -xmin, ymax = -xmin;
   for (int i = 0; i < 8; ++i) {
     const glm::vec3 p((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y, (i & 4) ? b.max.z : b.min.z);
     const glm::vec4 c = vp * glm::vec4(p, 1.0f);
-    if (!(c.w > near_w)) {
+    const float d = enc(c);
+    if (!(c.w > 0.0f) || !(d > near_w)) {
       r.crosses_near = true;
       return r;
     }
-    r.nearest_w = std::min(r.nearest_w, c.w);
+    r.nearest_w = std::min(r.nearest_w, d);
     const float sx = (c.x / c.w + 1.0f) * 0.5f * static_cast<float>(w);
     const float sy = (1.0f - c.y / c.w) * 0.5f * static_cast<float>(h);
     xmin = std::min(xmin, sx), xmax = std::max(xmax, sx);
@@ -68,7 +97,50 @@ struct OcclusionFrame {
   float near_w;
   int w, h;
   std::uint64_t budget;
+  DepthEncoding enc;
 };
+
+// Clip (x, y, 0, w') from an encoded orthographic vertex (x_ndc w', y_ndc w', w').
+const glm::mat4 encoded_to_clip(glm::vec4(1, 0, 0, 0), glm::vec4(0, 1, 0, 0), glm::vec4(0, 0, 0, 1),
+                                glm::vec4(0, 0, 0, 0));
+
+inline glm::vec3 encode_vertex(const glm::mat4& m, const glm::vec3& p, DepthConvention depth) noexcept {
+  const glm::vec4 c = m * glm::vec4(p, 1.0f);
+  const float we = ortho_encoded_w(c.z / c.w, depth);
+  if (!(we > 0.0f)) return {0.0f, 0.0f, -1.0f};  // rejected as "near" by the rasterizer
+  return {c.x / c.w * we, c.y / c.w * we, we};
+}
+
+// Draws triangles `indices` of `positions` under clip = m * (p, 1), re-encoding the vertices
+// for orthographic views (into the context's scratch, sized at make_context()).
+void draw_depth(OcclusionFrame& of, const glm::mat4& m, std::span<const glm::vec3> positions,
+                std::span<const std::uint32_t> indices) {
+  if (!of.enc.ortho) {
+    (void)draw_conservative_depth(m, positions, indices, of.w, of.h, of.ctx.depth, of.near_w);
+    return;
+  }
+  std::vector<glm::vec3>& enc = of.ctx.ortho_positions;
+  if (positions.size() <= enc.size()) {
+    for (std::size_t i = 0; i < positions.size(); ++i) enc[i] = encode_vertex(m, positions[i], of.enc.depth);
+    (void)draw_conservative_depth(encoded_to_clip, std::span<const glm::vec3>(enc.data(), positions.size()),
+                                  indices, of.w, of.h, of.ctx.depth, of.near_w);
+    return;
+  }
+  // A primitive larger than the scratch (not sized for it): encode per triangle instead.
+  static constexpr std::uint32_t tri[3] = {0, 1, 2};
+  glm::vec3 v[3];
+  for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
+    bool ok = true;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t i = indices[t + static_cast<std::size_t>(k)];
+      if (i >= positions.size()) ok = false;
+      if (ok) v[k] = encode_vertex(m, positions[i], of.enc.depth);
+    }
+    if (ok) {
+      (void)draw_conservative_depth(encoded_to_clip, v, tri, of.w, of.h, of.ctx.depth, of.near_w);
+    }
+  }
+}
 
 void draw_object(OcclusionFrame& of, std::uint32_t o) {
   const Scene& scene = *of.c.scene;
@@ -79,7 +151,7 @@ void draw_object(OcclusionFrame& of, std::uint32_t o) {
   for (const Primitive& p : mesh.primitives) {
     if (p.triangle_count() > of.budget) return;
     of.budget -= p.triangle_count();
-    (void)draw_conservative_depth(m, p.positions, p.indices, of.w, of.h, of.ctx.depth, of.near_w);
+    draw_depth(of, m, p.positions, p.indices);
     of.f.stats->occluder_triangles += p.triangle_count();
   }
   ++of.f.stats->occluders_drawn;
@@ -97,9 +169,7 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   const std::uint32_t lc = u.cluster_local[k];
   const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
   const glm::mat4 m = of.f.view->view_projection * scene.graph.world(node);
-  (void)draw_conservative_depth(m, p.positions,
-                                std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0), of.w,
-                                of.h, of.ctx.depth, of.near_w);
+  draw_depth(of, m, p.positions, std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0));
   of.f.stats->occluder_triangles += ci.triangle_count;
   ++of.f.stats->occluders_drawn;
 }
@@ -108,16 +178,20 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
 
 void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   ctx.depth_view = {};
-  if (!f.perspective) return;
   const OcclusionConfig& cfg = c.config.occlusion;
   const CullUnits& u = c.units;
   ViewScratch& vs = *f.scratch;
   const glm::mat4& vp = f.view->view_projection;
   // Clip w of the near plane: the near plane is w = n for a perspective matrix, and the plane's
   // distance at the eye is -n (unit normal along the view axis).
-  const float near_w = std::max(-f.frustum.distance(frustum_near_plane, f.view->eye), 0.0f) * (1.0f + 1e-5f);
+  // Orthographic: the near plane is w' = 1/4. Either way the margin keeps geometry grazing the
+  // near plane out of the occluders and never culls a box touching it.
+  const DepthEncoding enc{!f.perspective, f.view->depth};
+  const float near_w =
+      (enc.ortho ? ortho_near_w : std::max(-f.frustum.distance(frustum_near_plane, f.view->eye), 0.0f)) *
+      (1.0f + 1e-5f);
   const int w = cfg.width, h = cfg.height;
-  OcclusionFrame of{c, ctx, f, near_w, w, h, cfg.max_occluder_triangles};
+  OcclusionFrame of{c, ctx, f, near_w, w, h, cfg.max_occluder_triangles, enc};
   clear_conservative_depth(ctx.depth);
   std::fill(ctx.drawn.begin(), ctx.drawn.end(), 0);
 
@@ -126,7 +200,7 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   ctx.candidates.clear();
   for (std::uint32_t o : vs.survivors) {
     const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
-    const ScreenRect r = project_box(vp, u.aabb[o], near_w, w, h);
+    const ScreenRect r = project_box(vp, u.aabb[o], near_w, w, h, enc);
     if (!r.crosses_near && !r.offscreen && r.area >= cfg.min_occluder_area) {
       ctx.candidates.push_back({-r.area, o});
     }
@@ -136,7 +210,7 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
     }
     for (std::uint32_t k = k0; k < k1; ++k) {
       if (vs.cluster_reason[k] != CullReason::visible) continue;
-      const ScreenRect rk = project_box(vp, u.clusters[k].aabb, near_w, w, h);
+      const ScreenRect rk = project_box(vp, u.clusters[k].aabb, near_w, w, h, enc);
       if (!rk.crosses_near && !rk.offscreen) ctx.occludees.push_back({rk.nearest_w, k | cluster_flag});
     }
   }
@@ -180,7 +254,7 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
       const bool is_cluster = (unit & cluster_flag) != 0;
       const std::uint32_t id = unit & ~cluster_flag;
       const Aabb& box = is_cluster ? u.clusters[id].aabb : u.aabb[id];
-      const ScreenRect r = project_box(vp, box, near_w, w, h);
+      const ScreenRect r = project_box(vp, box, near_w, w, h, enc);
       bool occluded = ctx.hiz.max_depth(r.x0, r.y0, r.x1, r.y1) * (1.0f + 1e-5f) < r.nearest_w;
       if (!occluded && cfg.fragment_threshold > 0) {
         // NON-CONSERVATIVE (opt-in): count pixels of the rectangle not proven hidden.

@@ -13,7 +13,7 @@
 //    cross the portal), or the polygon is degenerate, the frustum is passed on unnarrowed;
 //  - a cell already on the current chain is not re-entered (a straight line of sight cannot
 //    leave and re-enter a convex cell); chains longer than max_depth or more than max_frusta
-//    frusta make the stage keep everything this frame (portal_fallback).
+//    frusta make the stage keep everything this frame (portal_fallback); so do orthographic views.
 #include "culler_impl.hpp"
 
 #include <algorithm>
@@ -69,6 +69,12 @@ void run_portal_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   const PortalGraph& g = c.portals;
   const CullUnits& u = c.units;
   CullStats& st = *f.stats;
+  if (!f.perspective) {
+    // Narrowed frusta are cones from the eye through portal edges; parallel (orthographic) view
+    // rays would need prisms instead. Until then orthographic views keep everything here.
+    st.portal_fallback = true;
+    return;
+  }
   const std::size_t cells = g.cell_bounds.size();
   const glm::vec3 eye = f.view->eye;
   const float rn = near_radius(*f.view);
