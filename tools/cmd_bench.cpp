@@ -250,7 +250,7 @@ CommandRunner add_bench_command(CLI::App& root) {
               f.false_culls = cmp.false_culls;
               f.tightness = cmp.tightness();
             }
-            if (k == 0) rec.bytes = run->context.capacity_bytes();
+            if (k == 0) rec.bytes = run->culler.structure_bytes();
             if (!o->frames_out.empty() && k % o->every == 0) {
               VizFrame vf;
               vf.scene = &scene;

@@ -335,7 +335,8 @@ std::size_t CullContext::capacity_bytes() const noexcept {
                   c.hiz.capacity_bytes() +
                   (c.occludees.capacity() + c.candidates.capacity()) * sizeof(ContextImpl::Occludee) +
                   c.occluders.capacity() * 4 + c.drawn.capacity() + c.level_mask.capacity() * 4 +
-                  c.ortho_positions.capacity() * sizeof(glm::vec3);
+                  c.ortho_positions.capacity() * sizeof(glm::vec3) +
+                  (c.occluder_objects.capacity() + c.occluder_clusters.capacity()) * 4;
   for (const auto& v : c.views) {
     b += v.survivors.capacity() * 4 + v.survivor_inside.capacity() + v.node_hints.capacity() +
          v.object_hints.capacity() + v.cluster_reason.capacity() + v.previous_visible.capacity();
@@ -345,6 +346,12 @@ std::size_t CullContext::capacity_bytes() const noexcept {
 
 std::span<const float> CullContext::occlusion_depth() const noexcept {
   return impl_->depth_view;
+}
+std::span<const std::uint32_t> CullContext::occluder_objects() const noexcept {
+  return impl_->occluder_objects;
+}
+std::span<const std::uint32_t> CullContext::occluder_clusters() const noexcept {
+  return impl_->occluder_clusters;
 }
 
 Culler::Culler(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -488,6 +495,8 @@ CullContext Culler::make_context() const {
       for (const Primitive& p : m.primitives) max_vertices = std::max(max_vertices, p.positions.size());
     }
     c.ortho_positions.resize(max_vertices);
+    c.occluder_objects.reserve(n);
+    c.occluder_clusters.reserve(k);
   }
   c.cluster_alive.resize(n);
   // Size the KD-tree/BSP mailbox now so that no frame allocates (one stamp per object).
@@ -731,6 +740,102 @@ std::uint32_t Culler::object_cell(std::uint32_t o) const noexcept {
 }
 double Culler::build_ms() const noexcept {
   return impl_->build_ms;
+}
+
+namespace {
+template <class T>
+std::size_t vec_bytes(const std::vector<T>& v) noexcept {
+  return v.capacity() * sizeof(T);
+}
+
+// Records every node the index reaches with its depth, carried in the plane mask the index hands
+// from parent to children (the mask is opaque to the indices): root = all_planes -> depth 0,
+// children get depth + 1. Nodes below max_depth are pruned; primitives are never emitted.
+struct NodeRecorder {
+  std::uint32_t max_depth;
+  std::vector<StructureNode>* out;
+  NodeClassification classify_node(NodeIndex, const Aabb& box, PlaneMask mask) {
+    const std::uint32_t depth = mask == all_planes ? 0u : mask;
+    out->push_back({box, depth});
+    if (depth >= max_depth) return {Containment::outside, 0};
+    return {Containment::intersecting, depth + 1u};
+  }
+  NodeClassification classify_primitive(PrimitiveId, const Aabb&, PlaneMask) {
+    return {Containment::outside, 0};
+  }
+  void emit(PrimitiveId, Containment) {}
+};
+}  // namespace
+
+std::size_t Culler::structure_bytes() const noexcept {
+  const CullerImpl& s = *impl_;
+  const detail::CullUnits& u = s.units;
+  switch (s.config.structure) {
+    case CullStructure::flat:
+      return vec_bytes(u.cx) + vec_bytes(u.cy) + vec_bytes(u.cz) + vec_bytes(u.ex) + vec_bytes(u.ey) +
+             vec_bytes(u.ez);
+    case CullStructure::graph: {
+      const detail::GraphHierarchy& h = s.graph;
+      return vec_bytes(h.skip) + vec_bytes(h.depth) + vec_bytes(h.object) + vec_bytes(h.object_begin) +
+             vec_bytes(h.preorder_objects) + vec_bytes(h.sub_sphere) + vec_bytes(h.own_sphere) +
+             vec_bytes(h.sub_aabb) + vec_bytes(h.own_aabb) + vec_bytes(h.sub_obb) + vec_bytes(h.own_obb);
+    }
+    default:
+      break;
+  }
+  std::size_t b = vec_bytes(s.spatial->overflow) + s.spatial->flat_bvh.bytes();
+  b += std::visit(
+      [](const auto& index) -> std::size_t {
+        if constexpr (std::is_same_v<std::decay_t<decltype(index)>, std::monostate>) {
+          return 0;
+        } else {
+          return index.stats().bytes;
+        }
+      },
+      s.spatial->index);
+  return b;
+}
+
+std::size_t Culler::memory_bytes() const noexcept {
+  const CullerImpl& s = *impl_;
+  const detail::CullUnits& u = s.units;
+  std::size_t b = vec_bytes(u.node) + vec_bytes(u.object_of_node) + vec_bytes(u.aabb) + vec_bytes(u.sphere) +
+                  vec_bytes(u.obb) + vec_bytes(u.triangles) + vec_bytes(u.cluster_begin) + vec_bytes(u.cell) +
+                  vec_bytes(u.touch_begin) + vec_bytes(u.touch_cells) + vec_bytes(u.clusters) +
+                  vec_bytes(u.cluster_local) + vec_bytes(u.local_index_begin) + vec_bytes(u.local_indices) +
+                  vec_bytes(u.kcx) + vec_bytes(u.kcy) + vec_bytes(u.kcz) + vec_bytes(u.kex) +
+                  vec_bytes(u.key) + vec_bytes(u.kez) + vec_bytes(u.mesh_prim_begin) +
+                  vec_bytes(u.prim_tri_begin) + vec_bytes(u.tri_cluster) + vec_bytes(u.mesh_cluster_first) +
+                  vec_bytes(u.local_primitive);
+  const detail::PortalGraph& g = s.portals;
+  b += vec_bytes(g.cell_portal_begin) + vec_bytes(g.links) + vec_bytes(g.polygon_points) +
+       vec_bytes(g.polygon_begin) + vec_bytes(g.cell_bounds) + vec_bytes(g.portal_plane);
+  // The flat SoA is part of the units; count it once.
+  if (s.config.structure != CullStructure::flat) {
+    b += vec_bytes(u.cx) + vec_bytes(u.cy) + vec_bytes(u.cz) + vec_bytes(u.ex) + vec_bytes(u.ey) +
+         vec_bytes(u.ez);
+  }
+  return b + structure_bytes();
+}
+
+void Culler::structure_nodes(std::uint32_t max_depth, std::vector<StructureNode>& out) const {
+  const CullerImpl& s = *impl_;
+  if (s.config.structure == CullStructure::flat) return;
+  if (s.config.structure == CullStructure::graph) {
+    const detail::GraphHierarchy& h = s.graph;
+    for (std::size_t p = 0; p < h.skip.size(); ++p) {
+      if (h.depth[p] <= max_depth && !h.sub_aabb[p].empty()) out.push_back({h.sub_aabb[p], h.depth[p]});
+    }
+    return;
+  }
+  NodeRecorder rec{max_depth, &out};
+  QueryScratch scratch;
+  std::visit(
+      [&](const auto& index) {
+        using T = std::decay_t<decltype(index)>;
+        if constexpr (!std::is_same_v<T, std::monostate>) index.frustum(rec, scratch);
+      },
+      s.spatial->index);
 }
 
 }  // namespace cullkit

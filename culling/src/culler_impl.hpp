@@ -161,13 +161,15 @@ struct ContextImpl {
     std::uint32_t unit;  // object index, or cluster index | 0x80000000
   };
   std::vector<Occludee> occludees;
-  std::vector<Occludee> candidates;        // occluder candidates, key = -projected area
-  std::vector<std::uint32_t> occluders;    // units drawn this frame
-  std::vector<std::uint8_t> drawn;         // per object: drawn as occluder this frame
-  std::vector<glm::vec3> ortho_positions;  // orthographic occluder vertices, re-encoded depth
-  std::span<const float> depth_view;       // depth of the last occlusion run (or empty)
-  std::vector<std::uint32_t> level_mask;   // graph traversal: child mask per depth
-  QueryScratch query_scratch;              // spatial-index mailbox
+  std::vector<Occludee> candidates;              // occluder candidates, key = -projected area
+  std::vector<std::uint32_t> occluders;          // units drawn this frame
+  std::vector<std::uint8_t> drawn;               // per object: drawn as occluder this frame
+  std::vector<glm::vec3> ortho_positions;        // orthographic occluder vertices, re-encoded depth
+  std::vector<std::uint32_t> occluder_objects;   // objects drawn whole this frame (accessor)
+  std::vector<std::uint32_t> occluder_clusters;  // clusters drawn this frame (accessor)
+  std::span<const float> depth_view;             // depth of the last occlusion run (or empty)
+  std::vector<std::uint32_t> level_mask;         // graph traversal: child mask per depth
+  QueryScratch query_scratch;                    // spatial-index mailbox
 };
 
 /// Everything a stage after the frustum stage needs for one view.

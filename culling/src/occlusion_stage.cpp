@@ -155,6 +155,7 @@ void draw_object(OcclusionFrame& of, std::uint32_t o) {
     of.f.stats->occluder_triangles += p.triangle_count();
   }
   ++of.f.stats->occluders_drawn;
+  of.ctx.occluder_objects.push_back(o);  // reserved for every object: never reallocates
 }
 
 void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
@@ -172,12 +173,15 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   draw_depth(of, m, p.positions, std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0));
   of.f.stats->occluder_triangles += ci.triangle_count;
   ++of.f.stats->occluders_drawn;
+  of.ctx.occluder_clusters.push_back(k);  // reserved for every cluster
 }
 
 }  // namespace
 
 void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   ctx.depth_view = {};
+  ctx.occluder_objects.clear();
+  ctx.occluder_clusters.clear();
   const OcclusionConfig& cfg = c.config.occlusion;
   const CullUnits& u = c.units;
   ViewScratch& vs = *f.scratch;

@@ -273,6 +273,74 @@ TEST(CullerStructures, BvhFastPathCountersMatchOutputs) {
   }
 }
 
+// The read-only inspection accessors the CLI visualisation draws: structure nodes with depths,
+// structure/culler sizes, and the occluders of the last occlusion run.
+TEST(CullerStructures, InspectionAccessors) {
+  const Scene scene = open_scene("gen:city:n=3000,seed=8");
+  for (CullStructure st :
+       {CullStructure::bvh, CullStructure::octree, CullStructure::quadtree, CullStructure::kdtree,
+        CullStructure::bsp, CullStructure::graph, CullStructure::flat}) {
+    CullerConfig cfg;
+    cfg.structure = st;
+    cfg.stages = CullStage::frustum | CullStage::occlusion;
+    const Culler c = Culler::build(scene, cfg);
+    const char* name = to_string(st);
+    EXPECT_GT(c.structure_bytes(), 0u) << name;
+    EXPECT_GT(c.memory_bytes(), c.structure_bytes()) << name;
+    std::vector<StructureNode> all, shallow;
+    c.structure_nodes(64, all);
+    c.structure_nodes(1, shallow);
+    if (st == CullStructure::flat) {
+      EXPECT_TRUE(all.empty());
+    } else {
+      ASSERT_FALSE(all.empty()) << name;
+      EXPECT_LT(shallow.size(), all.size()) << name;
+      std::size_t roots = 0;
+      std::uint32_t deepest = 0;
+      for (const StructureNode& n : shallow) EXPECT_LE(n.depth, 1u) << name;
+      for (const StructureNode& n : all) {
+        roots += n.depth == 0;
+        deepest = std::max(deepest, n.depth);
+      }
+      EXPECT_GE(roots, 1u) << name;
+      EXPECT_GE(deepest, 2u) << name;
+      if (st != CullStructure::graph && st != CullStructure::kdtree && st != CullStructure::bsp) {
+        // One root whose box holds every indexed object (KD-tree/BSP keep huge objects aside).
+        EXPECT_EQ(roots, 1u) << name;
+        const Aabb& root = all.front().box;
+        for (std::uint32_t o = 0; o < c.object_count(); ++o) {
+          const Aabb& b = c.object_bounds(o);
+          if (b.empty()) continue;
+          ASSERT_TRUE(glm::all(glm::lessThanEqual(root.min, b.min)) &&
+                      glm::all(glm::lessThanEqual(b.max, root.max)))
+              << name << " object " << o << " outside the root box";
+        }
+      }
+    }
+    // Occluders: ids in range, distinct, and as many as the counter says.
+    CullContext ctx = c.make_context();
+    std::vector<CullReason> out(c.object_count()), clusters(c.cluster_count());
+    const Aabb bounds = compute_stats(scene).bounds;
+    std::mt19937 rng(21);
+    std::uint64_t drawn_total = 0;
+    for (int v = 0; v < 12; ++v) {
+      CullStats stats;
+      ASSERT_EQ(c.cull(random_view(rng, bounds, v), ctx, {out, clusters}, &stats), CullStatus::ok);
+      const auto objs = ctx.occluder_objects();
+      const auto ks = ctx.occluder_clusters();
+      EXPECT_EQ(objs.size() + ks.size(), stats.occluders_drawn) << name << " view " << v;
+      std::vector<std::uint32_t> sorted(objs.begin(), objs.end());
+      std::sort(sorted.begin(), sorted.end());
+      EXPECT_EQ(std::adjacent_find(sorted.begin(), sorted.end()), sorted.end())
+          << name << " duplicate occluder";
+      for (std::uint32_t o : objs) EXPECT_LT(o, c.object_count());
+      for (std::uint32_t k : ks) EXPECT_LT(k, c.cluster_count());
+      drawn_total += objs.size();
+    }
+    EXPECT_GT(drawn_total, 0u) << name << ": no view drew an occluder";
+  }
+}
+
 #if defined(CULLKIT_CLI_PATH)
 TEST(CullerStructures, CliValidateEveryStructure) {
   for (const char* st : {"octree", "quadtree", "kdtree", "bsp"}) {

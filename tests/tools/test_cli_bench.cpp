@@ -2,7 +2,12 @@
 // validation against the oracle, and error exit codes.
 #include "cli_util.hpp"
 
+#include <cullkit/culling/culler.hpp>
+#include <cullkit/scene/scene_generators.hpp>
+
 #include <gtest/gtest.h>
+
+#include <map>
 
 #include <sstream>
 
@@ -74,6 +79,7 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
       "backface_culled", "occlusion_culled", "raster_ms",      "oracle_visible",
       "false_culls",     "tightness"};
   ASSERT_EQ(header, expected);
+  std::map<std::string, double> bytes;  // scene/structure -> bytes column
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const auto f = csv_fields(lines[i]);
     ASSERT_EQ(f.size(), expected.size()) << lines[i];
@@ -91,6 +97,20 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
     double culled = 0.0;
     for (int k = 14; k <= 17; ++k) culled += std::stod(f[static_cast<std::size_t>(k)]);
     EXPECT_EQ(culled + kept, objects) << "every object is kept or culled by one stage: " << lines[i];
+    bytes[f[0] + "/" + f[1]] = std::stod(f[4]);
+  }
+  // `bytes` is the structure's size as the library reports it (not the context's scratch).
+  for (const char* spec : {"city:n=300,seed=1", "rooms:n=200,seed=1"}) {
+    const cullkit::Scene scene = cullkit::open_scene(std::string("gen:") + spec);
+    for (const auto structure : {cullkit::CullStructure::bvh, cullkit::CullStructure::flat}) {
+      cullkit::CullerConfig cfg;
+      cfg.stages = cullkit::CullStage::frustum | cullkit::CullStage::portal | cullkit::CullStage::occlusion;
+      cfg.structure = structure;
+      const cullkit::Culler c = cullkit::Culler::build(scene, cfg);
+      const std::string key = std::string(spec) + "/" + cullkit::to_string(structure);
+      EXPECT_EQ(bytes[key], static_cast<double>(c.structure_bytes())) << key;
+    }
+    EXPECT_GT(bytes[std::string(spec) + "/bvh"], bytes[std::string(spec) + "/flat"]) << spec;
   }
   // Markdown: header, separator, one row per scene x structure.
   const std::string mdtext = slurp(md);

@@ -19,6 +19,7 @@
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <vector>
 
 namespace cullkit {
 
@@ -61,6 +62,12 @@ struct ClusterInfo {
 
 class Culler;
 
+/// One node of the structure the frustum stage traverses (for visualisation and inspection).
+struct StructureNode {
+  Aabb box;                ///< The node volume's box as the frustum stage tests it (world units).
+  std::uint32_t depth{0};  ///< Depth below the root (root = 0).
+};
+
 /// Per-view scratch of a Culler: traversal stacks, coherency hints, occlusion buffers, portal
 /// frusta, sort keys, last frame's visible set. Made by Culler::make_context(); not shared
 /// between threads; movable.
@@ -75,6 +82,11 @@ class CullContext {
   /// Farthest-depth occlusion buffer of the last frame (view depth w per pixel, +inf = empty),
   /// row-major, occlusion width x height; empty when occlusion did not run.
   [[nodiscard]] std::span<const float> occlusion_depth() const noexcept;
+  /// Objects drawn whole as occluders by the last occlusion run (draw order; empty when the stage
+  /// did not run).
+  [[nodiscard]] std::span<const std::uint32_t> occluder_objects() const noexcept;
+  /// Clusters drawn as occluders by the last occlusion run (draw order).
+  [[nodiscard]] std::span<const std::uint32_t> occluder_clusters() const noexcept;
 
  private:
   friend class Culler;
@@ -136,6 +148,14 @@ class Culler {
   [[nodiscard]] std::uint32_t object_cell(std::uint32_t object) const noexcept;
   /// Milliseconds the build took (objects, clusters and structure).
   [[nodiscard]] double build_ms() const noexcept;
+  /// Heap bytes of the traversed structure: the spatial index (IndexStats::bytes) plus the
+  /// culler's own traversal layout of it, the graph hierarchy arrays, or the flat SoA bounds.
+  [[nodiscard]] std::size_t structure_bytes() const noexcept;
+  /// Heap bytes of everything the culler holds (objects, clusters, cells, structure).
+  [[nodiscard]] std::size_t memory_bytes() const noexcept;
+  /// Appends the traversed structure's nodes with depth <= max_depth to `out`, parents before
+  /// children along each path (flat: none; graph: subtree AABBs). Allocates; not a per-frame call.
+  void structure_nodes(std::uint32_t max_depth, std::vector<StructureNode>& out) const;
 
  private:
   struct Impl;
