@@ -261,6 +261,8 @@ CommandRunner add_bench_command(CLI::App& root) {
               vf.occlusion_depth = run->context.occlusion_depth();
               vf.occlusion_width = config.occlusion.width;
               vf.occlusion_height = config.occlusion.height;
+              vf.occluder_objects = run->context.occluder_objects();
+              vf.occluder_clusters = run->context.occluder_clusters();
               vf.camera = cam;
               vf.bounds = bounds;
               vf.title = rec.scene + "  " + rec.structure + "  frame " + std::to_string(k);

@@ -57,6 +57,7 @@ CommandRunner add_demo_command(CLI::App& root) {
       VizOptions viz;
       viz.width = size.width;
       viz.height = size.height;
+      viz.overlays.occluders = true;  // the demo culls with occlusion: show what occluded
       const glm::ivec2 panel = camera_panel_size(viz);
       const Aabb bounds = scene_bounds(scene);
       const CameraSpec spec = inside_camera(scene, bounds);
@@ -109,6 +110,8 @@ CommandRunner add_demo_command(CLI::App& root) {
       frame.occlusion_depth = run.context.occlusion_depth();
       frame.occlusion_width = config.occlusion.width;
       frame.occlusion_height = config.occlusion.height;
+      frame.occluder_objects = run.context.occluder_objects();
+      frame.occluder_clusters = run.context.occluder_clusters();
       frame.camera = camera;
       frame.bounds = bounds;
       frame.title = "cullkit demo: " + scene_label(o->scene) + "  structure " + to_string(config.structure);

@@ -24,7 +24,8 @@ CommandRunner add_render_command(CLI::App& root) {
     std::string structure{"bvh"};
     std::string out;
     std::string view{"both"};
-    std::string overlay{"cells,frustum,portals"};
+    std::string overlay{"cells,frustum,portals,occluders"};
+    std::uint32_t cell_depth{5};
     std::string stats;
     bool no_ghosts{false};
     int samples{4};
@@ -43,7 +44,11 @@ CommandRunner add_render_command(CLI::App& root) {
   cmd->add_option("--view", o->view, "camera, top or both")
       ->check(CLI::IsMember({"camera", "top", "both"}))
       ->capture_default_str();
-  cmd->add_option("--overlay", o->overlay, "cells,frustum,portals,bounds | none")->capture_default_str();
+  cmd->add_option("--overlay", o->overlay, "cells,frustum,portals,occluders,bounds | none")
+      ->capture_default_str();
+  cmd->add_option("--cell-depth", o->cell_depth, "Deepest structure level drawn by the cells overlay")
+      ->check(CLI::Range(0u, 32u))
+      ->capture_default_str();
   cmd->add_option("--stats", o->stats, "Also write the counters as JSON to this file");
   cmd->add_flag("--no-ghosts", o->no_ghosts, "Do not draw culled objects in x-ray");
   cmd->add_option("--samples", o->samples, "1 or 4 (anti-aliasing)")
@@ -62,6 +67,7 @@ CommandRunner add_render_command(CLI::App& root) {
       viz.view = o->view == "camera" ? ViewMode::camera : (o->view == "top" ? ViewMode::top : ViewMode::both);
       viz.overlays = parse_overlays(o->overlay);
       viz.overlays.ghosts = !o->no_ghosts;
+      viz.overlays.cell_depth = o->cell_depth;
       viz.samples = o->samples;
       std::optional<CameraSpec> given;
       if (!o->camera.empty()) given = parse_camera(o->camera);
@@ -96,6 +102,8 @@ CommandRunner add_render_command(CLI::App& root) {
       frame.occlusion_depth = run->context.occlusion_depth();
       frame.occlusion_width = config.occlusion.width;
       frame.occlusion_height = config.occlusion.height;
+      frame.occluder_objects = run->context.occluder_objects();
+      frame.occluder_clusters = run->context.occluder_clusters();
       frame.camera = camera;
       frame.bounds = bounds;
       frame.title = scene_label(o->scene) + "  structure " + to_string(config.structure) + "  cull " +

@@ -115,6 +115,44 @@ void draw_portals(Renderer& r, const Scene& scene, bool depth_test) {
   }
 }
 
+// Lime: distinct from every cull-reason colour and from the frustum (yellow) and cell lines.
+constexpr glm::vec4 kOccluderColor(0.45f, 1.0f, 0.2f, 1.0f);
+
+// Wire boxes around the occluders of the frame (objects whole, clusters by their boxes).
+void draw_occluders(Renderer& r, const VizFrame& f, bool depth_test) {
+  LineOptions lo;
+  lo.color = kOccluderColor;
+  lo.depth_test = depth_test;
+  for (const std::uint32_t o : f.occluder_objects) {
+    if (o >= f.culler->object_count()) continue;
+    const Aabb& b = f.culler->object_bounds(o);
+    if (!b.empty()) check(r.draw_box(b.min, b.max, glm::mat4(1.0f), lo), "occluder");
+  }
+  for (const std::uint32_t k : f.occluder_clusters) {
+    if (k >= f.culler->cluster_count()) continue;
+    const Aabb& b = f.culler->cluster(k).aabb;
+    if (!b.empty()) check(r.draw_box(b.min, b.max, glm::mat4(1.0f), lo), "occluder");
+  }
+}
+
+// Wire boxes of the traversed structure's nodes down to `max_depth`, shallow levels brighter.
+// At most 20000 boxes, shallowest first, so million-object structures stay legible and fast.
+void draw_structure_cells(Renderer& r, const VizFrame& f, std::uint32_t max_depth) {
+  std::vector<StructureNode> nodes;
+  f.culler->structure_nodes(max_depth, nodes);
+  std::stable_sort(nodes.begin(), nodes.end(),
+                   [](const StructureNode& a, const StructureNode& b) { return a.depth < b.depth; });
+  if (nodes.size() > 20000) nodes.resize(20000);
+  for (const StructureNode& n : nodes) {
+    if (n.box.empty()) continue;
+    LineOptions lo;
+    const float t = std::min(1.0f, static_cast<float>(n.depth) / static_cast<float>(std::max(1u, max_depth)));
+    lo.color = glm::vec4(glm::mix(glm::vec3(1.0f, 0.45f, 0.05f), glm::vec3(1.0f, 0.9f, 0.55f), t), 0.85f);
+    lo.depth_test = false;
+    check(r.draw_box(n.box.min, n.box.max, glm::mat4(1.0f), lo), "cell");
+  }
+}
+
 Framebuffer camera_view(const VizFrame& f, const VizOptions& o, int w, int h) {
   Framebuffer fb(w, h, true, true);
   fb.clear_color(kSky);
@@ -144,6 +182,7 @@ Framebuffer camera_view(const VizFrame& f, const VizOptions& o, int w, int h) {
     return d;
   });
   if (o.overlays.portals) draw_portals(r, *f.scene, true);
+  if (o.overlays.occluders) draw_occluders(r, f, true);
   if (o.overlays.bounds) {
     for (std::uint32_t i = 0; i < f.culler->object_count(); ++i) {
       LineOptions lo;
@@ -191,6 +230,8 @@ Framebuffer top_view(const VizFrame& f, const VizOptions& o, int w, int h) {
     }
     return d;
   });
+  if (o.overlays.cells) draw_structure_cells(r, f, o.overlays.cell_depth);
+  if (o.overlays.occluders) draw_occluders(r, f, false);
   if (o.overlays.cells) {
     LineOptions lo;
     lo.color = glm::vec4(0.3f, 0.9f, 0.9f, 0.8f);
@@ -288,16 +329,25 @@ void draw_text_box(Framebuffer& fb, int x, int y, const std::vector<std::string>
   }
 }
 
-void draw_legend(Framebuffer& fb, int x, int y, int scale) {
+void draw_legend(Framebuffer& fb, int x, int y, int scale, bool occluders) {
   const std::pair<const char*, CullReason> items[] = {{"visible", CullReason::visible},
                                                       {"frustum", CullReason::frustum},
                                                       {"portal", CullReason::portal},
                                                       {"backface", CullReason::backface},
                                                       {"occlusion", CullReason::occlusion}};
   const int line_h = 11 * scale;
-  fill_rect(fb, x, y, x + 80 * scale, y + 5 * line_h + 6 * scale, glm::vec4(0.0f, 0.0f, 0.0f, 0.6f));
-  for (int i = 0; i < 5; ++i) {
+  const int rows = occluders ? 6 : 5;
+  fill_rect(fb, x, y, x + 80 * scale, y + rows * line_h + 6 * scale, glm::vec4(0.0f, 0.0f, 0.0f, 0.6f));
+  for (int i = 0; i < rows; ++i) {
     const int ly = y + 3 * scale + i * line_h;
+    if (i == 5) {
+      // Occluders are outlined, not filled: show an outline swatch.
+      fill_rect(fb, x + 4 * scale, ly, x + 11 * scale, ly + 7 * scale, kOccluderColor);
+      fill_rect(fb, x + 5 * scale, ly + scale, x + 10 * scale, ly + 6 * scale,
+                glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
+      draw_text(fb, x + 15 * scale, ly, "occluder", kText, scale);
+      continue;
+    }
     glm::vec4 c = reason_color(items[i].second);
     c.a = 1.0f;
     fill_rect(fb, x + 4 * scale, ly, x + 11 * scale, ly + 7 * scale, c);
@@ -446,7 +496,7 @@ Camera make_camera(const CameraSpec& spec, float aspect, const Aabb& bounds) {
 }
 
 Overlays parse_overlays(const std::string& text) {
-  Overlays o{false, false, false, false, true};  // ghosts stay on (--no-ghosts turns them off)
+  Overlays o{false, false, false, false, true, false};  // ghosts stay on (--no-ghosts turns them off)
   if (text == "none") return o;
   for (const std::string& name : split(text, ',')) {
     if (name == "cells") {
@@ -457,9 +507,11 @@ Overlays parse_overlays(const std::string& text) {
       o.portals = true;
     } else if (name == "bounds") {
       o.bounds = true;
+    } else if (name == "occluders") {
+      o.occluders = true;
     } else {
-      throw CLI::ValidationError("--overlay",
-                                 "unknown overlay '" + name + "' (cells, frustum, portals, bounds, none)");
+      throw CLI::ValidationError(
+          "--overlay", "unknown overlay '" + name + "' (cells, frustum, portals, occluders, bounds, none)");
     }
   }
   return o;
@@ -537,7 +589,8 @@ Framebuffer render_visualisation(const VizFrame& f, const VizOptions& o) {
   }
   if (f.stats != nullptr) draw_text_box(out, 4 * scale, 4 * scale, counter_lines(f), scale);
   const int legend_x = (has_top ? o.width : panel_w) - 84 * scale;
-  draw_legend(out, std::max(0, legend_x), has_top ? 18 * scale : 4 * scale, scale);
+  draw_legend(out, std::max(0, legend_x), has_top ? 18 * scale : 4 * scale, scale,
+              o.overlays.occluders && !(f.occluder_objects.empty() && f.occluder_clusters.empty()));
   return out;
 }
 

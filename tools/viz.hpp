@@ -46,29 +46,34 @@ struct CameraSpec {
 enum class ViewMode { camera, top, both };
 /// Overlay switches.
 struct Overlays {
-  bool cells{true};    ///< Portal cells (rooms) as boxes in the top view.
-  bool frustum{true};  ///< The camera frustum in the top view.
-  bool portals{true};  ///< Portal polygons (both views).
-  bool bounds{false};  ///< Object bounding boxes.
-  bool ghosts{true};   ///< Culled objects drawn in x-ray in the camera view.
+  bool cells{true};       ///< The index's cells (structure nodes) and portal cells as boxes in the top view.
+  bool frustum{true};     ///< The camera frustum in the top view.
+  bool portals{true};     ///< Portal polygons (both views).
+  bool bounds{false};     ///< Object bounding boxes.
+  bool ghosts{true};      ///< Culled objects drawn in x-ray in the camera view.
+  bool occluders{false};  ///< Boxes of the occluders the occlusion stage drew (both views).
+  std::uint32_t cell_depth{5};  ///< Deepest structure level drawn by `cells` (root = 0).
 };
-/// Parses "cells,frustum,portals,bounds" (or "none"; ghosts stay on); throws CLI::ValidationError.
+/// Parses "cells,frustum,portals,occluders,bounds" (or "none"; ghosts stay on); throws
+/// CLI::ValidationError.
 [[nodiscard]] Overlays parse_overlays(const std::string& text);
 
 /// Everything one picture shows.
 struct VizFrame {
-  const Scene* scene{nullptr};             ///< Scene.
-  const Culler* culler{nullptr};           ///< Culler the results come from.
-  std::span<const CullReason> objects;     ///< Per-object result.
-  std::span<const CullReason> clusters;    ///< Per-cluster result (may be empty).
-  const CullStats* stats{nullptr};         ///< Counters of the frame.
-  std::span<const float> occlusion_depth;  ///< Occlusion buffer (may be empty).
-  int occlusion_width{0};                  ///< Its width.
-  int occlusion_height{0};                 ///< Its height.
-  Camera camera;                           ///< The culled camera.
-  Aabb bounds;                             ///< Scene bounds.
-  std::string title;                       ///< First text line (scene, structure).
-  std::vector<std::string> extra_lines;    ///< More text lines (e.g. validation).
+  const Scene* scene{nullptr};                       ///< Scene.
+  const Culler* culler{nullptr};                     ///< Culler the results come from.
+  std::span<const CullReason> objects;               ///< Per-object result.
+  std::span<const CullReason> clusters;              ///< Per-cluster result (may be empty).
+  const CullStats* stats{nullptr};                   ///< Counters of the frame.
+  std::span<const float> occlusion_depth;            ///< Occlusion buffer (may be empty).
+  int occlusion_width{0};                            ///< Its width.
+  int occlusion_height{0};                           ///< Its height.
+  std::span<const std::uint32_t> occluder_objects;   ///< Objects drawn as occluders (may be empty).
+  std::span<const std::uint32_t> occluder_clusters;  ///< Clusters drawn as occluders (may be empty).
+  Camera camera;                                     ///< The culled camera.
+  Aabb bounds;                                       ///< Scene bounds.
+  std::string title;                                 ///< First text line (scene, structure).
+  std::vector<std::string> extra_lines;              ///< More text lines (e.g. validation).
 };
 
 /// Picture options.

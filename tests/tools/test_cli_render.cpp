@@ -70,6 +70,62 @@ TEST(CliRender, ExplicitCameraViewsAndStructures) {
   EXPECT_EQ(png_size(png), std::make_pair(256, 160));
 }
 
+// Pixels whose colour differs between two images of the same size, below row 120: the counter
+// text above it holds timings that differ from run to run.
+std::size_t differing_pixels(const cullkit::test::Image& a, const cullkit::test::Image& b) {
+  if (a.rgba.size() != b.rgba.size()) return a.rgba.size() + b.rgba.size();
+  std::size_t n = 0;
+  for (std::size_t i = 120u * 4u * static_cast<std::size_t>(a.width); i + 3 < a.rgba.size(); i += 4) {
+    n += a.rgba[i] != b.rgba[i] || a.rgba[i + 1] != b.rgba[i + 1] || a.rgba[i + 2] != b.rgba[i + 2];
+  }
+  return n;
+}
+
+// The bird's-eye `cells` overlay draws the index's nodes, and `occluders` the occluders the
+// occlusion stage drew: each changes the picture exactly when there is something to draw.
+TEST(CliRender, CellsAndOccluderOverlaysChangeThePicture) {
+  TempDir dir("render");
+  const std::string base =
+      "render gen:city:n=900,seed=1 --camera eye=0,30,0:target=80,5,40:fovy=50"
+      " --size 640x400 --samples 1 --no-ghosts ";
+  auto render = [&](const std::string& args, const std::string& name) {
+    const std::string png = dir.file(name + ".png");
+    const auto r = run_cli(base + args + " --out '" + png + "'", dir);
+    EXPECT_EQ(r.code, 0) << args << ": " << r.err;
+    return decode_png(png);
+  };
+  // Cells: a BVH and an octree draw their node boxes; the flat array has none (no portal cells
+  // in a city), so its picture is unchanged.
+  for (const char* st : {"bvh", "octree", "kdtree"}) {
+    const auto none = render(std::string("--view top --cull frustum --overlay none --structure ") + st,
+                             std::string(st) + "-none");
+    const auto cells = render(std::string("--view top --cull frustum --overlay cells --structure ") + st,
+                              std::string(st) + "-cells");
+    const auto deep =
+        render(std::string("--view top --cull frustum --overlay cells --cell-depth 8 --structure ") + st,
+               std::string(st) + "-deep");
+    EXPECT_GT(differing_pixels(none, cells), 500u) << st << ": the cells overlay drew nothing";
+    EXPECT_GT(differing_pixels(cells, deep), 100u) << st << ": --cell-depth changed nothing";
+  }
+  EXPECT_EQ(
+      differing_pixels(render("--view top --cull frustum --overlay none --structure flat", "flat-none"),
+                       render("--view top --cull frustum --overlay cells --structure flat", "flat-cells")),
+      0u)
+      << "a flat array has no cells to draw";
+  // Occluders: drawn in both views when the occlusion stage ran, nothing without it.
+  for (const char* view : {"camera", "top"}) {
+    const std::string v = std::string("--view ") + view + " --structure bvh ";
+    const auto none = render(v + "--cull frustum,occlusion --overlay none", std::string(view) + "-occ-none");
+    const auto occ = render(v + "--cull frustum,occlusion --overlay occluders", std::string(view) + "-occ");
+    EXPECT_GT(differing_pixels(none, occ), 200u) << view << ": the occluders overlay drew nothing";
+    EXPECT_EQ(
+        differing_pixels(render(v + "--cull frustum --overlay none", std::string(view) + "-f-none"),
+                         render(v + "--cull frustum --overlay occluders", std::string(view) + "-f-occ")),
+        0u)
+        << view << ": occluders drawn although the occlusion stage did not run";
+  }
+}
+
 TEST(CliRender, UsageErrorsExitTwo) {
   TempDir dir("render");
   const std::string png = dir.file("x.png");
@@ -78,7 +134,7 @@ TEST(CliRender, UsageErrorsExitTwo) {
         std::string("--camera eye=1,1,1:target=1,1,1"),
         std::string("--camera eye=0,0,0:target=0,1,0:up=0,1,0"), std::string("--camera fish=1"),
         std::string("--cull frustum,magic"), std::string("--structure tree"), std::string("--view side"),
-        std::string("--overlay sparkles"), std::string("--samples 3")}) {
+        std::string("--overlay sparkles"), std::string("--samples 3"), std::string("--cell-depth 99")}) {
     const auto r = run_cli("render gen:city:n=20 " + bad + " --out '" + png + "'", dir);
     EXPECT_EQ(r.code, 2) << bad << ": " << r.err;
     EXPECT_TRUE(one_line_error(r.err)) << bad << ": " << r.err;
