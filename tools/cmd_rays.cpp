@@ -1,7 +1,8 @@
 // `cullkit rays SCENE --structure kdtree|bsp|bvh --count N --seed S [--threads T] [--json]`:
 // builds the index over the scene's flattened triangles, casts the seeded ray mix of
 // ray_check.hpp through it and through Embree (both single-threaded, closest hit) and compares
-// every hit. Exit 1 when any ray mismatches (edge ties are reported, not failures).
+// every hit. Exit 1 when any ray mismatches (edge ties, where the ray passes within input
+// rounding of a triangle boundary, are reported, not failures: see compare_hits).
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "scene_source.hpp"
@@ -40,7 +41,6 @@ double ms_since(std::chrono::steady_clock::time_point start) {
 
 struct Traced {
   std::vector<RayHit> hits;
-  std::vector<TriangleHit> barycentrics;
   double ms{0.0};
   IndexStats stats;
   double build_ms{0.0};
@@ -61,12 +61,10 @@ Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<
   out.build_ms = ms_since(t0);
   out.stats = index.stats();
   out.hits.resize(rays.size());
-  out.barycentrics.resize(rays.size());
   const auto t1 = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < rays.size(); ++i) {
     TriangleIntersector isect{mesh};
     out.hits[i] = index.closest_hit(rays[i], isect);
-    out.barycentrics[i] = isect.last;
   }
   out.ms = ms_since(t1);
   return out;
@@ -102,8 +100,8 @@ int run_rays(const RaysOptions& o) {
   long first_mismatch = -1;
   for (std::size_t i = 0; i < rays.size(); ++i) {
     hits += reference[i].hit() ? 1 : 0;
-    const HitAgreement a = compare_hits(rays[i], reference[i], ours.hits[i].id, ours.hits[i].t,
-                                        ours.barycentrics[i].u, ours.barycentrics[i].v);
+    const HitAgreement a =
+        compare_hits(rays[i], reference[i], ours.hits[i].id, ours.hits[i].t, mesh.positions, mesh.indices);
     if (a == HitAgreement::edge_tie) ++ties;
     if (a == HitAgreement::mismatch) {
       if (first_mismatch < 0) first_mismatch = static_cast<long>(i);

@@ -2,6 +2,7 @@
 #include <cullkit/oracle/ray_check.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -105,9 +106,60 @@ std::vector<Ray> make_ray_mix(std::span<const glm::vec3> positions, std::span<co
   return rays;
 }
 
-HitAgreement compare_hits(const Ray& ray, const OracleHit& oracle, std::uint32_t triangle, float t, float u,
-                          float v, float relative_tolerance, float edge_tolerance) noexcept {
+double boundary_uncertainty(const Ray& ray, const glm::vec3& a, const glm::vec3& b,
+                            const glm::vec3& c) noexcept {
+  float magnitude = 0.0f;
+  for (const glm::vec3& p : {ray.origin, a, b, c}) {
+    magnitude = std::max({magnitude, std::abs(p.x), std::abs(p.y), std::abs(p.z)});
+  }
+  return 32.0 * static_cast<double>(std::numeric_limits<float>::epsilon()) * static_cast<double>(magnitude);
+}
+
+RayTriangleClearance ray_triangle_clearance(const Ray& ray, const glm::vec3& a, const glm::vec3& b,
+                                            const glm::vec3& c) noexcept {
+  const glm::dvec3 o(ray.origin);
+  const double length = glm::length(glm::dvec3(ray.direction));
+  RayTriangleClearance out{0.0, true};
+  if (!(length > 0.0) || !std::isfinite(length)) return out;
+  const glm::dvec3 d = glm::dvec3(ray.direction) / length;
+  // Vertices relative to the origin: differences of floats, exact in double at these scales.
+  const std::array<glm::dvec3, 3> p = {glm::dvec3(a) - o, glm::dvec3(b) - o, glm::dvec3(c) - o};
+  const double u = boundary_uncertainty(ray, a, b, c);
+  std::array<double, 3> w{};
+  std::array<double, 3> projected_edge{};
+  for (int k = 0; k < 3; ++k) {
+    const glm::dvec3& p1 = p[static_cast<std::size_t>((k + 1) % 3)];
+    const glm::dvec3& p2 = p[static_cast<std::size_t>((k + 2) % 3)];
+    // Twice the projected area of (ray, edge) = |projected edge| * distance of the ray to it.
+    w[static_cast<std::size_t>(k)] = glm::dot(d, glm::cross(p1, p2));
+    projected_edge[static_cast<std::size_t>(k)] = glm::length(glm::cross(d, p2 - p1));
+  }
+  const double orientation = w[0] + w[1] + w[2];
+  if (orientation == 0.0) return out;
+  const double sign = orientation > 0.0 ? 1.0 : -1.0;
+  out.edge_on = false;
+  out.signed_distance = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 0; k < 3; ++k) {
+    if (projected_edge[k] <= u) {
+      out.edge_on = true;
+      continue;
+    }
+    const double distance = sign * w[k] / projected_edge[k];
+    out.signed_distance = std::min(out.signed_distance, distance);
+  }
+  return out;
+}
+
+HitAgreement compare_hits(const Ray& ray, const OracleHit& oracle, std::uint32_t triangle, float t,
+                          std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices,
+                          float relative_tolerance) noexcept {
   const bool ours = triangle != OracleHit::none;
+  const std::size_t triangles = indices.size() / 3;
+  auto corner = [&](std::uint32_t id, int k) -> glm::vec3 {
+    const std::uint32_t i = indices[3 * static_cast<std::size_t>(id) + static_cast<std::size_t>(k)];
+    return i < positions.size() ? positions[i] : glm::vec3(std::numeric_limits<float>::quiet_NaN());
+  };
+  auto valid = [&](std::uint32_t id) { return id < triangles; };
   if (oracle.hit() && ours) {
     const float scale = std::max(std::abs(oracle.t), std::abs(t));
     const glm::vec3 o = glm::abs(ray.origin);
@@ -115,16 +167,37 @@ HitAgreement compare_hits(const Ray& ray, const OracleHit& oracle, std::uint32_t
     const float absolute =
         16.0f * std::numeric_limits<float>::epsilon() * magnitude / glm::length(ray.direction);
     if (std::abs(oracle.t - t) <= relative_tolerance * scale + absolute + 1e-7f) return HitAgreement::same;
+    if (oracle.triangle == triangle && valid(triangle)) {
+      // One plane, two crossing estimates: a grazing ray's crossing moves by u / |cos| along it.
+      const glm::vec3 a = corner(triangle, 0), b = corner(triangle, 1), c = corner(triangle, 2);
+      const glm::dvec3 n = glm::cross(glm::dvec3(b) - glm::dvec3(a), glm::dvec3(c) - glm::dvec3(a));
+      const double along = std::abs(glm::dot(n, glm::dvec3(ray.direction)));
+      const double spread = std::abs(static_cast<double>(oracle.t) - static_cast<double>(t)) * along;
+      if (spread <= boundary_uncertainty(ray, a, b, c) * glm::length(n)) return HitAgreement::same;
+    }
   } else if (oracle.hit() == ours) {
     return HitAgreement::same;
   }
-  auto on_edge = [edge_tolerance](float a, float b) {
-    return std::min({a, b, 1.0f - a - b}) <= edge_tolerance;
-  };
   // The nearer of the two reported hits is the one the other side skipped.
   const bool ours_nearer = ours && (!oracle.hit() || t < oracle.t);
-  if (ours_nearer ? on_edge(u, v) : on_edge(oracle.u, oracle.v)) return HitAgreement::edge_tie;
-  return HitAgreement::mismatch;
+  const std::uint32_t skipped = ours_nearer ? triangle : oracle.triangle;
+  const std::uint32_t other = ours_nearer ? oracle.triangle : triangle;
+  const bool other_hit = ours_nearer ? oracle.hit() : ours;
+  if (!valid(skipped) || (other_hit && !valid(other))) return HitAgreement::mismatch;
+  auto clearance = [&](std::uint32_t id, double& u) {
+    const glm::vec3 a = corner(id, 0), b = corner(id, 1), c = corner(id, 2);
+    u = boundary_uncertainty(ray, a, b, c);
+    return ray_triangle_clearance(ray, a, b, c);
+  };
+  double u = 0.0;
+  const RayTriangleClearance near = clearance(skipped, u);
+  if (!near.edge_on && !(std::abs(near.signed_distance) <= u)) return HitAgreement::mismatch;
+  if (other_hit) {
+    double u_other = 0.0;
+    const RayTriangleClearance far = clearance(other, u_other);
+    if (!far.edge_on && !(far.signed_distance >= -u_other)) return HitAgreement::mismatch;
+  }
+  return HitAgreement::edge_tie;
 }
 
 }  // namespace cullkit

@@ -1,5 +1,8 @@
-// EmbreeScene: known hits on hand-made geometry, packets equal single rays, bad input refused.
+// EmbreeScene: known hits on hand-made geometry, packets equal single rays, bad input refused;
+// the agreement rule (compare_hits) on recorded and constructed disagreements.
 #include <cullkit/oracle/embree_scene.hpp>
+#include <cullkit/oracle/ray_check.hpp>
+#include <cullkit/spatial/triangle_intersector.hpp>
 
 #include <gtest/gtest.h>
 
@@ -190,6 +193,99 @@ TEST(EmbreeScene, MovedSceneKeepsWorking) {
   EXPECT_GE(b.build_ms(), 0.0);
   EXPECT_EQ(b.positions().size(), 3u);
   EXPECT_EQ(b.indices().size(), 3u);
+}
+
+// ---- the agreement rule of ray_check.hpp on recorded disagreements --------------------------
+
+// Ray 14994 of `cullkit rays MetalRoughSpheresNoTextures --seed 1` (coordinates round-trip as
+// printed with 9 digits) and the two triangles it grazes (ids 543837 and 543884 of that scene):
+// the ray is aimed at a shared vertex and runs within 0.1 degrees of the faces' plane.
+struct RecordedGraze {
+  Ray ray{{0.00389907742f, -0.00125064165f, -0.00690779183f},
+          {-0.00199528877f, 0.00091620005f, 0.00394480722f}};
+  std::vector<glm::vec3> positions{{0.00190277107f, -0.000334152312f, -0.00296273408f},
+                                   {0.00192090985f, -0.000339829625f, -0.00297242193f},
+                                   {0.00192273827f, -0.000339829625f, -0.00296765147f},
+                                   {0.00190522382f, -0.000334152312f, -0.00295687583f}};
+  std::vector<std::uint32_t> indices{0, 1, 2, 3, 0, 2};
+};
+
+TEST(RayAgreement, RecordedEmbreeMissIsAnEdgeTieBothAnswersLegitimate) {
+  const RecordedGraze g;
+  const cullkit::TriangleMeshView mesh{g.positions, g.indices};
+  cullkit::TriangleIntersector ours{mesh};
+  const float t0 = ours(0, g.ray);
+  ASSERT_LT(t0, 1.0f);  // Our watertight test hits the nearer triangle just before the vertex.
+  const EmbreeScene oracle = EmbreeScene::from_triangles(g.positions, g.indices);
+  const OracleHit embree = oracle.intersect(g.ray);
+  // In double (exact differences) the ray does pass inside triangle 0, 2e-11 from an edge...
+  const auto c = cullkit::ray_triangle_clearance(g.ray, g.positions[0], g.positions[1], g.positions[2]);
+  const double u = cullkit::boundary_uncertainty(g.ray, g.positions[0], g.positions[1], g.positions[2]);
+  EXPECT_GT(c.signed_distance, 0.0);
+  EXPECT_LT(c.signed_distance, u);
+  // ...but one ulp of the float origin moves the ray to the other side of that edge: the input
+  // cannot decide it, so hitting and missing are both legitimate answers for this ray.
+  bool flips = false;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (float toward : {-1.0f, 1.0f}) {
+      Ray moved = g.ray;
+      moved.origin[axis] = std::nextafter(moved.origin[axis], toward);
+      const auto m = cullkit::ray_triangle_clearance(moved, g.positions[0], g.positions[1], g.positions[2]);
+      flips = flips || m.signed_distance < 0.0;
+    }
+  }
+  EXPECT_TRUE(flips);
+  // Whatever Embree answers (on the recorded scene it missed both faces), the rule accepts it.
+  EXPECT_NE(cullkit::compare_hits(g.ray, embree, 0, t0, g.positions, g.indices),
+            cullkit::HitAgreement::mismatch);
+  EXPECT_EQ(cullkit::compare_hits(g.ray, OracleHit{}, 0, t0, g.positions, g.indices),
+            cullkit::HitAgreement::edge_tie);
+}
+
+TEST(RayAgreement, SkippedInteriorHitsAndPhantomHitsAreMismatches) {
+  // Two parallel unit triangles at z = -2 and z = -4; a ray down -z through their interiors.
+  const std::vector<glm::vec3> p{{-1, -1, -2}, {1, -1, -2}, {0, 1, -2},
+                                 {-1, -1, -4}, {1, -1, -4}, {0, 1, -4}};
+  const std::vector<std::uint32_t> idx{0, 1, 2, 3, 4, 5};
+  const Ray ray{{0.0f, 0.0f, 0.0f}, {0.0f, 0.0f, -1.0f}};
+  OracleHit near_hit;
+  near_hit.triangle = 0;
+  near_hit.t = 2.0f;
+  OracleHit far_hit;
+  far_hit.triangle = 1;
+  far_hit.t = 4.0f;
+  using cullkit::HitAgreement;
+  EXPECT_EQ(cullkit::compare_hits(ray, near_hit, 0, 2.0f, p, idx), HitAgreement::same);
+  EXPECT_EQ(cullkit::compare_hits(ray, near_hit, 0, 2.00001f, p, idx), HitAgreement::same);
+  // We skip the near interior hit (a traversal bug) or miss everything.
+  EXPECT_EQ(cullkit::compare_hits(ray, near_hit, 1, 4.0f, p, idx), HitAgreement::mismatch);
+  EXPECT_EQ(cullkit::compare_hits(ray, near_hit, OracleHit::none, 0.0f, p, idx), HitAgreement::mismatch);
+  // Embree skips it (its answer would be wrong, and is reported).
+  EXPECT_EQ(cullkit::compare_hits(ray, far_hit, 0, 2.0f, p, idx), HitAgreement::mismatch);
+  // A phantom hit: a triangle the ray passes far outside of.
+  const Ray beside{{5.0f, 0.0f, 0.0f}, {0.0f, 0.0f, -1.0f}};
+  EXPECT_EQ(cullkit::compare_hits(beside, OracleHit{}, 0, 2.0f, p, idx), HitAgreement::mismatch);
+  // Same triangle at a wrong distance on a well-conditioned ray.
+  EXPECT_EQ(cullkit::compare_hits(ray, near_hit, 0, 2.1f, p, idx), HitAgreement::mismatch);
+  // A ray exactly through the shared-edge region of the boundary: a miss is an edge tie.
+  const Ray on_edge{{0.0f, -1.0f, 0.0f}, {0.0f, 0.0f, -1.0f}};
+  EXPECT_EQ(cullkit::compare_hits(on_edge, OracleHit{}, 0, 2.0f, p, idx), HitAgreement::edge_tie);
+}
+
+TEST(RayAgreement, PreciseIntersectorKeepsDistanceOnFarSlivers) {
+  // A 7-unit sliver 20 units from the origin (Sauerbraten_zdm2 has such faces): t comes from the
+  // plane equation, so it matches the double-precision plane crossing to float precision.
+  const glm::vec3 a(-13.3f, 20.0f, -17.1f), b(-6.2f, 20.05f, -17.12f), c(-13.25f, 20.03f, -17.08f);
+  const glm::vec3 origin(-19.4866f, 20.0765f, -19.7069f);
+  const Ray ray{origin, (a + b + c) / 3.0f - origin};
+  cullkit::TriangleHit hit{};
+  ASSERT_TRUE(cullkit::intersect_triangle_precise(ray, a, b, c, hit));
+  {
+    const glm::dvec3 n = glm::cross(glm::dvec3(b) - glm::dvec3(a), glm::dvec3(c) - glm::dvec3(a));
+    const double exact =
+        glm::dot(n, glm::dvec3(a) - glm::dvec3(ray.origin)) / glm::dot(n, glm::dvec3(ray.direction));
+    EXPECT_NEAR(hit.t, exact, 4e-7 * exact);
+  }
 }
 
 }  // namespace

@@ -30,7 +30,7 @@ std::size_t count_mismatches(const Index& index, const EmbreeScene& oracle, std:
     const RayHit ours = index.closest_hit(rays[i], isect);
     const OracleHit ref = oracle.intersect(rays[i]);
     hits += ref.hit() ? 1 : 0;
-    const HitAgreement agreement = compare_hits(rays[i], ref, ours.id, ours.t, isect.last.u, isect.last.v);
+    const HitAgreement agreement = compare_hits(rays[i], ref, ours.id, ours.t, mesh.positions, mesh.indices);
     ties += agreement == HitAgreement::edge_tie ? 1 : 0;
     if (agreement == HitAgreement::mismatch) {
       TriangleIntersector probe{mesh};
