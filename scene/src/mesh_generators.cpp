@@ -155,19 +155,33 @@ Primitive make_box(const glm::vec3& half_extents) {
   require(std::isfinite(half_extents.x) && std::isfinite(half_extents.y) && std::isfinite(half_extents.z) &&
               half_extents.x >= 0.0f && half_extents.y >= 0.0f && half_extents.z >= 0.0f,
           "box half extents must be finite and >= 0");
+  // Four vertices per face with the face normal, so the box shades flat (8 shared corners with
+  // averaged normals would shade it like a rounded blob). Corners coincide exactly between
+  // faces, so position welding still sees a closed, consistently oriented surface.
   Primitive p;
-  for (float x : {-1.0f, 1.0f})
-    for (float y : {-1.0f, 1.0f})
-      for (float z : {-1.0f, 1.0f})
-        p.positions.emplace_back(x * half_extents.x, y * half_extents.y, z * half_extents.z);
-  // Corner index = 4*(x>0) + 2*(y>0) + (z>0); each face as two counter-clockwise triangles.
-  p.indices = {0, 1, 3, 0, 3, 2,   // -x
-               4, 6, 7, 4, 7, 5,   // +x
-               0, 4, 5, 0, 5, 1,   // -y
-               2, 3, 7, 2, 7, 6,   // +y
-               0, 2, 6, 0, 6, 4,   // -z
-               1, 5, 7, 1, 7, 3};  // +z
-  compute_vertex_normals(p);
+  p.positions.reserve(24);
+  p.normals.reserve(24);
+  p.indices.reserve(36);
+  for (int axis = 0; axis < 3; ++axis) {
+    for (float sign : {-1.0f, 1.0f}) {
+      glm::vec3 n(0.0f), u(0.0f), v(0.0f);
+      n[axis] = sign;
+      u[(axis + 1) % 3] = 1.0f;
+      v[(axis + 2) % 3] = 1.0f;
+      // cross(u, v) = +axis: (-,-), (+,-), (+,+), (-,+) runs counter-clockwise around +axis.
+      const float du[4] = {-1.0f, 1.0f, 1.0f, -1.0f}, dv[4] = {-1.0f, -1.0f, 1.0f, 1.0f};
+      const auto base = static_cast<std::uint32_t>(p.positions.size());
+      for (int k = 0; k < 4; ++k) {
+        p.positions.push_back((n + du[k] * u + dv[k] * v) * half_extents);
+        p.normals.push_back(n);
+      }
+      if (sign > 0.0f) {
+        p.indices.insert(p.indices.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+      } else {
+        p.indices.insert(p.indices.end(), {base, base + 2, base + 1, base, base + 3, base + 2});
+      }
+    }
+  }
   return p;
 }
 

@@ -99,7 +99,7 @@ TEST(MeshCounts, SumOverPrimitives) {
   m.primitives.push_back(make_box(glm::vec3(1.0f)));
   m.primitives.push_back(make_grid(2, 3, 1.0f, 1.0f));
   EXPECT_EQ(m.triangle_count(), 12u + 12u);
-  EXPECT_EQ(m.vertex_count(), 8u + 12u);
+  EXPECT_EQ(m.vertex_count(), 24u + 12u);  // the box has 4 vertices per face (flat normals)
   for (Primitive& p : m.primitives) update_topology(p);
   EXPECT_TRUE(m.primitives[0].closed);
   EXPECT_FALSE(m.primitives[1].closed);

@@ -36,8 +36,18 @@ void expect_faces_outward(const Primitive& p) {
 
 TEST(MeshGenerators, BoxVolumeAndCounts) {
   const Primitive box = make_box({1.0f, 2.0f, 3.0f});
-  EXPECT_EQ(box.positions.size(), 8u);
+  EXPECT_EQ(box.positions.size(), 24u);
   EXPECT_EQ(box.triangle_count(), 12u);
+  // Flat shading: every vertex of a triangle carries that triangle's geometric unit normal.
+  ASSERT_EQ(box.normals.size(), box.positions.size());
+  for (std::size_t t = 0; t < box.indices.size(); t += 3) {
+    const glm::vec3 a = box.positions[box.indices[t]], b = box.positions[box.indices[t + 1]],
+                    c = box.positions[box.indices[t + 2]];
+    const glm::vec3 n = glm::normalize(glm::cross(b - a, c - a));
+    for (std::size_t k = 0; k < 3; ++k) {
+      EXPECT_NEAR(glm::distance(box.normals[box.indices[t + k]], n), 0.0f, 1e-6f) << "triangle " << t / 3;
+    }
+  }
   EXPECT_NEAR(signed_volume(box), 8.0 * 6.0, 1e-4);
   expect_faces_outward(box);
   const Topology t = HalfedgeMesh::build(box.positions, box.indices).topology();

@@ -16,7 +16,8 @@ enum class PlatonicSolid { tetrahedron, cube, octahedron, dodecahedron, icosahed
 struct PolyhedronCounts { int vertices, edges, faces; };
 /// Counts from the Schläfli symbol {p,q}: F = 4q/(4-(p-2)(q-2)), E = pF/2, V = pF/q.
 [[nodiscard]] PolyhedronCounts platonic_counts(PlatonicSolid solid) noexcept;
-/// Axis-aligned box centred at the origin with the given half extents (12 triangles, 8 vertices).
+/// Axis-aligned box centred at the origin with the given half extents: 12 triangles and 24
+/// vertices (4 per face, face normals, so it shades flat; corners coincide for welding).
 [[nodiscard]] Primitive make_box(const glm::vec3& half_extents);
 /// UV sphere: `slices` around (>= 3), `stacks` from pole to pole (>= 2), closed.
 [[nodiscard]] Primitive make_uv_sphere(float radius, int slices, int stacks);
