@@ -58,12 +58,13 @@ Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<
     }
     return build();
   }();
+  const PreparedTriangles triangles(mesh);  // part of the build: gathered once per mesh
   out.build_ms = ms_since(t0);
   out.stats = index.stats();
   out.hits.resize(rays.size());
   const auto t1 = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < rays.size(); ++i) {
-    TriangleIntersector isect{mesh};
+    PreparedTriangleIntersector isect{&triangles};
     out.hits[i] = index.closest_hit(rays[i], isect);
   }
   out.ms = ms_since(t1);

@@ -28,21 +28,23 @@ struct RayBoxTester {
   }
 
   /// Entry/exit of the box clamped to [t0, t1]; false when the ray misses it there.
-  [[nodiscard]] bool hit(const glm::vec3& bmin, const glm::vec3& bmax, float t0, float t1, float& t_enter,
-                         float& t_exit) const noexcept {
+#if defined(__GNUC__)
+  [[gnu::always_inline]]
+#endif
+  [[nodiscard]] bool
+  hit(const glm::vec3& bmin, const glm::vec3& bmax, float t0, float t1, float& t_enter,
+      float& t_exit) const noexcept {
     constexpr float widen = 1.0f + 8.0f * std::numeric_limits<float>::epsilon();
     float lo = t0;
     float hi = t1;
     for (int a = 0; a < 3; ++a) {
       const float near_plane = sign[a] ? bmax[a] : bmin[a];
       const float far_plane = sign[a] ? bmin[a] : bmax[a];
-      float tn = (near_plane - origin[a]) * inv[a];
-      float tf = (far_plane - origin[a]) * inv[a];
-      // Origin on a slab plane with a zero direction component gives 0 * inf = NaN: treat the
-      // ray as inside that slab (the closed box contains the plane).
-      if (std::isnan(tn)) tn = -std::numeric_limits<float>::infinity();
-      if (std::isnan(tf)) tf = std::numeric_limits<float>::infinity();
-      tf *= widen;
+      const float tn = (near_plane - origin[a]) * inv[a];
+      const float tf = (far_plane - origin[a]) * widen * inv[a];
+      // Origin on a slab plane with a zero direction component gives 0 * inf = NaN: the ray is
+      // inside that slab (the closed box contains the plane). A comparison with NaN is false,
+      // so these selects keep lo / hi then, without a branch (they compile to maxss / minss).
       lo = tn > lo ? tn : lo;
       hi = tf < hi ? tf : hi;
     }
@@ -51,7 +53,11 @@ struct RayBoxTester {
     return lo <= hi;
   }
   /// Box overload.
-  [[nodiscard]] bool hit(const Aabb& b, float t0, float t1, float& t_enter, float& t_exit) const noexcept {
+#if defined(__GNUC__)
+  [[gnu::always_inline]]
+#endif
+  [[nodiscard]] bool
+  hit(const Aabb& b, float t0, float t1, float& t_enter, float& t_exit) const noexcept {
     return hit(b.min, b.max, t0, t1, t_enter, t_exit);
   }
 };
