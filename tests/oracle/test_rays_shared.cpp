@@ -1,0 +1,116 @@
+// Closest hits of our BVH, KD-tree and BSP equal Embree's on every shared glTF scene
+// (manifest.json): 100,000 rays of the mix per scene (scaled down under the sanitizers),
+// each structure built once per scene. The BSP traces 5,000 rays per scene of up to
+// bsp_triangle_limit triangles: its ray traversal tests the triangles kept at inner nodes (those
+// straddling or lying on a split plane) on every visit, about 1.5 ms per ray on 60k-triangle
+// scenes (docs/spatial.md). Under the sanitizers (~10x slower) KD-tree and BSP are checked on
+// the smaller scenes only; Release CI covers them all.
+#include <cullkit/oracle/embree_scene.hpp>
+#include <cullkit/oracle/ray_check.hpp>
+#include <cullkit/scene/gltf_loader.hpp>
+#include <cullkit/spatial/bsp.hpp>
+#include <cullkit/spatial/bvh.hpp>
+#include <cullkit/spatial/kd_tree.hpp>
+#include <cullkit/spatial/triangle_intersector.hpp>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+
+#include "test_data.hpp"
+
+namespace {
+
+using namespace cullkit;
+
+constexpr std::size_t divisor = static_cast<std::size_t>(cullkit::test::sanitizer_divisor());
+constexpr std::size_t bsp_triangle_limit = divisor > 1 ? 10000 : 70000;
+constexpr std::size_t bsp_rays = 5000 / divisor;
+constexpr std::size_t kd_triangle_limit = divisor > 1 ? 30000 : std::numeric_limits<std::size_t>::max();
+
+double ms_since(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+template <class Index>
+void expect_agreement(const Index& index, const EmbreeScene& oracle, std::span<const Ray> rays,
+                      std::span<const OracleHit> reference, const std::string& what) {
+  const TriangleMeshView mesh{oracle.positions(), oracle.indices()};
+  std::size_t mismatches = 0, ties = 0;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    TriangleIntersector isect{mesh};
+    const RayHit ours = index.closest_hit(rays[i], isect);
+    const HitAgreement a = compare_hits(rays[i], reference[i], ours.id, ours.t, mesh.positions, mesh.indices);
+    ties += a == HitAgreement::edge_tie ? 1 : 0;
+    if (a == HitAgreement::mismatch && ++mismatches <= 3) {
+      ADD_FAILURE() << what << " ray " << i << ": ours " << ours.id << " t " << ours.t << ", Embree "
+                    << reference[i].triangle << " t " << reference[i].t;
+    }
+  }
+  EXPECT_EQ(mismatches, 0u) << what;
+  // Ties need a ray within ~32 ulp of an edge: a few per thousand rays of the grazing mix.
+  EXPECT_LE(ties, rays.size() / 50) << what;
+}
+
+TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
+  CULLKIT_REQUIRE_SHARED_DATA(data);
+  std::ifstream in(data / "scenes" / "manifest.json");
+  ASSERT_TRUE(in.good());
+  const nlohmann::json manifest = nlohmann::json::parse(in);
+  const std::size_t ray_count = 100000 / divisor;
+  std::size_t scenes = 0, hits = 0, total = 0, bsp_scenes = 0;
+  for (const auto& entry : manifest) {
+    const std::string name = entry.at("name").get<std::string>();
+    SCOPED_TRACE(name);
+    const EmbreeScene oracle =
+        EmbreeScene::from_scene(load_gltf(data / "scenes" / name / entry.at("main").get<std::string>()));
+    const TriangleMeshView mesh{oracle.positions(), oracle.indices()};
+    const std::vector<Ray> rays = make_ray_mix(mesh.positions, mesh.indices, ray_count, 1 + scenes);
+    std::vector<OracleHit> reference(rays.size());
+    for (std::size_t i = 0; i < rays.size(); ++i) {
+      reference[i] = oracle.intersect(rays[i]);
+      hits += reference[i].hit() ? 1 : 0;
+    }
+    total += rays.size();
+    {
+      const auto start = std::chrono::steady_clock::now();
+      const auto index = Bvh::build(mesh);
+      const double build = ms_since(start);
+      expect_agreement(index, oracle, rays, reference, name + " bvh");
+      std::printf("%s bvh: build %.0f ms, build + %zu rays %.0f ms\n", name.c_str(), build, rays.size(),
+                  ms_since(start));
+    }
+    if (mesh.triangle_count() <= kd_triangle_limit) {
+      const auto start = std::chrono::steady_clock::now();
+      const auto index = KdTree::build(mesh);
+      const double build = ms_since(start);
+      expect_agreement(index, oracle, rays, reference, name + " kdtree");
+      std::printf("%s kdtree: build %.0f ms, build + %zu rays %.0f ms\n", name.c_str(), build, rays.size(),
+                  ms_since(start));
+    }
+    if (mesh.triangle_count() <= bsp_triangle_limit) {
+      {
+        const auto start = std::chrono::steady_clock::now();
+        const auto index = Bsp::build(mesh);
+        const double build = ms_since(start);
+        const std::size_t n = std::min(bsp_rays, rays.size());
+        expect_agreement(index, oracle, std::span<const Ray>(rays).first(n),
+                         std::span<const OracleHit>(reference).first(n), name + " bsp");
+        std::printf("%s bsp: build %.0f ms, build + %zu rays %.0f ms\n", name.c_str(), build, n,
+                    ms_since(start));
+        ++bsp_scenes;
+      }
+    }
+    ++scenes;
+  }
+  EXPECT_GE(scenes, 11u);
+  EXPECT_GE(bsp_scenes, divisor > 1 ? 3u : 8u);
+  EXPECT_GT(hits, total / 4) << "the ray mix must hit the geometry often";
+}
+
+}  // namespace
