@@ -73,8 +73,11 @@ TEST(GltfMemory, DataUriTriangleWithEveryIndexType) {
     EXPECT_EQ(s.graph.name(0), "tri");
     EXPECT_EQ(s.graph.world(0)[3], glm::vec4(10, 0, 0, 1));
     const auto& box = s.graph.subtree_bounds(0).aabb;
-    EXPECT_FLOAT_EQ(box.min.x, 10.0f);
-    EXPECT_FLOAT_EQ(box.max.x, 11.0f);
+    // World bounds are rounded outward by ~1e-6 relative (see transform(Aabb, mat4)).
+    EXPECT_LE(box.min.x, 10.0f);
+    EXPECT_NEAR(box.min.x, 10.0f, 1e-4f);
+    EXPECT_GE(box.max.x, 11.0f);
+    EXPECT_NEAR(box.max.x, 11.0f, 1e-4f);
     EXPECT_TRUE(s.warnings.empty()) << s.warnings.front();
   }
 }
