@@ -20,7 +20,9 @@
 
 #include "test_data.hpp"
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <map>
 #include <memory>
 #include <random>
@@ -61,6 +63,11 @@ void BM_Build(benchmark::State& state) {
   }
   state.counters["ns_per_object"] =
       benchmark::Counter(static_cast<double>(prims.size()),
+                         benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  // N log N growth shows as a flat ns / (N log2 N) across 10k, 100k and 1M.
+  const double n = static_cast<double>(prims.size());
+  state.counters["ns_per_n_log2_n"] =
+      benchmark::Counter(n * std::log2(std::max(n, 2.0)),
                          benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetLabel(state.range(2) == 0 ? "scatter" : "city");
 }
@@ -251,10 +258,11 @@ void BM_RaysIndex(benchmark::State& state) {
   const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
   const Index index = Index::build(mesh);
   const auto rays = make_ray_mix(mesh.positions, mesh.indices, 100000, 1);
+  const PreparedTriangles triangles(mesh);
   for (auto _ : state) {
     std::size_t hits = 0;
     for (const Ray& r : rays) {
-      TriangleIntersector isect{mesh};
+      PreparedTriangleIntersector isect{&triangles};
       hits += index.closest_hit(r, isect).hit() ? 1 : 0;
     }
     benchmark::DoNotOptimize(hits);
