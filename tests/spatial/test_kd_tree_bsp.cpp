@@ -35,6 +35,20 @@ TEST(KdTree, ObjectQueriesEqualBruteForce) {
   EXPECT_GT(s.sah_cost, 0.0);
 }
 
+// A scene-sized primitive (a city's ground) is referenced by every leaf; overlap queries prune
+// with content boxes clipped to the cells, which must still find every small box and the
+// ground, and only them.
+TEST(KdTree, ObjectQueriesWithASceneSizedPrimitiveEqualBruteForce) {
+  auto prims = random_boxes(3000 / static_cast<std::size_t>(cullkit::test::sanitizer_divisor()), 33);
+  prims.push_back({static_cast<PrimitiveId>(prims.size()),
+                   Aabb{glm::vec3(-200.0f, -1.0f, -200.0f), glm::vec3(200.0f, 0.0f, 200.0f)}});
+  const KdTree kd = KdTree::build(prims);
+  expect_object_queries_match(kd, prims, 6, 60);
+  KdTreeConfig clip;
+  clip.clip_triangles = true;
+  expect_object_queries_match(KdTree::build(prims, clip), prims, 7, 60);
+}
+
 TEST(Bsp, ObjectQueriesEqualBruteForce) {
   const auto prims = random_boxes(2000 / static_cast<std::size_t>(cullkit::test::sanitizer_divisor()), 32);
   const Bsp bsp = Bsp::build(prims);

@@ -176,7 +176,18 @@ void KdTree::walk(Test&& test, S& sink, QueryScratch& scratch) const {
   stack.push(0u);
   while (!stack.empty()) {
     const std::uint32_t n = stack.pop();
-    if (!test(content_[n])) continue;
+    // Prune with content box clipped to the cell: a primitive overlapping the query overlaps it
+    // in some closed leaf cell that references it, so only cell parts matter. Without the clip a
+    // scene-sized primitive (a city's ground) makes every content box the whole scene and the
+    // walk visits every node (measured: 20x slower than brute force on the 100k city).
+    const Aabb& c = content_[n];
+    const Aabb& cell = cells_[n];
+    const Aabb clipped{glm::max(c.min, cell.min), glm::min(c.max, cell.max)};
+    if (!(clipped.min.x <= clipped.max.x && clipped.min.y <= clipped.max.y &&
+          clipped.min.z <= clipped.max.z) ||
+        !test(clipped)) {
+      continue;
+    }
     const KdNode& node = nodes_[n];
     if (node.leaf()) {
       for (std::uint32_t r = node.first_ref; r < node.first_ref + node.payload(); ++r) {
