@@ -76,7 +76,12 @@ void check_all_indices(const cullkit::test::TriangleSet& set, std::size_t ray_co
   EXPECT_EQ(count_mismatches(KdTree::build(mesh, clip), oracle, rays, hits, "kdtree-clip"), 0u) << set.name;
   EXPECT_EQ(count_mismatches(KdTree::build(mesh, median), oracle, rays, hits, "kdtree-median"), 0u)
       << set.name;
-  EXPECT_EQ(count_mismatches(Bsp::build(mesh), oracle, rays, hits, "bsp"), 0u) << set.name;
+  // The BSP tests triangles kept at inner nodes on every visit (slow traversal, docs/spatial.md):
+  // under the sanitizers it gets a quarter of the rays so the suite stays within CI time.
+  const std::size_t bsp_rays = cullkit::test::sanitizer_divisor() > 1 ? rays.size() / 4 : rays.size();
+  EXPECT_EQ(
+      count_mismatches(Bsp::build(mesh), oracle, std::span<const Ray>(rays).first(bsp_rays), hits, "bsp"), 0u)
+      << set.name;
   EXPECT_GT(hits, rays.size()) << set.name << ": the ray mix must hit the geometry often";
 }
 
