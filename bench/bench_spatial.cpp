@@ -12,7 +12,7 @@
 #include <cullkit/spatial/loose_octree.hpp>
 #include <cullkit/spatial/loose_quadtree.hpp>
 #include <cullkit/spatial/plane_set_visitor.hpp>
-#include <cullkit/spatial/triangle_intersector.hpp>
+#include <cullkit/spatial/triangle_rays.hpp>
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
@@ -258,13 +258,10 @@ void BM_RaysIndex(benchmark::State& state) {
   const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
   const Index index = Index::build(mesh);
   const auto rays = make_ray_mix(mesh.positions, mesh.indices, 100000, 1);
-  const PreparedTriangles triangles(mesh);
+  const PreparedTriangles triangles = prepare_triangles(index, mesh);
   for (auto _ : state) {
     std::size_t hits = 0;
-    for (const Ray& r : rays) {
-      PreparedTriangleIntersector isect{&triangles};
-      hits += index.closest_hit(r, isect).hit() ? 1 : 0;
-    }
+    for (const Ray& r : rays) hits += closest_triangle_hit(index, triangles, r).hit() ? 1 : 0;
     benchmark::DoNotOptimize(hits);
   }
   state.counters["Mrays_per_s"] = benchmark::Counter(static_cast<double>(rays.size()) * 1e-6,

@@ -12,7 +12,7 @@
 #include <cullkit/spatial/bsp.hpp>
 #include <cullkit/spatial/bvh.hpp>
 #include <cullkit/spatial/kd_tree.hpp>
-#include <cullkit/spatial/triangle_intersector.hpp>
+#include <cullkit/spatial/triangle_rays.hpp>
 
 #include <tbb/global_control.h>
 
@@ -58,15 +58,12 @@ Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<
     }
     return build();
   }();
-  const PreparedTriangles triangles(mesh);  // part of the build: gathered once per mesh
+  const PreparedTriangles triangles = prepare_triangles(index, mesh);  // part of the build
   out.build_ms = ms_since(t0);
   out.stats = index.stats();
   out.hits.resize(rays.size());
   const auto t1 = std::chrono::steady_clock::now();
-  for (std::size_t i = 0; i < rays.size(); ++i) {
-    PreparedTriangleIntersector isect{&triangles};
-    out.hits[i] = index.closest_hit(rays[i], isect);
-  }
+  for (std::size_t i = 0; i < rays.size(); ++i) out.hits[i] = closest_triangle_hit(index, triangles, rays[i]);
   out.ms = ms_since(t1);
   return out;
 }

@@ -11,7 +11,7 @@
 #include <cullkit/spatial/bsp.hpp>
 #include <cullkit/spatial/bvh.hpp>
 #include <cullkit/spatial/kd_tree.hpp>
-#include <cullkit/spatial/triangle_intersector.hpp>
+#include <cullkit/spatial/triangle_rays.hpp>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -84,6 +84,18 @@ TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
       expect_agreement(index, oracle, rays, reference, name + " bvh");
       std::printf("%s bvh: build %.0f ms, build + %zu rays %.0f ms\n", name.c_str(), build, rays.size(),
                   ms_since(start));
+      // The fast path (triangles gathered in leaf order, intersector called by leaf slot) gives
+      // bit-identical answers to the reference intersector by id.
+      static_assert(HasLeafSlots<Bvh>);
+      const PreparedTriangles by_slot = prepare_triangles(index, mesh);
+      std::size_t differ = 0;
+      for (std::size_t i = 0; i < rays.size(); ++i) {
+        TriangleIntersector reference_isect{mesh};
+        const RayHit a = index.closest_hit(rays[i], reference_isect);
+        const RayHit b = closest_triangle_hit(index, by_slot, rays[i]);
+        differ += (a.id != b.id || a.t != b.t) ? 1 : 0;
+      }
+      EXPECT_EQ(differ, 0u) << name << " bvh leaf-slot fast path";
     }
     if (mesh.triangle_count() <= kd_triangle_limit) {
       const auto start = std::chrono::steady_clock::now();

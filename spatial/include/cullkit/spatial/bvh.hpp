@@ -87,6 +87,11 @@ class BasicBvh {
   /// the best t so far.
   template <class I>
   [[nodiscard]] RayHit closest_hit(const Ray& ray, I&& isect) const;
+  /// closest_hit() with the intersector called with the leaf slot i (leaf_ids()[i] is the
+  /// primitive) instead of the id, so primitive data stored in leaf order (PreparedTriangles
+  /// built with leaf_ids()) is read sequentially per leaf; the result still carries the id.
+  template <class I>
+  [[nodiscard]] RayHit closest_hit_by_leaf_slot(const Ray& ray, I&& isect) const;
   /// True when any primitive is hit in [tmin, tmax]; stops at the first hit.
   template <class I>
   [[nodiscard]] bool any_hit(const Ray& ray, I&& isect) const;
@@ -233,8 +238,16 @@ void BasicBvh<Volume>::overlap(const Sphere& q, S&& sink, QueryScratch&) const {
 
 template <class Volume>
 template <class I>
-RayHit BasicBvh<Volume>::closest_hit(const Ray& ray_in, I&& isect) const {
+RayHit BasicBvh<Volume>::closest_hit(const Ray& ray, I&& isect) const {
   static_assert(RayIntersector<I>, "intersector must be callable as float(PrimitiveId, const Ray&)");
+  return closest_hit_by_leaf_slot(ray,
+                                  [&](std::uint32_t slot, const Ray& r) { return isect(ids_[slot], r); });
+}
+
+template <class Volume>
+template <class I>
+RayHit BasicBvh<Volume>::closest_hit_by_leaf_slot(const Ray& ray_in, I&& isect) const {
+  static_assert(RayIntersector<I>, "intersector must be callable as float(slot, const Ray&)");
   RayHit best;
   if (nodes_.empty() || !detail::ray_is_traceable(ray_in)) return best;
   Ray ray = ray_in;
@@ -254,7 +267,7 @@ RayHit BasicBvh<Volume>::closest_hit(const Ray& ray_in, I&& isect) const {
     const BvhNode& node = nodes_[it.node];
     if (node.count > 0) {
       for (std::uint32_t i = node.first; i < node.first + node.count; ++i) {
-        const float t = isect(ids_[i], ray);
+        const float t = isect(i, ray);
         if (detail::accepts(ray, t)) {
           ray.tmax = t;
           best.t = t;

@@ -10,6 +10,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -143,6 +144,20 @@ class PreparedTriangles {
       for (int k = 0; k < 3; ++k) {
         const std::uint32_t i = mesh.indices[3 * t + static_cast<std::size_t>(k)];
         corners_[t][static_cast<std::size_t>(k)] = i < mesh.positions.size() ? mesh.positions[i] : nan;
+      }
+    }
+  }
+  /// Gathers the triangles in the given order: slot i holds triangle order[i] (e.g. a BVH's
+  /// leaf_ids(), for closest_hit_by_leaf_slot); an order entry past the mesh gives NaN vertices.
+  PreparedTriangles(const TriangleMeshView& mesh, std::span<const PrimitiveId> order)
+      : corners_(order.size()) {
+    const glm::vec3 nan(std::numeric_limits<float>::quiet_NaN());
+    const std::size_t count = mesh.triangle_count();
+    for (std::size_t slot = 0; slot < order.size(); ++slot) {
+      const std::size_t t = order[slot];
+      for (std::size_t k = 0; k < 3; ++k) {
+        const std::uint32_t i = t < count ? mesh.indices[3 * t + k] : 0xffffffffu;
+        corners_[slot][k] = i < mesh.positions.size() ? mesh.positions[i] : nan;
       }
     }
   }
