@@ -57,6 +57,19 @@ void expect_agreement(const Index& index, const EmbreeScene& oracle, std::span<c
   EXPECT_LE(ties, rays.size() / 50) << what;
 }
 
+// Builds an index (timed), checks it against Embree on the rays and prints the times.
+template <class Build>
+auto build_and_check(Build&& build, const EmbreeScene& oracle, std::span<const Ray> rays,
+                     std::span<const OracleHit> reference, const std::string& what) {
+  const auto start = std::chrono::steady_clock::now();
+  auto index = build();
+  const double build_ms = ms_since(start);
+  expect_agreement(index, oracle, rays, reference, what);
+  std::printf("%s: build %.0f ms, build + %zu rays %.0f ms\n", what.c_str(), build_ms, rays.size(),
+              ms_since(start));
+  return index;
+}
+
 TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
   CULLKIT_REQUIRE_SHARED_DATA(data);
   std::ifstream in(data / "scenes" / "manifest.json");
@@ -78,12 +91,8 @@ TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
     }
     total += rays.size();
     {
-      const auto start = std::chrono::steady_clock::now();
-      const auto index = Bvh::build(mesh);
-      const double build = ms_since(start);
-      expect_agreement(index, oracle, rays, reference, name + " bvh");
-      std::printf("%s bvh: build %.0f ms, build + %zu rays %.0f ms\n", name.c_str(), build, rays.size(),
-                  ms_since(start));
+      const Bvh index =
+          build_and_check([&] { return Bvh::build(mesh); }, oracle, rays, reference, name + " bvh");
       // The fast path (triangles gathered in leaf order, intersector called by leaf slot) gives
       // bit-identical answers to the reference intersector by id.
       static_assert(HasLeafSlots<Bvh>);
@@ -98,25 +107,13 @@ TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
       EXPECT_EQ(differ, 0u) << name << " bvh leaf-slot fast path";
     }
     if (mesh.triangle_count() <= kd_triangle_limit) {
-      const auto start = std::chrono::steady_clock::now();
-      const auto index = KdTree::build(mesh);
-      const double build = ms_since(start);
-      expect_agreement(index, oracle, rays, reference, name + " kdtree");
-      std::printf("%s kdtree: build %.0f ms, build + %zu rays %.0f ms\n", name.c_str(), build, rays.size(),
-                  ms_since(start));
+      (void)build_and_check([&] { return KdTree::build(mesh); }, oracle, rays, reference, name + " kdtree");
     }
     if (mesh.triangle_count() <= bsp_triangle_limit) {
-      {
-        const auto start = std::chrono::steady_clock::now();
-        const auto index = Bsp::build(mesh);
-        const double build = ms_since(start);
-        const std::size_t n = std::min(bsp_rays, rays.size());
-        expect_agreement(index, oracle, std::span<const Ray>(rays).first(n),
-                         std::span<const OracleHit>(reference).first(n), name + " bsp");
-        std::printf("%s bsp: build %.0f ms, build + %zu rays %.0f ms\n", name.c_str(), build, n,
-                    ms_since(start));
-        ++bsp_scenes;
-      }
+      const std::size_t n = std::min(bsp_rays, rays.size());
+      (void)build_and_check([&] { return Bsp::build(mesh); }, oracle, std::span<const Ray>(rays).first(n),
+                            std::span<const OracleHit>(reference).first(n), name + " bsp");
+      ++bsp_scenes;
     }
     ++scenes;
   }
