@@ -144,22 +144,7 @@ void KdTree::frustum(V& visitor, QueryScratch& scratch) const {
     PlaneMask mask = it.mask;
     bool inside = it.inside;
     if (!inside) {
-      // Prune with the content box clipped to the cell (as walk() does): a primitive reaching
-      // into the frustum does so inside some leaf cell that references it. Without the clip one
-      // scene-sized primitive makes every content box the whole scene and nothing is pruned.
-      // Inside and the plane mask come from the unclipped box: they are claims about whole
-      // primitives, which the clipped box does not bound.
-      const Aabb& box = content_[it.node];
-      const Aabb& cell = cells_[it.node];
-      const Aabb clipped{glm::max(box.min, cell.min), glm::min(box.max, cell.max)};
-      if (!(clipped.min.x <= clipped.max.x && clipped.min.y <= clipped.max.y &&
-            clipped.min.z <= clipped.max.z))
-        continue;
-      const bool clipped_smaller = clipped.min != box.min || clipped.max != box.max;
-      if (clipped_smaller &&
-          visitor.classify_node(it.node, clipped, it.mask).containment == Containment::outside)
-        continue;
-      const NodeClassification c = visitor.classify_node(it.node, box, it.mask);
+      const NodeClassification c = visitor.classify_node(it.node, content_[it.node], it.mask);
       if (c.containment == Containment::outside) continue;
       inside = c.containment == Containment::inside;
       mask = c.child_mask;
