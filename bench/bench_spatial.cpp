@@ -26,6 +26,8 @@
 #include <map>
 #include <memory>
 #include <random>
+#include <span>
+#include <vector>
 
 namespace {
 
@@ -284,41 +286,46 @@ BENCHMARK(BM_RaysIndex<Bvh>)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RaysIndex<KdTree>)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RaysEmbree)->Unit(benchmark::kMillisecond);
 
-// Dynamic: move 10% of 100k objects per frame.
-void BM_LooseOctreeMove10Percent(benchmark::State& state) {
-  const auto& prims = objects(0, 100000);
-  LooseOctree tree = LooseOctree::build(prims);
-  std::vector<Aabb> boxes(prims.size());
-  for (std::size_t i = 0; i < prims.size(); ++i) boxes[i] = prims[i].bounds;
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<float> step(-1.0f, 1.0f);
-  std::size_t frame = 0;
-  for (auto _ : state) {
+// Dynamic: move 10% of 100k objects per frame (a different tenth each frame, seeded steps).
+struct MovingObjects {
+  std::vector<Aabb> boxes;
+  std::mt19937 rng{3};
+  std::uniform_real_distribution<float> step{-1.0f, 1.0f};
+  std::size_t frame{0};
+
+  explicit MovingObjects(std::span<const BoxPrimitive> prims) : boxes(prims.size()) {
+    for (std::size_t i = 0; i < prims.size(); ++i) boxes[i] = prims[i].bounds;
+  }
+  // Moves this frame's tenth of the boxes and calls moved(i) after each.
+  template <class F>
+  void next_frame(F&& moved) {
     for (std::size_t i = frame % 10; i < boxes.size(); i += 10) {
       const glm::vec3 d(step(rng), step(rng), step(rng));
       boxes[i].min += d;
       boxes[i].max += d;
-      benchmark::DoNotOptimize(tree.move(static_cast<ObjectHandle>(i), boxes[i]));
+      moved(i);
     }
     ++frame;
+  }
+};
+
+void BM_LooseOctreeMove10Percent(benchmark::State& state) {
+  const auto& prims = objects(0, 100000);
+  LooseOctree tree = LooseOctree::build(prims);
+  MovingObjects moving(prims);
+  for (auto _ : state) {
+    moving.next_frame([&](std::size_t i) {
+      benchmark::DoNotOptimize(tree.move(static_cast<ObjectHandle>(i), moving.boxes[i]));
+    });
   }
 }
 void BM_BvhRefit(benchmark::State& state) {
   const auto& prims = objects(0, 100000);
   Bvh bvh = Bvh::build(prims);
-  std::vector<Aabb> boxes(prims.size());
-  for (std::size_t i = 0; i < prims.size(); ++i) boxes[i] = prims[i].bounds;
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<float> step(-1.0f, 1.0f);
-  std::size_t frame = 0;
+  MovingObjects moving(prims);
   for (auto _ : state) {
-    for (std::size_t i = frame % 10; i < boxes.size(); i += 10) {
-      const glm::vec3 d(step(rng), step(rng), step(rng));
-      boxes[i].min += d;
-      boxes[i].max += d;
-    }
-    benchmark::DoNotOptimize(bvh.refit(boxes));
-    ++frame;
+    moving.next_frame([](std::size_t) {});
+    benchmark::DoNotOptimize(bvh.refit(moving.boxes));
   }
 }
 BENCHMARK(BM_LooseOctreeMove10Percent)->Unit(benchmark::kMillisecond);
