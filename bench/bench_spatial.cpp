@@ -63,12 +63,13 @@ void BM_Build(benchmark::State& state) {
     Index index = Index::build(prims);
     benchmark::DoNotOptimize(index.stats().nodes);
   }
-  state.counters["ns_per_object"] =
+  // Inverted rates are seconds per item (the console prints them with SI prefixes, e.g. 84n).
+  state.counters["seconds_per_object"] =
       benchmark::Counter(static_cast<double>(prims.size()),
                          benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-  // N log N growth shows as a flat ns / (N log2 N) across 10k, 100k and 1M.
+  // N log N growth shows as a flat time / (N log2 N) across 10k, 100k and 1M.
   const double n = static_cast<double>(prims.size());
-  state.counters["ns_per_n_log2_n"] =
+  state.counters["seconds_per_n_log2_n"] =
       benchmark::Counter(n * std::log2(std::max(n, 2.0)),
                          benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetLabel(state.range(2) == 0 ? "scatter" : "city");
