@@ -252,20 +252,8 @@ CommandRunner add_bench_command(CLI::App& root) {
             }
             if (k == 0) rec.bytes = run->culler.structure_bytes();
             if (!o->frames_out.empty() && k % o->every == 0) {
-              VizFrame vf;
-              vf.scene = &scene;
-              vf.culler = &run->culler;
-              vf.objects = run->objects;
-              vf.clusters = run->clusters;
-              vf.stats = &run->stats;
-              vf.occlusion_depth = run->context.occlusion_depth();
-              vf.occlusion_width = config.occlusion.width;
-              vf.occlusion_height = config.occlusion.height;
-              vf.occluder_objects = run->context.occluder_objects();
-              vf.occluder_clusters = run->context.occluder_clusters();
-              vf.camera = cam;
-              vf.bounds = bounds;
-              vf.title = rec.scene + "  " + rec.structure + "  frame " + std::to_string(k);
+              const VizFrame vf = run->viz_frame(
+                  scene, cam, bounds, rec.scene + "  " + rec.structure + "  frame " + std::to_string(k));
               VizOptions vo;
               vo.width = size.width;
               vo.height = size.height;

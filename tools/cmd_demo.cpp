@@ -101,20 +101,9 @@ CommandRunner add_demo_command(CLI::App& root) {
                   static_cast<unsigned long long>(s.triangles_visible), s.total_ms,
                   static_cast<unsigned long long>(s.occluders_drawn));
       if (o->out.empty()) return 0;
-      VizFrame frame;
-      frame.scene = &scene;
-      frame.culler = &run.culler;
-      frame.objects = run.objects;
-      frame.clusters = run.clusters;
-      frame.stats = &run.stats;
-      frame.occlusion_depth = run.context.occlusion_depth();
-      frame.occlusion_width = config.occlusion.width;
-      frame.occlusion_height = config.occlusion.height;
-      frame.occluder_objects = run.context.occluder_objects();
-      frame.occluder_clusters = run.context.occluder_clusters();
-      frame.camera = camera;
-      frame.bounds = bounds;
-      frame.title = "cullkit demo: " + scene_label(o->scene) + "  structure " + to_string(config.structure);
+      const VizFrame frame = run.viz_frame(
+          scene, camera, bounds,
+          "cullkit demo: " + scene_label(o->scene) + "  structure " + to_string(config.structure));
       const auto t1 = std::chrono::steady_clock::now();
       const Framebuffer image = render_visualisation(frame, viz);
       if (const RasterStatus ws = write_color_png(image, o->out); ws != RasterStatus::ok) {

@@ -93,21 +93,10 @@ CommandRunner add_render_command(CLI::App& root) {
         std::fprintf(stderr, "error: %s: cull failed: %s\n", o->scene.c_str(), to_string(status));
         return 1;
       }
-      VizFrame frame;
-      frame.scene = &scene;
-      frame.culler = &run->culler;
-      frame.objects = run->objects;
-      frame.clusters = run->clusters;
-      frame.stats = &run->stats;
-      frame.occlusion_depth = run->context.occlusion_depth();
-      frame.occlusion_width = config.occlusion.width;
-      frame.occlusion_height = config.occlusion.height;
-      frame.occluder_objects = run->context.occluder_objects();
-      frame.occluder_clusters = run->context.occluder_clusters();
-      frame.camera = camera;
-      frame.bounds = bounds;
-      frame.title = scene_label(o->scene) + "  structure " + to_string(config.structure) + "  cull " +
-                    stages_to_string(stages);
+      const VizFrame frame =
+          run->viz_frame(scene, camera, bounds,
+                         scene_label(o->scene) + "  structure " + to_string(config.structure) + "  cull " +
+                             stages_to_string(stages));
       const Framebuffer image = render_visualisation(frame, viz);
       if (const RasterStatus s = write_color_png(image, o->out); s != RasterStatus::ok) {
         std::fprintf(stderr, "error: %s: cannot write PNG (%s)\n", o->out.c_str(), to_string(s));

@@ -3,6 +3,10 @@
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/camera.hpp>
 
+#include "viz.hpp"
+
+#include <string>
+
 #include <vector>
 
 namespace cullkit::cli {
@@ -19,6 +23,10 @@ struct CullRun {
   CullRun(const Scene& scene, const CullerConfig& config);
   /// Culls one camera at a viewport of width x height; returns the status.
   [[nodiscard]] CullStatus cull(const Camera& camera, int width, int height);
+  /// The last frame as visualisation input (spans into this run: valid while it lives and until
+  /// the next cull()); `camera` is the culled camera, `bounds` the scene's.
+  [[nodiscard]] VizFrame viz_frame(const Scene& scene, const Camera& camera, const Aabb& bounds,
+                                   std::string title) const;
 };
 
 }  // namespace cullkit::cli
