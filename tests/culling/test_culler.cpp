@@ -32,10 +32,13 @@ Scene one_box_scene() {
   return s;
 }
 
+constexpr CullStructure every_structure[] = {
+    CullStructure::flat,   CullStructure::graph, CullStructure::octree, CullStructure::quadtree,
+    CullStructure::kdtree, CullStructure::bsp,   CullStructure::bvh};
+
 TEST(Culler, EmptySceneEveryStructure) {
   const Scene scene;
-  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::octree, CullStructure::quadtree,
-                  CullStructure::kdtree, CullStructure::bsp, CullStructure::bvh}) {
+  for (const CullStructure st : every_structure) {
     CullerConfig cfg;
     cfg.structure = st;
     cfg.stages = CullStage::all;
@@ -50,8 +53,7 @@ TEST(Culler, EmptySceneEveryStructure) {
 
 TEST(Culler, OneObjectInFrontBehindAndInside) {
   const Scene scene = one_box_scene();
-  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::octree, CullStructure::quadtree,
-                  CullStructure::kdtree, CullStructure::bsp, CullStructure::bvh}) {
+  for (const CullStructure st : every_structure) {
     CullerConfig cfg;
     cfg.structure = st;
     cfg.stages = CullStage::all;
@@ -100,8 +102,7 @@ TEST(Culler, StatusCodes) {
 
 TEST(Culler, MultiViewEqualsSingleViews) {
   const Scene scene = open_scene("gen:city:n=3000,seed=4");
-  for (auto st : {CullStructure::flat, CullStructure::graph, CullStructure::octree, CullStructure::quadtree,
-                  CullStructure::kdtree, CullStructure::bsp, CullStructure::bvh}) {
+  for (const CullStructure st : every_structure) {
     CullerConfig cfg;
     cfg.structure = st;
     cfg.stages = CullStage::frustum | CullStage::occlusion;
