@@ -76,6 +76,64 @@ TYPED_TEST(LooseTrees, RandomInsertsRemovesAndMovesStayExact) {
   }
 }
 
+// Objects sweeping across the world: emptied subtrees are released and their nodes reused, so
+// the node array stops growing, and the live node count follows where the objects are now.
+TYPED_TEST(LooseTrees, EmptiedSubtreesAreReleasedAndReused) {
+  LooseTreeConfig cfg;
+  cfg.world = Aabb{glm::vec3(-100.0f), glm::vec3(100.0f)};
+  cfg.leaf_capacity = 2;
+  TypeParam tree(cfg);
+  const std::size_t n = 2000 / static_cast<std::size_t>(cullkit::test::sanitizer_divisor());
+  // A tight cluster of small boxes in one corner, then shifted corner to corner.
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<float> jitter(0.0f, 20.0f);
+  std::vector<BoxPrimitive> live(n);
+  std::vector<ObjectHandle> handles(n);
+  const glm::vec3 corners[4] = {glm::vec3(-90.0f, -90.0f, -90.0f), glm::vec3(70.0f, -90.0f, 70.0f),
+                                glm::vec3(-90.0f, 70.0f, 70.0f), glm::vec3(70.0f, 70.0f, -90.0f)};
+  for (std::size_t i = 0; i < n; ++i) {
+    const glm::vec3 c = corners[0] + glm::vec3(jitter(rng), jitter(rng), jitter(rng));
+    live[i] = BoxPrimitive{static_cast<PrimitiveId>(i), Aabb{c - glm::vec3(0.3f), c + glm::vec3(0.3f)}};
+    ASSERT_EQ(tree.insert(live[i].id, live[i].bounds, handles[i]), UpdateStatus::ok);
+  }
+  // Objects that stay put all over the world, so the query checks see both kinds.
+  std::vector<BoxPrimitive> all = live;
+  for (const BoxPrimitive& p : random_boxes(300, 4)) {
+    ObjectHandle h;
+    all.push_back(BoxPrimitive{static_cast<PrimitiveId>(n + p.id), p.bounds});
+    ASSERT_EQ(tree.insert(all.back().id, all.back().bounds, h), UpdateStatus::ok);
+  }
+  const std::size_t clustered_nodes = tree.live_nodes();
+  ASSERT_GT(clustered_nodes, 100u);  // the cluster really subdivided its corner
+  std::size_t allocated_after_second_lap = 0;
+  for (int lap = 0; lap < 3; ++lap) {
+    for (int corner = 1; corner <= 4; ++corner) {
+      const glm::vec3 d = corners[corner % 4] - corners[(corner - 1) % 4];
+      for (std::size_t i = 0; i < n; ++i) {
+        live[i].bounds.min += d;
+        live[i].bounds.max += d;
+        ASSERT_EQ(tree.move(handles[i], live[i].bounds), UpdateStatus::ok);
+        all[i] = live[i];
+      }
+      ASSERT_TRUE(tree.check_invariants()) << "lap " << lap << " corner " << corner;
+      // Only the occupied corner is subdivided: the old corner's nodes went back to the pool.
+      EXPECT_LT(tree.live_nodes(), clustered_nodes * 2) << "lap " << lap << " corner " << corner;
+      EXPECT_EQ(tree.stats().nodes, tree.live_nodes());
+    }
+    // Lap 0 starts from the insertion-built layout; from lap 1 on every lap is the same.
+    if (lap == 1) allocated_after_second_lap = tree.allocated_nodes();
+    expect_object_queries_match(tree, all, 70u + static_cast<std::uint32_t>(lap), 10);
+  }
+  // Warm: a lap that repeats an earlier one reuses released blocks and allocates no node.
+  EXPECT_EQ(tree.allocated_nodes(), allocated_after_second_lap);
+  EXPECT_LT(tree.allocated_nodes(), clustered_nodes * 3);
+  // Removing everything leaves the root alone.
+  for (ObjectHandle h = 0; h < all.size(); ++h) ASSERT_EQ(tree.remove(h), UpdateStatus::ok);
+  EXPECT_TRUE(tree.check_invariants());
+  EXPECT_EQ(tree.live_nodes(), 1u);
+  EXPECT_EQ(tree.stats().leaves, 1u);
+}
+
 TYPED_TEST(LooseTrees, ObjectsLiveAtTheDepthTheirSizeCallsFor) {
   LooseTreeConfig cfg;
   cfg.world = Aabb{glm::vec3(0.0f), glm::vec3(1024.0f)};

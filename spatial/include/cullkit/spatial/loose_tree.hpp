@@ -11,8 +11,12 @@
 //
 // Storage is flat: nodes in one array (children allocated 2^Dim at a time), objects in
 // structure-of-arrays with intrusive per-node lists; handles are object slots (stable until
-// removed; build() returns handle i for input i). Nodes are never freed (empty subtrees are
-// skipped by their object count); rebuild with build() to compact.
+// removed; build() returns handle i for input i). When the last object below a node's children
+// leaves, the children's subtree is released: its 2^Dim-node blocks go on a free list that later
+// splits reuse, so a scene whose objects wander keeps a node count bounded by where objects are
+// now rather than by everywhere they have been, and the node array stops growing after warm-up.
+// A released node index may come back for a different cell: visitors must not keep per-node
+// state across updates.
 // Queries are const and thread-safe; updates are not (one writer, no concurrent readers).
 #include <cullkit/spatial/build_error.hpp>
 #include <cullkit/spatial/detail/inline_stack.hpp>
@@ -160,6 +164,12 @@ class LooseTree {
   }
   /// Live objects.
   [[nodiscard]] std::size_t size() const noexcept { return alive_; }
+  /// Nodes in the tree now (released child blocks excluded).
+  [[nodiscard]] std::size_t live_nodes() const noexcept {
+    return nodes_.size() - free_blocks_.size() * arity;
+  }
+  /// Node slots allocated so far (live plus released ones waiting for reuse).
+  [[nodiscard]] std::size_t allocated_nodes() const noexcept { return nodes_.size(); }
   /// The configuration (world made square/cubic).
   [[nodiscard]] const LooseTreeConfig& config() const noexcept { return config_; }
   /// Loose box of node n (for Dim = 2 its y range is the grown range of the subtree's objects).
@@ -324,10 +334,11 @@ class LooseTree {
     s.primitives = alive_;
     s.references = alive_;
     s.references_per_primitive = alive_ > 0 ? 1.0 : 0.0;
-    s.nodes = nodes_.size();
+    s.nodes = live_nodes();
     const double root = area_of(loose_box(0));
     for (std::uint32_t n = 0; n < nodes_.size(); ++n) {
       const Node& node = nodes_[n];
+      if (node.depth == released_depth) continue;
       if (node.first_child == none) ++s.leaves;
       if (node.subtree_count > 0) s.max_depth = std::max<std::size_t>(s.max_depth, node.depth);
       const double rel = root > 0.0 ? area_of(loose_box(n)) / root : 1.0;
@@ -335,7 +346,7 @@ class LooseTree {
     }
     s.bytes = nodes_.capacity() * sizeof(Node) + obj_bounds_.capacity() * sizeof(Aabb) +
               (obj_id_.capacity() + obj_node_.capacity() + obj_next_.capacity() + obj_prev_.capacity() +
-               free_.capacity()) *
+               free_.capacity() + free_blocks_.capacity()) *
                   sizeof(std::uint32_t);
     return s;
   }
@@ -353,21 +364,33 @@ class LooseTree {
       if (!contains_box(loose_box(n), obj_bounds_[o])) return false;
     }
     if (live != alive_) return false;
+    std::size_t released = 0;
     for (std::uint32_t n = static_cast<std::uint32_t>(nodes_.size()); n-- > 0;) {
-      if (own[n] != nodes_[n].own_count) return false;
-      std::uint32_t sub = own[n];
-      if (nodes_[n].first_child != none) {
-        for (std::uint32_t k = 0; k < arity; ++k) sub += nodes_[nodes_[n].first_child + k].subtree_count;
+      const Node& node = nodes_[n];
+      if (node.depth == released_depth) {
+        ++released;
+        if (own[n] != 0) return false;
+        continue;
       }
-      if (sub != nodes_[n].subtree_count) return false;
+      if (own[n] != node.own_count) return false;
+      std::uint32_t sub = own[n];
+      if (node.first_child != none) {
+        for (std::uint32_t k = 0; k < arity; ++k) {
+          const Node& child = nodes_[node.first_child + k];
+          if (child.parent != n || child.depth != node.depth + 1) return false;  // also: not released
+          sub += child.subtree_count;
+        }
+      }
+      if (sub != node.subtree_count) return false;
     }
-    return true;
+    return released == free_blocks_.size() * arity;
   }
 
  private:
   static constexpr std::size_t stack_capacity = arity * (depth_limit + 2);
   static constexpr std::uint32_t dead = 0xfffffffeu;
   static constexpr std::uint32_t overflow_node = 0xfffffffdu;
+  static constexpr std::uint32_t released_depth = 0xffffffffu;  // Node::depth of a free-list node
 
   struct Node {
     glm::vec3 center{0.0f};
@@ -454,7 +477,14 @@ class LooseTree {
   }
 
   void split(std::uint32_t n) {
-    const auto first = static_cast<std::uint32_t>(nodes_.size());
+    std::uint32_t first;
+    if (!free_blocks_.empty()) {
+      first = free_blocks_.back();
+      free_blocks_.pop_back();
+    } else {
+      first = static_cast<std::uint32_t>(nodes_.size());
+      nodes_.resize(nodes_.size() + arity);
+    }
     const Node parent = nodes_[n];
     for (std::uint32_t k = 0; k < arity; ++k) {
       Node c;
@@ -470,7 +500,7 @@ class LooseTree {
       c.half = q;
       c.parent = n;
       c.depth = parent.depth + 1;
-      nodes_.push_back(c);
+      nodes_[first + k] = c;
     }
     nodes_[n].first_child = first;
     // Push down the node's objects that fit a child (one level; they may go deeper later).
@@ -480,7 +510,7 @@ class LooseTree {
       if (target_depth(obj_bounds_[o]) > nodes_[n].depth) {
         const std::uint32_t c = first + child_slot(nodes_[n], obj_bounds_[o].center());
         if (contains_box(cell_loose_box(c), obj_bounds_[o])) {
-          unlink(o);
+          unlink(o, Release::keep);  // the new children must survive their parent emptying
           link(o, c);
         }
       }
@@ -539,7 +569,8 @@ class LooseTree {
     if constexpr (Dim == 2) grow_vertical(n, obj_bounds_[o]);
   }
 
-  void unlink(std::uint32_t o) {
+  enum class Release : bool { keep, empty_children };
+  void unlink(std::uint32_t o, Release release = Release::empty_children) {
     const std::uint32_t n = obj_node_[o];
     const std::uint32_t prev = obj_prev_[o];
     const std::uint32_t next = obj_next_[o];
@@ -558,11 +589,33 @@ class LooseTree {
       nodes_[n].first_object = next;
     }
     --nodes_[n].own_count;
+    std::uint32_t highest_empty_below = none;  // highest node on the path whose children are empty
     for (std::uint32_t p = n; p != none; p = nodes_[p].parent) {
-      if (--nodes_[p].subtree_count == 0 && Dim == 2) {
-        nodes_[p].ymin = std::numeric_limits<float>::infinity();
-        nodes_[p].ymax = -std::numeric_limits<float>::infinity();
+      Node& node = nodes_[p];
+      if (--node.subtree_count == 0 && Dim == 2) {
+        node.ymin = std::numeric_limits<float>::infinity();
+        node.ymax = -std::numeric_limits<float>::infinity();
       }
+      if (node.first_child != none && node.subtree_count == node.own_count) highest_empty_below = p;
+    }
+    if (highest_empty_below != none && release == Release::empty_children)
+      release_children(highest_empty_below);
+  }
+
+  // Puts every child block below n on the free list (their subtrees hold no object).
+  void release_children(std::uint32_t n) {
+    detail::InlineStack<std::uint32_t, stack_capacity> blocks;
+    blocks.push(nodes_[n].first_child);
+    nodes_[n].first_child = none;
+    while (!blocks.empty()) {
+      const std::uint32_t first = blocks.pop();
+      for (std::uint32_t k = 0; k < arity; ++k) {
+        Node& child = nodes_[first + k];
+        if (child.first_child != none) blocks.push(child.first_child);
+        child = Node{};
+        child.depth = released_depth;
+      }
+      free_blocks_.push_back(first);
     }
   }
 
@@ -618,6 +671,7 @@ class LooseTree {
   std::vector<PrimitiveId> obj_id_;
   std::vector<std::uint32_t> obj_node_, obj_next_, obj_prev_;
   std::vector<std::uint32_t> free_;
+  std::vector<std::uint32_t> free_blocks_;  // first node of each released child block
   std::uint32_t overflow_first_{none};
   std::size_t alive_{0};
 };
