@@ -333,9 +333,10 @@ std::size_t CullContext::capacity_bytes() const noexcept {
                   c.on_path.capacity() + c.portal_stack.capacity() * sizeof(ContextImpl::PortalItem) +
                   (c.poly_a.capacity() + c.poly_b.capacity()) * sizeof(glm::vec3) + c.depth.capacity() * 4 +
                   c.hiz.capacity_bytes() +
-                  (c.occludees.capacity() + c.candidates.capacity()) * sizeof(ContextImpl::Occludee) +
-                  c.occluders.capacity() * 4 + c.drawn.capacity() + c.level_mask.capacity() * 4 +
-                  c.ortho_positions.capacity() * sizeof(glm::vec3) +
+                  (c.occludees.capacity() + c.candidates.capacity() + c.occludee_sort_buffer.capacity()) *
+                      sizeof(ContextImpl::Occludee) +
+                  c.occludee_buckets.capacity() * 4 + c.occluders.capacity() * 4 + c.drawn.capacity() +
+                  c.level_mask.capacity() * 4 + c.ortho_positions.capacity() * sizeof(glm::vec3) +
                   (c.occluder_objects.capacity() + c.occluder_clusters.capacity()) * 4;
   for (const auto& v : c.views) {
     b += v.survivors.capacity() * 4 + v.survivor_inside.capacity() + v.node_hints.capacity() +
@@ -486,6 +487,10 @@ CullContext Culler::make_context() const {
   c.depth.resize(pixels);
   c.occludees.reserve(n + k);
   c.candidates.reserve(n);
+  if (has_stage(s.config.stages, CullStage::occlusion)) {
+    c.occludee_sort_buffer.reserve(n + k);
+    c.occludee_buckets.resize(detail::occludee_sort_buckets + 1);
+  }
   c.occluders.reserve(n + k);
   c.drawn.assign(n, 0);
   if (has_stage(s.config.stages, CullStage::occlusion)) {

@@ -157,10 +157,14 @@ struct ContextImpl {
   std::vector<float> depth;  // conservative occluder depth
   HiZPyramid hiz;
   struct Occludee {
-    float key;           // nearest view depth
-    std::uint32_t unit;  // object index, or cluster index | 0x80000000
+    float key;                     // nearest view depth (candidates: -projected area)
+    std::uint32_t unit;            // object index, or cluster index | 0x80000000
+    std::uint16_t x0, y0, x1, y1;  // covering pixel rectangle (inclusive)
+    float area;                    // projected area, fraction of the screen
   };
   std::vector<Occludee> occludees;
+  std::vector<Occludee> occludee_sort_buffer;    // bucket pass of the front-to-back sort
+  std::vector<std::uint32_t> occludee_buckets;   // bucket starts of that pass
   std::vector<Occludee> candidates;              // occluder candidates, key = -projected area
   std::vector<std::uint32_t> occluders;          // units drawn this frame
   std::vector<std::uint8_t> drawn;               // per object: drawn as occluder this frame
@@ -203,6 +207,8 @@ std::size_t compact_survivors(ViewScratch& vs, Keep keep) {
 void run_portal_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
 /// Occlusion stage (occlusion_stage.cpp).
 void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
+/// Buckets of the occlusion stage's front-to-back sort (ContextImpl::occludee_buckets has one more).
+inline constexpr std::size_t occludee_sort_buckets = 4096;
 /// Culls object o at object level for `reason`: marks its clusters too.
 inline void cull_object(const CullerImpl& c, StageFrame& f, std::uint32_t o, CullReason reason) {
   f.objects[o] = reason;

@@ -23,6 +23,7 @@
 #include <cullkit/raster/conservative_depth.hpp>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -57,13 +58,24 @@ struct DepthEncoding {
   }
 };
 
+// The corners are vp * min plus the sums of the matrix columns scaled by the box extent (one
+// matrix product and adds instead of eight products). The rounding differs from eight full
+// products by a few ulp of the largest term; the pixel margin and the 1e-5 relative depth margin
+// of the test are orders of magnitude wider. A non-finite extent gives a non-finite w, which
+// counts as crossing the near plane (never culled).
 ScreenRect project_box(const glm::mat4& vp, const Aabb& b, float near_w, int w, int h,
                        DepthEncoding enc) noexcept {
   ScreenRect r{0, 0, 0, 0, std::numeric_limits<float>::infinity(), 0.0f, false, false};
   float xmin = std::numeric_limits<float>::infinity(), ymin = xmin, xmax = -xmin, ymax = -xmin;
+  const glm::vec4 base = vp * glm::vec4(b.min, 1.0f);
+  const glm::vec4 ex = vp[0] * (b.max.x - b.min.x);
+  const glm::vec4 ey = vp[1] * (b.max.y - b.min.y);
+  const glm::vec4 ez = vp[2] * (b.max.z - b.min.z);
   for (int i = 0; i < 8; ++i) {
-    const glm::vec3 p((i & 1) ? b.max.x : b.min.x, (i & 2) ? b.max.y : b.min.y, (i & 4) ? b.max.z : b.min.z);
-    const glm::vec4 c = vp * glm::vec4(p, 1.0f);
+    glm::vec4 c = base;
+    if (i & 1) c += ex;
+    if (i & 2) c += ey;
+    if (i & 4) c += ez;
     const float d = enc(c);
     if (!(c.w > 0.0f) || !(d > near_w)) {
       r.crosses_near = true;
@@ -88,6 +100,17 @@ ScreenRect project_box(const glm::mat4& vp, const Aabb& b, float near_w, int w, 
   r.y0 = std::clamp(static_cast<int>(std::floor(ymin)) - 1, 0, h - 1);
   r.y1 = std::clamp(static_cast<int>(std::floor(ymax)) + 1, 0, h - 1);
   return r;
+}
+
+// An occludee (or occluder candidate) carrying its rectangle, so boxes are projected once.
+ContextImpl::Occludee occludee(float key, std::uint32_t unit, const ScreenRect& r) noexcept {
+  return {key,
+          unit,
+          static_cast<std::uint16_t>(r.x0),
+          static_cast<std::uint16_t>(r.y0),
+          static_cast<std::uint16_t>(r.x1),
+          static_cast<std::uint16_t>(r.y1),
+          r.area};
 }
 
 struct OcclusionFrame {
@@ -176,6 +199,52 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   of.ctx.occluder_clusters.push_back(k);  // reserved for every cluster
 }
 
+// Orders by (key, unit) like std::sort with that comparator, in O(n) plus small sorts: keys are
+// positive (nearest depth > near plane > 0; +inf allowed), so their bit patterns order like the
+// floats, and one counting pass over 4096 buckets of the bit range leaves short runs to sort.
+using Occludee = ContextImpl::Occludee;
+bool front_to_back_less(const Occludee& a, const Occludee& b) noexcept {
+  return a.key < b.key || (a.key == b.key && a.unit < b.unit);
+}
+void sort_front_to_back(ContextImpl& ctx) {
+  std::vector<Occludee>& v = ctx.occludees;
+  const std::size_t n = v.size();
+  std::vector<std::uint32_t>& start = ctx.occludee_buckets;
+  if (n < 4096 || start.size() != occludee_sort_buckets + 1) {
+    std::sort(v.begin(), v.end(), front_to_back_less);
+    return;
+  }
+  std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
+  for (const Occludee& o : v) {
+    const auto bits = std::bit_cast<std::uint32_t>(o.key);
+    lo = std::min(lo, bits);
+    hi = std::max(hi, bits);
+  }
+  const std::uint64_t range = static_cast<std::uint64_t>(hi - lo) + 1u;
+  auto bucket = [&](const Occludee& o) {
+    return static_cast<std::size_t>(
+        (static_cast<std::uint64_t>(std::bit_cast<std::uint32_t>(o.key) - lo) * occludee_sort_buckets) /
+        range);
+  };
+  std::fill(start.begin(), start.end(), 0u);
+  for (const Occludee& o : v) ++start[bucket(o) + 1];
+  for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
+  std::vector<Occludee>& out = ctx.occludee_sort_buffer;
+  out.resize(n);  // capacity reserved at make_context(): never reallocates
+  for (const Occludee& o : v) out[start[bucket(o)]++] = o;
+  // start[k] is now the end of bucket k.
+  std::size_t begin = 0;
+  for (std::size_t k = 0; k < occludee_sort_buckets; ++k) {
+    const std::size_t end = start[k];
+    if (end - begin > 1) {
+      std::sort(out.begin() + static_cast<std::ptrdiff_t>(begin),
+                out.begin() + static_cast<std::ptrdiff_t>(end), front_to_back_less);
+    }
+    begin = end;
+  }
+  v.swap(out);
+}
+
 }  // namespace
 
 void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
@@ -206,22 +275,20 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
     const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
     const ScreenRect r = project_box(vp, u.aabb[o], near_w, w, h, enc);
     if (!r.crosses_near && !r.offscreen && r.area >= cfg.min_occluder_area) {
-      ctx.candidates.push_back({-r.area, o});
+      ctx.candidates.push_back(occludee(-r.area, o, r));
     }
     if (k0 == k1) {
-      if (!r.crosses_near && !r.offscreen) ctx.occludees.push_back({r.nearest_w, o});
+      if (!r.crosses_near && !r.offscreen) ctx.occludees.push_back(occludee(r.nearest_w, o, r));
       continue;
     }
     for (std::uint32_t k = k0; k < k1; ++k) {
       if (vs.cluster_reason[k] != CullReason::visible) continue;
       const ScreenRect rk = project_box(vp, u.clusters[k].aabb, near_w, w, h, enc);
-      if (!rk.crosses_near && !rk.offscreen) ctx.occludees.push_back({rk.nearest_w, k | cluster_flag});
+      if (!rk.crosses_near && !rk.offscreen)
+        ctx.occludees.push_back(occludee(rk.nearest_w, k | cluster_flag, rk));
     }
   }
-  std::sort(ctx.occludees.begin(), ctx.occludees.end(),
-            [](const ContextImpl::Occludee& a, const ContextImpl::Occludee& b) {
-              return a.key < b.key || (a.key == b.key && a.unit < b.unit);
-            });
+  sort_front_to_back(ctx);
   // Initial occluders: designated, last frame's visible set, then the largest on screen.
   for (std::uint32_t o : cfg.designated_occluders) {
     if (!ctx.drawn[o]) draw_object(of, o), ctx.drawn[o] = 1;
@@ -254,12 +321,11 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   for (std::size_t b0 = 0; b0 < total; b0 += cfg.batch_size) {
     const std::size_t b1 = std::min<std::size_t>(total, b0 + cfg.batch_size);
     for (std::size_t i = b0; i < b1; ++i) {
-      const std::uint32_t unit = ctx.occludees[i].unit;
+      const Occludee& r = ctx.occludees[i];  // projected once, above
+      const std::uint32_t unit = r.unit;
       const bool is_cluster = (unit & cluster_flag) != 0;
       const std::uint32_t id = unit & ~cluster_flag;
-      const Aabb& box = is_cluster ? u.clusters[id].aabb : u.aabb[id];
-      const ScreenRect r = project_box(vp, box, near_w, w, h, enc);
-      bool occluded = ctx.hiz.max_depth(r.x0, r.y0, r.x1, r.y1) * (1.0f + 1e-5f) < r.nearest_w;
+      bool occluded = ctx.hiz.max_depth(r.x0, r.y0, r.x1, r.y1) * (1.0f + 1e-5f) < r.key;
       if (!occluded && cfg.fragment_threshold > 0) {
         // NON-CONSERVATIVE (opt-in): count pixels of the rectangle not proven hidden.
         std::uint32_t open = 0;
@@ -269,7 +335,7 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
             open +=
                 d0[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] *
                     (1.0f + 1e-5f) >=
-                r.nearest_w;
+                r.key;
           }
         }
         occluded = open < cfg.fragment_threshold;
