@@ -1,19 +1,34 @@
 // KD-tree builder: binned SAH (or spatial median) over reference boxes, straddling references
-// go to both children, optional clipping of triangles to the child cells. Sequential depth-first
-// build (deterministic by construction), O(N log N) for SAH with a fixed bin count.
+// go to both children, optional clipping of triangles to the child cells; references that cover
+// the whole cell along the split axis stay resident at the inner node.
+//
+// Parallel and deterministic: nodes with at least parallel_split_threshold references split
+// into two TBB tasks (tbb::parallel_invoke), each building its subtree into a chunk of its own;
+// smaller subtrees build sequentially into flat preorder arrays. A final sequential pass
+// concatenates the chunks in preorder. Bins are integer sums (parallel_reduce at big nodes) and
+// boxes only take min/max, and the split choice reads nothing but the node's own references, so
+// the node arrays are byte-identical for any thread count.
 #include <cullkit/spatial/build_error.hpp>
 #include <cullkit/spatial/kd_tree.hpp>
 
 #include "build_input.hpp"
 
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_invoke.h>
+#include <tbb/parallel_reduce.h>
+
 #include <algorithm>
 #include <array>
 #include <limits>
+#include <memory>
 #include <string>
 
 namespace cullkit {
 
 namespace {
+
+constexpr std::size_t parallel_split_threshold = 1u << 12;
+constexpr std::size_t parallel_bin_threshold = 1u << 15;
 
 struct Ref {
   std::uint32_t prim;
@@ -57,6 +72,38 @@ Aabb clipped_box(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c, con
   return box;
 }
 
+// A subtree in preorder with local indices (rebased when chunks are concatenated).
+struct KdParts {
+  std::vector<KdNode> nodes;
+  std::vector<Aabb> content;
+  std::vector<Aabb> cells;
+  std::vector<std::uint32_t> depth;
+  std::vector<std::uint32_t> refs;
+  std::vector<std::uint32_t> resident_first;  // per node, into `resident`
+  std::vector<std::uint32_t> resident;
+};
+
+// Either a flat subtree (parts holds it, no children) or one inner node (parts holds that node
+// and its resident references) over two child chunks built by separate tasks.
+struct KdChunk {
+  KdParts parts;
+  std::unique_ptr<KdChunk> left;
+  std::unique_ptr<KdChunk> right;
+};
+
+using Bins = std::array<std::array<std::uint32_t, 129>, 6>;  // start/end counts per axis
+
+struct Split {
+  int axis{-1};
+  float at{0.0f};
+};
+
+struct Partition {
+  std::vector<Ref> left;
+  std::vector<Ref> right;
+  std::vector<std::uint32_t> resident;
+};
+
 }  // namespace
 
 struct KdBuilder {
@@ -73,130 +120,252 @@ struct KdBuilder {
       refs[i] = Ref{static_cast<std::uint32_t>(i), tree.bounds_[i]};
       tree.root_box_.expand(tree.bounds_[i]);
     }
-    build(std::move(refs), tree.root_box_, 0);
+    std::unique_ptr<KdChunk> root = build_chunk(std::move(refs), tree.root_box_, 0);
+    append(*root);
+    tree.resident_first_.push_back(static_cast<std::uint32_t>(tree.resident_.size()));
   }
 
-  void leaf(std::uint32_t index, const std::vector<Ref>& refs) {
-    if (tree.refs_.size() + refs.size() > max_index_primitives) {
-      throw SpatialBuildError("KdTree: more than " + std::to_string(max_index_primitives) + " references");
+  Bins bin(const std::vector<Ref>& refs, const Aabb& cell, std::uint32_t k) const {
+    glm::vec3 scale(0.0f);
+    for (int a = 0; a < 3; ++a) {
+      const float ext = cell.max[a] - cell.min[a];
+      scale[a] = ext > 0.0f ? static_cast<float>(k) / ext : 0.0f;
     }
-    KdNode& node = tree.nodes_[index];
-    node.first_ref = static_cast<std::uint32_t>(tree.refs_.size());
-    node.bits = 3u | (static_cast<std::uint32_t>(refs.size()) << 2);
-    for (const Ref& r : refs) tree.refs_.push_back(r.prim);
+    const float last = static_cast<float>(k - 1);
+    auto body = [&](const tbb::blocked_range<std::size_t>& r, Bins acc) {
+      for (std::size_t i = r.begin(); i < r.end(); ++i) {
+        const Aabb& b = refs[i].box;
+        for (int a = 0; a < 3; ++a) {
+          ++acc[2 * a]
+               [static_cast<std::uint32_t>(std::clamp((b.min[a] - cell.min[a]) * scale[a], 0.0f, last))];
+          ++acc[2 * a + 1]
+               [static_cast<std::uint32_t>(std::clamp((b.max[a] - cell.min[a]) * scale[a], 0.0f, last))];
+        }
+      }
+      return acc;
+    };
+    if (refs.size() < parallel_bin_threshold)
+      return body(tbb::blocked_range<std::size_t>(0, refs.size()), Bins{});
+    return tbb::parallel_reduce(tbb::blocked_range<std::size_t>(0, refs.size(), 8192), Bins{}, body,
+                                [](Bins x, const Bins& y) {
+                                  for (std::size_t a = 0; a < x.size(); ++a) {
+                                    for (std::size_t s = 0; s < x[a].size(); ++s) x[a][s] += y[a][s];
+                                  }
+                                  return x;
+                                });
   }
 
-  void build(std::vector<Ref> refs, const Aabb& cell, std::uint32_t depth) {
-    const auto index = static_cast<std::uint32_t>(tree.nodes_.size());
-    if (index >= (1u << 30)) throw SpatialBuildError("KdTree: more than 2^30 nodes");
-    tree.nodes_.emplace_back();
-    Aabb content;
-    for (const Ref& r : refs) content.expand(tree.bounds_[r.prim]);
-    tree.content_.push_back(content);
-    tree.cells_.push_back(cell);
-    tree.depth_.push_back(depth);
+  Split choose(const std::vector<Ref>& refs, const Aabb& cell, std::uint32_t depth) const {
+    Split best_split;
     const auto n = static_cast<std::uint32_t>(refs.size());
-    if (n <= 1 || depth >= cfg.max_depth) {
-      leaf(index, refs);
-      return;
-    }
-    int axis = -1;
-    float split = 0.0f;
+    if (n <= 1 || depth >= cfg.max_depth) return best_split;
     const glm::vec3 ext = cell.max - cell.min;
     if (cfg.split == KdSplit::median) {
       if (n > cfg.max_leaf_size) {
-        axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
-        split = 0.5f * (cell.min[axis] + cell.max[axis]);
-        if (!(ext[axis] > 0.0f)) axis = -1;
+        const int axis = ext.x >= ext.y && ext.x >= ext.z ? 0 : (ext.y >= ext.z ? 1 : 2);
+        if (ext[axis] > 0.0f) best_split = Split{axis, 0.5f * (cell.min[axis] + cell.max[axis])};
       }
-    } else {
-      const std::uint32_t k = std::clamp(cfg.bins, 4u, 128u);
-      const float area = detail::area(cell);
-      const float leaf_cost = cfg.intersection_cost * static_cast<float>(n);
-      float best = leaf_cost;
-      for (int a = 0; a < 3; ++a) {
-        if (!(ext[a] > 0.0f)) continue;
-        std::array<std::uint32_t, 129> start{};
-        std::array<std::uint32_t, 129> end{};
-        const float scale = static_cast<float>(k) / ext[a];
-        for (const Ref& r : refs) {
-          const auto s = static_cast<std::uint32_t>(
-              std::clamp((r.box.min[a] - cell.min[a]) * scale, 0.0f, static_cast<float>(k - 1)));
-          const auto e = static_cast<std::uint32_t>(
-              std::clamp((r.box.max[a] - cell.min[a]) * scale, 0.0f, static_cast<float>(k - 1)));
-          ++start[s];
-          ++end[e];
-        }
-        std::uint32_t left = 0;
-        std::uint32_t right = n;
-        for (std::uint32_t i = 1; i < k; ++i) {
-          left += start[i - 1];
-          right -= end[i - 1];
-          const float x = cell.min[a] + ext[a] * static_cast<float>(i) / static_cast<float>(k);
-          Aabb lc = cell;
-          Aabb rc = cell;
-          lc.max[a] = x;
-          rc.min[a] = x;
-          const float cost =
-              cfg.traversal_cost +
-              cfg.intersection_cost * (area > 0.0f ? (detail::area(lc) * static_cast<float>(left) +
-                                                      detail::area(rc) * static_cast<float>(right)) /
-                                                         area
-                                                   : static_cast<float>(left + right) * 0.5f);
-          if (cost < best) {
-            best = cost;
-            axis = a;
-            split = x;
-          }
+      return best_split;
+    }
+    const std::uint32_t k = std::clamp(cfg.bins, 4u, 128u);
+    const float area = detail::area(cell);
+    float best = cfg.intersection_cost * static_cast<float>(n);  // leaf cost
+    const Bins bins = bin(refs, cell, k);
+    for (int a = 0; a < 3; ++a) {
+      if (!(ext[a] > 0.0f)) continue;
+      const auto& start = bins[static_cast<std::size_t>(2 * a)];
+      const auto& end = bins[static_cast<std::size_t>(2 * a + 1)];
+      std::uint32_t left = 0;
+      std::uint32_t right = n;
+      for (std::uint32_t i = 1; i < k; ++i) {
+        left += start[i - 1];
+        right -= end[i - 1];
+        const float x = cell.min[a] + ext[a] * static_cast<float>(i) / static_cast<float>(k);
+        Aabb lc = cell;
+        Aabb rc = cell;
+        lc.max[a] = x;
+        rc.min[a] = x;
+        const float cost =
+            cfg.traversal_cost +
+            cfg.intersection_cost * (area > 0.0f ? (detail::area(lc) * static_cast<float>(left) +
+                                                    detail::area(rc) * static_cast<float>(right)) /
+                                                       area
+                                                 : static_cast<float>(left + right) * 0.5f);
+        if (cost < best) {
+          best = cost;
+          best_split = Split{a, x};
         }
       }
     }
-    if (axis < 0) {
-      leaf(index, refs);
-      return;
-    }
-    Aabb left_cell = cell;
-    Aabb right_cell = cell;
-    left_cell.max[axis] = split;
-    right_cell.min[axis] = split;
-    std::vector<Ref> left;
-    std::vector<Ref> right;
-    left.reserve(refs.size());
-    right.reserve(refs.size());
+    return best_split;
+  }
+
+  // Sends each reference to the children it touches; references covering the whole cell along
+  // the split axis would land in both children over their whole extent, so they stay resident
+  // at this node instead (children then neither reference them nor include them in their
+  // content boxes: a scene-sized ground no longer defeats pruning).
+  void fill_side(const std::vector<Ref>& refs, const Aabb& cell, const Split& s, bool left_side,
+                 std::vector<Ref>& out, std::vector<std::uint32_t>* resident) const {
+    const int axis = s.axis;
+    Aabb child = cell;
+    (left_side ? child.max : child.min)[axis] = s.at;
+    out.reserve(refs.size());
     for (const Ref& r : refs) {
-      const bool to_left = r.box.min[axis] <= split;
-      const bool to_right = r.box.max[axis] >= split;
-      if (mesh != nullptr && to_left && to_right) {  // split clipping
-        const std::size_t t = r.prim;
-        const Aabb lb = clipped_box(mesh->vertex(t, 0), mesh->vertex(t, 1), mesh->vertex(t, 2), left_cell);
-        const Aabb rb = clipped_box(mesh->vertex(t, 0), mesh->vertex(t, 1), mesh->vertex(t, 2), right_cell);
-        if (!lb.empty()) left.push_back({r.prim, lb});
-        if (!rb.empty()) right.push_back({r.prim, rb});
-        if (lb.empty() && rb.empty()) left.push_back(r);  // rounding: keep it somewhere
+      if (r.box.min[axis] <= cell.min[axis] && r.box.max[axis] >= cell.max[axis]) {
+        if (resident != nullptr) resident->push_back(r.prim);
         continue;
       }
-      if (to_left) {
-        Ref c = r;
-        c.box.max[axis] = std::min(c.box.max[axis], split);
-        left.push_back(c);
+      const bool touches = left_side ? r.box.min[axis] <= s.at : r.box.max[axis] >= s.at;
+      if (!touches) continue;
+      const bool straddles = r.box.min[axis] <= s.at && r.box.max[axis] >= s.at;
+      if (mesh != nullptr && straddles) {  // split clipping
+        const std::size_t t = r.prim;
+        const Aabb cb = clipped_box(mesh->vertex(t, 0), mesh->vertex(t, 1), mesh->vertex(t, 2), child);
+        if (!cb.empty()) {
+          out.push_back({r.prim, cb});
+        } else if (left_side) {  // rounding: keep it somewhere (left when both clips are empty)
+          Aabb right_cell = cell;
+          right_cell.min[axis] = s.at;
+          if (clipped_box(mesh->vertex(t, 0), mesh->vertex(t, 1), mesh->vertex(t, 2), right_cell).empty()) {
+            out.push_back(r);
+          }
+        }
+        continue;
       }
-      if (to_right) {
-        Ref c = r;
-        c.box.min[axis] = std::max(c.box.min[axis], split);
-        right.push_back(c);
+      Ref c = r;
+      if (left_side) {
+        c.box.max[axis] = std::min(c.box.max[axis], s.at);
+      } else {
+        c.box.min[axis] = std::max(c.box.min[axis], s.at);
       }
+      out.push_back(c);
     }
-    if (left.size() == refs.size() && right.size() == refs.size()) {  // no progress
-      leaf(index, refs);
-      return;
+  }
+
+  Partition partition(const std::vector<Ref>& refs, const Aabb& cell, const Split& s) const {
+    Partition p;
+    auto left = [&] { fill_side(refs, cell, s, true, p.left, &p.resident); };
+    auto right = [&] { fill_side(refs, cell, s, false, p.right, nullptr); };
+    if (refs.size() >= parallel_bin_threshold) {
+      tbb::parallel_invoke(left, right);
+    } else {
+      left();
+      right();
+    }
+    return p;
+  }
+
+  static std::uint32_t open_node(KdParts& out, const std::vector<Ref>& refs, const Aabb& cell,
+                                 std::uint32_t depth, const KdTree& tree) {
+    const auto index = static_cast<std::uint32_t>(out.nodes.size());
+    out.nodes.emplace_back();
+    Aabb content;
+    for (const Ref& r : refs) content.expand(tree.bounds_[r.prim]);
+    out.content.push_back(content);
+    out.cells.push_back(cell);
+    out.depth.push_back(depth);
+    out.resident_first.push_back(static_cast<std::uint32_t>(out.resident.size()));
+    return index;
+  }
+
+  static void make_leaf(KdParts& out, std::uint32_t index, const std::vector<Ref>& refs) {
+    KdNode& node = out.nodes[index];
+    node.first_ref = static_cast<std::uint32_t>(out.refs.size());
+    node.bits = 3u | (static_cast<std::uint32_t>(refs.size()) << 2);
+    for (const Ref& r : refs) out.refs.push_back(r.prim);
+  }
+
+  static bool no_progress(const Partition& p, std::size_t n) {
+    return p.left.size() + p.resident.size() == n && p.right.size() + p.resident.size() == n;
+  }
+
+  // Sequential depth-first build of a whole subtree into flat preorder arrays.
+  void build_flat(KdParts& out, std::vector<Ref> refs, const Aabb& cell, std::uint32_t depth) const {
+    const std::uint32_t index = open_node(out, refs, cell, depth, tree);
+    const Split s = choose(refs, cell, depth);
+    if (s.axis < 0) return make_leaf(out, index, refs);
+    Partition p = partition(refs, cell, s);
+    if (no_progress(p, refs.size())) return make_leaf(out, index, refs);
+    refs.clear();
+    refs.shrink_to_fit();
+    out.resident.insert(out.resident.end(), p.resident.begin(), p.resident.end());
+    Aabb left_cell = cell;
+    Aabb right_cell = cell;
+    left_cell.max[s.axis] = s.at;
+    right_cell.min[s.axis] = s.at;
+    out.nodes[index].split = s.at;
+    build_flat(out, std::move(p.left), left_cell, depth + 1);
+    const auto right_index = static_cast<std::uint32_t>(out.nodes.size());
+    out.nodes[index].bits = static_cast<std::uint32_t>(s.axis) | (right_index << 2);
+    build_flat(out, std::move(p.right), right_cell, depth + 1);
+  }
+
+  // Big subtrees: one node here, both children as parallel tasks.
+  std::unique_ptr<KdChunk> build_chunk(std::vector<Ref> refs, const Aabb& cell, std::uint32_t depth) const {
+    auto chunk = std::make_unique<KdChunk>();
+    if (refs.size() < parallel_split_threshold) {
+      build_flat(chunk->parts, std::move(refs), cell, depth);
+      return chunk;
+    }
+    KdParts& out = chunk->parts;
+    const std::uint32_t index = open_node(out, refs, cell, depth, tree);
+    const Split s = choose(refs, cell, depth);
+    if (s.axis < 0) {
+      make_leaf(out, index, refs);
+      return chunk;
+    }
+    Partition p = partition(refs, cell, s);
+    if (no_progress(p, refs.size())) {
+      make_leaf(out, index, refs);
+      return chunk;
     }
     refs.clear();
     refs.shrink_to_fit();
-    build(std::move(left), left_cell, depth + 1);
+    out.resident = std::move(p.resident);
+    out.nodes[index].split = s.at;
+    out.nodes[index].bits = static_cast<std::uint32_t>(s.axis);  // right child set by append()
+    Aabb left_cell = cell;
+    Aabb right_cell = cell;
+    left_cell.max[s.axis] = s.at;
+    right_cell.min[s.axis] = s.at;
+    tbb::parallel_invoke([&] { chunk->left = build_chunk(std::move(p.left), left_cell, depth + 1); },
+                         [&] { chunk->right = build_chunk(std::move(p.right), right_cell, depth + 1); });
+    return chunk;
+  }
+
+  // Concatenates a chunk in preorder, rebasing child, reference and resident indices.
+  void append(KdChunk& chunk) {
+    const KdParts& p = chunk.parts;
+    const std::size_t node_base = tree.nodes_.size();
+    const std::size_t ref_base = tree.refs_.size();
+    const std::size_t res_base = tree.resident_.size();
+    if (node_base + p.nodes.size() > (1u << 30)) throw SpatialBuildError("KdTree: more than 2^30 nodes");
+    if (ref_base + res_base + p.refs.size() + p.resident.size() > max_index_primitives) {
+      throw SpatialBuildError("KdTree: more than " + std::to_string(max_index_primitives) + " references");
+    }
+    for (KdNode node : p.nodes) {
+      if (node.leaf()) {
+        node.first_ref += static_cast<std::uint32_t>(ref_base);
+      } else if (chunk.left == nullptr) {
+        node.bits = node.axis() | ((node.payload() + static_cast<std::uint32_t>(node_base)) << 2);
+      }
+      tree.nodes_.push_back(node);
+    }
+    tree.content_.insert(tree.content_.end(), p.content.begin(), p.content.end());
+    tree.cells_.insert(tree.cells_.end(), p.cells.begin(), p.cells.end());
+    tree.depth_.insert(tree.depth_.end(), p.depth.begin(), p.depth.end());
+    tree.refs_.insert(tree.refs_.end(), p.refs.begin(), p.refs.end());
+    for (std::uint32_t f : p.resident_first)
+      tree.resident_first_.push_back(f + static_cast<std::uint32_t>(res_base));
+    tree.resident_.insert(tree.resident_.end(), p.resident.begin(), p.resident.end());
+    if (chunk.left == nullptr) return;
+    chunk.parts = KdParts{};
+    append(*chunk.left);
+    chunk.left.reset();
     const auto right_index = static_cast<std::uint32_t>(tree.nodes_.size());
-    tree.nodes_[index].split = split;
-    tree.nodes_[index].bits = static_cast<std::uint32_t>(axis) | (right_index << 2);
-    build(std::move(right), right_cell, depth + 1);
+    tree.nodes_[node_base].bits = tree.nodes_[node_base].axis() | (right_index << 2);
+    append(*chunk.right);
+    chunk.right.reset();
   }
 };
 
@@ -220,9 +389,9 @@ IndexStats KdTree::stats() const {
   IndexStats s;
   s.primitives = ids_.size();
   s.nodes = nodes_.size();
-  s.references = refs_.size();
+  s.references = refs_.size() + resident_.size();
   s.references_per_primitive =
-      ids_.empty() ? 0.0 : static_cast<double>(refs_.size()) / static_cast<double>(ids_.size());
+      ids_.empty() ? 0.0 : static_cast<double>(s.references) / static_cast<double>(ids_.size());
   const double root = nodes_.empty() ? 0.0 : detail::area(cells_[0]);
   for (std::size_t i = 0; i < nodes_.size(); ++i) {
     s.max_depth = std::max<std::size_t>(s.max_depth, depth_[i]);
@@ -231,12 +400,16 @@ IndexStats KdTree::stats() const {
       ++s.leaves;
       s.sah_cost += rel * config_.intersection_cost * nodes_[i].payload();
     } else {
-      s.sah_cost += rel * config_.traversal_cost;
+      s.sah_cost += rel * (config_.traversal_cost +
+                           config_.intersection_cost *
+                               static_cast<double>(resident_first_[i + 1] - resident_first_[i]));
     }
   }
   s.bytes = nodes_.capacity() * sizeof(KdNode) +
             (content_.capacity() + cells_.capacity() + bounds_.capacity()) * sizeof(Aabb) +
-            (depth_.capacity() + refs_.capacity() + ids_.capacity()) * sizeof(std::uint32_t);
+            (depth_.capacity() + refs_.capacity() + ids_.capacity() + resident_first_.capacity() +
+             resident_.capacity()) *
+                sizeof(std::uint32_t);
   return s;
 }
 

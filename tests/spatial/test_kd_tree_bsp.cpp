@@ -8,6 +8,10 @@
 #include "spatial_test_support.hpp"
 #include "test_data.hpp"
 
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
+#include <cstring>
 #include <limits>
 
 namespace {
@@ -47,6 +51,84 @@ TEST(KdTree, ObjectQueriesWithASceneSizedPrimitiveEqualBruteForce) {
   KdTreeConfig clip;
   clip.clip_triangles = true;
   expect_object_queries_match(KdTree::build(prims, clip), prims, 7, 60);
+}
+
+// Triangles scattered through the random boxes (one per box, corners of the box).
+struct RandomTriangles {
+  std::vector<glm::vec3> positions;
+  std::vector<std::uint32_t> indices;
+  explicit RandomTriangles(std::span<const BoxPrimitive> boxes) {
+    for (const BoxPrimitive& b : boxes) {
+      const auto base = static_cast<std::uint32_t>(positions.size());
+      positions.push_back(b.bounds.min);
+      positions.push_back(glm::vec3(b.bounds.max.x, b.bounds.min.y, b.bounds.max.z));
+      positions.push_back(glm::vec3(b.bounds.min.x, b.bounds.max.y, b.bounds.max.z));
+      indices.insert(indices.end(), {base, base + 1, base + 2});
+    }
+  }
+  TriangleMeshView view() const { return TriangleMeshView{positions, indices}; }
+};
+
+// Builds with `threads` workers: global_control caps the parallelism, a task_arena of that size
+// runs the build (8 arenas on a 2-core machine still oversubscribe the same way).
+template <class F>
+auto build_with_threads(int threads, F&& build) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  tbb::task_arena arena(threads);
+  return arena.execute([&] { return build(); });
+}
+
+template <class T>
+bool same_bytes(std::span<const T> a, std::span<const T> b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size_bytes()) == 0);
+}
+
+void expect_same_kd(const KdTree& a, const KdTree& b, const char* what) {
+  EXPECT_GT(a.nodes().size(), 1000u) << what;
+  EXPECT_TRUE(same_bytes(a.nodes(), b.nodes())) << what << ": nodes differ";
+  EXPECT_TRUE(same_bytes(a.references(), b.references())) << what << ": references differ";
+  EXPECT_TRUE(same_bytes(a.resident(), b.resident())) << what << ": resident primitives differ";
+  EXPECT_TRUE(same_bytes(a.resident_first(), b.resident_first())) << what << ": resident offsets differ";
+}
+
+TEST(KdTree, StructureIsIndependentOfThreadCount) {
+  auto prims = random_boxes(100000 / static_cast<std::size_t>(cullkit::test::sanitizer_divisor()), 41);
+  prims.push_back({7, Aabb{glm::vec3(-200.0f, -1.0f, -200.0f), glm::vec3(200.0f, 0.0f, 200.0f)}});
+  const RandomTriangles tris(std::span<const BoxPrimitive>(prims).first(prims.size() / 2));
+  KdTreeConfig median;
+  median.split = KdSplit::median;
+  KdTreeConfig clip;
+  clip.clip_triangles = true;
+  for (int threads : {2, 8}) {
+    SCOPED_TRACE(threads);
+    expect_same_kd(build_with_threads(1, [&] { return KdTree::build(prims); }),
+                   build_with_threads(threads, [&] { return KdTree::build(prims); }), "sah boxes");
+    expect_same_kd(build_with_threads(1, [&] { return KdTree::build(prims, median); }),
+                   build_with_threads(threads, [&] { return KdTree::build(prims, median); }), "median boxes");
+    expect_same_kd(build_with_threads(1, [&] { return KdTree::build(tris.view()); }),
+                   build_with_threads(threads, [&] { return KdTree::build(tris.view()); }), "sah triangles");
+    expect_same_kd(build_with_threads(1, [&] { return KdTree::build(tris.view(), clip); }),
+                   build_with_threads(threads, [&] { return KdTree::build(tris.view(), clip); }),
+                   "clipped triangles");
+  }
+}
+
+// The ground of a city covers every cell along x and z: it stays resident near the root instead
+// of being referenced by every leaf, and the content boxes below leave it out.
+TEST(KdTree, SceneSizedPrimitiveStaysResidentNearTheRoot) {
+  auto prims = random_boxes(5000, 43);
+  const auto ground = static_cast<std::uint32_t>(prims.size());
+  prims.push_back({9999999, Aabb{glm::vec3(-200.0f, -1.0f, -200.0f), glm::vec3(200.0f, 0.0f, 200.0f)}});
+  const KdTree kd = KdTree::build(prims);
+  std::size_t ground_refs = 0;
+  for (std::uint32_t r : kd.references()) ground_refs += r == ground ? 1 : 0;
+  for (std::uint32_t r : kd.resident()) ground_refs += r == ground ? 1 : 0;
+  EXPECT_GE(ground_refs, 1u);
+  EXPECT_LE(ground_refs, 8u) << "leaves " << kd.stats().leaves;
+  const IndexStats s = kd.stats();
+  EXPECT_EQ(s.references, kd.references().size() + kd.resident().size());
+  EXPECT_GT(s.leaves, 500u);
+  expect_object_queries_match(kd, prims, 8, 40);
 }
 
 TEST(Bsp, ObjectQueriesEqualBruteForce) {

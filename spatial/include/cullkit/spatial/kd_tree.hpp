@@ -3,12 +3,20 @@
 // references' extents (O(N log N) build), or at the spatial median as an option. A primitive
 // that straddles a split is referenced in both children (so references >= primitives); for
 // triangle input the children can instead keep the box of the triangle clipped to their cell
-// (split clipping: fewer, tighter references). Ray traversal visits cells front to back and
-// stops at the first cell that contains the closest hit so far (early exit). Object queries
+// (split clipping: fewer, tighter references). A primitive that covers the whole cell along the
+// split axis (it would land in both children over their whole extent, e.g. a city's ground) stays
+// resident at the inner node instead: it is tested when that node is visited, with the same
+// per-primitive test as a leaf reference, and the children's content boxes leave it out, so one
+// scene-sized primitive no longer makes every content box the whole scene. Ray traversal visits cells front
+// to back and stops at the first cell that contains the closest hit so far (early exit). Object queries
 // report each primitive once (QueryScratch mailbox).
 //
 // Layout: 8-byte nodes in depth-first preorder (left child = next node), plus per-node bounds of
-// the referenced primitives for frustum/overlap queries, plus one flat reference array.
+// the subtree's primitives (resident and referenced) for frustum/overlap queries, one flat leaf
+// reference array and one flat resident array (node n owns [resident_first[n], [n + 1])).
+//
+// Build: TBB tasks split the recursion above a few thousand references and bin big nodes in
+// parallel; the node arrays are byte-identical for any thread count (tested).
 #include <cullkit/spatial/detail/inline_stack.hpp>
 #include <cullkit/spatial/detail/ray_box.hpp>
 #include <cullkit/spatial/query.hpp>
@@ -69,7 +77,8 @@ class KdTree {
   /// Builds over triangles (id = triangle index); honours config.clip_triangles.
   [[nodiscard]] static KdTree build(const TriangleMeshView& mesh, const KdTreeConfig& config = {});
 
-  /// See FrustumVisitor; node bounds are the bounds of the node's referenced primitives.
+  /// See FrustumVisitor; node bounds are the bounds of the subtree's primitives (resident ones
+  /// are classified with the node's mask, exactly like leaf references).
   template <class V>
   void frustum(V& visitor, QueryScratch& scratch) const;
   /// Primitives whose box overlaps q, each once.
@@ -103,6 +112,10 @@ class KdTree {
   [[nodiscard]] std::span<const KdNode> nodes() const noexcept { return nodes_; }
   /// References (build-input indices) of all leaves.
   [[nodiscard]] std::span<const std::uint32_t> references() const noexcept { return refs_; }
+  /// Build-input indices resident at inner nodes (they cover the cell along the split axis).
+  [[nodiscard]] std::span<const std::uint32_t> resident() const noexcept { return resident_; }
+  /// Per node n, resident()[resident_first()[n] .. resident_first()[n + 1]) (nodes + 1 entries).
+  [[nodiscard]] std::span<const std::uint32_t> resident_first() const noexcept { return resident_first_; }
   /// The root cell.
   [[nodiscard]] const Aabb& bounds() const noexcept { return root_box_; }
   /// Number of primitives.
@@ -121,8 +134,10 @@ class KdTree {
   std::vector<Aabb> cells_;    // per node: the cell (for stats)
   std::vector<std::uint32_t> depth_;
   std::vector<std::uint32_t> refs_;
-  std::vector<PrimitiveId> ids_;  // by input index
-  std::vector<Aabb> bounds_;      // by input index
+  std::vector<std::uint32_t> resident_first_;  // per node + 1: CSR offsets into resident_
+  std::vector<std::uint32_t> resident_;        // inner nodes' resident primitives
+  std::vector<PrimitiveId> ids_;               // by input index
+  std::vector<Aabb> bounds_;                   // by input index
   Aabb root_box_;
 };
 
@@ -149,19 +164,21 @@ void KdTree::frustum(V& visitor, QueryScratch& scratch) const {
       inside = c.containment == Containment::inside;
       mask = c.child_mask;
     }
-    if (node.leaf()) {
-      for (std::uint32_t r = node.first_ref; r < node.first_ref + node.payload(); ++r) {
-        const std::uint32_t p = refs_[r];
-        if (!scratch.first_visit(p)) continue;
-        if (inside) {
-          visitor.emit(ids_[p], Containment::inside);
-        } else {
-          const NodeClassification pc = visitor.classify_primitive(ids_[p], bounds_[p], mask);
-          if (pc.containment != Containment::outside) visitor.emit(ids_[p], pc.containment);
-        }
+    auto test = [&](std::uint32_t p) {
+      if (!scratch.first_visit(p)) return;
+      if (inside) {
+        visitor.emit(ids_[p], Containment::inside);
+      } else {
+        const NodeClassification pc = visitor.classify_primitive(ids_[p], bounds_[p], mask);
+        if (pc.containment != Containment::outside) visitor.emit(ids_[p], pc.containment);
       }
+    };
+    if (node.leaf()) {
+      for (std::uint32_t r = node.first_ref; r < node.first_ref + node.payload(); ++r) test(refs_[r]);
       continue;
     }
+    for (std::uint32_t r = resident_first_[it.node]; r < resident_first_[it.node + 1]; ++r)
+      test(resident_[r]);
     stack.push({node.payload(), mask, inside});
     stack.push({it.node + 1u, mask, inside});
   }
@@ -176,10 +193,10 @@ void KdTree::walk(Test&& test, S& sink, QueryScratch& scratch) const {
   stack.push(0u);
   while (!stack.empty()) {
     const std::uint32_t n = stack.pop();
-    // Prune with content box clipped to the cell: a primitive overlapping the query overlaps it
-    // in some closed leaf cell that references it, so only cell parts matter. Without the clip a
-    // scene-sized primitive (a city's ground) makes every content box the whole scene and the
-    // walk visits every node (measured: 20x slower than brute force on the 100k city).
+    // Prune with content box clipped to the cell: a primitive overlapping the query at x is
+    // referenced by the leaf whose closed cell holds x or resident at one of its ancestors, so
+    // only cell parts matter (tighter than the content box where big primitives are
+    // referenced).
     const Aabb& c = content_[n];
     const Aabb& cell = cells_[n];
     const Aabb clipped{glm::max(c.min, cell.min), glm::min(c.max, cell.max)};
@@ -195,6 +212,10 @@ void KdTree::walk(Test&& test, S& sink, QueryScratch& scratch) const {
         if (test(bounds_[p]) && scratch.first_visit(p)) sink(ids_[p]);
       }
       continue;
+    }
+    for (std::uint32_t r = resident_first_[n]; r < resident_first_[n + 1]; ++r) {
+      const std::uint32_t p = resident_[r];
+      if (test(bounds_[p]) && scratch.first_visit(p)) sink(ids_[p]);
     }
     stack.push(node.payload());
     stack.push(n + 1u);
@@ -218,9 +239,24 @@ RayHit KdTree::trace(const Ray& ray_in, I& isect) const {
   std::uint32_t n = 0;
   float t0 = t_enter;
   float t1 = t_exit;
+  // Tests build-input index p; true when an any-hit query may stop.
+  auto test = [&](std::uint32_t p) {
+    const float t = isect(ids_[p], ray);
+    if (detail::accepts(ray, t)) {
+      ray.tmax = t;
+      best = RayHit{ids_[p], t};
+      return Any;
+    }
+    return false;
+  };
   for (;;) {
     const KdNode* node = &nodes_[n];
     while (!node->leaf()) {
+      // Resident primitives: a hit point of one lies in a cell below this node, so testing it
+      // here (before any of those cells) keeps the early exit below exact.
+      for (std::uint32_t r = resident_first_[n]; r < resident_first_[n + 1]; ++r) {
+        if (test(resident_[r])) return best;
+      }
       const std::uint32_t a = node->axis();
       const float o = ray.origin[static_cast<int>(a)];
       const float d = ray.direction[static_cast<int>(a)];
@@ -244,13 +280,7 @@ RayHit KdTree::trace(const Ray& ray_in, I& isect) const {
       node = &nodes_[n];
     }
     for (std::uint32_t r = node->first_ref; r < node->first_ref + node->payload(); ++r) {
-      const std::uint32_t p = refs_[r];
-      const float t = isect(ids_[p], ray);
-      if (detail::accepts(ray, t)) {
-        ray.tmax = t;
-        best = RayHit{ids_[p], t};
-        if constexpr (Any) return best;
-      }
+      if (test(refs_[r])) return best;
     }
     // Early exit: the best hit lies before this cell's exit, so no later cell can beat it
     // (a small margin covers rounding of the split parameters).
@@ -284,6 +314,11 @@ void KdTree::front_to_back(const glm::vec3& eye, O& visitor, QueryScratch& scrat
         if (scratch.first_visit(p) && !visitor.visit(ids_[p])) return;
       }
       continue;
+    }
+    // Resident primitives span both children along the split: first occurrence is here.
+    for (std::uint32_t r = resident_first_[n]; r < resident_first_[n + 1]; ++r) {
+      const std::uint32_t p = resident_[r];
+      if (scratch.first_visit(p) && !visitor.visit(ids_[p])) return;
     }
     const bool left_near = eye[static_cast<int>(node.axis())] < node.split;
     stack.push(left_near ? node.payload() : n + 1u);
