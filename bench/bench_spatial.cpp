@@ -254,14 +254,31 @@ BENCHMARK(BM_Overlap<LooseOctree>)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Overlap<Bsp>)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OverlapBruteForce)->Unit(benchmark::kMicrosecond);
 
-// Ray throughput: 100,000 rays of the standard mix, single thread, closest hit.
+// Ray throughput: 100,000 rays of the standard mix, single thread, closest hit. BM_RaysIndex
+// uses each index's fast path (prepare_triangles: the 4-wide RayBvh for the BVH);
+// BM_RaysBvhBinary is the scalar binary-BVH traversal over leaf-ordered triangles it replaced.
 template <class Index>
 void BM_RaysIndex(benchmark::State& state) {
   const SharedTriangles& s = shared_triangles();
   const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
   const Index index = Index::build(mesh);
   const auto rays = make_ray_mix(mesh.positions, mesh.indices, 100000, 1);
-  const PreparedTriangles triangles = prepare_triangles(index, mesh);
+  const auto triangles = prepare_triangles(index, mesh);
+  for (auto _ : state) {
+    std::size_t hits = 0;
+    for (const Ray& r : rays) hits += closest_triangle_hit(index, triangles, r).hit() ? 1 : 0;
+    benchmark::DoNotOptimize(hits);
+  }
+  state.counters["Mrays_per_s"] = benchmark::Counter(static_cast<double>(rays.size()) * 1e-6,
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+  state.SetLabel(s.name);
+}
+void BM_RaysBvhBinary(benchmark::State& state) {
+  const SharedTriangles& s = shared_triangles();
+  const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
+  const Bvh index = Bvh::build(mesh);
+  const auto rays = make_ray_mix(mesh.positions, mesh.indices, 100000, 1);
+  const PreparedTriangles triangles(mesh, index.leaf_ids());
   for (auto _ : state) {
     std::size_t hits = 0;
     for (const Ray& r : rays) hits += closest_triangle_hit(index, triangles, r).hit() ? 1 : 0;
@@ -284,6 +301,7 @@ void BM_RaysEmbree(benchmark::State& state) {
   state.SetLabel(s.name);
 }
 BENCHMARK(BM_RaysIndex<Bvh>)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RaysBvhBinary)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RaysIndex<KdTree>)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RaysEmbree)->Unit(benchmark::kMillisecond);
 

@@ -58,7 +58,8 @@ Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<
     }
     return build();
   }();
-  const PreparedTriangles triangles = prepare_triangles(index, mesh);  // part of the build
+  // Part of the build: the 4-wide RayBvh for the BVH, gathered triangles for the others.
+  const auto triangles = prepare_triangles(index, mesh);
   out.build_ms = ms_since(t0);
   out.stats = index.stats();
   out.hits.resize(rays.size());

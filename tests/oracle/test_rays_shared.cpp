@@ -93,18 +93,54 @@ TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
     {
       const Bvh index =
           build_and_check([&] { return Bvh::build(mesh); }, oracle, rays, reference, name + " bvh");
-      // The fast path (triangles gathered in leaf order, intersector called by leaf slot) gives
-      // bit-identical answers to the reference intersector by id.
+      // The scalar by-slot path (triangles gathered in leaf order, intersector called by leaf
+      // slot) gives bit-identical answers to the reference intersector by id.
       static_assert(HasLeafSlots<Bvh>);
-      const PreparedTriangles by_slot = prepare_triangles(index, mesh);
-      std::size_t differ = 0;
+      const PreparedTriangles by_slot(mesh, index.leaf_ids());
+      // The 4-wide RayBvh (what prepare_triangles() builds for a Bvh) runs the same triangle test
+      // bit for bit but visits in another order and skips the box tests inside merged leaves, so
+      // where the reference's box test drops a triangle the float edge test would accept (the
+      // ray passes within rounding of its boundary) the two may differ. Each RayBvh hit must be
+      // one the reference test reports at exactly that t, agree with the reference hit by the
+      // issue's rules (compare_hits), and differences must stay rare.
+      const RayBvh wide = prepare_triangles(index, mesh);
+      std::size_t differ = 0, wide_same = 0, wide_ties = 0, wide_other = 0, wide_bad = 0;
+      std::size_t wide_mismatches = 0, any_differ = 0;
       for (std::size_t i = 0; i < rays.size(); ++i) {
         TriangleIntersector reference_isect{mesh};
         const RayHit a = index.closest_hit(rays[i], reference_isect);
         const RayHit b = closest_triangle_hit(index, by_slot, rays[i]);
         differ += (a.id != b.id || a.t != b.t) ? 1 : 0;
+        const RayHit w = closest_triangle_hit(index, wide, rays[i]);
+        TriangleIntersector probe{mesh};
+        if (w.id == a.id && w.t == a.t) {
+          ++wide_same;
+        } else if (w.hit() && probe(w.id, rays[i]) != w.t) {
+          ++wide_bad;  // not a hit of the reference test
+        } else if (w.t == a.t) {
+          ++wide_ties;  // another triangle at the same t
+        } else {
+          OracleHit as_reference;
+          as_reference.t = a.t;
+          as_reference.triangle = a.id;
+          const HitAgreement r = compare_hits(rays[i], as_reference, w.id, w.t, mesh.positions, mesh.indices);
+          ++(r == HitAgreement::mismatch ? wide_bad : wide_other);
+        }
+        const HitAgreement agreement =
+            compare_hits(rays[i], reference[i], w.id, w.t, mesh.positions, mesh.indices);
+        wide_mismatches += agreement == HitAgreement::mismatch ? 1 : 0;
+        // Occlusion agrees with Embree wherever the closest hits agree (not on edge ties).
+        if (i % 4 == 0 && agreement == HitAgreement::same) {
+          any_differ += any_triangle_hit(index, wide, rays[i]) != oracle.occluded(rays[i]) ? 1 : 0;
+        }
       }
-      EXPECT_EQ(differ, 0u) << name << " bvh leaf-slot fast path";
+      EXPECT_EQ(differ, 0u) << name << " bvh leaf-slot path";
+      EXPECT_EQ(wide_bad, 0u) << name << " RayBvh vs reference";
+      EXPECT_LE(wide_ties + wide_other, rays.size() / 200 + 1) << name << " RayBvh differences";
+      EXPECT_EQ(wide_mismatches, 0u) << name << " RayBvh vs Embree";
+      EXPECT_EQ(any_differ, 0u) << name << " RayBvh any_hit vs Embree occluded";
+      std::printf("%s RayBvh vs reference: %zu identical, %zu same t other triangle, %zu within rounding\n",
+                  name.c_str(), wide_same, wide_ties, wide_other);
     }
     if (mesh.triangle_count() <= kd_triangle_limit) {
       (void)build_and_check([&] { return KdTree::build(mesh); }, oracle, rays, reference, name + " kdtree");

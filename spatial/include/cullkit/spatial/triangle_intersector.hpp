@@ -55,6 +55,32 @@ struct WatertightRay {
   }
 };
 
+/// The edge functions u = cx by - cy bx, v = ax cy - ay cx, e = bx ay - by ax of the sheared
+/// vertices recomputed in double: an exact float zero may be a rounding artefact on a shared
+/// edge, while the products of floats are exact in double, where the sign is right.
+CULLKIT_ALWAYS_INLINE void refine_edge_functions(float ax, float ay, float bx, float by, float cx, float cy,
+                                                 float& u, float& v, float& e) noexcept {
+  u = static_cast<float>(static_cast<double>(cx) * by - static_cast<double>(cy) * bx);
+  v = static_cast<float>(static_cast<double>(ax) * cy - static_cast<double>(ay) * cx);
+  e = static_cast<float>(static_cast<double>(bx) * ay - static_cast<double>(by) * ax);
+}
+
+/// Hit parameter of the ray of `w` on the plane of (a, b, c), from the plane equation in double:
+/// t = n.(a - o) / n.d with n = (b - a) x (c - a). The float differences are exact in double, so
+/// t is accurate to a few ulp even for long slivers far from the origin. False (t unset) when the
+/// ray runs in the plane (ill-posed). Shared by the scalar and the 4-wide (RayBvh) tests, so both
+/// give bit-identical t. Only rays passing inside the triangle get here (a few per ray).
+[[nodiscard]] CULLKIT_ALWAYS_INLINE bool plane_hit_parameter(const WatertightRay& w, const glm::vec3& a,
+                                                             const glm::vec3& b, const glm::vec3& c,
+                                                             float& t) noexcept {
+  const glm::dvec3 da(a);
+  const glm::dvec3 n = glm::cross(glm::dvec3(b) - da, glm::dvec3(c) - da);
+  const double along = glm::dot(n, glm::dvec3(w.direction));
+  if (!(along != 0.0)) return false;  // In the plane: ill-posed, no hit.
+  t = static_cast<float>(glm::dot(n, da - glm::dvec3(w.origin)) / along);
+  return true;
+}
+
 /// Watertight ray-triangle test with the per-ray shear `w` of `ray` precomputed. The decision is
 /// the one of scene/triangle.hpp's intersect_triangle (two triangles sharing an edge never both
 /// miss a ray through it); the hit parameter comes from the plane equation in double,
@@ -80,21 +106,13 @@ struct WatertightRay {
   float v = ax * cy - ay * cx;
   float e = bx * ay - by * ax;
   if (u == 0.0f || v == 0.0f || e == 0.0f) [[unlikely]] {
-    // An exact zero may be a rounding artefact on a shared edge: the products of floats are
-    // exact in double, where the sign is right.
-    u = static_cast<float>(static_cast<double>(cx) * by - static_cast<double>(cy) * bx);
-    v = static_cast<float>(static_cast<double>(ax) * cy - static_cast<double>(ay) * cx);
-    e = static_cast<float>(static_cast<double>(bx) * ay - static_cast<double>(by) * ax);
+    refine_edge_functions(ax, ay, bx, by, cx, cy, u, v, e);
   }
   if ((u < 0.0f || v < 0.0f || e < 0.0f) && (u > 0.0f || v > 0.0f || e > 0.0f)) return false;
   const float det = u + v + e;
-  if (!(det != 0.0f)) return false;  // Degenerate triangle seen edge-on (or NaN).
-  // Only rays that pass inside reach here (a few per ray): the double plane equation is cheap.
-  const glm::dvec3 da(a);
-  const glm::dvec3 n = glm::cross(glm::dvec3(b) - da, glm::dvec3(c) - da);
-  const double along = glm::dot(n, glm::dvec3(w.direction));
-  if (!(along != 0.0)) return false;  // In the plane: ill-posed, no hit.
-  const auto t = static_cast<float>(glm::dot(n, da - glm::dvec3(w.origin)) / along);
+  if (!(det != 0.0f)) return false;  // Degenerate triangle seen edge-on.
+  float t = 0.0f;
+  if (!plane_hit_parameter(w, a, b, c, t)) return false;
   if (!(t >= ray.tmin && t <= ray.tmax)) return false;
   const float inv_det = 1.0f / det;
   hit = TriangleHit{t, v * inv_det, e * inv_det};
