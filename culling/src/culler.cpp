@@ -3,6 +3,8 @@
 #include "culler_impl.hpp"
 #include "frustum_visitor.hpp"
 
+#include <cullkit/culling/depth_sort.hpp>
+
 #include <cullkit/spatial/bsp.hpp>
 #include <cullkit/spatial/bvh.hpp>
 #include <cullkit/spatial/kd_tree.hpp>
@@ -489,7 +491,7 @@ CullContext Culler::make_context() const {
   c.candidates.reserve(n);
   if (has_stage(s.config.stages, CullStage::occlusion)) {
     c.occludee_sort_buffer.reserve(n + k);
-    c.occludee_buckets.resize(detail::occludee_sort_buckets + 1);
+    c.occludee_buckets.resize(depth_sort_max_buckets + 1);
   }
   c.occluders.reserve(n + k);
   c.drawn.assign(n, 0);

@@ -207,8 +207,6 @@ std::size_t compact_survivors(ViewScratch& vs, Keep keep) {
 void run_portal_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
 /// Occlusion stage (occlusion_stage.cpp).
 void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
-/// Buckets of the occlusion stage's front-to-back sort (ContextImpl::occludee_buckets has one more).
-inline constexpr std::size_t occludee_sort_buckets = 4096;
 /// Culls object o at object level for `reason`: marks its clusters too.
 inline void cull_object(const CullerImpl& c, StageFrame& f, std::uint32_t o, CullReason reason) {
   f.objects[o] = reason;

@@ -20,10 +20,10 @@
 // near plane is w' = 1/4; vertices past t = 3.5 (far behind the far plane) are skipped.
 #include "culler_impl.hpp"
 
+#include <cullkit/culling/depth_sort.hpp>
 #include <cullkit/raster/conservative_depth.hpp>
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -62,31 +62,45 @@ struct DepthEncoding {
 // matrix product and adds instead of eight products). The rounding differs from eight full
 // products by a few ulp of the largest term; the pixel margin and the 1e-5 relative depth margin
 // of the test are orders of magnitude wider. A non-finite extent gives a non-finite w, which
-// counts as crossing the near plane (never culled).
+// counts as crossing the near plane (never culled). The corners are computed as eight-lane
+// arrays with no early exit, so the compiler vectorises the loops (SSE: two lanes of four).
 ScreenRect project_box(const glm::mat4& vp, const Aabb& b, float near_w, int w, int h,
                        DepthEncoding enc) noexcept {
   ScreenRect r{0, 0, 0, 0, std::numeric_limits<float>::infinity(), 0.0f, false, false};
-  float xmin = std::numeric_limits<float>::infinity(), ymin = xmin, xmax = -xmin, ymax = -xmin;
   const glm::vec4 base = vp * glm::vec4(b.min, 1.0f);
   const glm::vec4 ex = vp[0] * (b.max.x - b.min.x);
   const glm::vec4 ey = vp[1] * (b.max.y - b.min.y);
   const glm::vec4 ez = vp[2] * (b.max.z - b.min.z);
+  float cx[8], cy[8], cz[8], cw[8], d[8];
   for (int i = 0; i < 8; ++i) {
-    glm::vec4 c = base;
-    if (i & 1) c += ex;
-    if (i & 2) c += ey;
-    if (i & 4) c += ez;
-    const float d = enc(c);
-    if (!(c.w > 0.0f) || !(d > near_w)) {
-      r.crosses_near = true;
-      return r;
-    }
-    r.nearest_w = std::min(r.nearest_w, d);
-    const float sx = (c.x / c.w + 1.0f) * 0.5f * static_cast<float>(w);
-    const float sy = (1.0f - c.y / c.w) * 0.5f * static_cast<float>(h);
+    const float mx = (i & 1) ? 1.0f : 0.0f, my = (i & 2) ? 1.0f : 0.0f, mz = (i & 4) ? 1.0f : 0.0f;
+    cx[i] = base.x + mx * ex.x + my * ey.x + mz * ez.x;
+    cy[i] = base.y + mx * ex.y + my * ey.y + mz * ez.y;
+    cz[i] = base.z + mx * ex.z + my * ey.z + mz * ez.z;
+    cw[i] = base.w + mx * ex.w + my * ey.w + mz * ez.w;
+  }
+  if (enc.ortho) {
+    for (int i = 0; i < 8; ++i) d[i] = ortho_encoded_w(cz[i] / cw[i], enc.depth);
+  } else {
+    for (int i = 0; i < 8; ++i) d[i] = cw[i];
+  }
+  bool crosses = false;
+  float nearest = std::numeric_limits<float>::infinity();
+  float xmin = nearest, ymin = nearest, xmax = -nearest, ymax = -nearest;
+  const float half_w = 0.5f * static_cast<float>(w), half_h = 0.5f * static_cast<float>(h);
+  for (int i = 0; i < 8; ++i) {
+    crosses |= !(cw[i] > 0.0f) || !(d[i] > near_w);
+    nearest = std::min(nearest, d[i]);
+    const float sx = (cx[i] / cw[i] + 1.0f) * half_w;
+    const float sy = (1.0f - cy[i] / cw[i]) * half_h;
     xmin = std::min(xmin, sx), xmax = std::max(xmax, sx);
     ymin = std::min(ymin, sy), ymax = std::max(ymax, sy);
   }
+  if (crosses) {
+    r.crosses_near = true;
+    return r;
+  }
+  r.nearest_w = nearest;
   if (!(xmax >= 0.0f && ymax >= 0.0f && xmin < static_cast<float>(w) && ymin < static_cast<float>(h))) {
     r.offscreen = true;
     return r;
@@ -199,50 +213,15 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   of.ctx.occluder_clusters.push_back(k);  // reserved for every cluster
 }
 
-// Orders by (key, unit) like std::sort with that comparator, in O(n) plus small sorts: keys are
-// positive (nearest depth > near plane > 0; +inf allowed), so their bit patterns order like the
-// floats, and one counting pass over 4096 buckets of the bit range leaves short runs to sort.
-using Occludee = ContextImpl::Occludee;
-bool front_to_back_less(const Occludee& a, const Occludee& b) noexcept {
-  return a.key < b.key || (a.key == b.key && a.unit < b.unit);
-}
+// Front to back by (nearest depth, unit): keys are > near plane >= 0, as depth_sort() needs.
 void sort_front_to_back(ContextImpl& ctx) {
-  std::vector<Occludee>& v = ctx.occludees;
-  const std::size_t n = v.size();
-  std::vector<std::uint32_t>& start = ctx.occludee_buckets;
-  if (n < 4096 || start.size() != occludee_sort_buckets + 1) {
-    std::sort(v.begin(), v.end(), front_to_back_less);
-    return;
-  }
-  std::uint32_t lo = std::numeric_limits<std::uint32_t>::max(), hi = 0;
-  for (const Occludee& o : v) {
-    const auto bits = std::bit_cast<std::uint32_t>(o.key);
-    lo = std::min(lo, bits);
-    hi = std::max(hi, bits);
-  }
-  const std::uint64_t range = static_cast<std::uint64_t>(hi - lo) + 1u;
-  auto bucket = [&](const Occludee& o) {
-    return static_cast<std::size_t>(
-        (static_cast<std::uint64_t>(std::bit_cast<std::uint32_t>(o.key) - lo) * occludee_sort_buckets) /
-        range);
-  };
-  std::fill(start.begin(), start.end(), 0u);
-  for (const Occludee& o : v) ++start[bucket(o) + 1];
-  for (std::size_t k = 1; k < start.size(); ++k) start[k] += start[k - 1];
-  std::vector<Occludee>& out = ctx.occludee_sort_buffer;
-  out.resize(n);  // capacity reserved at make_context(): never reallocates
-  for (const Occludee& o : v) out[start[bucket(o)]++] = o;
-  // start[k] is now the end of bucket k.
-  std::size_t begin = 0;
-  for (std::size_t k = 0; k < occludee_sort_buckets; ++k) {
-    const std::size_t end = start[k];
-    if (end - begin > 1) {
-      std::sort(out.begin() + static_cast<std::ptrdiff_t>(begin),
-                out.begin() + static_cast<std::ptrdiff_t>(end), front_to_back_less);
-    }
-    begin = end;
-  }
-  v.swap(out);
+  using Occludee = ContextImpl::Occludee;
+  ctx.occludee_sort_buffer.resize(ctx.occludees.size());  // capacity reserved: never reallocates
+  const std::span<Occludee> sorted = depth_sort(
+      std::span<Occludee>(ctx.occludees), std::span<Occludee>(ctx.occludee_sort_buffer),
+      std::span<std::uint32_t>(ctx.occludee_buckets), [](const Occludee& o) { return o.key; },
+      [](const Occludee& o) { return o.unit; });
+  if (sorted.data() != ctx.occludees.data()) ctx.occludees.swap(ctx.occludee_sort_buffer);
 }
 
 }  // namespace
@@ -321,7 +300,7 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   for (std::size_t b0 = 0; b0 < total; b0 += cfg.batch_size) {
     const std::size_t b1 = std::min<std::size_t>(total, b0 + cfg.batch_size);
     for (std::size_t i = b0; i < b1; ++i) {
-      const Occludee& r = ctx.occludees[i];  // projected once, above
+      const ContextImpl::Occludee& r = ctx.occludees[i];  // projected once, above
       const std::uint32_t unit = r.unit;
       const bool is_cluster = (unit & cluster_flag) != 0;
       const std::uint32_t id = unit & ~cluster_flag;
