@@ -1,20 +1,59 @@
-// BSP builder: per node, evaluate `candidates` planes (triangle planes or object-separating
-// planes from evenly spaced sample primitives, deterministic), keep the cheapest by
-// split_weight * straddling + balance_weight * |front - back|, recurse. Sequential depth-first.
+// BSP builder: per node, evaluate candidate planes (triangle planes or object-separating planes
+// from evenly spaced sample primitives, plus the three axis planes through the centre of the
+// sample centres; deterministic), keep the cheapest by split_weight * straddling +
+// balance_weight * |front - back|, recurse. Straddling primitives that span at least half of the
+// node's content along the plane normal stay resident at the node (like coplanar ones); the
+// others are referenced on both sides. Each subtree gets a reference budget (its share of
+// max_reference_factor x primitives, in proportion to its references), so splitting stops
+// locally where straddling piles up instead of wherever a global counter happens to run out.
+//
+// Parallel and deterministic: big nodes evaluate their candidates with tbb::parallel_for (one
+// cost slot each, the minimum taken in candidate order) and split into two TBB tasks, each
+// building a chunk of its own; a final sequential pass concatenates the chunks in preorder, so
+// the node arrays are byte-identical for any thread count.
 #include <cullkit/spatial/bsp.hpp>
 #include <cullkit/spatial/build_error.hpp>
 
 #include "build_input.hpp"
 
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
+
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <string>
 
 namespace cullkit {
 
 namespace {
 
+constexpr std::size_t parallel_split_threshold = 1u << 11;
+constexpr std::size_t parallel_candidate_threshold = 1u << 13;
+
 enum class Side : std::uint8_t { front, back, on, straddle };
+
+// A subtree in preorder with local indices (rebased when chunks are concatenated).
+struct BspParts {
+  std::vector<BspNode> nodes;
+  std::vector<Aabb> content;
+  std::vector<std::uint32_t> depth;
+  std::vector<std::uint32_t> refs;
+  std::vector<std::uint32_t> resident_straddlers;  // build-input indices, for Bsp::straddled()
+};
+
+// Either a flat subtree (no children) or one inner node over two child chunks built by
+// separate tasks.
+struct BspChunk {
+  BspParts parts;
+  std::unique_ptr<BspChunk> front;
+  std::unique_ptr<BspChunk> back;
+};
+
+struct BspPartition {
+  std::vector<std::uint32_t> front, back, own;  // own: coplanar then resident straddlers
+  std::size_t resident_straddlers{0};
+};
 
 }  // namespace
 
@@ -23,28 +62,42 @@ struct BspBuilder {
   const BspConfig& cfg;
   const TriangleMeshView* mesh;  // geometry BSP when set
   float eps{0.0f};
-  std::size_t reference_budget{0};
-  std::size_t references{0};
 
   // Shared by both Bsp::build overloads once bounds and ids are filled: the whole tree from
   // every primitive, planes relative to the centre of all bounds (better float precision).
   void build_root() {
     bsp.ref_count_.assign(bsp.ids_.size(), 0u);
+    bsp.straddled_.assign(bsp.ids_.size(), 0u);
     if (bsp.ids_.empty()) return;
     Aabb all;
     for (const Aabb& b : bsp.bounds_) all.expand(b);
     bsp.origin_ = all.center();
-    if (mesh != nullptr) eps = cfg.coplanar_epsilon * glm::length(all.max - all.min);
+    const float diagonal = glm::length(all.max - all.min);
+    if (mesh != nullptr) eps = cfg.coplanar_epsilon * diagonal;
+    // Touching counts as one side only; rays within rounding of a plane and parallel to it go
+    // both ways (see trace): a few float spacings of the scene's coordinates, at least eps.
+    const float coordinate = std::max(glm::length(all.min), glm::length(all.max));
+    bsp.plane_slack_ = std::max(eps, 8.0f * std::numeric_limits<float>::epsilon() * (coordinate + diagonal));
     std::vector<std::uint32_t> refs(bsp.ids_.size());
     for (std::size_t i = 0; i < refs.size(); ++i) refs[i] = static_cast<std::uint32_t>(i);
-    references = refs.size();
-    reference_budget = static_cast<std::size_t>(static_cast<double>(cfg.max_reference_factor) *
-                                                static_cast<double>(refs.size()));
-    make_node(0);
-    build(0, std::move(refs), 0);
+    const double budget =
+        std::max(1.0, static_cast<double>(cfg.max_reference_factor)) * static_cast<double>(refs.size());
+    std::unique_ptr<BspChunk> root = build_chunk(std::move(refs), static_cast<std::size_t>(budget), 0);
+    append(*root);
+    for (std::uint32_t p : bsp.refs_) ++bsp.ref_count_[p];
+    for (std::size_t p = 0; p < bsp.ids_.size(); ++p) bsp.straddled_[p] = bsp.ref_count_[p] > 1 ? 1u : 0u;
+    for (std::uint32_t p : resident_straddlers_) bsp.straddled_[p] = 1u;
+    resident_straddlers_.clear();
   }
 
-  Side side_of(std::uint32_t p, const Plane& pl) const noexcept {
+  std::vector<std::uint32_t> resident_straddlers_{};  // gathered by append()
+
+  struct Classified {
+    Side side;
+    float extent;  // extent of the primitive along the plane normal
+  };
+
+  Classified classify(std::uint32_t p, const Plane& pl) const noexcept {
     if (mesh != nullptr) {
       float lo = std::numeric_limits<float>::infinity();
       float hi = -std::numeric_limits<float>::infinity();
@@ -53,28 +106,32 @@ struct BspBuilder {
         lo = std::min(lo, d);
         hi = std::max(hi, d);
       }
-      if (lo >= -eps && hi <= eps) return Side::on;
-      if (lo >= 0.0f) return Side::front;
-      if (hi <= 0.0f) return Side::back;
-      return Side::straddle;
+      if (lo >= -eps && hi <= eps) return {Side::on, hi - lo};
+      if (lo >= 0.0f) return {Side::front, hi - lo};
+      if (hi <= 0.0f) return {Side::back, hi - lo};
+      return {Side::straddle, hi - lo};
     }
     const Aabb& b = bsp.bounds_[p];
     const float dc = pl.distance(b.center() - bsp.origin_);
     const float r = glm::dot(glm::abs(pl.normal), b.half_extents());
-    if (dc - r >= 0.0f) return Side::front;
-    if (dc + r <= 0.0f) return Side::back;
-    return Side::straddle;
+    if (dc - r >= 0.0f) return {Side::front, 2.0f * r};
+    if (dc + r <= 0.0f) return {Side::back, 2.0f * r};
+    return {Side::straddle, 2.0f * r};
   }
 
   void candidate_planes(const std::vector<std::uint32_t>& refs, std::vector<Plane>& out) const {
     out.clear();
     const std::size_t n = refs.size();
     const std::size_t samples = std::min<std::size_t>(cfg.candidates, n);
+    std::vector<glm::vec3> centres;
+    centres.reserve(samples);
     for (std::size_t s = 0; s < samples; ++s) {
       const std::uint32_t p = refs[(s * n) / samples];
+      centres.push_back(bsp.bounds_[p].center() - bsp.origin_);
       if (mesh != nullptr) {
         const glm::vec3 a = mesh->vertex(p, 0) - bsp.origin_;
-        const glm::vec3 nrm = glm::cross(mesh->vertex(p, 1) - a, mesh->vertex(p, 2) - a);
+        const glm::vec3 nrm =
+            glm::cross(mesh->vertex(p, 1) - mesh->vertex(p, 0), mesh->vertex(p, 2) - mesh->vertex(p, 0));
         const float len = glm::length(nrm);
         if (!(len > 0.0f) || !std::isfinite(len)) continue;  // degenerate triangle: no plane
         const glm::vec3 u = nrm / len;
@@ -100,90 +157,202 @@ struct BspBuilder {
         }
       }
     }
+    // Axis planes through the median of the sample centres: spatially compact cells (what ray
+    // traversal needs) where the primitives' own planes only make slivers.
+    if (centres.size() >= 2) {
+      for (int axis = 0; axis < 3; ++axis) {
+        std::vector<float> c(centres.size());
+        for (std::size_t i = 0; i < centres.size(); ++i) c[i] = centres[i][axis];
+        std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(c.size() / 2), c.end());
+        glm::vec3 nrm(0.0f);
+        nrm[axis] = 1.0f;
+        out.push_back(Plane{nrm, -c[c.size() / 2]});
+      }
+    }
   }
 
-  std::uint32_t make_node(std::uint32_t depth) {
-    const auto index = static_cast<std::uint32_t>(bsp.nodes_.size());
-    bsp.nodes_.emplace_back();
-    bsp.content_.emplace_back();
-    bsp.depth_.push_back(depth);
+  // Cheapest candidate (first in candidate order among equal costs); false when none progresses.
+  bool choose(const std::vector<std::uint32_t>& refs, Plane& best_plane) const {
+    std::vector<Plane> planes;
+    candidate_planes(refs, planes);
+    const std::size_t n = refs.size();
+    std::vector<float> cost(planes.size(), std::numeric_limits<float>::infinity());
+    auto evaluate = [&](std::size_t c) {
+      std::size_t counts[4] = {0, 0, 0, 0};
+      for (std::uint32_t p : refs) ++counts[static_cast<int>(classify(p, planes[c]).side)];
+      const std::size_t front = counts[0] + counts[3];
+      const std::size_t back = counts[1] + counts[3];
+      if (front >= n || back >= n) return;  // no progress
+      cost[c] = cfg.split_weight * static_cast<float>(counts[3]) +
+                cfg.balance_weight * std::abs(static_cast<float>(counts[0]) - static_cast<float>(counts[1]));
+    };
+    if (n >= parallel_candidate_threshold) {
+      tbb::parallel_for(std::size_t{0}, planes.size(), evaluate);
+    } else {
+      for (std::size_t c = 0; c < planes.size(); ++c) evaluate(c);
+    }
+    float best = std::numeric_limits<float>::infinity();
+    for (std::size_t c = 0; c < planes.size(); ++c) {
+      if (cost[c] < best) {
+        best = cost[c];
+        best_plane = planes[c];
+      }
+    }
+    return std::isfinite(best);
+  }
+
+  BspPartition partition(const std::vector<std::uint32_t>& refs, const Plane& pl, const Aabb& content) const {
+    BspPartition out;
+    // Half of the node's extent along the normal: straddlers at least that long stay here.
+    const float keep = glm::dot(glm::abs(pl.normal), content.half_extents());
+    std::vector<std::uint32_t> resident;
+    for (std::uint32_t p : refs) {
+      const Classified c = classify(p, pl);
+      switch (c.side) {
+        case Side::front:
+          out.front.push_back(p);
+          break;
+        case Side::back:
+          out.back.push_back(p);
+          break;
+        case Side::on:
+          out.own.push_back(p);
+          break;
+        case Side::straddle:
+          if (c.extent >= keep) {
+            resident.push_back(p);
+          } else {
+            out.front.push_back(p);
+            out.back.push_back(p);
+          }
+          break;
+      }
+    }
+    out.resident_straddlers = resident.size();
+    out.own.insert(out.own.end(), resident.begin(), resident.end());
+    return out;
+  }
+
+  static std::uint32_t open_node(BspParts& out, const std::vector<std::uint32_t>& refs, std::uint32_t depth,
+                                 const Bsp& bsp) {
+    const auto index = static_cast<std::uint32_t>(out.nodes.size());
+    out.nodes.emplace_back();
+    Aabb content;
+    for (std::uint32_t p : refs) content.expand(bsp.bounds_[p]);
+    out.content.push_back(content);
+    out.depth.push_back(depth);
     return index;
   }
 
-  void store(std::uint32_t index, const std::vector<std::uint32_t>& refs) {
-    if (bsp.refs_.size() + refs.size() > max_index_primitives) {
-      throw SpatialBuildError("Bsp: more than " + std::to_string(max_index_primitives) + " references");
-    }
-    bsp.nodes_[index].first = static_cast<std::uint32_t>(bsp.refs_.size());
-    bsp.nodes_[index].count = static_cast<std::uint32_t>(refs.size());
-    for (std::uint32_t p : refs) {
-      bsp.refs_.push_back(p);
-      ++bsp.ref_count_[p];
-    }
+  static void store(BspParts& out, std::uint32_t index, const std::vector<std::uint32_t>& refs) {
+    out.nodes[index].first = static_cast<std::uint32_t>(out.refs.size());
+    out.nodes[index].count = static_cast<std::uint32_t>(refs.size());
+    out.refs.insert(out.refs.end(), refs.begin(), refs.end());
   }
 
-  Aabb build(std::uint32_t index, std::vector<std::uint32_t> refs, std::uint32_t depth) {
-    Aabb content;
-    for (std::uint32_t p : refs) content.expand(bsp.bounds_[p]);
+  // Splits this node when a candidate progresses and the subtree's budget holds the result;
+  // fills the partition and the children's budgets.
+  bool try_split(const std::vector<std::uint32_t>& refs, std::size_t budget, std::uint32_t depth,
+                 const Aabb& content, Plane& plane, BspPartition& part, std::size_t& front_budget,
+                 std::size_t& back_budget) const {
     const std::size_t n = refs.size();
-    bool make_leaf = n <= cfg.max_leaf_size || depth >= cfg.max_depth || references > reference_budget;
-    Plane best_plane;
-    float best_cost = std::numeric_limits<float>::infinity();
-    if (!make_leaf) {
-      std::vector<Plane> planes;
-      candidate_planes(refs, planes);
-      for (const Plane& pl : planes) {
-        std::size_t counts[4] = {0, 0, 0, 0};
-        for (std::uint32_t p : refs) ++counts[static_cast<int>(side_of(p, pl))];
-        const std::size_t front = counts[0] + counts[3];
-        const std::size_t back = counts[1] + counts[3];
-        if (front >= n || back >= n) continue;  // no progress
-        const float cost =
-            cfg.split_weight * static_cast<float>(counts[3]) +
-            cfg.balance_weight * std::abs(static_cast<float>(counts[0]) - static_cast<float>(counts[1]));
-        if (cost < best_cost) {
-          best_cost = cost;
-          best_plane = pl;
-        }
-      }
-      make_leaf = !std::isfinite(best_cost);
+    if (n <= cfg.max_leaf_size || depth >= cfg.max_depth) return false;
+    if (!choose(refs, plane)) return false;
+    part = partition(refs, plane, content);
+    const std::size_t children = part.front.size() + part.back.size();
+    if (part.own.size() + children > budget) return false;
+    const std::size_t spare = budget - part.own.size();
+    front_budget = children == 0 ? 0
+                                 : static_cast<std::size_t>(static_cast<double>(spare) *
+                                                            static_cast<double>(part.front.size()) /
+                                                            static_cast<double>(children));
+    front_budget = std::clamp(front_budget, part.front.size(), spare - part.back.size());
+    back_budget = spare - front_budget;
+    return true;
+  }
+
+  void mark_resident(BspParts& out, const BspPartition& part) const {
+    out.resident_straddlers.insert(out.resident_straddlers.end(),
+                                   part.own.end() - static_cast<std::ptrdiff_t>(part.resident_straddlers),
+                                   part.own.end());
+  }
+
+  // Sequential depth-first build of a whole subtree (front child = next node).
+  void build_flat(BspParts& out, std::vector<std::uint32_t> refs, std::size_t budget,
+                  std::uint32_t depth) const {
+    const std::uint32_t index = open_node(out, refs, depth, bsp);
+    Plane plane;
+    BspPartition part;
+    std::size_t fb = 0, bb = 0;
+    if (!try_split(refs, budget, depth, out.content[index], plane, part, fb, bb))
+      return store(out, index, refs);
+    refs.clear();
+    refs.shrink_to_fit();
+    store(out, index, part.own);
+    mark_resident(out, part);
+    out.nodes[index].plane = plane;
+    out.nodes[index].front = index + 1;
+    build_flat(out, std::move(part.front), fb, depth + 1);
+    out.nodes[index].back = static_cast<std::uint32_t>(out.nodes.size());
+    build_flat(out, std::move(part.back), bb, depth + 1);
+  }
+
+  std::unique_ptr<BspChunk> build_chunk(std::vector<std::uint32_t> refs, std::size_t budget,
+                                        std::uint32_t depth) const {
+    auto chunk = std::make_unique<BspChunk>();
+    if (refs.size() < parallel_split_threshold) {
+      build_flat(chunk->parts, std::move(refs), budget, depth);
+      return chunk;
     }
-    if (make_leaf) {
-      store(index, refs);
-      bsp.content_[index] = content;
-      return content;
-    }
-    std::vector<std::uint32_t> front, back, on;
-    for (std::uint32_t p : refs) {
-      switch (side_of(p, best_plane)) {
-        case Side::front:
-          front.push_back(p);
-          break;
-        case Side::back:
-          back.push_back(p);
-          break;
-        case Side::on:
-          on.push_back(p);
-          break;
-        case Side::straddle:
-          front.push_back(p);
-          back.push_back(p);
-          ++references;
-          break;
-      }
+    BspParts& out = chunk->parts;
+    const std::uint32_t index = open_node(out, refs, depth, bsp);
+    Plane plane;
+    BspPartition part;
+    std::size_t fb = 0, bb = 0;
+    if (!try_split(refs, budget, depth, out.content[index], plane, part, fb, bb)) {
+      store(out, index, refs);
+      return chunk;
     }
     refs.clear();
     refs.shrink_to_fit();
-    store(index, on);
-    bsp.nodes_[index].plane = best_plane;
-    const std::uint32_t f = make_node(depth + 1);
-    bsp.nodes_[index].front = f;
-    build(f, std::move(front), depth + 1);
-    const std::uint32_t b = make_node(depth + 1);
-    bsp.nodes_[index].back = b;
-    build(b, std::move(back), depth + 1);
-    bsp.content_[index] = content;
-    return content;
+    store(out, index, part.own);
+    mark_resident(out, part);
+    out.nodes[index].plane = plane;
+    tbb::parallel_invoke([&] { chunk->front = build_chunk(std::move(part.front), fb, depth + 1); },
+                         [&] { chunk->back = build_chunk(std::move(part.back), bb, depth + 1); });
+    return chunk;
+  }
+
+  // Concatenates a chunk in preorder, rebasing child and reference indices.
+  void append(BspChunk& chunk) {
+    const BspParts& p = chunk.parts;
+    const std::size_t node_base = bsp.nodes_.size();
+    const std::size_t ref_base = bsp.refs_.size();
+    if (node_base + p.nodes.size() >= BspNode::none) throw SpatialBuildError("Bsp: more than 2^32 - 2 nodes");
+    if (ref_base + p.refs.size() > max_index_primitives) {
+      throw SpatialBuildError("Bsp: more than " + std::to_string(max_index_primitives) + " references");
+    }
+    for (BspNode node : p.nodes) {
+      node.first += static_cast<std::uint32_t>(ref_base);
+      if (!node.leaf() && chunk.front == nullptr) {
+        node.front += static_cast<std::uint32_t>(node_base);
+        node.back += static_cast<std::uint32_t>(node_base);
+      }
+      bsp.nodes_.push_back(node);
+    }
+    bsp.content_.insert(bsp.content_.end(), p.content.begin(), p.content.end());
+    bsp.depth_.insert(bsp.depth_.end(), p.depth.begin(), p.depth.end());
+    bsp.refs_.insert(bsp.refs_.end(), p.refs.begin(), p.refs.end());
+    resident_straddlers_.insert(resident_straddlers_.end(), p.resident_straddlers.begin(),
+                                p.resident_straddlers.end());
+    if (chunk.front == nullptr) return;
+    chunk.parts = BspParts{};
+    bsp.nodes_[node_base].front = static_cast<std::uint32_t>(bsp.nodes_.size());
+    append(*chunk.front);
+    chunk.front.reset();
+    bsp.nodes_[node_base].back = static_cast<std::uint32_t>(bsp.nodes_.size());
+    append(*chunk.back);
+    chunk.back.reset();
   }
 };
 

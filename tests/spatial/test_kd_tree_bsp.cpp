@@ -131,6 +131,41 @@ TEST(KdTree, SceneSizedPrimitiveStaysResidentNearTheRoot) {
   expect_object_queries_match(kd, prims, 8, 40);
 }
 
+void expect_same_bsp(const Bsp& a, const Bsp& b, const char* what) {
+  EXPECT_GT(a.nodes().size(), 500u) << what;
+  EXPECT_TRUE(same_bytes(a.nodes(), b.nodes())) << what << ": nodes differ";
+  EXPECT_TRUE(same_bytes(a.references(), b.references())) << what << ": references differ";
+  for (std::uint32_t i = 0; i < a.size(); ++i) {
+    ASSERT_EQ(a.straddled(i), b.straddled(i)) << what << ": primitive " << i;
+  }
+}
+
+TEST(Bsp, StructureIsIndependentOfThreadCount) {
+  auto prims = random_boxes(40000 / static_cast<std::size_t>(cullkit::test::sanitizer_divisor()), 42);
+  prims.push_back({7, Aabb{glm::vec3(-200.0f, -1.0f, -200.0f), glm::vec3(200.0f, 0.0f, 200.0f)}});
+  const RandomTriangles tris(prims);
+  for (int threads : {2, 8}) {
+    SCOPED_TRACE(threads);
+    expect_same_bsp(build_with_threads(1, [&] { return Bsp::build(prims); }),
+                    build_with_threads(threads, [&] { return Bsp::build(prims); }), "object BSP");
+    expect_same_bsp(build_with_threads(1, [&] { return Bsp::build(tris.view()); }),
+                    build_with_threads(threads, [&] { return Bsp::build(tris.view()); }), "geometry BSP");
+  }
+}
+
+// The ground spans every node it meets: it stays at one node near the root rather than being
+// duplicated into every leaf (so the subtree content boxes below leave it out), and the queries
+// still equal brute force.
+TEST(Bsp, SceneSizedPrimitiveStaysAtOneNode) {
+  auto prims = random_boxes(4000, 44);
+  const auto ground = static_cast<std::uint32_t>(prims.size());
+  prims.push_back({9999999, Aabb{glm::vec3(-200.0f, -1.0f, -200.0f), glm::vec3(200.0f, 0.0f, 200.0f)}});
+  const Bsp bsp = Bsp::build(prims);
+  EXPECT_LE(bsp.reference_count(ground), 2u);
+  EXPECT_TRUE(bsp.straddled(ground));
+  expect_object_queries_match(bsp, prims, 9, 40);
+}
+
 TEST(Bsp, ObjectQueriesEqualBruteForce) {
   const auto prims = random_boxes(2000 / static_cast<std::size_t>(cullkit::test::sanitizer_divisor()), 32);
   const Bsp bsp = Bsp::build(prims);
@@ -182,7 +217,7 @@ TEST(Bsp, BackToFrontOrderIsCorrectAlongEveryRay) {
   exact.max_leaf_size = 1;  // one primitive per cell: the order inside a leaf is storage order
   const Bsp bsp = Bsp::build(prims, exact);
   std::size_t unsplit = 0;
-  for (std::uint32_t i = 0; i < prims.size(); ++i) unsplit += bsp.reference_count(i) == 1 ? 1 : 0;
+  for (std::uint32_t i = 0; i < prims.size(); ++i) unsplit += bsp.straddled(i) ? 0 : 1;
   EXPECT_GT(unsplit, prims.size() * 8 / 10) << "object-separating planes rarely split objects";
   QueryScratch scratch;
   std::uniform_real_distribution<float> pos(-40.0f, 120.0f);
@@ -220,8 +255,7 @@ TEST(Bsp, BackToFrontOrderIsCorrectAlongEveryRay) {
       std::vector<std::pair<float, PrimitiveId>> along;
       for (const BoxPrimitive& p : prims) {
         RayInterval iv;
-        if (bsp.reference_count(p.id) == 1 && intersect(ray, p.bounds, iv))
-          along.push_back({iv.t_near, p.id});
+        if (!bsp.straddled(p.id) && intersect(ray, p.bounds, iv)) along.push_back({iv.t_near, p.id});
       }
       std::sort(along.begin(), along.end());
       for (std::size_t k = 1; k < along.size(); ++k) {

@@ -2,20 +2,31 @@
 // Binary space partitioning tree with arbitrary split planes chosen by a cost heuristic among
 // candidates: the planes of sampled triangles (geometry BSP, build from a TriangleMeshView) or
 // object-separating planes (object BSP, build from boxes: faces of sampled boxes and bisector
-// planes between sampled box centres). Cost of a candidate = split_weight * straddling
+// planes between sampled box centres), plus the three axis planes through the median of the
+// sampled centres (compact cells for rays). Cost of a candidate = split_weight * straddling
 // primitives + balance_weight * |front - back|. Primitives lying in a node's plane (within
-// epsilon) stay at that node; straddling ones are referenced on both sides (not cut).
+// epsilon) stay at that node; so do straddling ones that span at least half of the node's
+// content along the plane normal (a scene-sized ground: splitting it only duplicates it and
+// widens every content box below); other straddling ones are referenced on both sides (not cut).
+// Each subtree gets a share of the reference budget (max_reference_factor x primitives) in
+// proportion to its references and stops splitting where its share is spent.
 //
 // Queries: exact back-to-front / front-to-back order from any eye point (the painter's order: at
-// every node the far side, then the node's coplanar primitives, then the near side; a primitive
-// referenced on both sides of some plane is reported once, at its first occurrence, so the order
-// is exact for every primitive that no plane straddles), point location (the leaf cell holding a
-// point), ray traversal front to back with early exit, and the common frustum/overlap queries.
+// every node the far side, then the node's own primitives, then the near side; a primitive that
+// some plane straddles is reported once, at its first occurrence, so the order is exact for
+// every primitive that no plane straddles: straddled() is false), point location (the leaf cell
+// holding a point), ray traversal front to back with early exit, and the common frustum/overlap
+// queries (a node's own primitives are tested when the node is visited, with the same
+// per-primitive test as leaf references).
+//
+// Build: TBB evaluates the candidates of big nodes in parallel and builds the two subtrees of
+// big nodes as separate tasks; the node arrays are byte-identical for any thread count (tested).
 #include <cullkit/scene/plane.hpp>
 #include <cullkit/spatial/detail/inline_stack.hpp>
 #include <cullkit/spatial/detail/ray_box.hpp>
 #include <cullkit/spatial/query.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -32,13 +43,13 @@ struct BspConfig {
                                      ///< exact painter's order.
   std::uint32_t max_depth{48};       ///< Depth limit (bounds traversal stacks).
   float coplanar_epsilon{1e-5f};     ///< Plane thickness, relative to the scene diagonal.
-  float max_reference_factor{4.0f};  ///< Stop splitting once references exceed this x primitives.
+  float max_reference_factor{4.0f};  ///< Reference budget: this x primitives, shared by subtrees.
 };
 
 /// A BSP node. Inner: plane n.(x - origin) + d = 0 (front = positive side; origin = the centre of
 /// the input bounds, so planes stay precise far from the world origin), children, and the primitives
-/// lying in the plane as references [first, first + count). Leaf: front == back == none,
-/// references [first, first + count).
+/// lying in the plane or kept at the node as straddlers as references [first, first + count). Leaf: front ==
+/// back == none, references [first, first + count).
 struct BspNode {
   static constexpr std::uint32_t none = 0xffffffffu;  ///< No child.
   Plane plane;                                        ///< Split plane (unit normal).
@@ -108,10 +119,17 @@ class Bsp {
   [[nodiscard]] std::size_t size() const noexcept { return ids_.size(); }
   /// Point the node planes are relative to (plane.distance(x - origin())).
   [[nodiscard]] const glm::vec3& origin() const noexcept { return origin_; }
-  /// Number of references of primitive `input_index` (1 = never split).
+  /// Number of references of primitive `input_index` (leaf and node-own references).
   [[nodiscard]] std::uint32_t reference_count(std::uint32_t input_index) const noexcept {
     return ref_count_[input_index];
   }
+  /// True when some split plane straddles primitive `input_index` (referenced on both sides or
+  /// kept at the straddling node): the painter's order is exact only for the others.
+  [[nodiscard]] bool straddled(std::uint32_t input_index) const noexcept {
+    return straddled_[input_index] != 0;
+  }
+  /// References (build-input indices); node n owns [nodes()[n].first, + nodes()[n].count).
+  [[nodiscard]] std::span<const std::uint32_t> references() const noexcept { return refs_; }
 
  private:
   friend struct BspBuilder;
@@ -123,12 +141,14 @@ class Bsp {
   void walk(Test&& test, S& sink, QueryScratch& scratch) const;
 
   BspConfig config_;
-  glm::vec3 origin_{0.0f};  // planes are stored relative to this point (precision far from 0)
+  glm::vec3 origin_{0.0f};   // planes are stored relative to this point (precision far from 0)
+  float plane_slack_{0.0f};  // rays parallel to a plane closer than this visit both sides
   std::vector<BspNode> nodes_;
   std::vector<Aabb> content_;
   std::vector<std::uint32_t> depth_;
   std::vector<std::uint32_t> refs_;
   std::vector<std::uint32_t> ref_count_;
+  std::vector<std::uint8_t> straddled_;
   std::vector<PrimitiveId> ids_;
   std::vector<Aabb> bounds_;
 };
@@ -296,7 +316,12 @@ RayHit Bsp::trace(const Ray& ray_in, I& isect) const {
       const std::uint32_t near_child = front_first ? node.front : node.back;
       const std::uint32_t far_child = front_first ? node.back : node.front;
       const float ts = dd != 0.0f ? -d0 / dd : -1.0f;
-      if (!(ts > 0.0f) || ts > t1) {
+      if (dd == 0.0f && std::abs(d0) <= plane_slack_) {
+        // Running in the plane (within rounding): a primitive that only touches the plane from
+        // the other side can still be hit, so both sides over the whole interval.
+        stack.push({far_child, t0, t1});
+        n = near_child;
+      } else if (!(ts > 0.0f) || ts > t1) {
         n = near_child;
       } else if (ts < t0) {
         n = far_child;
@@ -306,7 +331,8 @@ RayHit Bsp::trace(const Ray& ray_in, I& isect) const {
         t1 = ts;
       }
     }
-    if (best.hit() && best.t <= t1 * (1.0f - 4.0f * std::numeric_limits<float>::epsilon())) return best;
+    // Early exit happens at the pop above: a far side whose entry lies beyond the best hit is
+    // skipped. (No return here: a ray running in a plane has both sides pending over one interval.)
   }
   return best;
 }
