@@ -86,7 +86,7 @@ BENCHMARK(BM_Build<KdTree>)->CULLKIT_BUILD_ARGS;
 BENCHMARK(BM_Build<LooseOctree>)->CULLKIT_BUILD_ARGS;
 BENCHMARK(BM_Build<LooseQuadtree>)->CULLKIT_BUILD_ARGS;
 BENCHMARK(BM_Build<Bsp>)
-    ->ArgsProduct({{10000, 100000}, {1, 2}, {0, 1}})  // 1M: tens of seconds per build
+    ->ArgsProduct({{10000, 100000}, {1, 2}, {0, 1}})  // no 1M: about 1 s per 100k already
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1)
