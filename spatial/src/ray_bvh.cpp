@@ -255,7 +255,7 @@ RayBvh RayBvh::build(std::span<const BvhNode> nodes, std::span<const PrimitiveId
   RayBvh out;
   if (nodes.empty()) return out;
   const std::size_t n = nodes.size();
-  Collapser c{nodes,      leaf_ids,    mesh,    std::clamp(config.max_leaf_triangles, 1u, 16u), {}, {},
+  Collapser c{nodes,      leaf_ids,    mesh,    std::clamp(config.max_leaf_triangles, 1u, 64u), {}, {},
               out.nodes_, out.blocks_, out.ids_};
   c.first.resize(n);
   c.count.resize(n);
@@ -420,9 +420,15 @@ RayHit RayBvh::closest_hit(const Ray& ray) const noexcept {
           float t = 0.0f;
           if (plane_hit_parameter(wr.shear, a, b, c, t) && t >= ray.tmin && t <= tmax &&
               t < std::numeric_limits<float>::infinity()) {
-            tmax = t;
-            best.t = t;
-            best.id = ids_[4 * static_cast<std::size_t>(block0) + j + static_cast<std::uint32_t>(i)];
+            // An exact tie (shared edge or vertex, duplicate triangle) goes to the smaller id, so
+            // the answer does not depend on the visiting order or the leaf size.
+            const PrimitiveId id =
+                ids_[4 * static_cast<std::size_t>(block0) + j + static_cast<std::uint32_t>(i)];
+            if (t < tmax || id < best.id) {
+              tmax = t;
+              best.t = t;
+              best.id = id;
+            }
           }
         }
       }

@@ -98,11 +98,12 @@ TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
       static_assert(HasLeafSlots<Bvh>);
       const PreparedTriangles by_slot(mesh, index.leaf_ids());
       // The 4-wide RayBvh (what prepare_triangles() builds for a Bvh) runs the same triangle test
-      // bit for bit but visits in another order and skips the box tests inside merged leaves, so
-      // where the reference's box test drops a triangle the float edge test would accept (the
-      // ray passes within rounding of its boundary) the two may differ. Each RayBvh hit must be
-      // one the reference test reports at exactly that t, agree with the reference hit by the
-      // issue's rules (compare_hits), and differences must stay rare.
+      // bit for bit but visits in another order (exact ties go to the smaller id) and skips the
+      // box tests inside merged leaves, so where the reference's box test drops a triangle the
+      // float edge test would accept (the ray passes within rounding of its boundary) the two may
+      // differ. Each RayBvh hit must be one the reference test reports at exactly that t, agree
+      // with the reference hit by the rules (compare_hits), and differences within
+      // rounding must stay rare.
       const RayBvh wide = prepare_triangles(index, mesh);
       std::size_t differ = 0, wide_same = 0, wide_ties = 0, wide_other = 0, wide_bad = 0;
       std::size_t wide_mismatches = 0, any_differ = 0;
@@ -136,7 +137,9 @@ TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
       }
       EXPECT_EQ(differ, 0u) << name << " bvh leaf-slot path";
       EXPECT_EQ(wide_bad, 0u) << name << " RayBvh vs reference";
-      EXPECT_LE(wide_ties + wide_other, rays.size() / 200 + 1) << name << " RayBvh differences";
+      // Ties are legitimate (checked above: the reference test hits that triangle at that t);
+      // RayBvh breaks them by the smaller id, the binary traversal by visiting order.
+      EXPECT_LE(wide_other, rays.size() / 500 + 1) << name << " RayBvh differences within rounding";
       EXPECT_EQ(wide_mismatches, 0u) << name << " RayBvh vs Embree";
       EXPECT_EQ(any_differ, 0u) << name << " RayBvh any_hit vs Embree occluded";
       std::printf("%s RayBvh vs reference: %zu identical, %zu same t other triangle, %zu within rounding\n",

@@ -9,9 +9,13 @@
 // Results: the same as Bvh::closest_hit with TriangleIntersector. The 4-wide triangle test is
 // bit-identical to intersect_triangle_sheared (same float operations per lane, no contraction
 // in the SSE2 baseline; the double refinements are the same functions), and the 4-wide box test
-// is bit-identical to detail::RayBoxTester. Only the visiting order differs, so the closest t is
-// the same and a tie (two triangles hit at the very same t, e.g. through a shared edge) may name
-// the other triangle.
+// is bit-identical to detail::RayBoxTester. The visiting order differs and merged leaves skip
+// the binary tree's innermost box tests, so: an exact tie (two triangles hit at the very same t:
+// a shared edge or vertex, duplicate triangles) goes to the smaller triangle id here, whatever
+// the order (the binary traversal keeps the last one it meets); and where the ray passes within
+// rounding of a triangle's boundary, the binary tree's box test may drop a hit that the float
+// edge test accepts here (a few per 10,000 grazing rays, t within the tolerance; every
+// hit reported is one intersect_triangle_sheared reports at exactly that t).
 #include <cullkit/scene/triangle.hpp>
 #include <cullkit/spatial/bvh.hpp>
 #include <cullkit/spatial/query.hpp>
@@ -44,9 +48,10 @@ struct alignas(16) TriangleBlock {
 
 /// Build options of a RayBvh.
 struct RayBvhConfig {
-  /// A binary subtree with at most this many triangles becomes one leaf (1..16); 4 fills one
-  /// Triangle4 block, as Embree's leaves.
-  std::uint32_t max_leaf_triangles{4};
+  /// A binary subtree with at most this many triangles becomes one leaf (1..64, up to 16
+  /// blocks). 16 measured best on the 1M-triangle scene (docs/rays.md): traversal there is bound
+  /// by node cache misses, and a leaf's blocks are contiguous, so fewer, larger leaves win.
+  std::uint32_t max_leaf_triangles{16};
 };
 
 /// The wide BVH plus its triangles; read-only after build, so one instance serves any number of
