@@ -345,8 +345,8 @@ struct BspBuilder {
     bsp.refs_.insert(bsp.refs_.end(), p.refs.begin(), p.refs.end());
     resident_straddlers_.insert(resident_straddlers_.end(), p.resident_straddlers.begin(),
                                 p.resident_straddlers.end());
+    chunk.parts = BspParts{};  // free as we go: peak memory stays near one copy of the tree
     if (chunk.front == nullptr) return;
-    chunk.parts = BspParts{};
     bsp.nodes_[node_base].front = static_cast<std::uint32_t>(bsp.nodes_.size());
     append(*chunk.front);
     chunk.front.reset();

@@ -358,8 +358,8 @@ struct KdBuilder {
     for (std::uint32_t f : p.resident_first)
       tree.resident_first_.push_back(f + static_cast<std::uint32_t>(res_base));
     tree.resident_.insert(tree.resident_.end(), p.resident.begin(), p.resident.end());
+    chunk.parts = KdParts{};  // free as we go: peak memory stays near one copy of the tree
     if (chunk.left == nullptr) return;
-    chunk.parts = KdParts{};
     append(*chunk.left);
     chunk.left.reset();
     const auto right_index = static_cast<std::uint32_t>(tree.nodes_.size());
