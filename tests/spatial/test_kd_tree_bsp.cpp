@@ -39,9 +39,9 @@ TEST(KdTree, ObjectQueriesEqualBruteForce) {
   EXPECT_GT(s.sah_cost, 0.0);
 }
 
-// A scene-sized primitive (a city's ground) is referenced by every leaf; overlap queries prune
-// with content boxes clipped to the cells, which must still find every small box and the
-// ground, and only them.
+// A scene-sized primitive (a city's ground) stays resident at inner nodes; frustum and overlap
+// queries (the latter prune with content boxes clipped to the cells) must still find every small
+// box and the ground, and only them.
 TEST(KdTree, ObjectQueriesWithASceneSizedPrimitiveEqualBruteForce) {
   auto prims = random_boxes(3000 / static_cast<std::size_t>(cullkit::test::sanitizer_divisor()), 33);
   prims.push_back({static_cast<PrimitiveId>(prims.size()),
