@@ -20,6 +20,7 @@
 #include <tbb/parallel_invoke.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -172,13 +173,16 @@ struct BspBuilder {
   }
 
   // Cheapest candidate (first in candidate order among equal costs); false when none progresses.
-  bool choose(const std::vector<std::uint32_t>& refs, Plane& best_plane) const {
+  bool choose(const std::vector<std::uint32_t>& refs, Plane& best_plane,
+              std::array<std::size_t, 4>& best_counts) const {
     std::vector<Plane> planes;
     candidate_planes(refs, planes);
     const std::size_t n = refs.size();
     std::vector<float> cost(planes.size(), std::numeric_limits<float>::infinity());
+    std::vector<std::array<std::size_t, 4>> side_counts(planes.size());
     auto evaluate = [&](std::size_t c) {
-      std::size_t counts[4] = {0, 0, 0, 0};
+      std::array<std::size_t, 4>& counts = side_counts[c];
+      counts = {0, 0, 0, 0};
       for (std::uint32_t p : refs) ++counts[static_cast<int>(classify(p, planes[c]).side)];
       const std::size_t front = counts[0] + counts[3];
       const std::size_t back = counts[1] + counts[3];
@@ -196,16 +200,23 @@ struct BspBuilder {
       if (cost[c] < best) {
         best = cost[c];
         best_plane = planes[c];
+        best_counts = side_counts[c];
       }
     }
     return std::isfinite(best);
   }
 
-  BspPartition partition(const std::vector<std::uint32_t>& refs, const Plane& pl, const Aabb& content) const {
+  // counts: front, back, on, straddling (from choose(); reservations, upper bounds).
+  BspPartition partition(const std::vector<std::uint32_t>& refs, const Plane& pl, const Aabb& content,
+                         const std::array<std::size_t, 4>& counts) const {
     BspPartition out;
+    out.front.reserve(counts[0] + counts[3]);
+    out.back.reserve(counts[1] + counts[3]);
+    out.own.reserve(counts[2] + counts[3]);
     // Half of the node's extent along the normal: straddlers at least that long stay here.
     const float keep = glm::dot(glm::abs(pl.normal), content.half_extents());
     std::vector<std::uint32_t> resident;
+    resident.reserve(counts[3]);
     for (std::uint32_t p : refs) {
       const Classified c = classify(p, pl);
       switch (c.side) {
@@ -257,8 +268,9 @@ struct BspBuilder {
                  std::size_t& back_budget) const {
     const std::size_t n = refs.size();
     if (n <= cfg.max_leaf_size || depth >= cfg.max_depth) return false;
-    if (!choose(refs, plane)) return false;
-    part = partition(refs, plane, content);
+    std::array<std::size_t, 4> counts{};
+    if (!choose(refs, plane, counts)) return false;
+    part = partition(refs, plane, content, counts);
     const std::size_t children = part.front.size() + part.back.size();
     if (part.own.size() + children > budget) return false;
     const std::size_t spare = budget - part.own.size();

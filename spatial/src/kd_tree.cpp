@@ -209,7 +209,14 @@ struct KdBuilder {
     const int axis = s.axis;
     Aabb child = cell;
     (left_side ? child.max : child.min)[axis] = s.at;
-    out.reserve(refs.size());
+    // Exact reservation (a counting pass is cheaper than touching twice the memory: page faults
+    // of fresh allocations serialise the build threads).
+    std::size_t count = 0;
+    for (const Ref& r : refs) {
+      const bool covers = r.box.min[axis] <= cell.min[axis] && r.box.max[axis] >= cell.max[axis];
+      count += !covers && (left_side ? r.box.min[axis] <= s.at : r.box.max[axis] >= s.at) ? 1 : 0;
+    }
+    out.reserve(count);
     for (const Ref& r : refs) {
       if (r.box.min[axis] <= cell.min[axis] && r.box.max[axis] >= cell.max[axis]) {
         if (resident != nullptr) resident->push_back(r.prim);
