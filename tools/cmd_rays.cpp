@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 namespace cullkit::cli {
@@ -44,6 +45,8 @@ struct Traced {
   double ms{0.0};
   IndexStats stats;
   double build_ms{0.0};
+  double prepare_ms{0.0};         // ray layout (RayBvh or gathered triangles), part of build_ms
+  std::size_t prepared_bytes{0};  // its memory
 };
 
 template <class Index, class Build>
@@ -59,7 +62,14 @@ Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<
     return build();
   }();
   // Part of the build: the 4-wide RayBvh for the BVH, gathered triangles for the others.
+  const auto t_prepare = std::chrono::steady_clock::now();
   const auto triangles = prepare_triangles(index, mesh);
+  out.prepare_ms = ms_since(t_prepare);
+  if constexpr (std::is_same_v<std::remove_cvref_t<decltype(triangles)>, RayBvh>) {
+    out.prepared_bytes = triangles.memory_bytes();
+  } else {
+    out.prepared_bytes = triangles.size() * sizeof(triangles[0]);
+  }
   out.build_ms = ms_since(t0);
   out.stats = index.stats();
   out.hits.resize(rays.size());
@@ -127,6 +137,8 @@ int run_rays(const RaysOptions& o) {
     j["max_depth"] = ours.stats.max_depth;
     j["references_per_primitive"] = ours.stats.references_per_primitive;
     j["sah_cost"] = ours.stats.sah_cost;
+    j["ray_layout_ms"] = ours.prepare_ms;
+    j["ray_layout_bytes"] = ours.prepared_bytes;
     print_json(j);
   } else {
     std::printf("%s over %zu triangles: %zu rays, %zu hits, %zu mismatches, %zu edge ties\n",
