@@ -19,6 +19,7 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <limits>
 #include <memory>
 #include <string>
@@ -376,10 +377,16 @@ struct KdBuilder {
   }
 };
 
+std::uint32_t KdTree::resolved_depth(std::uint32_t requested, std::size_t n) noexcept {
+  const std::uint32_t automatic = 4u + static_cast<std::uint32_t>(std::bit_width(n));
+  return std::min(requested != 0 ? requested : automatic, depth_limit);
+}
+
 KdTree KdTree::build(std::span<const BoxPrimitive> primitives, const KdTreeConfig& config) {
   KdTree tree;
   tree.config_ = config;
   detail::boxes_from("KdTree", primitives, tree.bounds_, tree.ids_);
+  tree.config_.max_depth = resolved_depth(config.max_depth, tree.ids_.size());
   KdBuilder{tree, tree.config_, nullptr}.build_root();
   return tree;
 }
@@ -388,6 +395,7 @@ KdTree KdTree::build(const TriangleMeshView& mesh, const KdTreeConfig& config) {
   KdTree tree;
   tree.config_ = config;
   detail::boxes_from("KdTree", mesh, tree.bounds_, tree.ids_);
+  tree.config_.max_depth = resolved_depth(config.max_depth, tree.ids_.size());
   KdBuilder{tree, tree.config_, config.clip_triangles ? &mesh : nullptr}.build_root();
   return tree;
 }

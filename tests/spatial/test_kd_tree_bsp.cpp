@@ -42,6 +42,27 @@ TEST(KdTree, ObjectQueriesEqualBruteForce) {
 // A scene-sized primitive (a city's ground) stays resident at inner nodes; frustum and overlap
 // queries (the latter prune with content boxes clipped to the cells) must still find every small
 // box and the ground, and only them.
+// The automatic depth limit (4 + bit_width(n)) bounds the tree, an explicit one is honoured, and
+// nothing exceeds the traversal stacks' bound; queries stay exact at every depth.
+TEST(KdTree, DepthLimitIsAutomaticExplicitAndCapped) {
+  EXPECT_EQ(KdTree::resolved_depth(0, 0), 4u);
+  EXPECT_EQ(KdTree::resolved_depth(0, 58772), 20u);     // bit_width(58772) = 16
+  EXPECT_EQ(KdTree::resolved_depth(0, 1040000), 24u);   // bit_width = 20
+  EXPECT_EQ(KdTree::resolved_depth(12, 1040000), 12u);  // explicit
+  EXPECT_EQ(KdTree::resolved_depth(1000, 10), KdTree::depth_limit);
+  const auto prims = random_boxes(3000 / static_cast<std::size_t>(cullkit::test::sanitizer_divisor()), 32);
+  for (const std::uint32_t requested : {0u, 3u, 1000u}) {
+    KdTreeConfig cfg;
+    cfg.max_depth = requested;
+    const KdTree tree = KdTree::build(prims, cfg);
+    EXPECT_LE(tree.stats().max_depth, KdTree::resolved_depth(requested, prims.size())) << requested;
+    expect_object_queries_match(tree, prims, 6u + requested, 10);
+  }
+  KdTreeConfig shallow;
+  shallow.max_depth = 3;
+  EXPECT_EQ(KdTree::build(prims, shallow).stats().max_depth, 3u) << "SAH wants deeper than 3 here";
+}
+
 TEST(KdTree, ObjectQueriesWithASceneSizedPrimitiveEqualBruteForce) {
   auto prims = random_boxes(3000 / static_cast<std::size_t>(cullkit::test::sanitizer_divisor()), 33);
   prims.push_back({static_cast<PrimitiveId>(prims.size()),

@@ -39,7 +39,8 @@ struct KdTreeConfig {
   KdSplit split{KdSplit::sah};     ///< Split selection.
   std::uint32_t bins{32};          ///< SAH candidate planes per axis (4..128).
   std::uint32_t max_leaf_size{4};  ///< Median splits stop at this many references.
-  std::uint32_t max_depth{40};     ///< Depth limit (also bounds traversal stacks).
+  std::uint32_t max_depth{0};      ///< Depth limit; 0 = automatic, 4 + bit_width(N) (below).
+                                   ///< Never more than KdTree::depth_limit (60).
   float traversal_cost{1.0f};      ///< SAH cost of an inner node.
   float intersection_cost{1.5f};   ///< SAH cost of one reference.
   bool clip_triangles{false};      ///< Triangle input: clip to the child cells (split clipping).
@@ -67,6 +68,15 @@ class KdTree {
  public:
   /// Traversal stack bound.
   static constexpr std::size_t stack_capacity = 64;
+  /// Deepest tree any configuration builds (keeps traversal stacks within stack_capacity).
+  static constexpr std::uint32_t depth_limit = 60;
+  /// Depth limit a build over n primitives uses: `requested`, or for 0 the automatic
+  /// 4 + bit_width(n) (about 4 + log2 n), both capped at depth_limit. The automatic limit is what
+  /// keeps triangle trees lean: depth 40 on the 58.8k-triangle zdm2 gave 20.9 references per
+  /// triangle and an 876 ms build for the same ray rate (1.07 against 1.22 Mrays/s) as depth 20
+  /// (3.8 references, 75 ms); on 1.04M triangles depth 24 (the automatic one) was fastest (0.26 Mrays/s
+  /// against 0.19 at depth 40, built in 3 s instead of 21 s).
+  [[nodiscard]] static std::uint32_t resolved_depth(std::uint32_t requested, std::size_t n) noexcept;
 
   /// Empty tree.
   KdTree() = default;
