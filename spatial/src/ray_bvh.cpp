@@ -396,6 +396,32 @@ struct StackItem {
   float t;
 };
 
+// Every triangle of the leaf `leaf` whose edge test the ray passes and whose plane it meets in
+// [tmin, tmax] (tmax read at each call, it shrinks as hits are found): on_hit(t, id), which
+// returns true to stop the scan (any hit). Returns true when it stopped.
+template <class OnHit>
+CULLKIT_ALWAYS_INLINE bool scan_leaf(const WideRay& wr, const StackItem& leaf,
+                                     std::span<const TriangleBlock> blocks, std::span<const PrimitiveId> ids,
+                                     float tmin, const float& tmax, OnHit&& on_hit) {
+  const std::uint32_t block0 = leaf.ref & ~RayBvhNode::leaf_flag;
+  for (std::uint32_t j = 0; j < leaf.triangles; j += 4) {
+    const TriangleBlock& blk = blocks[block0 + j / 4];
+    for (unsigned m = wr.inside(blk, valid_lanes(leaf.triangles - j)); m != 0; m &= m - 1) {
+      const int i = lowest_bit(m);
+      const glm::vec3 a(blk.v[0][0][i], blk.v[0][1][i], blk.v[0][2][i]);
+      const glm::vec3 b(blk.v[1][0][i], blk.v[1][1][i], blk.v[1][2][i]);
+      const glm::vec3 c(blk.v[2][0][i], blk.v[2][1][i], blk.v[2][2][i]);
+      float t = 0.0f;
+      if (plane_hit_parameter(wr.shear, a, b, c, t) && t >= tmin && t <= tmax &&
+          t < std::numeric_limits<float>::infinity() &&
+          on_hit(t, ids[4 * static_cast<std::size_t>(block0) + j + static_cast<std::uint32_t>(i)])) {
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
 }  // namespace
 
 RayHit RayBvh::closest_hit(const Ray& ray) const noexcept {
@@ -409,29 +435,16 @@ RayHit RayBvh::closest_hit(const Ray& ray) const noexcept {
   StackItem cur{0u, 0u, ray.tmin};
   for (;;) {
     if (cur.ref & RayBvhNode::leaf_flag) {
-      const std::uint32_t block0 = cur.ref & ~RayBvhNode::leaf_flag;
-      for (std::uint32_t j = 0; j < cur.triangles; j += 4) {
-        const TriangleBlock& blk = blocks_[block0 + j / 4];
-        for (unsigned m = wr.inside(blk, valid_lanes(cur.triangles - j)); m != 0; m &= m - 1) {
-          const int i = lowest_bit(m);
-          const glm::vec3 a(blk.v[0][0][i], blk.v[0][1][i], blk.v[0][2][i]);
-          const glm::vec3 b(blk.v[1][0][i], blk.v[1][1][i], blk.v[1][2][i]);
-          const glm::vec3 c(blk.v[2][0][i], blk.v[2][1][i], blk.v[2][2][i]);
-          float t = 0.0f;
-          if (plane_hit_parameter(wr.shear, a, b, c, t) && t >= ray.tmin && t <= tmax &&
-              t < std::numeric_limits<float>::infinity()) {
-            // An exact tie (shared edge or vertex, duplicate triangle) goes to the smaller id, so
-            // the answer does not depend on the visiting order or the leaf size.
-            const PrimitiveId id =
-                ids_[4 * static_cast<std::size_t>(block0) + j + static_cast<std::uint32_t>(i)];
-            if (t < tmax || id < best.id) {
-              tmax = t;
-              best.t = t;
-              best.id = id;
-            }
-          }
+      (void)scan_leaf(wr, cur, blocks_, ids_, ray.tmin, tmax, [&](float t, PrimitiveId id) {
+        // An exact tie (shared edge or vertex, duplicate triangle) goes to the smaller id, so
+        // the answer does not depend on the visiting order or the leaf size.
+        if (t < tmax || id < best.id) {
+          tmax = t;
+          best.t = t;
+          best.id = id;
         }
-      }
+        return false;
+      });
     } else {
       const RayBvhNode& node = nodes_[cur.ref];
       alignas(16) float t_enter[4];
@@ -477,20 +490,8 @@ bool RayBvh::any_hit(const Ray& ray) const noexcept {
   StackItem cur{0u, 0u, ray.tmin};
   for (;;) {
     if (cur.ref & RayBvhNode::leaf_flag) {
-      const std::uint32_t block0 = cur.ref & ~RayBvhNode::leaf_flag;
-      for (std::uint32_t j = 0; j < cur.triangles; j += 4) {
-        const TriangleBlock& blk = blocks_[block0 + j / 4];
-        for (unsigned m = wr.inside(blk, valid_lanes(cur.triangles - j)); m != 0; m &= m - 1) {
-          const int i = lowest_bit(m);
-          const glm::vec3 a(blk.v[0][0][i], blk.v[0][1][i], blk.v[0][2][i]);
-          const glm::vec3 b(blk.v[1][0][i], blk.v[1][1][i], blk.v[1][2][i]);
-          const glm::vec3 c(blk.v[2][0][i], blk.v[2][1][i], blk.v[2][2][i]);
-          float t = 0.0f;
-          if (plane_hit_parameter(wr.shear, a, b, c, t) && t >= ray.tmin && t <= ray.tmax &&
-              t < std::numeric_limits<float>::infinity()) {
-            return true;
-          }
-        }
+      if (scan_leaf(wr, cur, blocks_, ids_, ray.tmin, ray.tmax, [](float, PrimitiveId) { return true; })) {
+        return true;
       }
     } else {
       const RayBvhNode& node = nodes_[cur.ref];
