@@ -257,36 +257,33 @@ BENCHMARK(BM_OverlapBruteForce)->Unit(benchmark::kMicrosecond);
 // Ray throughput: 100,000 rays of the standard mix, single thread, closest hit. BM_RaysIndex
 // uses each index's fast path (prepare_triangles: the 4-wide RayBvh for the BVH);
 // BM_RaysBvhBinary is the scalar binary-BVH traversal over leaf-ordered triangles it replaced.
+// Casts the 100k rays through `index` with `triangles` (any prepare_triangles() result).
+template <class Index, class Prepared>
+void cast_rays(benchmark::State& state, const Index& index, const Prepared& triangles,
+               std::span<const Ray> rays, const std::string& label) {
+  for (auto _ : state) {
+    std::size_t hits = 0;
+    for (const Ray& r : rays) hits += closest_triangle_hit(index, triangles, r).hit() ? 1 : 0;
+    benchmark::DoNotOptimize(hits);
+  }
+  state.counters["Mrays_per_s"] = benchmark::Counter(static_cast<double>(rays.size()) * 1e-6,
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+  state.SetLabel(label);
+}
 template <class Index>
 void BM_RaysIndex(benchmark::State& state) {
   const SharedTriangles& s = shared_triangles();
   const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
   const Index index = Index::build(mesh);
-  const auto rays = make_ray_mix(mesh.positions, mesh.indices, 100000, 1);
-  const auto triangles = prepare_triangles(index, mesh);
-  for (auto _ : state) {
-    std::size_t hits = 0;
-    for (const Ray& r : rays) hits += closest_triangle_hit(index, triangles, r).hit() ? 1 : 0;
-    benchmark::DoNotOptimize(hits);
-  }
-  state.counters["Mrays_per_s"] = benchmark::Counter(static_cast<double>(rays.size()) * 1e-6,
-                                                     benchmark::Counter::kIsIterationInvariantRate);
-  state.SetLabel(s.name);
+  cast_rays(state, index, prepare_triangles(index, mesh),
+            make_ray_mix(mesh.positions, mesh.indices, 100000, 1), s.name);
 }
 void BM_RaysBvhBinary(benchmark::State& state) {
   const SharedTriangles& s = shared_triangles();
   const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
   const Bvh index = Bvh::build(mesh);
-  const auto rays = make_ray_mix(mesh.positions, mesh.indices, 100000, 1);
-  const PreparedTriangles triangles(mesh, index.leaf_ids());
-  for (auto _ : state) {
-    std::size_t hits = 0;
-    for (const Ray& r : rays) hits += closest_triangle_hit(index, triangles, r).hit() ? 1 : 0;
-    benchmark::DoNotOptimize(hits);
-  }
-  state.counters["Mrays_per_s"] = benchmark::Counter(static_cast<double>(rays.size()) * 1e-6,
-                                                     benchmark::Counter::kIsIterationInvariantRate);
-  state.SetLabel(s.name);
+  cast_rays(state, index, PreparedTriangles(mesh, index.leaf_ids()),
+            make_ray_mix(mesh.positions, mesh.indices, 100000, 1), s.name);
 }
 void BM_RaysEmbree(benchmark::State& state) {
   const SharedTriangles& s = shared_triangles();

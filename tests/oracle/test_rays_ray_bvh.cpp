@@ -110,37 +110,8 @@ TEST(RayBvh, EveryTriangleIsReachable) {
   EXPECT_GT(reached, mesh.triangle_count() * 9 / 10);
 }
 
-// 1e7 from the origin (float spacing 1): the same t as brute force over every triangle with the
-// reference intersector.
-TEST(RayBvh, FarFromTheOriginEqualsBruteForce) {
-  auto set = cullkit::test::box_city(100, 5);
-  for (glm::vec3& p : set.positions) p += glm::vec3(1e7f, -1e7f, 1e7f);
-  const TriangleMeshView mesh{set.positions, set.indices};
-  const Bvh bvh = Bvh::build(mesh);
-  const RayBvh wide = prepare_triangles(bvh, mesh);
-  std::size_t hits = 0;
-  for (const Ray& r : make_ray_mix(set.positions, set.indices, 2000 / divisor, 5)) {
-    TriangleIntersector brute{mesh};
-    Ray best = r;
-    RayHit expected;
-    for (std::uint32_t t = 0; t < mesh.triangle_count(); ++t) {
-      const float th = brute(t, best);
-      if (th >= best.tmin && th <= best.tmax && th < std::numeric_limits<float>::infinity()) {
-        best.tmax = th;
-        expected = RayHit{t, th};
-      }
-    }
-    if (expected.hit() && expected.t * glm::length(r.direction) < 2.0f)
-      continue;  // ill-posed, see indices test
-    hits += expected.hit() ? 1 : 0;
-    const RayHit h = wide.closest_hit(r);
-    ASSERT_EQ(h.hit(), expected.hit());
-    if (expected.hit()) {
-      EXPECT_FLOAT_EQ(h.t, expected.t);
-    }
-  }
-  EXPECT_GT(hits, 100u);
-}
+// Far from the origin (1e7): tests/oracle/test_rays_indices.cpp (RaysVsBruteForce) checks the
+// RayBvh beside the other indices.
 
 TEST(RayBvh, DegenerateInputAndRays) {
   // Empty: default-constructed and built from an empty BVH.
