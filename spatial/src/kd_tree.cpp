@@ -212,19 +212,21 @@ struct KdBuilder {
     (left_side ? child.max : child.min)[axis] = s.at;
     // Exact reservation (a counting pass is cheaper than touching twice the memory: page faults
     // of fresh allocations serialise the build threads).
+    auto covers_cell = [&](const Ref& r) {
+      return r.box.min[axis] <= cell.min[axis] && r.box.max[axis] >= cell.max[axis];
+    };
+    auto touches_side = [&](const Ref& r) {
+      return left_side ? r.box.min[axis] <= s.at : r.box.max[axis] >= s.at;
+    };
     std::size_t count = 0;
-    for (const Ref& r : refs) {
-      const bool covers = r.box.min[axis] <= cell.min[axis] && r.box.max[axis] >= cell.max[axis];
-      count += !covers && (left_side ? r.box.min[axis] <= s.at : r.box.max[axis] >= s.at) ? 1 : 0;
-    }
+    for (const Ref& r : refs) count += !covers_cell(r) && touches_side(r) ? 1 : 0;
     out.reserve(count);
     for (const Ref& r : refs) {
-      if (r.box.min[axis] <= cell.min[axis] && r.box.max[axis] >= cell.max[axis]) {
+      if (covers_cell(r)) {
         if (resident != nullptr) resident->push_back(r.prim);
         continue;
       }
-      const bool touches = left_side ? r.box.min[axis] <= s.at : r.box.max[axis] >= s.at;
-      if (!touches) continue;
+      if (!touches_side(r)) continue;
       const bool straddles = r.box.min[axis] <= s.at && r.box.max[axis] >= s.at;
       if (mesh != nullptr && straddles) {  // split clipping
         const std::size_t t = r.prim;
@@ -287,28 +289,40 @@ struct KdBuilder {
     return p.left.size() + p.resident.size() == n && p.right.size() + p.resident.size() == n;
   }
 
+  // Splits node `index` when a plane makes progress: sets its split plane and axis (the right
+  // child index is the caller's), appends its resident references, and gives the partition and
+  // the child cells. False: the node stays a leaf (the caller makes it one).
+  bool try_split(KdParts& out, std::uint32_t index, const std::vector<Ref>& refs, const Aabb& cell,
+                 std::uint32_t depth, Partition& p, Aabb& left_cell, Aabb& right_cell) const {
+    const Split s = choose(refs, cell, depth);
+    if (s.axis < 0) return false;
+    p = partition(refs, cell, s);
+    if (no_progress(p, refs.size())) return false;
+    out.resident.insert(out.resident.end(), p.resident.begin(), p.resident.end());
+    out.nodes[index].split = s.at;
+    out.nodes[index].bits = static_cast<std::uint32_t>(s.axis);
+    left_cell = cell;
+    right_cell = cell;
+    left_cell.max[s.axis] = s.at;
+    right_cell.min[s.axis] = s.at;
+    return true;
+  }
+
   // Sequential depth-first build of a whole subtree into flat preorder arrays.
   void build_flat(KdParts& out, std::vector<Ref> refs, const Aabb& cell, std::uint32_t depth) const {
     const std::uint32_t index = open_node(out, refs, cell, depth, tree);
-    const Split s = choose(refs, cell, depth);
-    if (s.axis < 0) return make_leaf(out, index, refs);
-    Partition p = partition(refs, cell, s);
-    if (no_progress(p, refs.size())) return make_leaf(out, index, refs);
+    Partition p;
+    Aabb left_cell, right_cell;
+    if (!try_split(out, index, refs, cell, depth, p, left_cell, right_cell))
+      return make_leaf(out, index, refs);
     refs.clear();
     refs.shrink_to_fit();
-    out.resident.insert(out.resident.end(), p.resident.begin(), p.resident.end());
-    Aabb left_cell = cell;
-    Aabb right_cell = cell;
-    left_cell.max[s.axis] = s.at;
-    right_cell.min[s.axis] = s.at;
-    out.nodes[index].split = s.at;
     build_flat(out, std::move(p.left), left_cell, depth + 1);
-    const auto right_index = static_cast<std::uint32_t>(out.nodes.size());
-    out.nodes[index].bits = static_cast<std::uint32_t>(s.axis) | (right_index << 2);
+    out.nodes[index].bits |= static_cast<std::uint32_t>(out.nodes.size()) << 2;  // right child
     build_flat(out, std::move(p.right), right_cell, depth + 1);
   }
 
-  // Big subtrees: one node here, both children as parallel tasks.
+  // Big subtrees: one node here, both children as parallel tasks (append() sets the right child).
   std::unique_ptr<KdChunk> build_chunk(std::vector<Ref> refs, const Aabb& cell, std::uint32_t depth) const {
     auto chunk = std::make_unique<KdChunk>();
     if (refs.size() < parallel_split_threshold) {
@@ -317,25 +331,14 @@ struct KdBuilder {
     }
     KdParts& out = chunk->parts;
     const std::uint32_t index = open_node(out, refs, cell, depth, tree);
-    const Split s = choose(refs, cell, depth);
-    if (s.axis < 0) {
-      make_leaf(out, index, refs);
-      return chunk;
-    }
-    Partition p = partition(refs, cell, s);
-    if (no_progress(p, refs.size())) {
+    Partition p;
+    Aabb left_cell, right_cell;
+    if (!try_split(out, index, refs, cell, depth, p, left_cell, right_cell)) {
       make_leaf(out, index, refs);
       return chunk;
     }
     refs.clear();
     refs.shrink_to_fit();
-    out.resident = std::move(p.resident);
-    out.nodes[index].split = s.at;
-    out.nodes[index].bits = static_cast<std::uint32_t>(s.axis);  // right child set by append()
-    Aabb left_cell = cell;
-    Aabb right_cell = cell;
-    left_cell.max[s.axis] = s.at;
-    right_cell.min[s.axis] = s.at;
     tbb::parallel_invoke([&] { chunk->left = build_chunk(std::move(p.left), left_cell, depth + 1); },
                          [&] { chunk->right = build_chunk(std::move(p.right), right_cell, depth + 1); });
     return chunk;
