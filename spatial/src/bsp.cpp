@@ -14,6 +14,7 @@
 #include <cullkit/spatial/bsp.hpp>
 #include <cullkit/spatial/build_error.hpp>
 
+#include "bsp_fragment_builder.hpp"
 #include "build_input.hpp"
 
 #include <tbb/parallel_for.h>
@@ -380,6 +381,10 @@ Bsp Bsp::build(const TriangleMeshView& mesh, const BspConfig& config) {
   Bsp bsp;
   bsp.config_ = config;
   detail::boxes_from("Bsp", mesh, bsp.bounds_, bsp.ids_);
+  if (config.split_triangles) {
+    BspFragmentBuilder::build(bsp, mesh);
+    return bsp;
+  }
   BspBuilder{bsp, bsp.config_, &mesh}.build_root();
   return bsp;
 }
@@ -408,7 +413,8 @@ IndexStats Bsp::stats() const {
   }
   s.bytes = nodes_.capacity() * sizeof(BspNode) + (content_.capacity() + bounds_.capacity()) * sizeof(Aabb) +
             (depth_.capacity() + refs_.capacity() + ref_count_.capacity() + ids_.capacity()) *
-                sizeof(std::uint32_t);
+                sizeof(std::uint32_t) +
+            fragments_.capacity() * sizeof(BspFragment) + straddled_.capacity();
   return s;
 }
 

@@ -21,7 +21,19 @@
 //
 // Build: TBB evaluates the candidates of big nodes in parallel and builds the two subtrees of
 // big nodes as separate tasks; the node arrays are byte-identical for any thread count (tested).
+//
+// Split mode (BspConfig::split_triangles, geometry BSP only): a triangle that a split plane
+// straddles is cut by the plane (Sutherland-Hodgman in the plane-relative coordinates, the convex
+// pieces fan-triangulated) and each fragment goes to its side; nothing is referenced twice and
+// nothing straddling stays at a node. Splitting continues until every leaf holds at most one
+// fragment or only fragments in one plane, so back_to_front_fragments() / front_to_back_fragments()
+// are exact from any eye for every fragment (up to the plane epsilon: a vertex within epsilon of
+// a plane counts as on it). A depth or budget limit that stops this early is reported by
+// order_exact() and the per-fragment BspFragment::exact flag. The primitive-level queries keep
+// working (references name source triangles; each source is reported once, at its first
+// fragment).
 #include <cullkit/scene/plane.hpp>
+#include <cullkit/spatial/bsp_fragment.hpp>
 #include <cullkit/spatial/detail/inline_stack.hpp>
 #include <cullkit/spatial/detail/ray_box.hpp>
 #include <cullkit/spatial/query.hpp>
@@ -43,13 +55,17 @@ struct BspConfig {
                                      ///< exact painter's order.
   std::uint32_t max_depth{48};       ///< Depth limit (bounds traversal stacks).
   float coplanar_epsilon{1e-5f};     ///< Plane thickness, relative to the scene diagonal.
-  float max_reference_factor{4.0f};  ///< Reference budget: this x primitives, shared by subtrees.
+  float max_reference_factor{4.0f};  ///< Reference budget: this x primitives, shared by subtrees
+                                     ///< (split mode: fragments, this x triangles).
+  bool split_triangles{false};       ///< Geometry BSP: cut straddling triangles into fragments for
+                                     ///< an exact painter's order (ignored by the object BSP).
 };
 
 /// A BSP node. Inner: plane n.(x - origin) + d = 0 (front = positive side; origin = the centre of
 /// the input bounds, so planes stay precise far from the world origin), children, and the primitives
 /// lying in the plane or kept at the node as straddlers as references [first, first + count). Leaf: front ==
-/// back == none, references [first, first + count).
+/// back == none, references [first, first + count). Split mode: reference r is fragment r
+/// (fragments()[r]) and references()[r] its source triangle; each fragment belongs to one node.
 struct BspNode {
   static constexpr std::uint32_t none = 0xffffffffu;  ///< No child.
   Plane plane;                                        ///< Split plane (unit normal).
@@ -73,6 +89,8 @@ class Bsp {
   /// Object BSP over boxes; throws SpatialBuildError on bad bounds or counts.
   [[nodiscard]] static Bsp build(std::span<const BoxPrimitive> primitives, const BspConfig& config = {});
   /// Geometry BSP over triangles (id = triangle index); throws SpatialBuildError on bad input.
+  /// With config.split_triangles, zero-area triangles (and cut pieces whose doubled area is
+  /// within float rounding of zero) are skipped: they get no fragment and no reference.
   [[nodiscard]] static Bsp build(const TriangleMeshView& mesh, const BspConfig& config = {});
 
   /// Leaf cell containing p (front side when p is on a plane); BspNode::none for an empty tree.
@@ -85,6 +103,17 @@ class Bsp {
   /// Front-to-back order from `eye` with the OrderedVisitor interface (enter() may prune).
   template <class O>
   void front_to_back(const glm::vec3& eye, O& visitor, QueryScratch& scratch) const;
+  /// Split mode: every fragment back to front from `eye`, fn(fragment index) -> bool (false
+  /// stops); exact for fragments with BspFragment::exact. No scratch, no allocation.
+  template <class F>
+  void back_to_front_fragments(const glm::vec3& eye, F&& fn) const {
+    ordered_fragments<true>(eye, fn);
+  }
+  /// Split mode: every fragment front to back from `eye`, fn(fragment index) -> bool (false stops).
+  template <class F>
+  void front_to_back_fragments(const glm::vec3& eye, F&& fn) const {
+    ordered_fragments<false>(eye, fn);
+  }
 
   /// See FrustumVisitor; node bounds are the bounds of the subtree's primitives.
   template <class V>
@@ -124,17 +153,31 @@ class Bsp {
     return ref_count_[input_index];
   }
   /// True when some split plane straddles primitive `input_index` (referenced on both sides or
-  /// kept at the straddling node): the painter's order is exact only for the others.
+  /// kept at the straddling node): the painter's order is exact only for the others. Split
+  /// mode: true when the triangle was cut into several fragments.
   [[nodiscard]] bool straddled(std::uint32_t input_index) const noexcept {
     return straddled_[input_index] != 0;
   }
   /// References (build-input indices); node n owns [nodes()[n].first, + nodes()[n].count).
   [[nodiscard]] std::span<const std::uint32_t> references() const noexcept { return refs_; }
+  /// Split mode: the fragments, parallel to references() (empty otherwise).
+  [[nodiscard]] std::span<const BspFragment> fragments() const noexcept { return fragments_; }
+  /// True when built with split_triangles.
+  [[nodiscard]] bool splits_triangles() const noexcept { return split_; }
+  /// Split mode: true when every fragment has BspFragment::exact (no limit stopped splitting a
+  /// leaf with non-coplanar fragments). False for a non-split BSP (its order is exact only for
+  /// primitives with !straddled(i)).
+  [[nodiscard]] bool order_exact() const noexcept { return split_ && inexact_fragments_ == 0; }
+  /// Split mode: number of fragments without BspFragment::exact.
+  [[nodiscard]] std::size_t inexact_fragments() const noexcept { return inexact_fragments_; }
 
  private:
   friend struct BspBuilder;
+  friend struct BspFragmentBuilder;
   template <bool BackToFront, class F>
   void ordered(const glm::vec3& eye, F& fn, QueryScratch& scratch) const;
+  template <bool BackToFront, class F>
+  void ordered_fragments(const glm::vec3& eye, F& fn) const;
   template <bool Any, class I>
   RayHit trace(const Ray& ray, I& isect) const;
   template <class Test, class S>
@@ -151,7 +194,37 @@ class Bsp {
   std::vector<std::uint8_t> straddled_;
   std::vector<PrimitiveId> ids_;
   std::vector<Aabb> bounds_;
+  std::vector<BspFragment> fragments_;  // split mode: parallel to refs_
+  std::size_t inexact_fragments_{0};
+  bool split_{false};
 };
+
+template <bool BackToFront, class F>
+void Bsp::ordered_fragments(const glm::vec3& eye, F& fn) const {
+  if (fragments_.empty()) return;
+  struct Item {
+    std::uint32_t node;
+    bool own_only;  // emit this node's own fragments only
+  };
+  detail::InlineStack<Item, stack_capacity> stack;
+  stack.push({0u, false});
+  while (!stack.empty()) {
+    const Item it = stack.pop();
+    const BspNode& node = nodes_[it.node];
+    if (it.own_only || node.leaf()) {
+      for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
+        if (!fn(r)) return;
+      }
+      continue;
+    }
+    const bool eye_front = node.plane.distance(eye - origin_) >= 0.0f;
+    const std::uint32_t first = (eye_front == BackToFront) ? node.back : node.front;
+    const std::uint32_t second = (eye_front == BackToFront) ? node.front : node.back;
+    stack.push({second, false});
+    stack.push({it.node, true});
+    stack.push({first, false});
+  }
+}
 
 template <bool BackToFront, class F>
 void Bsp::ordered(const glm::vec3& eye, F& fn, QueryScratch& scratch) const {

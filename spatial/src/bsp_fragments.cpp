@@ -1,0 +1,455 @@
+// Split-mode geometry BSP builder (BspConfig::split_triangles): the classic painter's-order BSP.
+// Per node, candidates are the source planes of evenly sampled fragments plus the three axis
+// planes through the median of the sampled centroids; cost = split_weight * straddling +
+// balance_weight * |front - back| (as the plain builder). A straddling fragment is cut by the
+// plane (Sutherland-Hodgman on the triangle, the convex piece on each side fan-triangulated);
+// fragments within epsilon of the plane stay at the node. Splitting continues until a node holds
+// at most one fragment or only fragments in one plane: then no two fragments of a leaf can
+// overlap along a ray in undefined order, and the far side / own / near side traversal is exact.
+//
+// Why it terminates: each node's own plane candidates include the plane of one of its
+// fragments, which lies "on" it, so both children are strictly smaller in fragments that still
+// need ordering... except that cutting can add fragments, so the hard bounds are max_depth
+// (capped at 64, the traversal stack bound) and the per-subtree fragment budget
+// (max_reference_factor x triangles, shared like the plain builder's reference budget). A node
+// that a limit stops with non-coplanar fragments becomes an inexact leaf (BspFragment::exact = 0).
+//
+// Precision: fragments are kept in coordinates relative to the centre of the input bounds (the
+// frame the planes use); a vertex within epsilon of a plane counts as on it (never cut there),
+// cut points are interpolated along edges whose ends lie more than epsilon on opposite sides
+// (denominator > 2 epsilon), and pieces whose doubled area is within float rounding of zero (or
+// not finite) are dropped, so no sliver or NaN fragment is produced.
+//
+// Parallel and deterministic exactly as the plain builder: chunks per TBB task, concatenated in
+// preorder by one sequential pass.
+#include <cullkit/spatial/build_error.hpp>
+
+#include "bsp_fragment_builder.hpp"
+#include "build_input.hpp"
+
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_invoke.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <string>
+
+namespace cullkit {
+
+namespace {
+
+constexpr std::size_t parallel_split_threshold = 1u << 11;
+constexpr std::size_t parallel_candidate_threshold = 1u << 13;
+constexpr std::uint32_t split_depth_cap = 64;  // Bsp::stack_capacity = 3 x 64
+
+enum class Side : std::uint8_t { front, back, on, straddle };
+
+// A fragment while building: corners relative to Bsp::origin().
+// corner[k] < 3: corner k is vertex corner[k] of the source (output bit-exact from the mesh);
+// cut = an interpolated point (output as v + origin).
+constexpr std::uint8_t cut_point = 3;
+struct Piece {
+  std::array<glm::vec3, 3> v;
+  std::uint32_t source;
+  std::array<std::uint8_t, 3> corner;
+};
+
+struct Parts {
+  std::vector<BspNode> nodes;
+  std::vector<Aabb> content;
+  std::vector<std::uint32_t> depth;
+  std::vector<Piece> pieces;
+  std::vector<std::uint8_t> exact;
+};
+
+struct Chunk {
+  Parts parts;
+  std::unique_ptr<Chunk> front;
+  std::unique_ptr<Chunk> back;
+};
+
+struct Partition {
+  std::vector<Piece> front, back, own;
+};
+
+}  // namespace
+
+struct BspFragmentBuilder::Work {
+  Work(Bsp& b, const BspConfig& c) : bsp(b), cfg(c) {}
+  Bsp& bsp;
+  const BspConfig& cfg;
+  const TriangleMeshView* mesh{nullptr};
+  std::vector<Plane> planes;  // source triangle planes (relative to the origin)
+  float eps{0.0f};
+  float min_double_area{0.0f};
+  std::uint32_t max_depth{0};
+  bool unbounded{true};                          // first pass: global budget only
+  std::size_t global_budget{0};                  // max_reference_factor x triangles
+  mutable std::atomic<std::size_t> produced{0};  // first pass: fragments so far
+  mutable std::atomic<bool> abandoned{false};    // first pass exceeded the global budget
+
+  Side classify(const Piece& f, const Plane& pl, std::array<float, 3>& d) const noexcept {
+    bool pos = false, neg = false;
+    for (int k = 0; k < 3; ++k) {
+      d[static_cast<std::size_t>(k)] = pl.distance(f.v[static_cast<std::size_t>(k)]);
+      pos |= d[static_cast<std::size_t>(k)] > eps;
+      neg |= d[static_cast<std::size_t>(k)] < -eps;
+    }
+    if (pos && neg) return Side::straddle;
+    if (pos) return Side::front;
+    if (neg) return Side::back;
+    return Side::on;
+  }
+
+  // World position of a corner: the mesh vertex itself when it is one, else origin + v.
+  glm::vec3 world(const glm::vec3& v, std::uint32_t source, std::uint8_t corner) const noexcept {
+    return corner < cut_point ? mesh->vertex(source, corner) : v + bsp.origin_;
+  }
+
+  // A fragment is kept when twice its area, measured along the source normal, exceeds the float
+  // spacing squared both in the relative frame and after rounding to world coordinates (far from
+  // the origin a thin piece can collapse or flip there): no zero-area, flipped or NaN fragment.
+  bool usable(const std::array<glm::vec3, 3>& v, std::uint32_t source,
+              const std::array<std::uint8_t, 3>& corner) const noexcept {
+    const glm::vec3& nrm = planes[source].normal;
+    const float local = glm::dot(glm::cross(v[1] - v[0], v[2] - v[0]), nrm);
+    if (!(local > min_double_area)) return false;  // also false for NaN
+    const glm::vec3 a = world(v[0], source, corner[0]);
+    const glm::vec3 b = world(v[1], source, corner[1]);
+    const glm::vec3 c = world(v[2], source, corner[2]);
+    const float rounded = glm::dot(glm::cross(b - a, c - a), nrm);
+    return rounded > min_double_area && is_finite(a) && is_finite(b) && is_finite(c);
+  }
+
+  // Fan triangulation of a convex polygon (the part of a triangle on one side of a plane).
+  void emit(const std::array<glm::vec3, 4>& poly, const std::array<std::uint8_t, 4>& tags, int n,
+            std::uint32_t source, std::vector<Piece>& out) const {
+    for (std::size_t i = 1; i + 1 < static_cast<std::size_t>(n); ++i) {
+      const Piece p{{poly[0], poly[i], poly[i + 1]}, source, {tags[0], tags[i], tags[i + 1]}};
+      if (usable(p.v, source, p.corner)) out.push_back(p);
+    }
+  }
+
+  // Sutherland-Hodgman against the plane with signed distances d; vertices within eps are on the
+  // plane and go to both sides, so cuts happen only on edges crossing from > eps to < -eps.
+  void cut(const Piece& f, const std::array<float, 3>& d, std::vector<Piece>& front,
+           std::vector<Piece>& back) const {
+    std::array<glm::vec3, 4> fp{}, bp{};
+    std::array<std::uint8_t, 4> ft{}, bt{};
+    std::size_t nf = 0, nb = 0;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const std::size_t j = (i + 1) % 3;
+      const int si = d[i] > eps ? 1 : (d[i] < -eps ? -1 : 0);
+      const int sj = d[j] > eps ? 1 : (d[j] < -eps ? -1 : 0);
+      if (si >= 0) {
+        ft[nf] = f.corner[i];
+        fp[nf++] = f.v[i];
+      }
+      if (si <= 0) {
+        bt[nb] = f.corner[i];
+        bp[nb++] = f.v[i];
+      }
+      if (si * sj < 0) {
+        const glm::vec3 p = f.v[i] + (f.v[j] - f.v[i]) * (d[i] / (d[i] - d[j]));
+        ft[nf] = cut_point;
+        fp[nf++] = p;
+        bt[nb] = cut_point;
+        bp[nb++] = p;
+      }
+    }
+    emit(fp, ft, static_cast<int>(nf), f.source, front);
+    emit(bp, bt, static_cast<int>(nb), f.source, back);
+  }
+
+  bool coplanar(const std::vector<Piece>& ps) const noexcept {
+    const Plane& pl = planes[ps.front().source];
+    for (const Piece& p : ps) {
+      for (const glm::vec3& v : p.v) {
+        if (std::abs(pl.distance(v)) > eps) return false;
+      }
+    }
+    return true;
+  }
+
+  void candidate_planes(const std::vector<Piece>& ps, std::vector<Plane>& out) const {
+    out.clear();
+    const std::size_t n = ps.size();
+    const std::size_t samples = std::min<std::size_t>(cfg.candidates == 0 ? 1 : cfg.candidates, n);
+    std::vector<glm::vec3> centres;
+    centres.reserve(samples);
+    for (std::size_t s = 0; s < samples; ++s) {
+      const Piece& p = ps[(s * n) / samples];
+      centres.push_back((p.v[0] + p.v[1] + p.v[2]) / 3.0f);
+      out.push_back(planes[p.source]);
+    }
+    if (centres.size() >= 2) {
+      for (int axis = 0; axis < 3; ++axis) {
+        std::vector<float> c(centres.size());
+        for (std::size_t i = 0; i < centres.size(); ++i) c[i] = centres[i][axis];
+        std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(c.size() / 2), c.end());
+        glm::vec3 nrm(0.0f);
+        nrm[axis] = 1.0f;
+        out.push_back(Plane{nrm, -c[c.size() / 2]});
+      }
+    }
+  }
+
+  // Cheapest candidate (first in candidate order among equal costs); false when none progresses.
+  bool choose(const std::vector<Piece>& ps, Plane& best_plane,
+              std::array<std::size_t, 4>& best_counts) const {
+    std::vector<Plane> cands;
+    candidate_planes(ps, cands);
+    const std::size_t n = ps.size();
+    std::vector<float> cost(cands.size(), std::numeric_limits<float>::infinity());
+    std::vector<std::array<std::size_t, 4>> side_counts(cands.size());
+    auto evaluate = [&](std::size_t c) {
+      std::array<std::size_t, 4>& counts = side_counts[c];
+      counts = {0, 0, 0, 0};
+      std::array<float, 3> d{};
+      for (const Piece& p : ps) ++counts[static_cast<std::size_t>(classify(p, cands[c], d))];
+      const std::size_t front = counts[0] + counts[3];
+      const std::size_t back = counts[1] + counts[3];
+      if (front >= n || back >= n) return;  // no progress
+      cost[c] = cfg.split_weight * static_cast<float>(counts[3]) +
+                cfg.balance_weight * std::abs(static_cast<float>(counts[0]) - static_cast<float>(counts[1]));
+    };
+    if (n >= parallel_candidate_threshold) {
+      tbb::parallel_for(std::size_t{0}, cands.size(), evaluate);
+    } else {
+      for (std::size_t c = 0; c < cands.size(); ++c) evaluate(c);
+    }
+    float best = std::numeric_limits<float>::infinity();
+    for (std::size_t c = 0; c < cands.size(); ++c) {
+      if (cost[c] < best) {
+        best = cost[c];
+        best_plane = cands[c];
+        best_counts = side_counts[c];
+      }
+    }
+    return std::isfinite(best);
+  }
+
+  Partition partition(const std::vector<Piece>& ps, const Plane& pl,
+                      const std::array<std::size_t, 4>& counts) const {
+    Partition out;
+    out.front.reserve(counts[0] + 2 * counts[3]);
+    out.back.reserve(counts[1] + 2 * counts[3]);
+    out.own.reserve(counts[2]);
+    std::array<float, 3> d{};
+    for (const Piece& p : ps) {
+      switch (classify(p, pl, d)) {
+        case Side::front:
+          out.front.push_back(p);
+          break;
+        case Side::back:
+          out.back.push_back(p);
+          break;
+        case Side::on:
+          out.own.push_back(p);
+          break;
+        case Side::straddle:
+          cut(p, d, out.front, out.back);
+          break;
+      }
+    }
+    return out;
+  }
+
+  std::uint32_t open_node(Parts& out, const std::vector<Piece>& ps, std::uint32_t depth) const {
+    const auto index = static_cast<std::uint32_t>(out.nodes.size());
+    out.nodes.emplace_back();
+    // Subtree content = the source triangles' boxes, so box queries equal brute force over the
+    // input triangles exactly as in the plain geometry BSP.
+    Aabb content;
+    for (const Piece& p : ps) content.expand(bsp.bounds_[p.source]);
+    out.content.push_back(content);
+    out.depth.push_back(depth);
+    return index;
+  }
+
+  static void store(Parts& out, std::uint32_t index, const std::vector<Piece>& ps, bool exact) {
+    out.nodes[index].first = static_cast<std::uint32_t>(out.pieces.size());
+    out.nodes[index].count = static_cast<std::uint32_t>(ps.size());
+    out.pieces.insert(out.pieces.end(), ps.begin(), ps.end());
+    out.exact.insert(out.exact.end(), ps.size(), exact ? 1u : 0u);
+  }
+
+  // Splits when the node still holds non-coplanar fragments, a candidate progresses and the
+  // subtree's budget holds the result. `exact` tells whether a leaf made here is exact.
+  bool try_split(const std::vector<Piece>& ps, std::size_t budget, std::uint32_t depth, Plane& plane,
+                 Partition& part, std::size_t& front_budget, std::size_t& back_budget, bool& exact) const {
+    exact = true;
+    if (ps.size() <= 1 || coplanar(ps)) return false;
+    exact = false;
+    if (depth >= max_depth) return false;
+    if (unbounded && abandoned.load(std::memory_order_relaxed)) return false;
+    std::array<std::size_t, 4> counts{};
+    if (!choose(ps, plane, counts)) return false;
+    part = partition(ps, plane, counts);
+    const std::size_t children = part.front.size() + part.back.size();
+    if (unbounded) {
+      // First pass: no local budget, only the global one (whether the finished tree exceeds it
+      // does not depend on the schedule, so neither does abandoning the pass).
+      const std::size_t added = part.own.size() + children - ps.size();
+      if (added > 0 && produced.fetch_add(added, std::memory_order_relaxed) + added > global_budget) {
+        abandoned.store(true, std::memory_order_relaxed);
+        return false;
+      }
+      front_budget = back_budget = global_budget;
+      return true;
+    }
+    if (part.own.size() + children > budget) return false;
+    const std::size_t spare = budget - part.own.size();
+    front_budget = children == 0 ? 0
+                                 : static_cast<std::size_t>(static_cast<double>(spare) *
+                                                            static_cast<double>(part.front.size()) /
+                                                            static_cast<double>(children));
+    front_budget = std::clamp(front_budget, part.front.size(), spare - part.back.size());
+    back_budget = spare - front_budget;
+    return true;
+  }
+
+  void build_flat(Parts& out, std::vector<Piece> ps, std::size_t budget, std::uint32_t depth) const {
+    const std::uint32_t index = open_node(out, ps, depth);
+    Plane plane;
+    Partition part;
+    std::size_t fb = 0, bb = 0;
+    bool exact = true;
+    if (!try_split(ps, budget, depth, plane, part, fb, bb, exact)) return store(out, index, ps, exact);
+    ps.clear();
+    ps.shrink_to_fit();
+    store(out, index, part.own, true);
+    out.nodes[index].plane = plane;
+    out.nodes[index].front = index + 1;
+    build_flat(out, std::move(part.front), fb, depth + 1);
+    out.nodes[index].back = static_cast<std::uint32_t>(out.nodes.size());
+    build_flat(out, std::move(part.back), bb, depth + 1);
+  }
+
+  std::unique_ptr<Chunk> build_chunk(std::vector<Piece> ps, std::size_t budget, std::uint32_t depth) const {
+    auto chunk = std::make_unique<Chunk>();
+    if (ps.size() < parallel_split_threshold) {
+      build_flat(chunk->parts, std::move(ps), budget, depth);
+      return chunk;
+    }
+    Parts& out = chunk->parts;
+    const std::uint32_t index = open_node(out, ps, depth);
+    Plane plane;
+    Partition part;
+    std::size_t fb = 0, bb = 0;
+    bool exact = true;
+    if (!try_split(ps, budget, depth, plane, part, fb, bb, exact)) {
+      store(out, index, ps, exact);
+      return chunk;
+    }
+    ps.clear();
+    ps.shrink_to_fit();
+    store(out, index, part.own, true);
+    out.nodes[index].plane = plane;
+    tbb::parallel_invoke([&] { chunk->front = build_chunk(std::move(part.front), fb, depth + 1); },
+                         [&] { chunk->back = build_chunk(std::move(part.back), bb, depth + 1); });
+    return chunk;
+  }
+
+  // Concatenates a chunk in preorder, rebasing child and fragment indices.
+  void append(Chunk& chunk) {
+    const Parts& p = chunk.parts;
+    const std::size_t node_base = bsp.nodes_.size();
+    const std::size_t ref_base = bsp.refs_.size();
+    if (node_base + p.nodes.size() >= BspNode::none) throw SpatialBuildError("Bsp: more than 2^32 - 2 nodes");
+    if (ref_base + p.pieces.size() > max_index_primitives) {
+      throw SpatialBuildError("Bsp: more than " + std::to_string(max_index_primitives) + " fragments");
+    }
+    for (BspNode node : p.nodes) {
+      node.first += static_cast<std::uint32_t>(ref_base);
+      if (!node.leaf() && chunk.front == nullptr) {
+        node.front += static_cast<std::uint32_t>(node_base);
+        node.back += static_cast<std::uint32_t>(node_base);
+      }
+      bsp.nodes_.push_back(node);
+    }
+    bsp.content_.insert(bsp.content_.end(), p.content.begin(), p.content.end());
+    bsp.depth_.insert(bsp.depth_.end(), p.depth.begin(), p.depth.end());
+    for (std::size_t i = 0; i < p.pieces.size(); ++i) {
+      const Piece& piece = p.pieces[i];
+      BspFragment f;
+      for (std::size_t k = 0; k < 3; ++k) f.corners[k] = world(piece.v[k], piece.source, piece.corner[k]);
+      f.source = piece.source;
+      f.exact = p.exact[i];
+      bsp.fragments_.push_back(f);
+      bsp.refs_.push_back(piece.source);
+    }
+    chunk.parts = Parts{};  // free as we go: peak memory stays near one copy of the tree
+    if (chunk.front == nullptr) return;
+    bsp.nodes_[node_base].front = static_cast<std::uint32_t>(bsp.nodes_.size());
+    append(*chunk.front);
+    chunk.front.reset();
+    bsp.nodes_[node_base].back = static_cast<std::uint32_t>(bsp.nodes_.size());
+    append(*chunk.back);
+    chunk.back.reset();
+  }
+};
+
+void BspFragmentBuilder::build(Bsp& bsp, const TriangleMeshView& mesh) {
+  bsp.split_ = true;
+  const std::size_t n = bsp.ids_.size();
+  bsp.ref_count_.assign(n, 0u);
+  bsp.straddled_.assign(n, 0u);
+  if (n == 0) return;
+  Work work{bsp, bsp.config_};
+  work.mesh = &mesh;
+  Aabb all;
+  for (const Aabb& b : bsp.bounds_) all.expand(b);
+  bsp.origin_ = all.center();
+  const float diagonal = glm::length(all.max - all.min);
+  // The plane epsilon never drops below rounding of the relative coordinates, so a fragment
+  // always lies "on" its own plane (the termination argument needs that).
+  const float rounding = 16.0f * std::numeric_limits<float>::epsilon() * diagonal;
+  work.eps = std::max(bsp.config_.coplanar_epsilon * diagonal, rounding);
+  const float coordinate = std::max(glm::length(all.min), glm::length(all.max));
+  const float spacing = 4.0f * std::numeric_limits<float>::epsilon() * std::max(diagonal, coordinate);
+  work.min_double_area = spacing * spacing;
+  work.max_depth = std::min(bsp.config_.max_depth, split_depth_cap);
+  bsp.plane_slack_ =
+      std::max(work.eps, 8.0f * std::numeric_limits<float>::epsilon() * (coordinate + diagonal));
+
+  work.planes.resize(n);
+  std::vector<Piece> pieces;
+  pieces.reserve(n);
+  for (std::size_t t = 0; t < n; ++t) {
+    const glm::vec3 a = mesh.vertex(t, 0) - bsp.origin_;
+    const glm::vec3 b = mesh.vertex(t, 1) - bsp.origin_;
+    const glm::vec3 c = mesh.vertex(t, 2) - bsp.origin_;
+    const glm::vec3 nrm = glm::cross(b - a, c - a);
+    const float len = glm::length(nrm);
+    if (!(len > 0.0f) || !std::isfinite(len)) continue;  // zero-area triangle: skipped (documented)
+    const glm::vec3 u = nrm / len;
+    work.planes[t] = Plane{u, -glm::dot(u, (a + b + c) / 3.0f)};
+    const Piece whole{{a, b, c}, static_cast<std::uint32_t>(t), {0, 1, 2}};
+    if (work.usable(whole.v, whole.source, whole.corner)) pieces.push_back(whole);
+  }
+  const double budget = std::max(1.0, static_cast<double>(bsp.config_.max_reference_factor)) *
+                        static_cast<double>(pieces.size());
+  work.global_budget = static_cast<std::size_t>(std::min(budget, 4.0e9));
+  work.produced = pieces.size();
+  // Pass 1: split freely until every leaf is exact (or the depth limit); kept when the whole
+  // tree fits the global budget. Pass 2 (only when it does not): per-subtree shares of the
+  // budget, as the plain builder, so splitting stops locally and deterministically.
+  std::unique_ptr<Chunk> root = work.build_chunk(pieces, work.global_budget, 0);
+  if (work.abandoned.load()) {
+    root.reset();
+    work.unbounded = false;
+    root = work.build_chunk(std::move(pieces), work.global_budget, 0);
+  }
+  work.append(*root);
+  for (std::uint32_t p : bsp.refs_) ++bsp.ref_count_[p];
+  for (std::size_t p = 0; p < n; ++p) bsp.straddled_[p] = bsp.ref_count_[p] > 1 ? 1u : 0u;
+  bsp.inexact_fragments_ = 0;
+  for (const BspFragment& f : bsp.fragments_) bsp.inexact_fragments_ += f.exact == 0 ? 1u : 0u;
+}
+
+}  // namespace cullkit
