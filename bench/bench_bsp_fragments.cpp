@@ -44,39 +44,44 @@ const Triangles& soup() {
   return t;
 }
 
-// Sauerbraten_zdm2 (58,772 triangles, a game level: walls, floors and props that cross each other):
-// the largest shared scene whose split build stays within about a second here; the 97k-1M
-// triangle scenes are instanced spheres/planes where the plain BSP build alone takes seconds.
-const Triangles& shared_scene() {
-  static const Triangles t = [] {
-    Triangles out;
-    const auto dir = cullkit::test::shared_data_dir();
-    if (!dir) return out;
-    try {
-      out.positions = world_triangles(load_gltf(*dir / "scenes/Sauerbraten_zdm2/zdm2.glb"));
-    } catch (const std::exception&) {
-      out.positions.clear();
-      return out;
-    }
-    out.indices.resize(out.positions.size());
-    for (std::size_t i = 0; i < out.indices.size(); ++i) out.indices[i] = static_cast<std::uint32_t>(i);
-    out.name = "zdm2";
+// Shared scenes: 1 = Sauerbraten_zdm2 (58,772 triangles, a game level whose walls, floors and
+// props cross each other), 2 = MetalRoughSpheresNoTextures (1,040,409 triangles, the largest
+// shared scene; its split build takes about 7 s here, which is still reasonable for one
+// iteration). Empty when the shared data is absent.
+const Triangles& shared_scene(int which) {
+  static Triangles scenes[2];
+  static const char* const paths[2] = {"Sauerbraten_zdm2/zdm2.glb",
+                                       "MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf"};
+  static const char* const names[2] = {"zdm2", "MetalRoughSpheres 1M"};
+  Triangles& out = scenes[which - 1];
+  if (!out.positions.empty()) return out;
+  const auto dir = cullkit::test::shared_data_dir();
+  if (!dir) return out;
+  try {
+    out.positions = world_triangles(load_gltf(*dir / "scenes" / paths[which - 1]));
+  } catch (const std::exception&) {
+    out.positions.clear();
     return out;
-  }();
-  return t;
+  }
+  out.indices.resize(out.positions.size());
+  for (std::size_t i = 0; i < out.indices.size(); ++i) out.indices[i] = static_cast<std::uint32_t>(i);
+  out.name = names[which - 1];
+  return out;
 }
 
 const Triangles& input(int which) {
-  return which == 0 ? soup() : shared_scene();
+  return which == 0 ? soup() : shared_scene(which);
 }
 
-BspConfig config(bool split) {
+BspConfig config(bool split, float reference_factor = 4.0f) {
   BspConfig cfg;
   cfg.split_triangles = split;
+  cfg.max_reference_factor = reference_factor;
   return cfg;
 }
 
-// range(0): 0 = soup, 1 = shared scene; range(1): 1 = split mode.
+// range(0): 0 = soup, 1 = zdm2, 2 = the 1M-triangle scene; range(1): 1 = split mode; range(2):
+// max_reference_factor (the default 4, and 16: what the soup needs for an exact order).
 void BM_BspFragmentsBuild(benchmark::State& state) {
   const Triangles& tris = input(static_cast<int>(state.range(0)));
   if (tris.positions.empty()) {
@@ -86,7 +91,7 @@ void BM_BspFragmentsBuild(benchmark::State& state) {
   const bool split = state.range(1) != 0;
   std::size_t fragments = 0, inexact = 0, references = 0;
   for (auto _ : state) {
-    const Bsp bsp = Bsp::build(tris.view(), config(split));
+    const Bsp bsp = Bsp::build(tris.view(), config(split, static_cast<float>(state.range(2))));
     fragments = bsp.fragments().size();
     inexact = bsp.inexact_fragments();
     references = bsp.references().size();
@@ -99,10 +104,15 @@ void BM_BspFragmentsBuild(benchmark::State& state) {
     state.counters["inexact_fraction"] =
         static_cast<double>(inexact) / std::max(1.0, static_cast<double>(fragments));
   }
-  state.SetLabel(tris.name + (split ? " split" : " plain"));
+  state.SetLabel(tris.name + (split ? " split" : " plain") + " factor " + std::to_string(state.range(2)));
 }
 BENCHMARK(BM_BspFragmentsBuild)
-    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgsProduct({{0, 1}, {0, 1}, {4, 16}})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(1);
+BENCHMARK(BM_BspFragmentsBuild)
+    ->ArgsProduct({{2}, {0, 1}, {4}})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime()
     ->Iterations(1);
@@ -151,6 +161,6 @@ void BM_BspBackToFront(benchmark::State& state) {
       benchmark::Counter(items, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetLabel(tris.name + (split ? " fragments" : " primitives"));
 }
-BENCHMARK(BM_BspBackToFront)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_BspBackToFront)->ArgsProduct({{0, 1, 2}, {0, 1}})->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -7,12 +7,15 @@
 // at most one fragment or only fragments in one plane: then no two fragments of a leaf can
 // overlap along a ray in undefined order, and the far side / own / near side traversal is exact.
 //
-// Why it terminates: each node's own plane candidates include the plane of one of its
-// fragments, which lies "on" it, so both children are strictly smaller in fragments that still
-// need ordering... except that cutting can add fragments, so the hard bounds are max_depth
-// (capped at 64, the traversal stack bound) and the per-subtree fragment budget
-// (max_reference_factor x triangles, shared like the plain builder's reference budget). A node
-// that a limit stops with non-coplanar fragments becomes an inexact leaf (BspFragment::exact = 0).
+// Why it terminates: the candidates of a node include the plane of one of its fragments, which
+// lies "on" it, so each side is strictly smaller than the node unless cuts add pieces; with cuts
+// the hard bounds are max_depth (capped at 64, the traversal stack bound) and the fragment budget
+// max_reference_factor x triangles. Pass 1 splits under the global budget only and is abandoned
+// as soon as its fragment count crosses it; when the whole tree fits (the usual case: 1.55
+// fragments per triangle on zdm2) it is the result. Otherwise pass 2 rebuilds with per-subtree
+// shares of the budget, like the plain builder (a global counter would make the result depend on
+// the schedule). A node that a limit stops with non-coplanar fragments becomes an inexact leaf
+// (BspFragment::exact = 0).
 //
 // Precision: fragments are kept in coordinates relative to the centre of the input bounds (the
 // frame the planes use); a vertex within epsilon of a plane counts as on it (never cut there),
@@ -292,9 +295,12 @@ struct BspFragmentBuilder::Work {
     part = partition(ps, plane, counts);
     const std::size_t children = part.front.size() + part.back.size();
     if (unbounded) {
-      // First pass: no local budget, only the global one (whether the finished tree exceeds it
-      // does not depend on the schedule, so neither does abandoning the pass).
-      const std::size_t added = part.own.size() + children - ps.size();
+      // First pass: no local budget, only the global one. Only growth counts (dropped slivers
+      // can shrink a node): the growths of the unlimited tree are fixed, so whether their running
+      // sum crosses the budget, and so whether the pass is abandoned, does not depend on the
+      // schedule.
+      const std::size_t after = part.own.size() + children;
+      const std::size_t added = after > ps.size() ? after - ps.size() : 0;
       if (added > 0 && produced.fetch_add(added, std::memory_order_relaxed) + added > global_budget) {
         abandoned.store(true, std::memory_order_relaxed);
         return false;
