@@ -27,6 +27,7 @@
 #include <memory>
 #include <random>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 namespace {
@@ -255,8 +256,9 @@ BENCHMARK(BM_Overlap<Bsp>)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_OverlapBruteForce)->Unit(benchmark::kMicrosecond);
 
 // Ray throughput: 100,000 rays of the standard mix, single thread, closest hit. BM_RaysIndex
-// uses each index's fast path (prepare_triangles: the 4-wide RayBvh for the BVH);
-// BM_RaysBvhBinary is the scalar binary-BVH traversal over leaf-ordered triangles it replaced.
+// uses each index's fast path (prepare_triangles: the 4-wide RayBvh for the BVH, the RayKdTree
+// over a KdTreeConfig::for_rays() tree for the KD-tree); BM_RaysBvhBinary and BM_RaysKdTreeScalar
+// are the scalar traversals they replaced (the KD-tree one with the default config).
 // Casts the 100k rays through `index` with `triangles` (any prepare_triangles() result).
 template <class Index, class Prepared>
 void cast_rays(benchmark::State& state, const Index& index, const Prepared& triangles,
@@ -270,11 +272,20 @@ void cast_rays(benchmark::State& state, const Index& index, const Prepared& tria
                                                      benchmark::Counter::kIsIterationInvariantRate);
   state.SetLabel(label);
 }
+// The build each index's ray benchmark uses.
+template <class Index>
+Index build_for_rays(const TriangleMeshView& mesh) {
+  if constexpr (std::is_same_v<Index, KdTree>) {
+    return KdTree::build(mesh, KdTreeConfig::for_rays());
+  } else {
+    return Index::build(mesh);
+  }
+}
 template <class Index>
 void BM_RaysIndex(benchmark::State& state) {
   const SharedTriangles& s = shared_triangles();
   const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
-  const Index index = Index::build(mesh);
+  const Index index = build_for_rays<Index>(mesh);
   cast_rays(state, index, prepare_triangles(index, mesh),
             make_ray_mix(mesh.positions, mesh.indices, 100000, 1), s.name);
 }
@@ -284,6 +295,13 @@ void BM_RaysBvhBinary(benchmark::State& state) {
   const Bvh index = Bvh::build(mesh);
   cast_rays(state, index, PreparedTriangles(mesh, index.leaf_ids()),
             make_ray_mix(mesh.positions, mesh.indices, 100000, 1), s.name);
+}
+void BM_RaysKdTreeScalar(benchmark::State& state) {
+  const SharedTriangles& s = shared_triangles();
+  const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
+  const KdTree index = KdTree::build(mesh);
+  cast_rays(state, index, PreparedTriangles(mesh), make_ray_mix(mesh.positions, mesh.indices, 100000, 1),
+            s.name);
 }
 void BM_RaysEmbree(benchmark::State& state) {
   const SharedTriangles& s = shared_triangles();
@@ -300,6 +318,7 @@ void BM_RaysEmbree(benchmark::State& state) {
 BENCHMARK(BM_RaysIndex<Bvh>)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RaysBvhBinary)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RaysIndex<KdTree>)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RaysKdTreeScalar)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RaysEmbree)->Unit(benchmark::kMillisecond);
 
 // Dynamic: move 10% of 100k objects per frame (a different tenth each frame, seeded steps).

@@ -45,7 +45,7 @@ struct Traced {
   double ms{0.0};
   IndexStats stats;
   double build_ms{0.0};
-  double prepare_ms{0.0};         // ray layout (RayBvh or gathered triangles), part of build_ms
+  double prepare_ms{0.0};         // ray layout (RayBvh, RayKdTree or gathered triangles), part of build_ms
   std::size_t prepared_bytes{0};  // its memory
 };
 
@@ -61,11 +61,12 @@ Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<
     }
     return build();
   }();
-  // Part of the build: the 4-wide RayBvh for the BVH, gathered triangles for the others.
+  // Part of the build: the 4-wide RayBvh for the BVH, the RayKdTree for the KD-tree, gathered
+  // triangles for the BSP.
   const auto t_prepare = std::chrono::steady_clock::now();
   const auto triangles = prepare_triangles(index, mesh);
   out.prepare_ms = ms_since(t_prepare);
-  if constexpr (std::is_same_v<std::remove_cvref_t<decltype(triangles)>, RayBvh>) {
+  if constexpr (RayLayout<std::remove_cvref_t<decltype(triangles)>>) {
     out.prepared_bytes = triangles.memory_bytes();
   } else {
     out.prepared_bytes = triangles.size() * sizeof(triangles[0]);
@@ -95,7 +96,8 @@ int run_rays(const RaysOptions& o) {
   if (o.structure == "bvh") {
     ours = run_index<Bvh>([&] { return Bvh::build(mesh); }, mesh, rays, o.threads);
   } else if (o.structure == "kdtree") {
-    ours = run_index<KdTree>([&] { return KdTree::build(mesh); }, mesh, rays, o.threads);
+    ours = run_index<KdTree>([&] { return KdTree::build(mesh, KdTreeConfig::for_rays()); }, mesh, rays,
+                             o.threads);
   } else {
     ours = run_index<Bsp>([&] { return Bsp::build(mesh); }, mesh, rays, o.threads);
   }

@@ -170,7 +170,11 @@ struct KdBuilder {
     }
     const std::uint32_t k = std::clamp(cfg.bins, 4u, 128u);
     const float area = detail::area(cell);
-    float best = cfg.intersection_cost * static_cast<float>(n);  // leaf cost
+    // Leaf cost of m references: tests of whole groups of leaf_group (4-wide blocks cost as
+    // much for one reference as for four).
+    const std::uint32_t group = std::clamp(cfg.leaf_group, 1u, 16u);
+    auto tests = [group](std::uint32_t m) { return static_cast<float>((m + group - 1) / group); };
+    float best = cfg.intersection_cost * tests(n);  // leaf cost
     const Bins bins = bin(refs, cell, k);
     for (int a = 0; a < 3; ++a) {
       if (!(ext[a] > 0.0f)) continue;
@@ -188,10 +192,9 @@ struct KdBuilder {
         rc.min[a] = x;
         const float cost =
             cfg.traversal_cost +
-            cfg.intersection_cost * (area > 0.0f ? (detail::area(lc) * static_cast<float>(left) +
-                                                    detail::area(rc) * static_cast<float>(right)) /
-                                                       area
-                                                 : static_cast<float>(left + right) * 0.5f);
+            cfg.intersection_cost *
+                (area > 0.0f ? (detail::area(lc) * tests(left) + detail::area(rc) * tests(right)) / area
+                             : (tests(left) + tests(right)) * 0.5f);
         if (cost < best) {
           best = cost;
           best_split = Split{a, x};
@@ -416,7 +419,8 @@ IndexStats KdTree::stats() const {
     const double rel = root > 0.0 ? detail::area(cells_[i]) / root : 1.0;
     if (nodes_[i].leaf()) {
       ++s.leaves;
-      s.sah_cost += rel * config_.intersection_cost * nodes_[i].payload();
+      const std::uint32_t group = std::clamp(config_.leaf_group, 1u, 16u);
+      s.sah_cost += rel * config_.intersection_cost * ((nodes_[i].payload() + group - 1) / group);
     } else {
       s.sah_cost += rel * (config_.traversal_cost +
                            config_.intersection_cost *

@@ -7,6 +7,7 @@
 #include <cullkit/spatial/bvh.hpp>
 #include <cullkit/spatial/kd_tree.hpp>
 #include <cullkit/spatial/ray_bvh.hpp>
+#include <cullkit/spatial/ray_kd_tree.hpp>
 #include <cullkit/spatial/triangle_intersector.hpp>
 #include <cullkit/spatial/triangle_rays.hpp>
 
@@ -106,8 +107,8 @@ TEST(RaysVsEmbree, AxisAlignedGridWithSharedEdges) {
   check_all_indices(cullkit::test::axis_grid(40), share(4), 4);
 }
 // 1e7 from the origin float spacing is 1 unit, where Embree itself reports t = 0 for some rays;
-// there our indices (and the RayBvh) are compared with brute force over every triangle (same
-// intersector).
+// there our indices (and the RayBvh and RayKdTree) are compared with brute force over every
+// triangle (same intersector).
 TEST(RaysVsBruteForce, FarFromTheOrigin) {
   auto set = cullkit::test::box_city(100, 5);
   for (glm::vec3& p : set.positions) p += glm::vec3(1e7f, -1e7f, 1e7f);
@@ -116,6 +117,8 @@ TEST(RaysVsBruteForce, FarFromTheOrigin) {
   const KdTree kd = KdTree::build(mesh);
   const Bsp bsp = Bsp::build(mesh);
   const RayBvh wide = prepare_triangles(bvh, mesh);
+  const KdTree kd_rays = KdTree::build(mesh, KdTreeConfig::for_rays());
+  const RayKdTree kd_layout = prepare_triangles(kd_rays, mesh);
   std::size_t hits = 0;
   for (const Ray& r : make_ray_mix(set.positions, set.indices,
                                    2000 / static_cast<std::size_t>(cullkit::test::sanitizer_divisor()), 5)) {
@@ -140,11 +143,14 @@ TEST(RaysVsBruteForce, FarFromTheOrigin) {
     ASSERT_EQ(hs.hit(), expected.hit());
     const RayHit hw = wide.closest_hit(r);
     ASSERT_EQ(hw.hit(), expected.hit());
+    const RayHit hl = kd_layout.closest_hit(r);
+    ASSERT_EQ(hl.hit(), expected.hit());
     if (expected.hit()) {
       EXPECT_FLOAT_EQ(hb.t, expected.t);
       EXPECT_FLOAT_EQ(hk.t, expected.t);
       EXPECT_FLOAT_EQ(hs.t, expected.t);
       EXPECT_FLOAT_EQ(hw.t, expected.t);
+      EXPECT_FLOAT_EQ(hl.t, expected.t);
     }
   }
   EXPECT_GT(hits, 100u);

@@ -147,6 +147,26 @@ TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
     }
     if (mesh.triangle_count() <= kd_triangle_limit) {
       (void)build_and_check([&] { return KdTree::build(mesh); }, oracle, rays, reference, name + " kdtree");
+      // The ray layout over the ray configuration: the same t as that tree's own traversal on
+      // every ray (same cells, bit-identical triangle test), another triangle only on an exact
+      // tie, and Embree's answer.
+      const KdTree tree = build_and_check([&] { return KdTree::build(mesh, KdTreeConfig::for_rays()); },
+                                          oracle, rays, reference, name + " kdtree for_rays");
+      const RayKdTree layout = prepare_triangles(tree, mesh);
+      std::size_t other_t = 0, not_tie = 0, layout_mismatches = 0;
+      for (std::size_t i = 0; i < rays.size(); ++i) {
+        TriangleIntersector scalar{mesh};
+        const RayHit r = tree.closest_hit(rays[i], scalar);
+        const RayHit w = closest_triangle_hit(tree, layout, rays[i]);
+        TriangleIntersector probe{mesh};
+        other_t += w.t != r.t ? 1 : 0;
+        not_tie += w.t == r.t && w.id != r.id && probe(w.id, rays[i]) != w.t ? 1 : 0;
+        layout_mismatches += compare_hits(rays[i], reference[i], w.id, w.t, mesh.positions, mesh.indices) ==
+                             HitAgreement::mismatch;
+      }
+      EXPECT_EQ(other_t, 0u) << name << " RayKdTree t vs its tree's traversal";
+      EXPECT_EQ(not_tie, 0u) << name << " RayKdTree other triangle without a tie";
+      EXPECT_EQ(layout_mismatches, 0u) << name << " RayKdTree vs Embree";
     }
     if (mesh.triangle_count() <= bsp_triangle_limit) {
       const std::size_t n = std::min(bsp_rays, rays.size());

@@ -42,8 +42,24 @@ struct KdTreeConfig {
   std::uint32_t max_depth{0};      ///< Depth limit; 0 = automatic, 4 + bit_width(N) (below).
                                    ///< Never more than KdTree::depth_limit (60).
   float traversal_cost{1.0f};      ///< SAH cost of an inner node.
-  float intersection_cost{1.5f};   ///< SAH cost of one reference.
+  float intersection_cost{1.5f};   ///< SAH cost of one reference test (or group, below).
+  std::uint32_t leaf_group{1};     ///< References tested at once (1..16): a leaf of m costs
+                                   ///< intersection_cost * ceil(m / leaf_group); 4 for RayKdTree.
   bool clip_triangles{false};      ///< Triangle input: clip to the child cells (split clipping).
+
+  /// The configuration for triangle ray queries through a RayKdTree (prepare_triangles()):
+  /// split clipping, leaf cost per 4-wide block (leaf_group 4), traversal cost 3 (a node step
+  /// that misses the cache costs about two block tests). Measured on the 1M-triangle scene
+  /// (docs/rays.md): 2.1 references per triangle and 93 MB of blocks instead of 5.8 and 337 MB
+  /// with the defaults, and 2.2x the rays per second. Fewer, larger leaves than the defaults:
+  /// object queries prefer the defaults.
+  [[nodiscard]] static KdTreeConfig for_rays() noexcept {
+    KdTreeConfig c;
+    c.clip_triangles = true;
+    c.traversal_cost = 3.0f;
+    c.leaf_group = 4;
+    return c;
+  }
 };
 
 /// One KD node (8 bytes). Inner: `split` plane on `axis()`, left child = this + 1, right child =
@@ -128,6 +144,8 @@ class KdTree {
   [[nodiscard]] std::span<const std::uint32_t> resident_first() const noexcept { return resident_first_; }
   /// The root cell.
   [[nodiscard]] const Aabb& bounds() const noexcept { return root_box_; }
+  /// Primitive id by build-input index (the triangle index for a triangle build).
+  [[nodiscard]] std::span<const PrimitiveId> ids() const noexcept { return ids_; }
   /// Number of primitives.
   [[nodiscard]] std::size_t size() const noexcept { return ids_.size(); }
 

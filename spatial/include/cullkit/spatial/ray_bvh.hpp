@@ -18,7 +18,9 @@
 // hit reported is one intersect_triangle_sheared reports at exactly that t).
 #include <cullkit/scene/triangle.hpp>
 #include <cullkit/spatial/bvh.hpp>
+#include <cullkit/spatial/detail/huge_page_allocator.hpp>
 #include <cullkit/spatial/query.hpp>
+#include <cullkit/spatial/triangle_block.hpp>
 
 #include <cstdint>
 #include <span>
@@ -37,13 +39,6 @@ struct alignas(64) RayBvhNode {
   std::uint32_t triangles[4];
   /// Set in child[i] when child i is a leaf.
   static constexpr std::uint32_t leaf_flag = 0x80000000u;
-};
-
-/// Four triangles in SoA form (144 bytes): corner k of lane i is (v[k][0][i], v[k][1][i],
-/// v[k][2][i]). Unused lanes of a leaf's last block hold NaN vertices (never hit).
-struct alignas(16) TriangleBlock {
-  /// Corners a, b, c by axis and lane.
-  float v[3][3][4];
 };
 
 /// Build options of a RayBvh.
@@ -90,16 +85,16 @@ class RayBvh {
   [[nodiscard]] std::size_t block_count() const noexcept { return blocks_.size(); }
   /// Levels of wide nodes on the longest root-to-leaf path.
   [[nodiscard]] std::uint32_t depth() const noexcept { return depth_; }
-  /// Bytes held (nodes, blocks, ids).
+  /// Bytes held (nodes and blocks).
   [[nodiscard]] std::size_t memory_bytes() const noexcept {
-    return nodes_.size() * sizeof(RayBvhNode) + blocks_.size() * sizeof(TriangleBlock) +
-           ids_.size() * sizeof(PrimitiveId);
+    return nodes_.size() * sizeof(RayBvhNode) + blocks_.size() * sizeof(TriangleBlock);
   }
 
  private:
-  std::vector<RayBvhNode> nodes_;      // nodes_[0] is the root
-  std::vector<TriangleBlock> blocks_;  // leaf triangles, each leaf padded to whole blocks
-  std::vector<PrimitiveId> ids_;       // triangle id of block lane (4 * block + lane)
+  // Huge pages: rays read both arrays at random (detail/huge_page_allocator.hpp).
+  std::vector<RayBvhNode, detail::HugePageAllocator<RayBvhNode>> nodes_;         // nodes_[0] is the root
+  std::vector<TriangleBlock, detail::HugePageAllocator<TriangleBlock>> blocks_;  // leaf triangles, each leaf
+                                                                                 // padded to whole blocks
   std::size_t leaves_{0};
   std::uint32_t depth_{0};
 };

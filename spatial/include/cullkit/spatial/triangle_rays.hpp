@@ -3,14 +3,19 @@
 // time by prepare_triangles():
 //  - a BVH (any BasicBvh) gets a RayBvh: the tree collapsed to 4-wide SoA nodes with the
 //    triangles in SoA blocks of four, traced with SSE (ray_bvh.hpp, docs/rays.md);
+//  - a KdTree gets a RayKdTree: its nodes with each leaf's triangles in SoA blocks of four, in
+//    tree order, traced with the same 4-wide triangle test (ray_kd_tree.hpp);
 //  - other indices get PreparedTriangles (the triangles gathered in one 36-byte record each).
 // Results equal closest_hit() with TriangleIntersector: the same t bit for bit, and the same
-// triangle except on an exact tie (two triangles hit at the same t), where the RayBvh's other
-// visiting order may name the other one.
+// triangle except on an exact tie (two triangles hit at the same t), where the ray layouts take
+// the smaller id and the index's own traversal the one it meets first.
+#include <cullkit/spatial/kd_tree.hpp>
 #include <cullkit/spatial/query.hpp>
 #include <cullkit/spatial/ray_bvh.hpp>
+#include <cullkit/spatial/ray_kd_tree.hpp>
 #include <cullkit/spatial/triangle_intersector.hpp>
 
+#include <concepts>
 #include <utility>
 
 namespace cullkit {
@@ -22,12 +27,23 @@ concept HasLeafSlots = requires(const Index& index, const Ray& ray, PreparedTria
   index.closest_hit_by_leaf_slot(ray, isect);
 };
 
+/// True for the self-contained ray layouts (RayBvh, RayKdTree): they carry their tree and
+/// triangles and answer closest_hit(ray) / any_hit(ray) on their own.
+template <class Layout>
+concept RayLayout = requires(const Layout& layout, const Ray& ray) {
+  { layout.closest_hit(ray) } -> std::same_as<RayHit>;
+  { layout.any_hit(ray) } -> std::same_as<bool>;
+};
+
 /// The mesh's triangles laid out for closest_triangle_hit() on `index` (built over `mesh`): a
-/// RayBvh for BVHs, PreparedTriangles otherwise. Rebuild it after the index changes.
+/// RayBvh for BVHs, a RayKdTree for a KdTree, PreparedTriangles otherwise. Rebuild it after the
+/// index changes.
 template <class Index>
 [[nodiscard]] auto prepare_triangles(const Index& index, const TriangleMeshView& mesh) {
   if constexpr (HasLeafSlots<Index>) {
     return RayBvh::build(index.nodes(), index.leaf_ids(), mesh);
+  } else if constexpr (std::same_as<Index, KdTree>) {
+    return RayKdTree::build(index, mesh);
   } else {
     return PreparedTriangles(mesh);
   }
@@ -53,10 +69,10 @@ template <class Index>
   }
 }
 
-/// Closest triangle hit of `ray` through the RayBvh prepared for `index` (the index itself is
-/// not visited: the RayBvh carries the tree). Allocates nothing; safe from many threads.
-template <class Index>
-[[nodiscard]] RayHit closest_triangle_hit(const Index&, const RayBvh& triangles, const Ray& ray) noexcept {
+/// Closest triangle hit of `ray` through the ray layout prepared for `index` (the index itself is
+/// not visited: the layout carries the tree). Allocates nothing; safe from many threads.
+template <class Index, RayLayout Layout>
+[[nodiscard]] RayHit closest_triangle_hit(const Index&, const Layout& triangles, const Ray& ray) noexcept {
   return triangles.closest_hit(ray);
 }
 
@@ -70,9 +86,9 @@ requires(!HasLeafSlots<Index>)
   return index.any_hit(ray, isect);
 }
 
-/// any_triangle_hit() through the RayBvh prepared for `index`.
-template <class Index>
-[[nodiscard]] bool any_triangle_hit(const Index&, const RayBvh& triangles, const Ray& ray) noexcept {
+/// any_triangle_hit() through the ray layout prepared for `index`.
+template <class Index, RayLayout Layout>
+[[nodiscard]] bool any_triangle_hit(const Index&, const Layout& triangles, const Ray& ray) noexcept {
   return triangles.any_hit(ray);
 }
 
