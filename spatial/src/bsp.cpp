@@ -414,7 +414,8 @@ IndexStats Bsp::stats() const {
   s.bytes = nodes_.capacity() * sizeof(BspNode) + (content_.capacity() + bounds_.capacity()) * sizeof(Aabb) +
             (depth_.capacity() + refs_.capacity() + ref_count_.capacity() + ids_.capacity()) *
                 sizeof(std::uint32_t) +
-            fragments_.capacity() * sizeof(BspFragment) + straddled_.capacity();
+            fragments_.capacity() * sizeof(BspFragment) + straddled_.capacity() + leaf_order_.capacity() +
+            source_planes_.capacity() * sizeof(Plane);
   return s;
 }
 

@@ -47,7 +47,8 @@ namespace {
 
 constexpr std::size_t parallel_split_threshold = 1u << 11;
 constexpr std::size_t parallel_candidate_threshold = 1u << 13;
-constexpr std::uint32_t split_depth_cap = 64;  // Bsp::stack_capacity = 3 x 64
+constexpr std::uint32_t split_depth_cap = 64;   // Bsp::stack_capacity = 3 x 64
+constexpr std::size_t convex_leaf_limit = 512;  // convexity test is O(n^2)
 
 enum class Side : std::uint8_t { front, back, on, straddle };
 
@@ -66,7 +67,8 @@ struct Parts {
   std::vector<Aabb> content;
   std::vector<std::uint32_t> depth;
   std::vector<Piece> pieces;
-  std::vector<std::uint8_t> exact;
+  std::vector<std::uint8_t> exact;  // per piece
+  std::vector<std::uint8_t> kind;   // per node: Bsp::LeafOrder
 };
 
 struct Chunk {
@@ -271,22 +273,56 @@ struct BspFragmentBuilder::Work {
     for (const Piece& p : ps) content.expand(bsp.bounds_[p.source]);
     out.content.push_back(content);
     out.depth.push_back(depth);
+    out.kind.push_back(Bsp::leaf_storage_order);
     return index;
   }
 
-  static void store(Parts& out, std::uint32_t index, const std::vector<Piece>& ps, bool exact) {
+  // Stores a node's fragments; `kind` = the order inside it (Bsp::leaf_*), `exact` = whether
+  // that order is exact.
+  static void store(Parts& out, std::uint32_t index, const std::vector<Piece>& ps, bool exact,
+                    std::uint8_t kind) {
     out.nodes[index].first = static_cast<std::uint32_t>(out.pieces.size());
     out.nodes[index].count = static_cast<std::uint32_t>(ps.size());
     out.pieces.insert(out.pieces.end(), ps.begin(), ps.end());
     out.exact.insert(out.exact.end(), ps.size(), exact ? 1u : 0u);
+    out.kind[index] = kind;
   }
 
-  // Splits when the node still holds non-coplanar fragments, a candidate progresses and the
-  // subtree's budget holds the result. `exact` tells whether a leaf made here is exact.
+  // Convex leaf: every fragment lies on or behind (outward: the fragments bound a convex region
+  // and face away from it, a closed convex mesh) or on or in front of (inward: the inside of a
+  // room) every other fragment's plane. A ray from any eye then crosses such a surface at most
+  // twice, meeting first a fragment facing the eye (outward) or facing away (inward), so the
+  // order "one facing class, then the other" (decided per fragment at query time) is exact.
+  // O(n^2), only for n <= convex_leaf_limit, early exit on the first violation.
+  std::uint8_t convex_kind(const std::vector<Piece>& ps) const noexcept {
+    if (ps.size() > convex_leaf_limit) return Bsp::leaf_storage_order;
+    int orientation = 0;  // +1: others in front (inward), -1: others behind (outward)
+    for (const Piece& a : ps) {
+      const Plane& pl = planes[a.source];
+      for (const Piece& b : ps) {
+        for (const glm::vec3& v : b.v) {
+          const float d = pl.distance(v);
+          const int side = d > eps ? 1 : (d < -eps ? -1 : 0);
+          if (side == 0) continue;
+          if (orientation == 0) orientation = side;
+          if (side != orientation) return Bsp::leaf_storage_order;
+        }
+      }
+    }
+    return orientation > 0 ? Bsp::leaf_convex_inward : Bsp::leaf_convex_outward;
+  }
+
+  // Splits when the node's fragments are neither one, coplanar nor convex, a candidate
+  // progresses and the subtree's budget holds the result. `exact` and `kind` describe the leaf
+  // made here otherwise.
   bool try_split(const std::vector<Piece>& ps, std::size_t budget, std::uint32_t depth, Plane& plane,
-                 Partition& part, std::size_t& front_budget, std::size_t& back_budget, bool& exact) const {
+                 Partition& part, std::size_t& front_budget, std::size_t& back_budget, bool& exact,
+                 std::uint8_t& kind) const {
     exact = true;
+    kind = Bsp::leaf_storage_order;
     if (ps.size() <= 1 || coplanar(ps)) return false;
+    kind = convex_kind(ps);
+    if (kind != Bsp::leaf_storage_order) return false;
     exact = false;
     if (depth >= max_depth) return false;
     if (unbounded && abandoned.load(std::memory_order_relaxed)) return false;
@@ -325,10 +361,12 @@ struct BspFragmentBuilder::Work {
     Partition part;
     std::size_t fb = 0, bb = 0;
     bool exact = true;
-    if (!try_split(ps, budget, depth, plane, part, fb, bb, exact)) return store(out, index, ps, exact);
+    std::uint8_t kind = Bsp::leaf_storage_order;
+    if (!try_split(ps, budget, depth, plane, part, fb, bb, exact, kind))
+      return store(out, index, ps, exact, kind);
     ps.clear();
     ps.shrink_to_fit();
-    store(out, index, part.own, true);
+    store(out, index, part.own, true, Bsp::leaf_storage_order);
     out.nodes[index].plane = plane;
     out.nodes[index].front = index + 1;
     build_flat(out, std::move(part.front), fb, depth + 1);
@@ -348,13 +386,14 @@ struct BspFragmentBuilder::Work {
     Partition part;
     std::size_t fb = 0, bb = 0;
     bool exact = true;
-    if (!try_split(ps, budget, depth, plane, part, fb, bb, exact)) {
-      store(out, index, ps, exact);
+    std::uint8_t kind = Bsp::leaf_storage_order;
+    if (!try_split(ps, budget, depth, plane, part, fb, bb, exact, kind)) {
+      store(out, index, ps, exact, kind);
       return chunk;
     }
     ps.clear();
     ps.shrink_to_fit();
-    store(out, index, part.own, true);
+    store(out, index, part.own, true, Bsp::leaf_storage_order);
     out.nodes[index].plane = plane;
     tbb::parallel_invoke([&] { chunk->front = build_chunk(std::move(part.front), fb, depth + 1); },
                          [&] { chunk->back = build_chunk(std::move(part.back), bb, depth + 1); });
@@ -380,6 +419,7 @@ struct BspFragmentBuilder::Work {
     }
     bsp.content_.insert(bsp.content_.end(), p.content.begin(), p.content.end());
     bsp.depth_.insert(bsp.depth_.end(), p.depth.begin(), p.depth.end());
+    bsp.leaf_order_.insert(bsp.leaf_order_.end(), p.kind.begin(), p.kind.end());
     for (std::size_t i = 0; i < p.pieces.size(); ++i) {
       const Piece& piece = p.pieces[i];
       BspFragment f;
@@ -452,6 +492,7 @@ void BspFragmentBuilder::build(Bsp& bsp, const TriangleMeshView& mesh) {
     root = work.build_chunk(std::move(pieces), work.global_budget, 0);
   }
   work.append(*root);
+  bsp.source_planes_ = std::move(work.planes);
   for (std::uint32_t p : bsp.refs_) ++bsp.ref_count_[p];
   for (std::size_t p = 0; p < n; ++p) bsp.straddled_[p] = bsp.ref_count_[p] > 1 ? 1u : 0u;
   bsp.inexact_fragments_ = 0;

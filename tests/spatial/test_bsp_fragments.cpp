@@ -4,6 +4,7 @@
 // byte-identical builds for any thread count, bad input, and the order_exact() / limit contract.
 #include <cullkit/oracle/raster_check.hpp>
 #include <cullkit/scene/gltf_loader.hpp>
+#include <cullkit/scene/mesh_generators.hpp>
 #include <cullkit/spatial/bsp.hpp>
 #include <cullkit/spatial/build_error.hpp>
 #include <cullkit/spatial/triangle_intersector.hpp>
@@ -258,6 +259,37 @@ TEST(BspFragments, OrderIsExactOnRandomInterpenetratingSoups) {
     cfg.max_reference_factor = 64.0f;
     expect_exact_fragment_order(soup.view(), cfg, 12, 200 / static_cast<int>(divisor), 10 + seed, true);
   }
+}
+
+// Closed convex meshes (spheres, some intersecting, one turned inside out) inside a room (a box
+// seen from inside): their fragments form convex leaves (every fragment behind, or in front of,
+// every other's plane), ordered per eye by facing, so the tree stays small and shallow and the
+// order is still exact along every ray.
+TEST(BspFragments, ConvexLeavesKeepClosedMeshesWholeAndInOrder) {
+  Soup scene;
+  auto add = [&](const Primitive& mesh, const glm::vec3& at, bool inside_out) {
+    const auto base = static_cast<std::uint32_t>(scene.positions.size());
+    for (const glm::vec3& p : mesh.positions) scene.positions.push_back(p + at);
+    for (std::size_t t = 0; t < mesh.triangle_count(); ++t) {
+      const std::uint32_t a = mesh.indices[3 * t], b = mesh.indices[3 * t + 1], c = mesh.indices[3 * t + 2];
+      scene.indices.insert(scene.indices.end(),
+                           {base + a, base + (inside_out ? c : b), base + (inside_out ? b : c)});
+    }
+  };
+  const Primitive sphere = make_uv_sphere(2.0f, 24, 12);
+  add(sphere, glm::vec3(-6.0f, 0.0f, 0.0f), false);
+  add(sphere, glm::vec3(0.0f, 0.0f, 0.0f), false);
+  add(sphere, glm::vec3(1.5f, 1.0f, 0.5f), false);  // intersects the previous one
+  add(sphere, glm::vec3(6.0f, 0.0f, -3.0f), true);  // inside out
+  add(sphere, glm::vec3(0.0f, 5.0f, 4.0f), false);
+  add(make_box(glm::vec3(12.0f)), glm::vec3(0.0f), true);  // the room, faces towards the inside
+  BspConfig cfg;
+  cfg.split_triangles = true;
+  const Bsp bsp = Bsp::build(scene.view(), cfg);
+  ASSERT_TRUE(bsp.order_exact());
+  EXPECT_LT(bsp.nodes().size(), bsp.fragments().size() / 4) << "convex leaves hold many fragments";
+  EXPECT_LT(bsp.fragments().size(), 3 * scene.view().triangle_count()) << "room walls get cut";
+  expect_exact_fragment_order(scene.view(), cfg, 16, 300 / static_cast<int>(divisor), 91, false);
 }
 
 // Only the primitive-level queries read triangle boxes: they equal brute force in split mode too,

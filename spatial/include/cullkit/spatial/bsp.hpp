@@ -174,6 +174,10 @@ class Bsp {
  private:
   friend struct BspBuilder;
   friend struct BspFragmentBuilder;
+  // Order of the fragments inside a split-mode node (leaf_order_).
+  static constexpr std::uint8_t leaf_storage_order = 0;   // one, coplanar, or inexact
+  static constexpr std::uint8_t leaf_convex_outward = 1;  // facing away from the eye first (back to front)
+  static constexpr std::uint8_t leaf_convex_inward = 2;   // facing the eye first (back to front)
   template <bool BackToFront, class F>
   void ordered(const glm::vec3& eye, F& fn, QueryScratch& scratch) const;
   template <bool BackToFront, class F>
@@ -194,7 +198,9 @@ class Bsp {
   std::vector<std::uint8_t> straddled_;
   std::vector<PrimitiveId> ids_;
   std::vector<Aabb> bounds_;
-  std::vector<BspFragment> fragments_;  // split mode: parallel to refs_
+  std::vector<BspFragment> fragments_;    // split mode: parallel to refs_
+  std::vector<std::uint8_t> leaf_order_;  // split mode: per node, leaf_* above
+  std::vector<Plane> source_planes_;      // split mode: per triangle, relative to origin_
   std::size_t inexact_fragments_{0};
   bool split_{false};
 };
@@ -212,8 +218,21 @@ void Bsp::ordered_fragments(const glm::vec3& eye, F& fn) const {
     const Item it = stack.pop();
     const BspNode& node = nodes_[it.node];
     if (it.own_only || node.leaf()) {
-      for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
-        if (!fn(r)) return;
+      const std::uint8_t order = leaf_order_[it.node];
+      if (order == leaf_storage_order) {
+        for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
+          if (!fn(r)) return;
+        }
+        continue;
+      }
+      // Convex leaf: one facing class, then the other (see BspFragmentBuilder).
+      const glm::vec3 local = eye - origin_;
+      const bool facing_first = (order == leaf_convex_inward) == BackToFront;
+      for (int pass = 0; pass < 2; ++pass) {
+        const bool facing = pass == 0 ? facing_first : !facing_first;
+        for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
+          if ((source_planes_[refs_[r]].distance(local) >= 0.0f) == facing && !fn(r)) return;
+        }
       }
       continue;
     }
