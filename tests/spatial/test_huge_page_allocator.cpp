@@ -1,5 +1,6 @@
 // detail::HugePageAllocator: large arrays are 2 MiB-aligned (so transparent huge pages can back
-// them), small ones come from operator new, and the vector semantics are untouched.
+// them), small ones come from operator new aligned to a cache line, and the vector semantics are
+// untouched.
 #include <cullkit/spatial/detail/huge_page_allocator.hpp>
 
 #include <gtest/gtest.h>
@@ -24,8 +25,8 @@ TEST(HugePageAllocator, SmallArraysAndGrowthKeepTheirValues) {
   for (int i = 0; i < 400000; ++i) v.push_back(0.5 * i);  // grows from bytes past 2 MiB
   for (int i = 0; i < 400000; i += 9973) EXPECT_EQ(v[static_cast<std::size_t>(i)], 0.5 * i);
   std::vector<double, HugePageAllocator<double>> small(10, 1.0);
-  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(small.data()) % alignof(double), 0u);
-  v = small;  // copy across size classes
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(small.data()) % 64, 0u);  // a cache line
+  v = small;                                                           // copy across size classes
   EXPECT_EQ(v.size(), 10u);
   EXPECT_EQ(v[9], 1.0);
 }

@@ -56,7 +56,7 @@ struct KdTreeConfig {
   [[nodiscard]] static KdTreeConfig for_rays() noexcept {
     KdTreeConfig c;
     c.clip_triangles = true;
-    c.traversal_cost = 3.0f;
+    c.traversal_cost = 4.0f;
     c.leaf_group = 4;
     return c;
   }

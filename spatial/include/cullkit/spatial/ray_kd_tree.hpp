@@ -29,9 +29,10 @@ namespace cullkit {
 /// `empty` (a leaf without triangles: never visited).
 using RayKdRef = std::uint32_t;
 
-/// One inner node of a RayKdTree (16 bytes): split plane, both children, and the triangle count
-/// of each leaf child, so reaching a leaf costs no node read and an empty leaf costs nothing.
-struct RayKdNode {
+/// One inner node of a RayKdTree (16 bytes, four per cache line): split plane, both children, and
+/// the triangle count of each leaf child, so reaching a leaf costs no node read and an empty leaf
+/// costs nothing.
+struct alignas(16) RayKdNode {
   /// Set in a child reference that is a leaf (the rest is its first triangle block).
   static constexpr RayKdRef leaf_flag = 0x80000000u;
   /// Child reference of a leaf without triangles.

@@ -3,8 +3,9 @@
 // allocations of 2 MiB and more are 2 MiB-aligned and, on Linux, marked MADV_HUGEPAGE so
 // transparent huge pages back them. Random reads over a 100 MB array otherwise miss the TLB on
 // almost every block (26k 4-KiB pages against a few thousand TLB entries); with 2 MiB pages the
-// whole array needs 50 entries. Smaller allocations use operator new. Where the kernel refuses
-// huge pages, the memory is ordinary memory: only speed changes.
+// whole array needs 50 entries. Smaller allocations use operator new, aligned to a cache line (so
+// layouts that pack nodes per line stay aligned). Where the kernel refuses huge pages, the memory
+// is ordinary memory: only speed changes.
 #include <cstddef>
 #include <cstdlib>
 #include <new>
@@ -21,6 +22,8 @@ struct HugePageAllocator {
   using value_type = T;  ///< Element type.
   /// Size from which allocations are huge-page aligned and advised (bytes).
   static constexpr std::size_t huge_page = std::size_t{2} << 20;
+  /// Alignment of smaller allocations (a cache line, or more when T needs it).
+  static constexpr std::size_t line_alignment = alignof(T) > 64 ? alignof(T) : 64;
 
   HugePageAllocator() noexcept = default;
   /// Rebinding copy.
@@ -31,7 +34,7 @@ struct HugePageAllocator {
   [[nodiscard]] T* allocate(std::size_t n) {
     if (n > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_alloc();
     const std::size_t bytes = n * sizeof(T);
-    if (bytes < huge_page) return static_cast<T*>(::operator new (bytes, std::align_val_t{alignof(T)}));
+    if (bytes < huge_page) return static_cast<T*>(::operator new (bytes, std::align_val_t{line_alignment}));
     const std::size_t rounded = (bytes + huge_page - 1) / huge_page * huge_page;
     void* p = std::aligned_alloc(huge_page, rounded);
     if (p == nullptr) throw std::bad_alloc();
@@ -43,7 +46,7 @@ struct HugePageAllocator {
   /// Frees storage from allocate(n).
   void deallocate(T* p, std::size_t n) noexcept {
     if (n * sizeof(T) < huge_page) {
-      ::operator delete (p, std::align_val_t{alignof(T)});
+      ::operator delete (p, std::align_val_t{line_alignment});
     } else {
       std::free(p);
     }
