@@ -153,7 +153,7 @@ TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
       const KdTree tree = build_and_check([&] { return KdTree::build(mesh, KdTreeConfig::for_rays()); },
                                           oracle, rays, reference, name + " kdtree for_rays");
       const RayKdTree layout = prepare_triangles(tree, mesh);
-      std::size_t other_t = 0, not_tie = 0, layout_mismatches = 0;
+      std::size_t other_t = 0, not_tie = 0, layout_mismatches = 0, layout_any_differ = 0;
       for (std::size_t i = 0; i < rays.size(); ++i) {
         TriangleIntersector scalar{mesh};
         const RayHit r = tree.closest_hit(rays[i], scalar);
@@ -161,11 +161,16 @@ TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
         TriangleIntersector probe{mesh};
         other_t += w.t != r.t ? 1 : 0;
         not_tie += w.t == r.t && w.id != r.id && probe(w.id, rays[i]) != w.t ? 1 : 0;
-        layout_mismatches += compare_hits(rays[i], reference[i], w.id, w.t, mesh.positions, mesh.indices) ==
-                             HitAgreement::mismatch;
+        const HitAgreement agreement =
+            compare_hits(rays[i], reference[i], w.id, w.t, mesh.positions, mesh.indices);
+        layout_mismatches += agreement == HitAgreement::mismatch ? 1 : 0;
+        if (i % 4 == 0 && agreement == HitAgreement::same) {
+          layout_any_differ += any_triangle_hit(tree, layout, rays[i]) != oracle.occluded(rays[i]) ? 1 : 0;
+        }
       }
       EXPECT_EQ(other_t, 0u) << name << " RayKdTree t vs its tree's traversal";
       EXPECT_EQ(not_tie, 0u) << name << " RayKdTree other triangle without a tie";
+      EXPECT_EQ(layout_any_differ, 0u) << name << " RayKdTree any_hit vs Embree occluded";
       EXPECT_EQ(layout_mismatches, 0u) << name << " RayKdTree vs Embree";
     }
     if (mesh.triangle_count() <= bsp_triangle_limit) {
