@@ -4,8 +4,9 @@
 // balance_weight * |front - back| (as the plain builder). A straddling fragment is cut by the
 // plane (Sutherland-Hodgman on the triangle, the convex piece on each side fan-triangulated);
 // fragments within epsilon of the plane stay at the node. Splitting continues until a node holds
-// at most one fragment or only fragments in one plane: then no two fragments of a leaf can
-// overlap along a ray in undefined order, and the far side / own / near side traversal is exact.
+// at most one fragment, only fragments in one plane, or a convex set (convex_kind()): then no two
+// fragments of a leaf can overlap along a ray in an order the traversal does not know, and the
+// far side / own / near side traversal is exact.
 //
 // Why it terminates: the candidates of a node include the plane of one of its fragments, which
 // lies "on" it, so each side is strictly smaller than the node unless cuts add pieces; with cuts

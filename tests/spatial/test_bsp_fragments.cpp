@@ -446,7 +446,7 @@ TEST(BspFragments, FragmentsTileTheirSourceTriangles) {
 // (point-in-triangle at pixel centres) equal a per-pixel brute-force closest hit, except at
 // pixels whose ray passes within a tiny distance of a fragment edge (ties there are arbitrary).
 TEST(BspFragments, PaintersRenderEqualsClosestHitPerPixel) {
-  const Soup soup = random_soup(300 / divisor + 20, 31);
+  const Soup soup = random_soup(300, 31);
   BspConfig cfg;
   cfg.split_triangles = true;
   cfg.max_reference_factor = 64.0f;

@@ -26,7 +26,9 @@
 // straddles is cut by the plane (Sutherland-Hodgman in the plane-relative coordinates, the convex
 // pieces fan-triangulated) and each fragment goes to its side; nothing is referenced twice and
 // nothing straddling stays at a node. Splitting continues until every leaf holds at most one
-// fragment or only fragments in one plane, so back_to_front_fragments() / front_to_back_fragments()
+// fragment, only fragments in one plane, or a convex set (every fragment behind, or every one in
+// front of, each other's plane: emitted one facing class first, decided from the eye), so
+// back_to_front_fragments() / front_to_back_fragments()
 // are exact from any eye for every fragment (up to the plane epsilon: a vertex within epsilon of
 // a plane counts as on it). A depth or budget limit that stops this early is reported by
 // order_exact() and the per-fragment BspFragment::exact flag. The primitive-level queries keep

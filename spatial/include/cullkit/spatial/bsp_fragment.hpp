@@ -18,10 +18,10 @@ struct BspFragment {
   std::array<glm::vec3, 3> corners{};  ///< Vertices in world units (counter-clockwise as the source).
   PrimitiveId source{0};               ///< Index of the source triangle in the build mesh.
   std::uint32_t exact{1};              ///< 1 when the painter's order is exact for this fragment: it
-                                       ///< is alone in its leaf, or coplanar with every fragment
-                                       ///< beside it; 0 when a depth or budget limit left it in a
-                                       ///< leaf with non-coplanar fragments (their mutual order
-                                       ///< is storage order). 32-bit so the struct has no padding.
+                                       ///< is alone in its leaf, coplanar with every fragment
+                                       ///< beside it, or in a convex leaf; 0 when a depth or
+                                       ///< budget limit left it in a leaf with other fragments in
+                                       ///< storage order. 32-bit so the struct has no padding.
 };
 
 }  // namespace cullkit
