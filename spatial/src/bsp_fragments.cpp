@@ -117,8 +117,9 @@ struct BspFragmentBuilder::Work {
   }
 
   // A fragment is kept when twice its area, measured along the source normal, exceeds the float
-  // spacing squared both in the relative frame and after rounding to world coordinates (far from
-  // the origin a thin piece can collapse or flip there): no zero-area, flipped or NaN fragment.
+  // spacing of the relative frame squared, and stays positive after rounding to world
+  // coordinates (far from the origin a thin piece can collapse or flip there; a threshold there
+  // would drop whole triangles of a fine mesh far away): no zero-area, flipped or NaN fragment.
   bool usable(const std::array<glm::vec3, 3>& v, std::uint32_t source,
               const std::array<std::uint8_t, 3>& corner) const noexcept {
     const glm::vec3& nrm = planes[source].normal;
@@ -128,7 +129,7 @@ struct BspFragmentBuilder::Work {
     const glm::vec3 b = world(v[1], source, corner[1]);
     const glm::vec3 c = world(v[2], source, corner[2]);
     const float rounded = glm::dot(glm::cross(b - a, c - a), nrm);
-    return rounded > min_double_area && is_finite(a) && is_finite(b) && is_finite(c);
+    return rounded > 0.0f && is_finite(a) && is_finite(b) && is_finite(c);
   }
 
   // Fan triangulation of a convex polygon (the part of a triangle on one side of a plane).
@@ -457,10 +458,10 @@ void BspFragmentBuilder::build(Bsp& bsp, const TriangleMeshView& mesh) {
   // always lies "on" its own plane (the termination argument needs that).
   const float rounding = 16.0f * std::numeric_limits<float>::epsilon() * diagonal;
   work.eps = std::max(bsp.config_.coplanar_epsilon * diagonal, rounding);
-  const float coordinate = std::max(glm::length(all.min), glm::length(all.max));
-  const float spacing = 4.0f * std::numeric_limits<float>::epsilon() * std::max(diagonal, coordinate);
+  const float spacing = 4.0f * std::numeric_limits<float>::epsilon() * diagonal;
   work.min_double_area = spacing * spacing;
   work.max_depth = std::min(bsp.config_.max_depth, split_depth_cap);
+  const float coordinate = std::max(glm::length(all.min), glm::length(all.max));
   bsp.plane_slack_ =
       std::max(work.eps, 8.0f * std::numeric_limits<float>::epsilon() * (coordinate + diagonal));
 

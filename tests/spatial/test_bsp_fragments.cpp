@@ -608,6 +608,27 @@ TEST(BspFragments, BadInput) {
     for (const glm::vec3& v : f.corners) ASSERT_TRUE(is_finite(v));
   }
   expect_fragments_tile_sources(far_bsp, far.view(), 4);
+  // 1e7 from the origin the world grid is 1 unit: 4-unit triangles are coarse but real and must
+  // be kept; no fragment may be flipped, collapsed or NaN after rounding to that grid.
+  Soup very_far = random_soup(200 / divisor + 20, 10);
+  for (glm::vec3& p : very_far.positions) p += glm::vec3(1e7f, 1e7f, -1e7f);
+  const Bsp very_far_bsp = Bsp::build(very_far.view(), far_cfg);
+  std::size_t kept = 0, nondegenerate = 0;
+  for (std::size_t t = 0; t < very_far.view().triangle_count(); ++t) {
+    const auto v = triangle(very_far.view(), t);
+    if (glm::length(glm::cross(v[1] - v[0], v[2] - v[0])) > 0.0f) ++nondegenerate;
+    kept += very_far_bsp.reference_count(static_cast<std::uint32_t>(t)) > 0 ? 1 : 0;
+  }
+  EXPECT_GE(kept * 10, nondegenerate * 9) << "far triangles are kept, not dropped as slivers";
+  for (const BspFragment& f : very_far_bsp.fragments()) {
+    for (const glm::vec3& v : f.corners) ASSERT_TRUE(is_finite(v));
+    const auto src = triangle(very_far.view(), f.source);
+    const glm::dvec3 sn =
+        glm::cross(glm::dvec3(src[1]) - glm::dvec3(src[0]), glm::dvec3(src[2]) - glm::dvec3(src[0]));
+    const glm::dvec3 fn = glm::cross(glm::dvec3(f.corners[1]) - glm::dvec3(f.corners[0]),
+                                     glm::dvec3(f.corners[2]) - glm::dvec3(f.corners[0]));
+    EXPECT_GT(glm::dot(sn, fn), 0.0) << "fragment of " << f.source << " flipped or collapsed";
+  }
 }
 
 // Limits: a depth limit or a budget too small to cut stops splitting with non-coplanar fragments
