@@ -443,6 +443,11 @@ struct BspFragmentBuilder::Work {
 };
 
 void BspFragmentBuilder::build(Bsp& bsp, const TriangleMeshView& mesh) {
+  // A NaN epsilon would classify every fragment as on every plane: one leaf claimed exact.
+  if (!(bsp.config_.coplanar_epsilon >= 0.0f) || !std::isfinite(bsp.config_.coplanar_epsilon)) {
+    throw SpatialBuildError("Bsp: coplanar_epsilon " + std::to_string(bsp.config_.coplanar_epsilon) +
+                            " must be finite and >= 0 with split_triangles");
+  }
   bsp.split_ = true;
   const std::size_t n = bsp.ids_.size();
   bsp.ref_count_.assign(n, 0u);

@@ -548,6 +548,14 @@ TEST(BspFragments, BadInput) {
     const std::vector<std::uint32_t> idx = {0, 1, 2};
     EXPECT_THROW((void)Bsp::build(TriangleMeshView{p, idx}, cfg), SpatialBuildError);
   }
+  // A NaN or negative plane epsilon is refused (NaN would put every fragment on every plane).
+  for (float bad_eps :
+       {std::numeric_limits<float>::quiet_NaN(), -1e-5f, std::numeric_limits<float>::infinity()}) {
+    BspConfig bad_cfg = cfg;
+    bad_cfg.coplanar_epsilon = bad_eps;
+    const std::vector<std::uint32_t> idx = {0, 1, 2};
+    EXPECT_THROW((void)Bsp::build(TriangleMeshView{pos, idx}, bad_cfg), SpatialBuildError) << bad_eps;
+  }
   // Empty mesh: empty tree, nothing reported, trivially exact.
   const Bsp empty = Bsp::build(TriangleMeshView{}, cfg);
   EXPECT_TRUE(empty.splits_triangles());

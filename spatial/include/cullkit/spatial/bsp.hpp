@@ -92,7 +92,8 @@ class Bsp {
   [[nodiscard]] static Bsp build(std::span<const BoxPrimitive> primitives, const BspConfig& config = {});
   /// Geometry BSP over triangles (id = triangle index); throws SpatialBuildError on bad input.
   /// With config.split_triangles, zero-area triangles (and cut pieces whose doubled area is
-  /// within float rounding of zero) are skipped: they get no fragment and no reference.
+  /// within float rounding of zero) are skipped: they get no fragment and no reference; a NaN,
+  /// infinite or negative coplanar_epsilon throws.
   [[nodiscard]] static Bsp build(const TriangleMeshView& mesh, const BspConfig& config = {});
 
   /// Leaf cell containing p (front side when p is on a plane); BspNode::none for an empty tree.
