@@ -32,13 +32,11 @@ RayKdTree RayKdTree::build(const KdTree& tree, const TriangleMeshView& mesh) {
     throw SpatialBuildError("RayKdTree: more than 2^31 triangle blocks");
   out.blocks_.reserve(block_total);
   std::vector<PrimitiveId> gathered;
-  // Appends the triangles of input indices `inputs` as blocks; returns the first block.
+  // Appends the triangles of input indices `inputs` as blocks (within the reservation: the count
+  // above is exact); returns the first block.
   auto append = [&](std::span<const std::uint32_t> inputs) {
     gathered.clear();
     for (const std::uint32_t p : inputs) gathered.push_back(p < ids.size() ? ids[p] : RayHit::none);
-    if (out.blocks_.size() + (gathered.size() + 3) / 4 >= RayKdNode::leaf_flag - 1u) {
-      throw SpatialBuildError("RayKdTree: more than 2^31 triangle blocks");
-    }
     return detail::append_triangle_blocks(gathered, mesh, out.blocks_);
   };
   // Pass 1 (preorder): validation, and the leaves' blocks in tree order (leaves near in the tree
