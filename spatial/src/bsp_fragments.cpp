@@ -11,11 +11,13 @@
 // Why it terminates: the candidates of a node include the plane of one of its fragments, which
 // lies "on" it, so each side is strictly smaller than the node unless cuts add pieces; with cuts
 // the hard bounds are max_depth (capped at 64, the traversal stack bound) and the fragment budget
-// max_reference_factor x triangles. Pass 1 splits under the global budget only and is abandoned
-// as soon as its fragment count crosses it; when the whole tree fits (the usual case: 1.55
-// fragments per triangle on zdm2) it is the result. Otherwise pass 2 rebuilds with per-subtree
-// shares of the budget, like the plain builder (a global counter would make the result depend on
-// the schedule). A node that a limit stops with non-coplanar fragments becomes an inexact leaf
+// max_reference_factor x triangles. Pass 1 splits in parallel subtrees under the global budget
+// only and is abandoned as soon as its fragment count crosses it; when the whole tree fits (the
+// usual case: 1.55 fragments per triangle on zdm2) it is the result. Otherwise pass 2
+// (build_levels) rebuilds breadth first and spends the budget in level order, so it runs out
+// deep in the tree (per-subtree shares fixed up front, as the plain builder's, left 31 % of a
+// dense soup's fragments inexact at factor 4, against 9.6 % this way). A node that a limit stops
+// with fragments that are neither one, coplanar nor convex becomes an inexact leaf
 // (BspFragment::exact = 0).
 //
 // Precision: fragments are kept in coordinates relative to the centre of the input bounds (the
@@ -93,7 +95,6 @@ struct BspFragmentBuilder::Work {
   float eps{0.0f};
   float min_double_area{0.0f};
   std::uint32_t max_depth{0};
-  bool unbounded{true};                          // first pass: global budget only
   std::size_t global_budget{0};                  // max_reference_factor x triangles
   mutable std::atomic<std::size_t> produced{0};  // first pass: fragments so far
   mutable std::atomic<bool> abandoned{false};    // first pass exceeded the global budget
@@ -206,8 +207,9 @@ struct BspFragmentBuilder::Work {
   }
 
   // Cheapest candidate (first in candidate order among equal costs); false when none progresses.
-  bool choose(const std::vector<Piece>& ps, Plane& best_plane,
-              std::array<std::size_t, 4>& best_counts) const {
+  // no_cut: only planes that straddle nothing (pass 2 once the budget is spent).
+  bool choose(const std::vector<Piece>& ps, Plane& best_plane, std::array<std::size_t, 4>& best_counts,
+              bool no_cut) const {
     std::vector<Plane> cands;
     candidate_planes(ps, cands);
     const std::size_t n = ps.size();
@@ -221,6 +223,7 @@ struct BspFragmentBuilder::Work {
       const std::size_t front = counts[0] + counts[3];
       const std::size_t back = counts[1] + counts[3];
       if (front >= n || back >= n) return;  // no progress
+      if (no_cut && counts[3] > 0) return;
       cost[c] = cfg.split_weight * static_cast<float>(counts[3]) +
                 cfg.balance_weight * std::abs(static_cast<float>(counts[0]) - static_cast<float>(counts[1]));
     };
@@ -314,91 +317,88 @@ struct BspFragmentBuilder::Work {
     return orientation > 0 ? Bsp::leaf_convex_inward : Bsp::leaf_convex_outward;
   }
 
-  // Splits when the node's fragments are neither one, coplanar nor convex, a candidate
-  // progresses and the subtree's budget holds the result. `exact` and `kind` describe the leaf
-  // made here otherwise.
-  bool try_split(const std::vector<Piece>& ps, std::size_t budget, std::uint32_t depth, Plane& plane,
-                 Partition& part, std::size_t& front_budget, std::size_t& back_budget, bool& exact,
-                 std::uint8_t& kind) const {
-    exact = true;
-    kind = Bsp::leaf_storage_order;
-    if (ps.size() <= 1 || coplanar(ps)) return false;
-    kind = convex_kind(ps);
-    if (kind != Bsp::leaf_storage_order) return false;
-    exact = false;
-    if (depth >= max_depth) return false;
-    if (unbounded && abandoned.load(std::memory_order_relaxed)) return false;
-    std::array<std::size_t, 4> counts{};
-    if (!choose(ps, plane, counts)) return false;
-    part = partition(ps, plane, counts);
-    const std::size_t children = part.front.size() + part.back.size();
-    if (unbounded) {
-      // First pass: no local budget, only the global one. Only growth counts (dropped slivers
-      // can shrink a node): the growths of the unlimited tree are fixed, so whether their running
-      // sum crosses the budget, and so whether the pass is abandoned, does not depend on the
-      // schedule.
-      const std::size_t after = part.own.size() + children;
-      const std::size_t added = after > ps.size() ? after - ps.size() : 0;
-      if (added > 0 && produced.fetch_add(added, std::memory_order_relaxed) + added > global_budget) {
-        abandoned.store(true, std::memory_order_relaxed);
-        return false;
-      }
-      front_budget = back_budget = global_budget;
-      return true;
-    }
-    if (part.own.size() + children > budget) return false;
-    const std::size_t spare = budget - part.own.size();
-    front_budget = children == 0 ? 0
-                                 : static_cast<std::size_t>(static_cast<double>(spare) *
-                                                            static_cast<double>(part.front.size()) /
-                                                            static_cast<double>(children));
-    front_budget = std::clamp(front_budget, part.front.size(), spare - part.back.size());
-    back_budget = spare - front_budget;
-    return true;
-  }
-
-  void build_flat(Parts& out, std::vector<Piece> ps, std::size_t budget, std::uint32_t depth) const {
-    const std::uint32_t index = open_node(out, ps, depth);
+  struct Decision {
+    bool split{false};
+    bool exact{true};
+    std::uint8_t kind{Bsp::leaf_storage_order};
     Plane plane;
     Partition part;
-    std::size_t fb = 0, bb = 0;
-    bool exact = true;
-    std::uint8_t kind = Bsp::leaf_storage_order;
-    if (!try_split(ps, budget, depth, plane, part, fb, bb, exact, kind))
-      return store(out, index, ps, exact, kind);
-    ps.clear();
-    ps.shrink_to_fit();
-    store(out, index, part.own, true, Bsp::leaf_storage_order);
-    out.nodes[index].plane = plane;
-    out.nodes[index].front = index + 1;
-    build_flat(out, std::move(part.front), fb, depth + 1);
-    out.nodes[index].back = static_cast<std::uint32_t>(out.nodes.size());
-    build_flat(out, std::move(part.back), bb, depth + 1);
+  };
+
+  // The leaf tests and the plane choice, without any budget: a leaf when the fragments are one,
+  // coplanar or convex (exact), or when the depth limit or a lack of progress stops (inexact).
+  Decision decide(const std::vector<Piece>& ps, std::uint32_t depth, bool no_cut = false) const {
+    Decision d;
+    if (ps.size() <= 1 || coplanar(ps)) return d;
+    d.kind = convex_kind(ps);
+    if (d.kind != Bsp::leaf_storage_order) return d;
+    d.exact = false;
+    if (depth >= max_depth) return d;
+    std::array<std::size_t, 4> counts{};
+    if (!choose(ps, d.plane, counts, no_cut)) return d;
+    d.part = partition(ps, d.plane, counts);
+    d.split = true;
+    return d;
   }
 
-  std::unique_ptr<Chunk> build_chunk(std::vector<Piece> ps, std::size_t budget, std::uint32_t depth) const {
+  // Growth of the fragment count by a split (dropped slivers can shrink a node: counts as 0).
+  static std::size_t growth(const std::vector<Piece>& ps, const Partition& part) noexcept {
+    const std::size_t after = part.own.size() + part.front.size() + part.back.size();
+    return after > ps.size() ? after - ps.size() : 0;
+  }
+
+  // Pass 1: splits under the global budget only. The growths of the unlimited tree are fixed, so
+  // whether their running sum crosses the budget, and so whether the pass is abandoned, does
+  // not depend on the schedule.
+  Decision try_split(const std::vector<Piece>& ps, std::uint32_t depth) const {
+    if (abandoned.load(std::memory_order_relaxed)) {
+      Decision d;
+      d.exact = false;  // the pass is discarded anyway
+      return d;
+    }
+    Decision d = decide(ps, depth);
+    if (!d.split) return d;
+    const std::size_t added = growth(ps, d.part);
+    if (added > 0 && produced.fetch_add(added, std::memory_order_relaxed) + added > global_budget) {
+      abandoned.store(true, std::memory_order_relaxed);
+      d.split = false;
+    }
+    return d;
+  }
+
+  void build_flat(Parts& out, std::vector<Piece> ps, std::uint32_t depth) const {
+    const std::uint32_t index = open_node(out, ps, depth);
+    Decision d = try_split(ps, depth);
+    if (!d.split) return store(out, index, ps, d.exact, d.kind);
+    ps.clear();
+    ps.shrink_to_fit();
+    store(out, index, d.part.own, true, Bsp::leaf_storage_order);
+    out.nodes[index].plane = d.plane;
+    out.nodes[index].front = index + 1;
+    build_flat(out, std::move(d.part.front), depth + 1);
+    out.nodes[index].back = static_cast<std::uint32_t>(out.nodes.size());
+    build_flat(out, std::move(d.part.back), depth + 1);
+  }
+
+  std::unique_ptr<Chunk> build_chunk(std::vector<Piece> ps, std::uint32_t depth) const {
     auto chunk = std::make_unique<Chunk>();
     if (ps.size() < parallel_split_threshold) {
-      build_flat(chunk->parts, std::move(ps), budget, depth);
+      build_flat(chunk->parts, std::move(ps), depth);
       return chunk;
     }
     Parts& out = chunk->parts;
     const std::uint32_t index = open_node(out, ps, depth);
-    Plane plane;
-    Partition part;
-    std::size_t fb = 0, bb = 0;
-    bool exact = true;
-    std::uint8_t kind = Bsp::leaf_storage_order;
-    if (!try_split(ps, budget, depth, plane, part, fb, bb, exact, kind)) {
-      store(out, index, ps, exact, kind);
+    Decision d = try_split(ps, depth);
+    if (!d.split) {
+      store(out, index, ps, d.exact, d.kind);
       return chunk;
     }
     ps.clear();
     ps.shrink_to_fit();
-    store(out, index, part.own, true, Bsp::leaf_storage_order);
-    out.nodes[index].plane = plane;
-    tbb::parallel_invoke([&] { chunk->front = build_chunk(std::move(part.front), fb, depth + 1); },
-                         [&] { chunk->back = build_chunk(std::move(part.back), bb, depth + 1); });
+    store(out, index, d.part.own, true, Bsp::leaf_storage_order);
+    out.nodes[index].plane = d.plane;
+    tbb::parallel_invoke([&] { chunk->front = build_chunk(std::move(d.part.front), depth + 1); },
+                         [&] { chunk->back = build_chunk(std::move(d.part.back), depth + 1); });
     return chunk;
   }
 
@@ -439,6 +439,95 @@ struct BspFragmentBuilder::Work {
     bsp.nodes_[node_base].back = static_cast<std::uint32_t>(bsp.nodes_.size());
     append(*chunk.back);
     chunk.back.reset();
+  }
+
+  // Pass 2, when the tree does not fit the budget: level by level (breadth first). The nodes of
+  // a level decide in parallel (each decision depends only on its own fragments), then the
+  // splits are accepted in level order while their growth fits the global budget; a node refused
+  // takes the best plane that cuts nothing, if any, else becomes an inexact leaf. So the budget
+  // runs out at the deepest levels, whose leaves are small, separating planes are always used,
+  // and the result does not depend on the schedule.
+  void build_levels(std::vector<Piece> all) {
+    struct Pending {
+      std::vector<Piece> ps;
+      std::uint32_t node;
+      std::uint32_t depth;
+    };
+    std::size_t total = all.size();
+    std::vector<Pending> level;
+    level.push_back({std::move(all), 0u, 0u});
+    add_node(level.back().ps, 0);
+    std::vector<Decision> decisions;
+    std::vector<std::size_t> refused;
+    while (!level.empty()) {
+      decisions.assign(level.size(), Decision{});
+      tbb::parallel_for(std::size_t{0}, level.size(),
+                        [&](std::size_t i) { decisions[i] = decide(level[i].ps, level[i].depth); });
+      refused.clear();
+      for (std::size_t i = 0; i < level.size(); ++i) {
+        if (!decisions[i].split) continue;
+        const std::size_t added = growth(level[i].ps, decisions[i].part);
+        if (total + added <= global_budget) {
+          total += added;
+        } else {
+          refused.push_back(i);
+        }
+      }
+      // A plane that cuts nothing adds no fragment (nothing is cut, so nothing is dropped).
+      tbb::parallel_for(std::size_t{0}, refused.size(), [&](std::size_t k) {
+        const std::size_t i = refused[k];
+        decisions[i] = decide(level[i].ps, level[i].depth, true);
+      });
+      std::vector<Pending> next;
+      for (std::size_t i = 0; i < level.size(); ++i) {
+        Pending& p = level[i];
+        Decision& d = decisions[i];
+        if (!d.split) {
+          add_fragments(p.node, p.ps, d.exact, d.kind);
+        } else {
+          add_fragments(p.node, d.part.own, true, Bsp::leaf_storage_order);
+          bsp.nodes_[p.node].plane = d.plane;
+          const std::uint32_t front = add_node(d.part.front, p.depth + 1);
+          const std::uint32_t back = add_node(d.part.back, p.depth + 1);
+          bsp.nodes_[p.node].front = front;
+          bsp.nodes_[p.node].back = back;
+          next.push_back({std::move(d.part.front), front, p.depth + 1});
+          next.push_back({std::move(d.part.back), back, p.depth + 1});
+        }
+        p.ps = {};
+        d = Decision{};
+      }
+      level = std::move(next);
+    }
+  }
+
+  std::uint32_t add_node(const std::vector<Piece>& ps, std::uint32_t depth) {
+    if (bsp.nodes_.size() + 1 >= BspNode::none) throw SpatialBuildError("Bsp: more than 2^32 - 2 nodes");
+    const auto index = static_cast<std::uint32_t>(bsp.nodes_.size());
+    bsp.nodes_.emplace_back();
+    Aabb content;
+    for (const Piece& p : ps) content.expand(bsp.bounds_[p.source]);
+    bsp.content_.push_back(content);
+    bsp.depth_.push_back(depth);
+    bsp.leaf_order_.push_back(Bsp::leaf_storage_order);
+    return index;
+  }
+
+  void add_fragments(std::uint32_t node, const std::vector<Piece>& ps, bool exact, std::uint8_t kind) {
+    if (bsp.fragments_.size() + ps.size() > max_index_primitives) {
+      throw SpatialBuildError("Bsp: more than " + std::to_string(max_index_primitives) + " fragments");
+    }
+    bsp.nodes_[node].first = static_cast<std::uint32_t>(bsp.fragments_.size());
+    bsp.nodes_[node].count = static_cast<std::uint32_t>(ps.size());
+    bsp.leaf_order_[node] = kind;
+    for (const Piece& piece : ps) {
+      BspFragment f;
+      for (std::size_t k = 0; k < 3; ++k) f.corners[k] = world(piece.v[k], piece.source, piece.corner[k]);
+      f.source = piece.source;
+      f.exact = exact ? 1u : 0u;
+      bsp.fragments_.push_back(f);
+      bsp.refs_.push_back(piece.source);
+    }
   }
 };
 
@@ -489,16 +578,15 @@ void BspFragmentBuilder::build(Bsp& bsp, const TriangleMeshView& mesh) {
                         static_cast<double>(pieces.size());
   work.global_budget = static_cast<std::size_t>(std::min(budget, 4.0e9));
   work.produced = pieces.size();
-  // Pass 1: split freely until every leaf is exact (or the depth limit); kept when the whole
-  // tree fits the global budget. Pass 2 (only when it does not): per-subtree shares of the
-  // budget, as the plain builder, so splitting stops locally and deterministically.
-  std::unique_ptr<Chunk> root = work.build_chunk(pieces, work.global_budget, 0);
+  // Pass 1: split freely until every leaf is exact (or the depth limit), in parallel subtrees;
+  // kept when the whole tree fits the global budget. Pass 2 only when it does not.
+  std::unique_ptr<Chunk> root = work.build_chunk(pieces, 0);
   if (work.abandoned.load()) {
     root.reset();
-    work.unbounded = false;
-    root = work.build_chunk(std::move(pieces), work.global_budget, 0);
+    work.build_levels(std::move(pieces));
+  } else {
+    work.append(*root);
   }
-  work.append(*root);
   bsp.source_planes_ = std::move(work.planes);
   for (std::uint32_t p : bsp.refs_) ++bsp.ref_count_[p];
   for (std::size_t p = 0; p < n; ++p) bsp.straddled_[p] = bsp.ref_count_[p] > 1 ? 1u : 0u;

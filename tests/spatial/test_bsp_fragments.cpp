@@ -517,20 +517,33 @@ bool same_bytes(std::span<const T> a, std::span<const T> b) {
   return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size_bytes()) == 0);
 }
 
+// Both build passes: the parallel first pass (a budget the tree fits: exact) and the
+// level-order second pass (a budget 5 % short of what the first pass needed: some leaves
+// inexact, but the budget is spent deep in the tree).
 TEST(BspFragments, StructureIsIndependentOfThreadCount) {
   const Soup soup = random_soup(12000 / divisor, 41, 60.0f, 3.0f);
+  const double n = static_cast<double>(soup.view().triangle_count());
   BspConfig cfg;
   cfg.split_triangles = true;
-  const Bsp one = build_with_threads(1, [&] { return Bsp::build(soup.view(), cfg); });
-  EXPECT_GT(one.nodes().size(), 500u);
-  EXPECT_GT(one.fragments().size(), soup.view().triangle_count());
-  for (int threads : {2, 8}) {
-    SCOPED_TRACE(threads);
-    const Bsp many = build_with_threads(threads, [&] { return Bsp::build(soup.view(), cfg); });
-    EXPECT_TRUE(same_bytes(one.nodes(), many.nodes())) << "nodes differ";
-    EXPECT_TRUE(same_bytes(one.references(), many.references())) << "references differ";
-    EXPECT_TRUE(same_bytes(one.fragments(), many.fragments())) << "fragments differ";
-    EXPECT_EQ(one.inexact_fragments(), many.inexact_fragments());
+  cfg.max_reference_factor = 64.0f;
+  const double needed = static_cast<double>(Bsp::build(soup.view(), cfg).fragments().size()) / n;
+  for (const double factor : {64.0, 0.95 * needed}) {
+    SCOPED_TRACE(factor);
+    cfg.max_reference_factor = static_cast<float>(factor);
+    const Bsp one = build_with_threads(1, [&] { return Bsp::build(soup.view(), cfg); });
+    EXPECT_GT(one.nodes().size(), 500u);
+    EXPECT_GT(one.fragments().size(), soup.view().triangle_count());
+    EXPECT_EQ(one.order_exact(), factor > needed) << one.inexact_fragments() << " inexact";
+    EXPECT_LE(static_cast<double>(one.fragments().size()), factor * n);
+    EXPECT_LT(one.inexact_fragments(), one.fragments().size() / 4) << "pass 2 spends the budget deep";
+    for (int threads : {2, 8}) {
+      SCOPED_TRACE(threads);
+      const Bsp many = build_with_threads(threads, [&] { return Bsp::build(soup.view(), cfg); });
+      EXPECT_TRUE(same_bytes(one.nodes(), many.nodes())) << "nodes differ";
+      EXPECT_TRUE(same_bytes(one.references(), many.references())) << "references differ";
+      EXPECT_TRUE(same_bytes(one.fragments(), many.fragments())) << "fragments differ";
+      EXPECT_EQ(one.inexact_fragments(), many.inexact_fragments());
+    }
   }
 }
 
