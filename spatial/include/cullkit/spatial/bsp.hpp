@@ -14,7 +14,8 @@
 // Queries: exact back-to-front / front-to-back order from any eye point (the painter's order: at
 // every node the far side, then the node's own primitives, then the near side; a primitive that
 // some plane straddles is reported once, at its first occurrence, so the order is exact for
-// every primitive that no plane straddles: straddled() is false), point location (the leaf cell
+// every primitive that no plane straddles (straddled() is false) and that shares no leaf with
+// another (inside a leaf: storage order); split mode below is exact for all), point location (the leaf cell
 // holding a point), ray traversal front to back with early exit, and the common frustum/overlap
 // queries (a node's own primitives are tested when the node is visited, with the same
 // per-primitive test as leaf references).
@@ -54,8 +55,9 @@ struct BspConfig {
   float balance_weight{1.0f};        ///< Cost per unit of |front - back|.
   std::uint32_t max_leaf_size{4};    ///< Leaves hold at most this many (unless stuck); inside
                                      ///< a leaf the order is storage order, so use 1 for an
-                                     ///< exact painter's order.
-  std::uint32_t max_depth{48};       ///< Depth limit (bounds traversal stacks).
+                                     ///< exact painter's order. Not used in split mode.
+  std::uint32_t max_depth{48};       ///< Depth limit (bounds traversal stacks; split mode caps
+                                     ///< it at 64).
   float coplanar_epsilon{1e-5f};     ///< Plane thickness, relative to the scene diagonal.
   float max_reference_factor{4.0f};  ///< Reference budget: this x primitives, shared by subtrees
                                      ///< (split mode: fragments, this x triangles).
