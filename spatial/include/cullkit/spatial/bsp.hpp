@@ -15,10 +15,10 @@
 // every node the far side, then the node's own primitives, then the near side; a primitive that
 // some plane straddles is reported once, at its first occurrence, so the order is exact for
 // every primitive that no plane straddles (straddled() is false) and that shares no leaf with
-// another (inside a leaf: storage order); split mode below is exact for all), point location (the leaf cell
-// holding a point), ray traversal front to back with early exit, and the common frustum/overlap
-// queries (a node's own primitives are tested when the node is visited, with the same
-// per-primitive test as leaf references).
+// another (inside a leaf: storage order); split mode below is exact for all), point location
+// (the leaf cell holding a point), ray traversal front to back with early exit, and the common
+// frustum/overlap queries (a node's own primitives are tested when the node is visited, with the
+// same per-primitive test as leaf references).
 //
 // Build: TBB evaluates the candidates of big nodes in parallel and builds the two subtrees of
 // big nodes as separate tasks; the node arrays are byte-identical for any thread count (tested).
