@@ -18,6 +18,9 @@ TEST(HugePageAllocator, LargeArraysAreHugePageAligned) {
   EXPECT_EQ(reinterpret_cast<std::uintptr_t>(big.data()) % HugePageAllocator<std::uint32_t>::huge_page, 0u);
   std::iota(big.begin(), big.end(), 0u);
   EXPECT_EQ(big.back(), (3u << 20) - 1u);
+  // From the threshold up (here 1.5 MiB) too.
+  std::vector<char, HugePageAllocator<char>> mid(HugePageAllocator<char>::huge_threshold * 3 / 2);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(mid.data()) % HugePageAllocator<char>::huge_page, 0u);
 }
 
 TEST(HugePageAllocator, SmallArraysAndGrowthKeepTheirValues) {
