@@ -48,11 +48,11 @@ struct KdTreeConfig {
   bool clip_triangles{false};      ///< Triangle input: clip to the child cells (split clipping).
 
   /// The configuration for triangle ray queries through a RayKdTree (prepare_triangles()):
-  /// split clipping, leaf cost per 4-wide block (leaf_group 4), traversal cost 3 (a node step
-  /// that misses the cache costs about two block tests). Measured on the 1M-triangle scene
-  /// (docs/rays.md): 2.1 references per triangle and 93 MB of blocks instead of 5.8 and 337 MB
-  /// with the defaults, and 2.2x the rays per second. Fewer, larger leaves than the defaults:
-  /// object queries prefer the defaults.
+  /// split clipping, leaf cost per 4-wide block (leaf_group 4), traversal cost 4 (a node step
+  /// that misses the cache costs about two block tests). On the 1M-triangle scene (docs/rays.md)
+  /// 2.0 references per triangle and 85 MB of leaves instead of 5.8 and 337 MB with the
+  /// defaults, and about 1.7x the rays per second through the same RayKdTree code. Fewer,
+  /// larger leaves than the defaults: object queries prefer the defaults.
   [[nodiscard]] static KdTreeConfig for_rays() noexcept {
     KdTreeConfig c;
     c.clip_triangles = true;
