@@ -14,6 +14,7 @@
 #include <cullkit/spatial/bsp.hpp>
 #include <cullkit/spatial/build_error.hpp>
 
+#include "bsp_build_common.hpp"
 #include "bsp_fragment_builder.hpp"
 #include "build_input.hpp"
 
@@ -159,18 +160,7 @@ struct BspBuilder {
         }
       }
     }
-    // Axis planes through the median of the sample centres: spatially compact cells (what ray
-    // traversal needs) where the primitives' own planes only make slivers.
-    if (centres.size() >= 2) {
-      for (int axis = 0; axis < 3; ++axis) {
-        std::vector<float> c(centres.size());
-        for (std::size_t i = 0; i < centres.size(); ++i) c[i] = centres[i][axis];
-        std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(c.size() / 2), c.end());
-        glm::vec3 nrm(0.0f);
-        nrm[axis] = 1.0f;
-        out.push_back(Plane{nrm, -c[c.size() / 2]});
-      }
-    }
+    detail::append_median_axis_planes(centres, out);
   }
 
   // Cheapest candidate (first in candidate order among equal costs); false when none progresses.
@@ -178,33 +168,13 @@ struct BspBuilder {
               std::array<std::size_t, 4>& best_counts) const {
     std::vector<Plane> planes;
     candidate_planes(refs, planes);
-    const std::size_t n = refs.size();
-    std::vector<float> cost(planes.size(), std::numeric_limits<float>::infinity());
-    std::vector<std::array<std::size_t, 4>> side_counts(planes.size());
-    auto evaluate = [&](std::size_t c) {
-      std::array<std::size_t, 4>& counts = side_counts[c];
-      counts = {0, 0, 0, 0};
-      for (std::uint32_t p : refs) ++counts[static_cast<int>(classify(p, planes[c]).side)];
-      const std::size_t front = counts[0] + counts[3];
-      const std::size_t back = counts[1] + counts[3];
-      if (front >= n || back >= n) return;  // no progress
-      cost[c] = cfg.split_weight * static_cast<float>(counts[3]) +
-                cfg.balance_weight * std::abs(static_cast<float>(counts[0]) - static_cast<float>(counts[1]));
-    };
-    if (n >= parallel_candidate_threshold) {
-      tbb::parallel_for(std::size_t{0}, planes.size(), evaluate);
-    } else {
-      for (std::size_t c = 0; c < planes.size(); ++c) evaluate(c);
-    }
-    float best = std::numeric_limits<float>::infinity();
-    for (std::size_t c = 0; c < planes.size(); ++c) {
-      if (cost[c] < best) {
-        best = cost[c];
-        best_plane = planes[c];
-        best_counts = side_counts[c];
-      }
-    }
-    return std::isfinite(best);
+    return detail::choose_cheapest_plane(
+        planes, refs.size(), cfg, parallel_candidate_threshold,
+        [&](std::size_t c, std::array<std::size_t, 4>& counts) {
+          for (std::uint32_t p : refs) ++counts[static_cast<int>(classify(p, planes[c]).side)];
+          return true;
+        },
+        best_plane, best_counts);
   }
 
   // counts: front, back, on, straddling (from choose(); reservations, upper bounds).
@@ -336,36 +306,16 @@ struct BspBuilder {
     return chunk;
   }
 
-  // Concatenates a chunk in preorder, rebasing child and reference indices.
+  // Concatenates a chunk in preorder (BspChunkStitch), with its references and resident
+  // straddlers.
   void append(BspChunk& chunk) {
-    const BspParts& p = chunk.parts;
-    const std::size_t node_base = bsp.nodes_.size();
-    const std::size_t ref_base = bsp.refs_.size();
-    if (node_base + p.nodes.size() >= BspNode::none) throw SpatialBuildError("Bsp: more than 2^32 - 2 nodes");
-    if (ref_base + p.refs.size() > max_index_primitives) {
-      throw SpatialBuildError("Bsp: more than " + std::to_string(max_index_primitives) + " references");
-    }
-    for (BspNode node : p.nodes) {
-      node.first += static_cast<std::uint32_t>(ref_base);
-      if (!node.leaf() && chunk.front == nullptr) {
-        node.front += static_cast<std::uint32_t>(node_base);
-        node.back += static_cast<std::uint32_t>(node_base);
-      }
-      bsp.nodes_.push_back(node);
-    }
-    bsp.content_.insert(bsp.content_.end(), p.content.begin(), p.content.end());
-    bsp.depth_.insert(bsp.depth_.end(), p.depth.begin(), p.depth.end());
-    bsp.refs_.insert(bsp.refs_.end(), p.refs.begin(), p.refs.end());
-    resident_straddlers_.insert(resident_straddlers_.end(), p.resident_straddlers.begin(),
-                                p.resident_straddlers.end());
-    chunk.parts = BspParts{};  // free as we go: peak memory stays near one copy of the tree
-    if (chunk.front == nullptr) return;
-    bsp.nodes_[node_base].front = static_cast<std::uint32_t>(bsp.nodes_.size());
-    append(*chunk.front);
-    chunk.front.reset();
-    bsp.nodes_[node_base].back = static_cast<std::uint32_t>(bsp.nodes_.size());
-    append(*chunk.back);
-    chunk.back.reset();
+    BspChunkStitch::append(
+        bsp, chunk, "references", [](const BspParts& p) { return p.refs.size(); },
+        [&](const BspParts& p) {
+          bsp.refs_.insert(bsp.refs_.end(), p.refs.begin(), p.refs.end());
+          resident_straddlers_.insert(resident_straddlers_.end(), p.resident_straddlers.begin(),
+                                      p.resident_straddlers.end());
+        });
   }
 };
 

@@ -30,6 +30,7 @@
 // preorder by one sequential pass.
 #include <cullkit/spatial/build_error.hpp>
 
+#include "bsp_build_common.hpp"
 #include "bsp_fragment_builder.hpp"
 #include "build_input.hpp"
 
@@ -194,16 +195,7 @@ struct BspFragmentBuilder::Work {
       centres.push_back((p.v[0] + p.v[1] + p.v[2]) / 3.0f);
       out.push_back(planes[p.source]);
     }
-    if (centres.size() >= 2) {
-      for (int axis = 0; axis < 3; ++axis) {
-        std::vector<float> c(centres.size());
-        for (std::size_t i = 0; i < centres.size(); ++i) c[i] = centres[i][axis];
-        std::nth_element(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(c.size() / 2), c.end());
-        glm::vec3 nrm(0.0f);
-        nrm[axis] = 1.0f;
-        out.push_back(Plane{nrm, -c[c.size() / 2]});
-      }
-    }
+    detail::append_median_axis_planes(centres, out);
   }
 
   // Cheapest candidate (first in candidate order among equal costs); false when none progresses.
@@ -212,35 +204,14 @@ struct BspFragmentBuilder::Work {
               bool no_cut) const {
     std::vector<Plane> cands;
     candidate_planes(ps, cands);
-    const std::size_t n = ps.size();
-    std::vector<float> cost(cands.size(), std::numeric_limits<float>::infinity());
-    std::vector<std::array<std::size_t, 4>> side_counts(cands.size());
-    auto evaluate = [&](std::size_t c) {
-      std::array<std::size_t, 4>& counts = side_counts[c];
-      counts = {0, 0, 0, 0};
-      std::array<float, 3> d{};
-      for (const Piece& p : ps) ++counts[static_cast<std::size_t>(classify(p, cands[c], d))];
-      const std::size_t front = counts[0] + counts[3];
-      const std::size_t back = counts[1] + counts[3];
-      if (front >= n || back >= n) return;  // no progress
-      if (no_cut && counts[3] > 0) return;
-      cost[c] = cfg.split_weight * static_cast<float>(counts[3]) +
-                cfg.balance_weight * std::abs(static_cast<float>(counts[0]) - static_cast<float>(counts[1]));
-    };
-    if (n >= parallel_candidate_threshold) {
-      tbb::parallel_for(std::size_t{0}, cands.size(), evaluate);
-    } else {
-      for (std::size_t c = 0; c < cands.size(); ++c) evaluate(c);
-    }
-    float best = std::numeric_limits<float>::infinity();
-    for (std::size_t c = 0; c < cands.size(); ++c) {
-      if (cost[c] < best) {
-        best = cost[c];
-        best_plane = cands[c];
-        best_counts = side_counts[c];
-      }
-    }
-    return std::isfinite(best);
+    return detail::choose_cheapest_plane(
+        cands, ps.size(), cfg, parallel_candidate_threshold,
+        [&](std::size_t c, std::array<std::size_t, 4>& counts) {
+          std::array<float, 3> d{};
+          for (const Piece& p : ps) ++counts[static_cast<std::size_t>(classify(p, cands[c], d))];
+          return !(no_cut && counts[3] > 0);
+        },
+        best_plane, best_counts);
   }
 
   Partition partition(const std::vector<Piece>& ps, const Plane& pl,
@@ -402,43 +373,23 @@ struct BspFragmentBuilder::Work {
     return chunk;
   }
 
-  // Concatenates a chunk in preorder, rebasing child and fragment indices.
+  // Concatenates a chunk in preorder (BspChunkStitch), with its fragments and leaf orders.
   void append(Chunk& chunk) {
-    const Parts& p = chunk.parts;
-    const std::size_t node_base = bsp.nodes_.size();
-    const std::size_t ref_base = bsp.refs_.size();
-    if (node_base + p.nodes.size() >= BspNode::none) throw SpatialBuildError("Bsp: more than 2^32 - 2 nodes");
-    if (ref_base + p.pieces.size() > max_index_primitives) {
-      throw SpatialBuildError("Bsp: more than " + std::to_string(max_index_primitives) + " fragments");
-    }
-    for (BspNode node : p.nodes) {
-      node.first += static_cast<std::uint32_t>(ref_base);
-      if (!node.leaf() && chunk.front == nullptr) {
-        node.front += static_cast<std::uint32_t>(node_base);
-        node.back += static_cast<std::uint32_t>(node_base);
-      }
-      bsp.nodes_.push_back(node);
-    }
-    bsp.content_.insert(bsp.content_.end(), p.content.begin(), p.content.end());
-    bsp.depth_.insert(bsp.depth_.end(), p.depth.begin(), p.depth.end());
-    bsp.leaf_order_.insert(bsp.leaf_order_.end(), p.kind.begin(), p.kind.end());
-    for (std::size_t i = 0; i < p.pieces.size(); ++i) {
-      const Piece& piece = p.pieces[i];
-      BspFragment f;
-      for (std::size_t k = 0; k < 3; ++k) f.corners[k] = world(piece.v[k], piece.source, piece.corner[k]);
-      f.source = piece.source;
-      f.exact = p.exact[i];
-      bsp.fragments_.push_back(f);
-      bsp.refs_.push_back(piece.source);
-    }
-    chunk.parts = Parts{};  // free as we go: peak memory stays near one copy of the tree
-    if (chunk.front == nullptr) return;
-    bsp.nodes_[node_base].front = static_cast<std::uint32_t>(bsp.nodes_.size());
-    append(*chunk.front);
-    chunk.front.reset();
-    bsp.nodes_[node_base].back = static_cast<std::uint32_t>(bsp.nodes_.size());
-    append(*chunk.back);
-    chunk.back.reset();
+    BspChunkStitch::append(
+        bsp, chunk, "fragments", [](const Parts& p) { return p.pieces.size(); },
+        [&](const Parts& p) {
+          bsp.leaf_order_.insert(bsp.leaf_order_.end(), p.kind.begin(), p.kind.end());
+          for (std::size_t i = 0; i < p.pieces.size(); ++i) {
+            const Piece& piece = p.pieces[i];
+            BspFragment f;
+            for (std::size_t k = 0; k < 3; ++k)
+              f.corners[k] = world(piece.v[k], piece.source, piece.corner[k]);
+            f.source = piece.source;
+            f.exact = p.exact[i];
+            bsp.fragments_.push_back(f);
+            bsp.refs_.push_back(piece.source);
+          }
+        });
   }
 
   // Pass 2, when the tree does not fit the budget: level by level (breadth first). The nodes of

@@ -12,8 +12,8 @@
 #include <gtest/gtest.h>
 
 #include <limits>
-#include <thread>
 
+#include "ray_layout_checks.hpp"
 #include "ray_test_meshes.hpp"
 #include "test_data.hpp"
 
@@ -123,41 +123,12 @@ TEST(RayBvh, DegenerateInputAndRays) {
   EXPECT_FALSE(RayBvh{}.closest_hit(Ray{}).hit());
 
   // One triangle (the root is a leaf): hit, interval clipping, untraceable rays.
-  const std::vector<glm::vec3> tri = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
-  const std::vector<std::uint32_t> idx = {0, 1, 2};
-  const TriangleMeshView one{tri, idx};
-  const RayBvh wide = prepare_triangles(Bvh::build(one), one);
+  const cullkit::test::OneTriangle one;
+  const RayBvh wide = prepare_triangles(Bvh::build(one.mesh()), one.mesh());
   EXPECT_EQ(wide.node_count(), 1u);
   EXPECT_EQ(wide.leaf_count(), 1u);
-  Ray ray{{0.25f, 0.25f, 2.0f}, {0.0f, 0.0f, -1.0f}};
-  RayHit h = wide.closest_hit(ray);
-  ASSERT_TRUE(h.hit());
-  EXPECT_EQ(h.id, 0u);
-  EXPECT_FLOAT_EQ(h.t, 2.0f);
-  ray.tmax = 1.5f;
-  EXPECT_FALSE(wide.closest_hit(ray).hit());
-  EXPECT_FALSE(wide.any_hit(ray));
-  ray.tmax = 3.0f;
-  ray.tmin = 2.5f;
-  EXPECT_FALSE(wide.closest_hit(ray).hit());
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  const float inf = std::numeric_limits<float>::infinity();
-  for (const Ray& bad : {Ray{{nan, 0.25f, 2.0f}, {0, 0, -1}}, Ray{{0.25f, 0.25f, 2.0f}, {0, 0, 0}},
-                         Ray{{0.25f, 0.25f, 2.0f}, {0, 0, -1}, 3.0f, 1.0f},
-                         Ray{{0.25f, 0.25f, inf}, {0, 0, -1}}, Ray{{0.25f, 0.25f, 2.0f}, {0, nan, -1}}}) {
-    EXPECT_FALSE(wide.closest_hit(bad).hit());
-    EXPECT_FALSE(wide.any_hit(bad));
-  }
-  // Edge-on (ray in the triangle's plane): ill-posed, no hit.
-  EXPECT_FALSE(wide.closest_hit(Ray{{-1.0f, 0.25f, 0.0f}, {1.0f, 0.0f, 0.0f}}).hit());
-
-  // All vertices at one point: nothing is ever hit.
-  const std::vector<glm::vec3> point(30, glm::vec3(2.0f));
-  std::vector<std::uint32_t> point_idx;
-  for (std::uint32_t i = 0; i < 30; ++i) point_idx.push_back(i);
-  const TriangleMeshView collapsed{point, point_idx};
-  const RayBvh at_point = prepare_triangles(Bvh::build(collapsed), collapsed);
-  for (const Ray& r : make_ray_mix(point, point_idx, 200, 7)) EXPECT_FALSE(at_point.closest_hit(r).hit());
+  cullkit::test::expect_one_triangle_behaviour(wide);
+  cullkit::test::expect_point_triangles_never_hit<Bvh>();
 }
 
 TEST(RayBvh, MalformedTreesAreRejectedAndBadIndicesNeverHit) {
@@ -190,24 +161,8 @@ TEST(RayBvh, ConcurrentQueriesAgree) {
   const TriangleMeshView mesh{set.positions, set.indices};
   const Bvh bvh = Bvh::build(mesh);
   const RayBvh wide = prepare_triangles(bvh, mesh);
-  const std::vector<Ray> rays = make_ray_mix(set.positions, set.indices, 4000 / divisor, 9);
-  std::vector<RayHit> serial(rays.size());
-  for (std::size_t i = 0; i < rays.size(); ++i) serial[i] = wide.closest_hit(rays[i]);
-  std::vector<RayHit> a(rays.size()), b(rays.size());
-  std::thread ta([&] {
-    for (std::size_t i = 0; i < rays.size(); ++i) a[i] = wide.closest_hit(rays[i]);
-  });
-  std::thread tb([&] {
-    for (std::size_t i = rays.size(); i-- > 0;) b[i] = wide.closest_hit(rays[i]);
-  });
-  ta.join();
-  tb.join();
-  for (std::size_t i = 0; i < rays.size(); ++i) {
-    EXPECT_EQ(a[i].id, serial[i].id);
-    EXPECT_EQ(b[i].id, serial[i].id);
-    EXPECT_EQ(a[i].t, serial[i].t);
-    EXPECT_EQ(b[i].t, serial[i].t);
-  }
+  cullkit::test::expect_concurrent_queries_agree(wide,
+                                                 make_ray_mix(set.positions, set.indices, 4000 / divisor, 9));
 }
 
 }  // namespace

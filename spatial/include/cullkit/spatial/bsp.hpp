@@ -179,10 +179,27 @@ class Bsp {
  private:
   friend struct BspBuilder;
   friend struct BspFragmentBuilder;
+  friend struct BspChunkStitch;
   // Order of the fragments inside a split-mode node (leaf_order_).
   static constexpr std::uint8_t leaf_storage_order = 0;   // one, coplanar, or inexact
   static constexpr std::uint8_t leaf_convex_outward = 1;  // facing away from the eye first (back to front)
   static constexpr std::uint8_t leaf_convex_inward = 2;   // facing the eye first (back to front)
+  // The painter's walk every ordered query shares: at each node the far side from the eye (far =
+  // behind for back to front), then the node's own references, then the near side.
+  // enter(node) -> bool prunes a subtree before its first visit; own(node) -> bool emits a
+  // node's own references (false stops the walk).
+  template <bool BackToFront, class Enter, class Own>
+  void painter_walk(const glm::vec3& eye, Enter&& enter, Own&& own) const;
+  // Node n's own references not emitted before: emit(PrimitiveId) -> bool; false when it stopped.
+  template <class E>
+  bool emit_own(std::uint32_t n, QueryScratch& scratch, E&& emit) const {
+    const BspNode& node = nodes_[n];
+    for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
+      const std::uint32_t p = refs_[r];
+      if (scratch.first_visit(p) && !emit(ids_[p])) return false;
+    }
+    return true;
+  }
   template <bool BackToFront, class F>
   void ordered(const glm::vec3& eye, F& fn, QueryScratch& scratch) const;
   template <bool BackToFront, class F>
@@ -210,50 +227,8 @@ class Bsp {
   bool split_{false};
 };
 
-template <bool BackToFront, class F>
-void Bsp::ordered_fragments(const glm::vec3& eye, F& fn) const {
-  if (fragments_.empty()) return;
-  struct Item {
-    std::uint32_t node;
-    bool own_only;  // emit this node's own fragments only
-  };
-  detail::InlineStack<Item, stack_capacity> stack;
-  stack.push({0u, false});
-  while (!stack.empty()) {
-    const Item it = stack.pop();
-    const BspNode& node = nodes_[it.node];
-    if (it.own_only || node.leaf()) {
-      const std::uint8_t order = leaf_order_[it.node];
-      if (order == leaf_storage_order) {
-        for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
-          if (!fn(r)) return;
-        }
-        continue;
-      }
-      // Convex leaf: one facing class, then the other (see BspFragmentBuilder).
-      const glm::vec3 local = eye - origin_;
-      const bool facing_first = (order == leaf_convex_inward) == BackToFront;
-      for (int pass = 0; pass < 2; ++pass) {
-        const bool facing = pass == 0 ? facing_first : !facing_first;
-        for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
-          if ((source_planes_[refs_[r]].distance(local) >= 0.0f) == facing && !fn(r)) return;
-        }
-      }
-      continue;
-    }
-    const bool eye_front = node.plane.distance(eye - origin_) >= 0.0f;
-    const std::uint32_t first = (eye_front == BackToFront) ? node.back : node.front;
-    const std::uint32_t second = (eye_front == BackToFront) ? node.front : node.back;
-    stack.push({second, false});
-    stack.push({it.node, true});
-    stack.push({first, false});
-  }
-}
-
-template <bool BackToFront, class F>
-void Bsp::ordered(const glm::vec3& eye, F& fn, QueryScratch& scratch) const {
-  if (nodes_.empty()) return;
-  scratch.begin(ids_.size());
+template <bool BackToFront, class Enter, class Own>
+void Bsp::painter_walk(const glm::vec3& eye, Enter&& enter, Own&& own) const {
   struct Item {
     std::uint32_t node;
     bool own_only;  // emit this node's own references only
@@ -263,11 +238,9 @@ void Bsp::ordered(const glm::vec3& eye, F& fn, QueryScratch& scratch) const {
   while (!stack.empty()) {
     const Item it = stack.pop();
     const BspNode& node = nodes_[it.node];
+    if (!it.own_only && !enter(it.node)) continue;
     if (it.own_only || node.leaf()) {
-      for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
-        const std::uint32_t p = refs_[r];
-        if (scratch.first_visit(p) && !fn(ids_[p])) return;
-      }
+      if (!own(it.node)) return;
       continue;
     }
     const bool eye_front = node.plane.distance(eye - origin_) >= 0.0f;
@@ -279,33 +252,51 @@ void Bsp::ordered(const glm::vec3& eye, F& fn, QueryScratch& scratch) const {
   }
 }
 
+template <bool BackToFront, class F>
+void Bsp::ordered_fragments(const glm::vec3& eye, F& fn) const {
+  if (fragments_.empty()) return;
+  painter_walk<BackToFront>(
+      eye, [](std::uint32_t) { return true; },
+      [&](std::uint32_t n) {
+        const BspNode& node = nodes_[n];
+        const std::uint8_t order = leaf_order_[n];
+        if (order == leaf_storage_order) {
+          for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
+            if (!fn(r)) return false;
+          }
+          return true;
+        }
+        // Convex leaf: one facing class, then the other (see BspFragmentBuilder).
+        const glm::vec3 local = eye - origin_;
+        const bool facing_first = (order == leaf_convex_inward) == BackToFront;
+        for (int pass = 0; pass < 2; ++pass) {
+          const bool facing = pass == 0 ? facing_first : !facing_first;
+          for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
+            if ((source_planes_[refs_[r]].distance(local) >= 0.0f) == facing && !fn(r)) return false;
+          }
+        }
+        return true;
+      });
+}
+
+template <bool BackToFront, class F>
+void Bsp::ordered(const glm::vec3& eye, F& fn, QueryScratch& scratch) const {
+  if (nodes_.empty()) return;
+  scratch.begin(ids_.size());
+  painter_walk<BackToFront>(
+      eye, [](std::uint32_t) { return true; }, [&](std::uint32_t n) { return emit_own(n, scratch, fn); });
+}
+
 template <class O>
 void Bsp::front_to_back(const glm::vec3& eye, O& visitor, QueryScratch& scratch) const {
   static_assert(OrderedVisitor<O, Aabb>, "visitor must satisfy OrderedVisitor<O, Aabb>");
   if (nodes_.empty()) return;
   scratch.begin(ids_.size());
-  struct Item {
-    std::uint32_t node;
-    bool own_only;
-  };
-  detail::InlineStack<Item, stack_capacity> stack;
-  stack.push({0u, false});
-  while (!stack.empty()) {
-    const Item it = stack.pop();
-    const BspNode& node = nodes_[it.node];
-    if (!it.own_only && !visitor.enter(it.node, content_[it.node])) continue;
-    if (it.own_only || node.leaf()) {
-      for (std::uint32_t r = node.first; r < node.first + node.count; ++r) {
-        const std::uint32_t p = refs_[r];
-        if (scratch.first_visit(p) && !visitor.visit(ids_[p])) return;
-      }
-      continue;
-    }
-    const bool eye_front = node.plane.distance(eye - origin_) >= 0.0f;
-    stack.push({eye_front ? node.back : node.front, false});
-    stack.push({it.node, true});
-    stack.push({eye_front ? node.front : node.back, false});
-  }
+  painter_walk<false>(
+      eye, [&](std::uint32_t n) { return visitor.enter(n, content_[n]); },
+      [&](std::uint32_t n) {
+        return emit_own(n, scratch, [&](PrimitiveId id) { return visitor.visit(id); });
+      });
 }
 
 template <class V>
