@@ -8,9 +8,14 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <tbb/global_control.h>
+#include <tbb/task_arena.h>
+
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <random>
+#include <span>
 #include <vector>
 
 namespace cullkit::test {
@@ -180,6 +185,21 @@ inline std::vector<Ray> random_rays(const Aabb& scene, std::size_t n, std::uint3
     r.direction = d;
   }
   return rays;
+}
+
+/// Runs build() with `threads` workers: global_control caps the parallelism, a task_arena of that
+/// size runs the build (8 arenas on a 2-core machine still oversubscribe the same way).
+template <class F>
+auto build_with_threads(int threads, F&& build) {
+  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  tbb::task_arena arena(threads);
+  return arena.execute([&] { return build(); });
+}
+
+/// True when a and b hold the same bytes (node and reference arrays of two builds).
+template <class T>
+bool same_bytes(std::span<const T> a, std::span<const T> b) {
+  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size_bytes()) == 0);
 }
 
 }  // namespace cullkit::test

@@ -505,17 +505,8 @@ TEST(BspFragments, PaintersRenderEqualsClosestHitPerPixel) {
   EXPECT_LE(differ, compared / 1000) << "of " << compared << " pixels";
 }
 
-template <class F>
-auto build_with_threads(int threads, F&& build) {
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-  tbb::task_arena arena(threads);
-  return arena.execute([&] { return build(); });
-}
-
-template <class T>
-bool same_bytes(std::span<const T> a, std::span<const T> b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size_bytes()) == 0);
-}
+using cullkit::test::build_with_threads;
+using cullkit::test::same_bytes;
 
 // Both build passes: the parallel first pass (a budget the tree fits: exact) and the
 // level-order second pass (a budget 5 % short of what the first pass needed: some leaves

@@ -90,19 +90,8 @@ struct RandomTriangles {
   TriangleMeshView view() const { return TriangleMeshView{positions, indices}; }
 };
 
-// Builds with `threads` workers: global_control caps the parallelism, a task_arena of that size
-// runs the build (8 arenas on a 2-core machine still oversubscribe the same way).
-template <class F>
-auto build_with_threads(int threads, F&& build) {
-  tbb::global_control limit(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
-  tbb::task_arena arena(threads);
-  return arena.execute([&] { return build(); });
-}
-
-template <class T>
-bool same_bytes(std::span<const T> a, std::span<const T> b) {
-  return a.size() == b.size() && (a.empty() || std::memcmp(a.data(), b.data(), a.size_bytes()) == 0);
-}
+using cullkit::test::build_with_threads;
+using cullkit::test::same_bytes;
 
 void expect_same_kd(const KdTree& a, const KdTree& b, const char* what) {
   EXPECT_GT(a.nodes().size(), 1000u) << what;

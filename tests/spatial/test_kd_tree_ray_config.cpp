@@ -6,7 +6,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cstring>
 #include <random>
 
 #include "spatial_test_support.hpp"
@@ -17,9 +16,8 @@ using namespace cullkit;
 
 // Byte equality of two trees' nodes and references.
 bool same_tree(const KdTree& a, const KdTree& b) {
-  return a.nodes().size() == b.nodes().size() && a.references().size() == b.references().size() &&
-         std::memcmp(a.nodes().data(), b.nodes().data(), a.nodes().size_bytes()) == 0 &&
-         std::memcmp(a.references().data(), b.references().data(), a.references().size_bytes()) == 0;
+  return cullkit::test::same_bytes(a.nodes(), b.nodes()) &&
+         cullkit::test::same_bytes(a.references(), b.references());
 }
 
 TEST(KdTreeRayConfig, ForRaysPreset) {
