@@ -5,6 +5,7 @@
 
 #include <embree3/rtcore.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -233,11 +234,31 @@ void fill_ray(RTCRay& out, const Ray& ray) noexcept {
   out.flags = 0;
 }
 
+// The OracleHit of a traced RTCRayHit (no hit when geomID is invalid).
+OracleHit to_oracle_hit(const RTCRayHit& rh) noexcept {
+  OracleHit h;
+  if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
+    h.t = rh.ray.tfar;
+    h.triangle = rh.hit.primID;
+    h.u = rh.hit.u;
+    h.v = rh.hit.v;
+    h.normal = glm::vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+  }
+  return h;
+}
+
+// Throws std::invalid_argument unless a batch has one hit per ray.
+void check_batch_sizes(std::span<const Ray> rays, std::span<OracleHit> hits) {
+  if (hits.size() != rays.size()) {
+    throw std::invalid_argument("EmbreeScene: hits.size() " + std::to_string(hits.size()) +
+                                " != rays.size() " + std::to_string(rays.size()));
+  }
+}
+
 }  // namespace
 
 OracleHit EmbreeScene::intersect(const Ray& ray) const {
-  OracleHit result;
-  if (!traceable(ray)) return result;
+  if (!traceable(ray)) return OracleHit{};
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
@@ -246,14 +267,7 @@ OracleHit EmbreeScene::intersect(const Ray& ray) const {
   rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
   rtcIntersect1(impl_->scene, &context, &rh);
-  if (rh.hit.geomID != RTC_INVALID_GEOMETRY_ID) {
-    result.t = rh.ray.tfar;
-    result.triangle = rh.hit.primID;
-    result.u = rh.hit.u;
-    result.v = rh.hit.v;
-    result.normal = glm::vec3(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
-  }
-  return result;
+  return to_oracle_hit(rh);
 }
 
 bool EmbreeScene::occluded(const Ray& ray) const {
@@ -271,10 +285,7 @@ namespace {
 
 template <int N, typename PacketT, typename Fn>
 void intersect_packets(RTCScene scene, std::span<const Ray> rays, std::span<OracleHit> hits, Fn&& trace) {
-  if (hits.size() != rays.size()) {
-    throw std::invalid_argument("EmbreeScene: hits.size() " + std::to_string(hits.size()) +
-                                " != rays.size() " + std::to_string(rays.size()));
-  }
+  check_batch_sizes(rays, hits);
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
@@ -333,6 +344,32 @@ void EmbreeScene::intersect16(std::span<const Ray> rays, std::span<OracleHit> hi
       impl_->scene, rays, hits, [](const int* valid, RTCScene s, RTCIntersectContext* c, RTCRayHit16* p) {
         rtcIntersect16(valid, s, c, p);
       });
+}
+
+void EmbreeScene::intersect_stream(std::span<const Ray> rays, std::span<OracleHit> hits) const {
+  check_batch_sizes(rays, hits);
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);  // RTC_INTERSECT_CONTEXT_FLAG_INCOHERENT
+  // Chunks on the stack: the oracle allocates nothing per batch either.
+  constexpr std::size_t chunk = 256;
+  RTCRayHit stream[chunk];
+  for (std::size_t base = 0; base < rays.size(); base += chunk) {
+    const std::size_t n = std::min(chunk, rays.size() - base);
+    for (std::size_t k = 0; k < n; ++k) {
+      const Ray& r = rays[base + k];
+      RTCRayHit& rh = stream[k];
+      fill_ray(rh.ray, r);
+      if (!traceable(r)) {  // Embree skips a ray with tnear > tfar
+        rh.ray.tnear = 0.0f;
+        rh.ray.tfar = -1.0f;
+      }
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.primID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+    }
+    rtcIntersect1M(impl_->scene, &context, stream, static_cast<unsigned>(n), sizeof(RTCRayHit));
+    for (std::size_t k = 0; k < n; ++k) hits[base + k] = to_oracle_hit(stream[k]);
+  }
 }
 
 std::size_t EmbreeScene::triangle_count() const noexcept {

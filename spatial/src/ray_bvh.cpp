@@ -9,6 +9,7 @@
 #include <cullkit/spatial/ray_bvh.hpp>
 #include <cullkit/spatial/triangle_intersector.hpp>
 
+#include "ray_stream.hpp"
 #include "triangle_block_test.hpp"
 
 #include <algorithm>
@@ -230,92 +231,159 @@ CULLKIT_ALWAYS_INLINE bool scan_leaf(const WideRay& wr, const StackItem& leaf,
 
 }  // namespace
 
-RayHit RayBvh::closest_hit(const Ray& ray) const noexcept {
-  RayHit best;
-  if (nodes_.empty() || !detail::ray_is_traceable(ray)) return best;
-  const WideRay wr(ray);
-  if (!wr.triangles.shear.valid) return best;
-  float tmax = ray.tmax;
-  StackItem stack[stack_capacity];
-  std::size_t sp = 0;
-  StackItem cur{0u, 0u, ray.tmin};
-  for (;;) {
-    if (cur.ref & RayBvhNode::leaf_flag) {
-      (void)scan_leaf(wr, cur, blocks_, ray.tmin, tmax, [&](float t, PrimitiveId id) {
-        // An exact tie (shared edge or vertex, duplicate triangle) goes to the smaller id, so
-        // the answer does not depend on the visiting order or the leaf size.
-        if (t < tmax || id < best.id) {
-          tmax = t;
-          best.t = t;
-          best.id = id;
-        }
+// One ray's traversal as a resumable state machine: advance() visits one node or leaf and
+// returns false once the ray is finished (result() is then its answer). Single rays call it in
+// a loop; interleaved rays (ray_stream.hpp) call step(), which also requests the memory the next
+// visit reads. The visits and their order are the same either way, so the results are too.
+// Closest hit visits children nearest first and skips subtrees entered beyond the best hit; any
+// hit takes them in slot order and stops at the first hit.
+template <bool Any>
+class RayBvh::Trace {
+ public:
+  CULLKIT_ALWAYS_INLINE Trace(const RayBvh& bvh, const Ray& ray) noexcept
+      : bvh_(bvh),
+        wr_(ray),
+        tmax_(ray.tmax),
+        running_(!bvh.nodes_.empty() && detail::ray_is_traceable(ray) && wr_.triangles.shear.valid),
+        cur_{0u, 0u, ray.tmin} {}
+
+  // False when the ray was finished before any visit (untraceable, or an empty tree).
+  [[nodiscard]] bool running() const noexcept { return running_; }
+  // The answer once advance() has returned false (any hit: the first hit found).
+  [[nodiscard]] RayHit result() const noexcept { return best_; }
+
+  // Visits the current node or leaf and moves to the next; false when the ray is finished.
+  CULLKIT_ALWAYS_INLINE bool advance() noexcept {
+    if (cur_.ref & RayBvhNode::leaf_flag) {
+      if (scan_leaf(wr_, cur_, bvh_.blocks_, wr_.tmin, tmax_, [&](float t, PrimitiveId id) {
+            if constexpr (Any) {
+              best_ = RayHit{id, t};
+              return true;
+            } else {
+              // An exact tie (shared edge or vertex, duplicate triangle) goes to the smaller id,
+              // so the answer does not depend on the visiting order or the leaf size.
+              if (t < tmax_ || id < best_.id) {
+                tmax_ = t;
+                best_ = RayHit{id, t};
+              }
+              return false;
+            }
+          })) {
         return false;
-      });
+      }
     } else {
-      const RayBvhNode& node = nodes_[cur.ref];
+      const RayBvhNode& node = bvh_.nodes_[cur_.ref];
       alignas(16) float t_enter[4];
-      unsigned hits = wr.boxes(node, tmax, t_enter);
+      unsigned hits = wr_.boxes(node, tmax_, t_enter);
       if (hits != 0) {
-        if ((hits & (hits - 1)) == 0) {  // one child: descend without touching the stack
-          const int i = lowest_bit(hits);
-          cur = {node.child[i], node.triangles[i], t_enter[i]};
-          continue;
-        }
-        // Several: order by entry distance (insertion sort, stable), push the far ones.
-        StackItem order[4];
-        int k = 0;
-        for (; hits != 0; hits &= hits - 1) {
-          const int i = lowest_bit(hits);
-          const StackItem item{node.child[i], node.triangles[i], t_enter[i]};
-          int p = k++;
-          while (p > 0 && order[p - 1].t > item.t) {
-            order[p] = order[p - 1];
-            --p;
+        if constexpr (Any) {
+          const int first = lowest_bit(hits);
+          for (unsigned m = hits & (hits - 1); m != 0; m &= m - 1) {
+            const int i = lowest_bit(m);
+            stack_[sp_++] = {node.child[i], node.triangles[i], t_enter[i]};
           }
-          order[p] = item;
+          cur_ = {node.child[first], node.triangles[first], t_enter[first]};
+          return true;
+        } else {
+          if ((hits & (hits - 1)) == 0) {  // one child: descend without touching the stack
+            const int i = lowest_bit(hits);
+            cur_ = {node.child[i], node.triangles[i], t_enter[i]};
+            return true;
+          }
+          // Several: order by entry distance (insertion sort, stable), push the far ones.
+          StackItem order[4];
+          int k = 0;
+          for (; hits != 0; hits &= hits - 1) {
+            const int i = lowest_bit(hits);
+            const StackItem item{node.child[i], node.triangles[i], t_enter[i]};
+            int p = k++;
+            while (p > 0 && order[p - 1].t > item.t) {
+              order[p] = order[p - 1];
+              --p;
+            }
+            order[p] = item;
+          }
+          for (int i = k - 1; i > 0; --i) stack_[sp_++] = order[i];
+          cur_ = order[0];
+          return true;
         }
-        for (int i = k - 1; i > 0; --i) stack[sp++] = order[i];
-        cur = order[0];
-        continue;
       }
     }
     // Next subtree whose entry is not beyond the best hit so far.
     do {
-      if (sp == 0) return best;
-      cur = stack[--sp];
-    } while (cur.t > tmax);
+      if (sp_ == 0) return false;
+      cur_ = stack_[--sp_];
+    } while (!Any && cur_.t > tmax_);
+    return true;
+  }
+
+  // advance(), then a prefetch of what the next visit reads (both lines of a node, or the
+  // leaf's blocks up to 2 KiB).
+  CULLKIT_ALWAYS_INLINE bool step() noexcept {
+    if (!advance()) return false;
+    const char* bytes;
+    std::size_t size;
+    if (cur_.ref & RayBvhNode::leaf_flag) {
+      bytes = reinterpret_cast<const char*>(&bvh_.blocks_[cur_.ref & ~RayBvhNode::leaf_flag]);
+      size = std::min<std::size_t>((cur_.triangles + 3) / 4 * sizeof(TriangleBlock), 2048);
+    } else {
+      bytes = reinterpret_cast<const char*>(&bvh_.nodes_[cur_.ref]);
+      size = sizeof(RayBvhNode);
+    }
+    for (std::size_t off = 0; off < size; off += 64) __builtin_prefetch(bytes + off);
+    return true;
+  }
+
+ private:
+  const RayBvh& bvh_;
+  WideRay wr_;
+  float tmax_;
+  bool running_;
+  RayHit best_;
+  StackItem cur_;
+  std::size_t sp_{0};
+  StackItem stack_[stack_capacity];
+};
+
+template <bool Any>
+RayHit RayBvh::trace(const Ray& ray) const noexcept {
+  Trace<Any> trace(*this, ray);
+  if (trace.running()) {
+    while (trace.advance()) {
+    }
+  }
+  return trace.result();
+}
+
+template <bool Any, class Write>
+void RayBvh::trace_batch(std::span<const Ray> rays, RayBatchMode mode, Write&& write) const noexcept {
+  if (batch_interleaves(mode, memory_bytes())) {
+    detail::trace_interleaved<Trace<Any>>(*this, rays, write);
+  } else {
+    for (std::size_t i = 0; i < rays.size(); ++i) write(i, trace<Any>(rays[i]));
   }
 }
 
+RayHit RayBvh::closest_hit(const Ray& ray) const noexcept {
+  return trace<false>(ray);
+}
+
 bool RayBvh::any_hit(const Ray& ray) const noexcept {
-  if (nodes_.empty() || !detail::ray_is_traceable(ray)) return false;
-  const WideRay wr(ray);
-  if (!wr.triangles.shear.valid) return false;
-  StackItem stack[stack_capacity];
-  std::size_t sp = 0;
-  StackItem cur{0u, 0u, ray.tmin};
-  for (;;) {
-    if (cur.ref & RayBvhNode::leaf_flag) {
-      if (scan_leaf(wr, cur, blocks_, ray.tmin, ray.tmax, [](float, PrimitiveId) { return true; })) {
-        return true;
-      }
-    } else {
-      const RayBvhNode& node = nodes_[cur.ref];
-      alignas(16) float t_enter[4];
-      unsigned hits = wr.boxes(node, ray.tmax, t_enter);
-      if (hits != 0) {
-        const int first = lowest_bit(hits);
-        for (unsigned m = hits & (hits - 1); m != 0; m &= m - 1) {
-          const int i = lowest_bit(m);
-          stack[sp++] = {node.child[i], node.triangles[i], t_enter[i]};
-        }
-        cur = {node.child[first], node.triangles[first], t_enter[first]};
-        continue;
-      }
-    }
-    if (sp == 0) return false;
-    cur = stack[--sp];
-  }
+  return trace<true>(ray).hit();
+}
+
+bool RayBvh::closest_hits(std::span<const Ray> rays, std::span<RayHit> hits,
+                          RayBatchMode mode) const noexcept {
+  if (hits.size() != rays.size()) return false;
+  trace_batch<false>(rays, mode, [&](std::size_t i, RayHit h) { hits[i] = h; });
+  return true;
+}
+
+bool RayBvh::any_hits(std::span<const Ray> rays, std::span<std::uint8_t> occluded,
+                      RayBatchMode mode) const noexcept {
+  if (occluded.size() != rays.size()) return false;
+  trace_batch<true>(rays, mode, [&](std::size_t i, RayHit h) { occluded[i] = h.hit() ? 1 : 0; });
+  return true;
 }
 
 }  // namespace cullkit

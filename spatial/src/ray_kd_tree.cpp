@@ -7,6 +7,7 @@
 #include <limits>
 #include <string>
 
+#include "ray_stream.hpp"
 #include "triangle_block_test.hpp"
 
 namespace cullkit {
@@ -103,112 +104,195 @@ std::uint32_t RayKdTree::leaf_triangles(RayKdRef ref, std::uint32_t stored) cons
   return it != large_leaves_.end() && it->key == first ? it->triangles : 0u;
 }
 
+// One ray's front-to-back traversal as a resumable state machine. The constructor sets it up;
+// descend() and visit_leaf() (single rays) or step() (interleaved rays, ray_stream.hpp) advance
+// it, and return false once the ray is finished (result() is then its answer). Each ray runs the
+// very same node and leaf visits in the same order either way, so both give identical results.
 template <bool Any>
-RayHit RayKdTree::trace(const Ray& ray) const noexcept {
-  RayHit best;
-  if (root_ == RayKdNode::empty || !detail::ray_is_traceable(ray)) return best;
-  const detail::WideTriangleTest wt(ray);
-  if (!wt.shear.valid) return best;
-  const detail::RayBoxTester tester(ray);
-  float t0, t1;
-  if (!tester.hit(root_box_, ray.tmin, ray.tmax, t0, t1)) return best;
-  float tmax = ray.tmax;
-  // Scans `triangles` triangles from `block0`; true when an any-hit query may stop.
-  auto scan = [&](std::uint32_t block0, std::uint32_t triangles) __attribute__((always_inline)) {
-    return detail::scan_blocks(wt, block0, triangles, blocks_, ray.tmin, tmax, [&](float t, PrimitiveId id) {
-      if constexpr (Any) {
-        best = RayHit{id, t};
-        return true;
-      } else {
-        // An exact tie goes to the smaller id, as in the RayBvh.
-        if (t < tmax || id < best.id) {
-          tmax = t;
-          best = RayHit{id, t};
-        }
-        return false;
-      }
-    });
-  };
+class RayKdTree::Trace {
+ public:
+  CULLKIT_ALWAYS_INLINE Trace(const RayKdTree& tree, const Ray& ray) noexcept
+      : tree_(tree), ray_(ray), wt_(ray), tester_(ray), tmax_(ray.tmax) {
+    running_ = tree.root_ != RayKdNode::empty && detail::ray_is_traceable(ray) && wt_.shear.valid &&
+               tester_.hit(tree.root_box_, ray.tmin, ray.tmax, t0_, t1_);
+    if (!running_) return;
+    cur_ = tree.root_;
+    cur_count_ = tree.root_count_;
+    request_current();
+  }
+
+  // False when the ray was finished before any step (untraceable, or it misses the tree).
+  [[nodiscard]] bool running() const noexcept { return running_; }
+  // The answer once step() has returned false (or running() is false).
+  [[nodiscard]] RayHit result() const noexcept { return best_; }
+
+  // One unit of work for an interleaved ray: inner nodes while the next one is in the same cache
+  // line (already loaded), or one leaf and the pop after it; false when the ray is finished.
+  CULLKIT_ALWAYS_INLINE bool step() noexcept {
+    if (cur_ & RayKdNode::leaf_flag) return visit_leaf();
+    for (;;) {
+      const RayKdRef line = cur_ / nodes_per_line;
+      if (!visit_inner()) return false;
+      if ((cur_ & RayKdNode::leaf_flag) || cur_ / nodes_per_line != line) return true;
+    }
+  }
+
+  // Inner nodes down to the next leaf (single rays); false when the ray is finished.
+  CULLKIT_ALWAYS_INLINE bool descend() noexcept {
+    while (!(cur_ & RayKdNode::leaf_flag)) {
+      if (!visit_inner()) return false;
+    }
+    return true;
+  }
+
+  // One leaf and the pop after it (the current reference is a leaf); false when finished.
+  CULLKIT_ALWAYS_INLINE bool visit_leaf() noexcept {
+    if (cur_ != RayKdNode::empty) {
+      if (scan(cur_ & ~RayKdNode::leaf_flag, tree_.leaf_triangles(cur_, cur_count_))) return false;
+    }
+    // Early exit: the best hit lies before this cell's exit, so no later cell can beat it (a
+    // small margin covers rounding of the split parameters).
+    if (best_.hit() && best_.t <= t1_ * (1.0f - 4.0f * std::numeric_limits<float>::epsilon())) return false;
+    for (;;) {
+      if (sp_ == 0) return false;
+      const Item it = stack_[--sp_];
+      if (it.t0 > tmax_) continue;
+      cur_ = it.ref;
+      cur_count_ = it.count;
+      t0_ = it.t0;
+      t1_ = it.t1;
+      break;
+    }
+    request_current();
+    return true;
+  }
+
+ private:
+  // The node array is 64-byte aligned (HugePageAllocator), so node i is in line i / 4.
+  static constexpr RayKdRef nodes_per_line = 64 / sizeof(RayKdNode);
+
   struct Item {
     RayKdRef ref;
     std::uint32_t count;  // stored triangle count of a leaf
     float t0, t1;
   };
-  // One slot more than the deepest path: every inner node writes its far child to stack[sp] and
-  // advances sp only when it pushes.
-  Item stack[KdTree::stack_capacity + 1];
-  std::size_t sp = 0;
-  RayKdRef cur = root_;
-  std::uint32_t cur_count = root_count_;
-  for (;;) {
-    while (!(cur & RayKdNode::leaf_flag)) {
-      const RayKdNode& node = nodes_[cur];
-      // Resident triangles: a hit point of one lies in a cell below this node, so testing them
-      // here (before any of those cells) keeps the early exit below exact.
-      if (node.has_resident()) [[unlikely]] {
-        const auto it = std::lower_bound(resident_.begin(), resident_.end(), cur,
-                                         [](const RayKdRun& r, std::uint32_t v) { return r.key < v; });
-        if (scan(it->first_block, it->triangles)) return best;
+
+  // Scans `triangles` triangles from `block0`; true when an any-hit query may stop.
+  CULLKIT_ALWAYS_INLINE bool scan(std::uint32_t block0, std::uint32_t triangles) noexcept {
+    return detail::scan_blocks(wt_, block0, triangles, tree_.blocks_, ray_.tmin, tmax_,
+                               [&](float t, PrimitiveId id) {
+                                 if constexpr (Any) {
+                                   best_ = RayHit{id, t};
+                                   return true;
+                                 } else {
+                                   // An exact tie goes to the smaller id, as in the RayBvh.
+                                   if (t < tmax_ || id < best_.id) {
+                                     tmax_ = t;
+                                     best_ = RayHit{id, t};
+                                   }
+                                   return false;
+                                 }
+                               });
+  }
+
+  // Requests the memory the next step reads: the current node, or every cache line of the
+  // current leaf (up to 2 KiB) at once. For a leaf the misses then overlap instead of waiting
+  // for the hardware prefetcher to notice the stream (+10% rays/s on the 1M-triangle scene for
+  // single rays, measured); interleaved rays also hide the node's latency behind other rays.
+  CULLKIT_ALWAYS_INLINE void request_current() const noexcept {
+    if (!(cur_ & RayKdNode::leaf_flag)) {
+      __builtin_prefetch(&tree_.nodes_[cur_]);
+      return;
+    }
+    if (cur_ == RayKdNode::empty) return;
+    const std::uint32_t block0 = cur_ & ~RayKdNode::leaf_flag;
+    const char* bytes = reinterpret_cast<const char*>(&tree_.blocks_[block0]);
+    const std::size_t lines =
+        std::min<std::size_t>(
+            (std::min(cur_count_, RayKdNode::count_overflow) + 3) / 4 * sizeof(TriangleBlock), 2048) /
+        64;
+    for (std::size_t l = 0; l < lines; ++l) __builtin_prefetch(bytes + 64 * l);
+  }
+
+  CULLKIT_ALWAYS_INLINE bool visit_inner() noexcept {
+    const RayKdNode& node = tree_.nodes_[cur_];
+    // Resident triangles: a hit point of one lies in a cell below this node, so testing them
+    // here (before any of those cells) keeps the early exit exact.
+    if (node.has_resident()) [[unlikely]] {
+      const auto it = std::lower_bound(tree_.resident_.begin(), tree_.resident_.end(), cur_,
+                                       [](const RayKdRun& r, std::uint32_t v) { return r.key < v; });
+      if (scan(it->first_block, it->triangles)) return false;
+    }
+    const std::uint32_t a = node.axis();
+    const float o = ray_.origin[static_cast<int>(a)];
+    const float d = ray_.direction[static_cast<int>(a)];
+    const int near_side = o < node.split || (o == node.split && d <= 0.0f) ? 0 : 1;
+    const int far_side = 1 - near_side;
+    // Branch-free choice (selects instead of jumps the predictor cannot learn): ts is where the
+    // ray crosses the plane. A ray parallel to the plane (d = 0) has inv = +-inf, so ts is +-inf
+    // or NaN and it stays on the near side, as when the plane lies behind the origin (ts <= 0 or
+    // NaN) or beyond the cell (ts > t1). Before the cell (ts < t0) only the far side; inside the
+    // cell both: near now on [t0, ts], far pushed with [ts, t1].
+    const float ts = (node.split - o) * tester_.inv[static_cast<int>(a)];
+    const bool crosses = ts > 0.0f && ts <= t1_;
+    const bool far_only = crosses && ts < t0_;
+    const bool both = crosses && !far_only;
+    const RayKdRef far_ref = node.child[far_side];
+    const std::uint32_t far_count = node.leaf_count(far_side);
+    const bool push = both && far_ref != RayKdNode::empty;
+    if (push) {
+      // Visited once the near side is done: fetch its node, or the three cache lines of its
+      // first block (160 bytes), meanwhile.
+      if (far_ref & RayKdNode::leaf_flag) {
+        const char* b = reinterpret_cast<const char*>(&tree_.blocks_[far_ref & ~RayKdNode::leaf_flag]);
+        __builtin_prefetch(b);
+        __builtin_prefetch(b + 64);
+        __builtin_prefetch(b + 128);
+      } else {
+        __builtin_prefetch(&tree_.nodes_[far_ref]);
       }
-      const std::uint32_t a = node.axis();
-      const float o = ray.origin[static_cast<int>(a)];
-      const float d = ray.direction[static_cast<int>(a)];
-      const int near_side = o < node.split || (o == node.split && d <= 0.0f) ? 0 : 1;
-      const int far_side = 1 - near_side;
-      // Branch-free choice (selects instead of jumps the predictor cannot learn): ts is where
-      // the ray crosses the plane. A ray parallel to the plane (d = 0) has inv = +-inf, so ts is
-      // +-inf or NaN and it stays on the near side, as when the plane lies behind the origin
-      // (ts <= 0 or NaN) or beyond the cell (ts > t1). Before the cell (ts < t0) only the far
-      // side; inside the cell both: near now on [t0, ts], far pushed with [ts, t1].
-      const float ts = (node.split - o) * tester.inv[static_cast<int>(a)];
-      const bool crosses = ts > 0.0f && ts <= t1;
-      const bool far_only = crosses && ts < t0;
-      const bool both = crosses && !far_only;
-      const RayKdRef far_ref = node.child[far_side];
-      const std::uint32_t far_count = node.leaf_count(far_side);
-      const bool push = both && far_ref != RayKdNode::empty;
-      if (push) {
-        // Visited once the near side is done: fetch its node, or the three cache lines of its
-        // first block (160 bytes), meanwhile.
-        if (far_ref & RayKdNode::leaf_flag) {
-          const char* b = reinterpret_cast<const char*>(&blocks_[far_ref & ~RayKdNode::leaf_flag]);
-          __builtin_prefetch(b);
-          __builtin_prefetch(b + 64);
-          __builtin_prefetch(b + 128);
-        } else {
-          __builtin_prefetch(&nodes_[far_ref]);
-        }
-      }
-      stack[sp] = Item{far_ref, far_count, ts, t1};
-      sp += push ? 1u : 0u;
-      cur = far_only ? far_ref : node.child[near_side];
-      cur_count = far_only ? far_count : node.leaf_count(near_side);
-      t1 = both ? ts : t1;
     }
-    if (cur != RayKdNode::empty) {
-      const std::uint32_t block0 = cur & ~RayKdNode::leaf_flag;
-      const std::uint32_t triangles = leaf_triangles(cur, cur_count);
-      // Request every cache line of the leaf (up to 2 KiB) at once: the misses then overlap
-      // instead of waiting for the hardware prefetcher to notice the stream (+10% rays/s on the
-      // 1M-triangle scene, measured; more memory-level parallelism than one stream).
-      const char* bytes = reinterpret_cast<const char*>(&blocks_[block0]);
-      const std::size_t lines = std::min<std::size_t>((triangles + 3) / 4 * sizeof(TriangleBlock), 2048) / 64;
-      for (std::size_t l = 1; l < lines; ++l) __builtin_prefetch(bytes + 64 * l);
-      if (scan(block0, triangles)) return best;
+    // One slot more than the deepest path: every inner node writes its far child to stack[sp]
+    // and advances sp only when it pushes.
+    stack_[sp_] = Item{far_ref, far_count, ts, t1_};
+    sp_ += push ? 1u : 0u;
+    cur_ = far_only ? far_ref : node.child[near_side];
+    cur_count_ = far_only ? far_count : node.leaf_count(near_side);
+    t1_ = both ? ts : t1_;
+    request_current();
+    return true;
+  }
+
+  const RayKdTree& tree_;
+  Ray ray_;
+  detail::WideTriangleTest wt_;
+  detail::RayBoxTester tester_;
+  RayHit best_;
+  float tmax_;
+  float t0_{0.0f}, t1_{0.0f};
+  RayKdRef cur_{RayKdNode::empty};
+  std::uint32_t cur_count_{0};
+  bool running_{false};
+  std::size_t sp_{0};
+  Item stack_[KdTree::stack_capacity + 1];
+};
+
+template <bool Any>
+RayHit RayKdTree::trace(const Ray& ray) const noexcept {
+  Trace<Any> trace(*this, ray);
+  if (trace.running()) {
+    while (trace.descend() && trace.visit_leaf()) {
     }
-    // Early exit: the best hit lies before this cell's exit, so no later cell can beat it
-    // (a small margin covers rounding of the split parameters).
-    if (best.hit() && best.t <= t1 * (1.0f - 4.0f * std::numeric_limits<float>::epsilon())) return best;
-    for (;;) {
-      if (sp == 0) return best;
-      const Item it = stack[--sp];
-      if (it.t0 > tmax) continue;
-      cur = it.ref;
-      cur_count = it.count;
-      t0 = it.t0;
-      t1 = it.t1;
-      break;
-    }
+  }
+  return trace.result();
+}
+
+template <bool Any, class Write>
+void RayKdTree::trace_batch(std::span<const Ray> rays, RayBatchMode mode, Write&& write) const noexcept {
+  if (batch_interleaves(mode, memory_bytes())) {
+    detail::trace_interleaved<Trace<Any>>(*this, rays, write);
+  } else {
+    for (std::size_t i = 0; i < rays.size(); ++i) write(i, trace<Any>(rays[i]));
   }
 }
 
@@ -218,6 +302,20 @@ RayHit RayKdTree::closest_hit(const Ray& ray) const noexcept {
 
 bool RayKdTree::any_hit(const Ray& ray) const noexcept {
   return trace<true>(ray).hit();
+}
+
+bool RayKdTree::closest_hits(std::span<const Ray> rays, std::span<RayHit> hits,
+                             RayBatchMode mode) const noexcept {
+  if (hits.size() != rays.size()) return false;
+  trace_batch<false>(rays, mode, [&](std::size_t i, RayHit h) { hits[i] = h; });
+  return true;
+}
+
+bool RayKdTree::any_hits(std::span<const Ray> rays, std::span<std::uint8_t> occluded,
+                         RayBatchMode mode) const noexcept {
+  if (occluded.size() != rays.size()) return false;
+  trace_batch<true>(rays, mode, [&](std::size_t i, RayHit h) { occluded[i] = h.hit() ? 1 : 0; });
+  return true;
 }
 
 }  // namespace cullkit

@@ -1,13 +1,17 @@
 #pragma once
 // Checks shared by the tests of the ray layouts (RayBvh, RayKdTree): behaviour on a single
 // triangle (hit, ray intervals, untraceable and edge-on rays), on triangles collapsed to a point,
-// and concurrent queries agreeing with serial ones.
+// concurrent queries agreeing with serial ones, and batch queries (closest_hits / any_hits in
+// every RayBatchMode) equal to single-ray queries.
 #include <cullkit/oracle/ray_check.hpp>
 #include <cullkit/spatial/triangle_rays.hpp>
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <initializer_list>
 #include <limits>
+#include <span>
 #include <thread>
 #include <vector>
 
@@ -82,6 +86,92 @@ void expect_concurrent_queries_agree(const Layout& layout, std::span<const Ray> 
     EXPECT_EQ(a[i].t, serial[i].t);
     EXPECT_EQ(b[i].t, serial[i].t);
   }
+}
+
+/// `rays` with untraceable rays (NaN origin, zero direction, tmin > tmax) spliced in every 7th
+/// slot, so a batch also has rays that finish before their first step.
+inline std::vector<Ray> with_untraceable_rays(std::span<const Ray> rays) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  const Ray bad[] = {Ray{{nan, 0.0f, 0.0f}, {0, 0, -1}}, Ray{{0.0f, 0.0f, 0.0f}, {0, 0, 0}},
+                     Ray{{0.0f, 0.0f, 0.0f}, {0, 0, -1}, 3.0f, 1.0f}};
+  std::vector<Ray> out;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    if (i % 7 == 3) out.push_back(bad[(i / 7) % 3]);
+    out.push_back(rays[i]);
+  }
+  return out;
+}
+
+/// Batch queries of `layout` in each of `modes` equal its single-ray queries ray for ray (the same
+/// triangle and the same t bit for bit; the same occlusion); a batch whose output span has the
+/// wrong size is refused and leaves the output untouched; an empty batch succeeds.
+template <RayLayout Layout>
+void expect_batches_equal_single_rays(const Layout& layout, std::span<const Ray> rays,
+                                      std::initializer_list<RayBatchMode> modes = {
+                                          RayBatchMode::automatic, RayBatchMode::sequential,
+                                          RayBatchMode::interleaved}) {
+  std::vector<RayHit> single(rays.size());
+  std::vector<std::uint8_t> single_any(rays.size());
+  std::size_t hits = 0;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    single[i] = layout.closest_hit(rays[i]);
+    single_any[i] = layout.any_hit(rays[i]) ? 1 : 0;
+    hits += single[i].hit() ? 1 : 0;
+  }
+  EXPECT_GT(hits, rays.size() / 8) << "the batch must hit the geometry often";
+  for (const RayBatchMode mode : modes) {
+    SCOPED_TRACE(static_cast<int>(mode));
+    std::vector<RayHit> batch(rays.size());
+    ASSERT_TRUE(layout.closest_hits(rays, batch, mode));
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < rays.size(); ++i) {
+      if (batch[i].id != single[i].id || batch[i].t != single[i].t) {
+        if (++differ <= 3) {
+          ADD_FAILURE() << "ray " << i << ": batch " << batch[i].id << " t " << batch[i].t << ", single "
+                        << single[i].id << " t " << single[i].t;
+        }
+      }
+    }
+    EXPECT_EQ(differ, 0u);
+    std::vector<std::uint8_t> occluded(rays.size(), 7);
+    ASSERT_TRUE(layout.any_hits(rays, occluded, mode));
+    std::size_t any_differ = 0;
+    for (std::size_t i = 0; i < rays.size(); ++i) any_differ += occluded[i] != single_any[i] ? 1 : 0;
+    EXPECT_EQ(any_differ, 0u);
+    // Size mismatches are refused before anything is written.
+    if (!rays.empty()) {
+      std::vector<RayHit> short_hits(rays.size() - 1, RayHit{5u, 1.0f});
+      EXPECT_FALSE(layout.closest_hits(rays, short_hits, mode));
+      for (const RayHit& h : short_hits) EXPECT_EQ(h.id, 5u);
+      std::vector<std::uint8_t> long_occluded(rays.size() + 1, 9);
+      EXPECT_FALSE(layout.any_hits(rays, long_occluded, mode));
+      for (const std::uint8_t o : long_occluded) EXPECT_EQ(o, 9);
+    }
+    EXPECT_TRUE(layout.closest_hits({}, {}, mode));
+    EXPECT_TRUE(layout.any_hits({}, {}, mode));
+  }
+}
+
+/// Two threads running interleaved batches of `rays` through `layout` at once get the serial
+/// single-ray answers.
+template <RayLayout Layout>
+void expect_concurrent_batches_agree(const Layout& layout, std::span<const Ray> rays) {
+  std::vector<RayHit> serial(rays.size());
+  for (std::size_t i = 0; i < rays.size(); ++i) serial[i] = layout.closest_hit(rays[i]);
+  std::vector<RayHit> a(rays.size()), b(rays.size());
+  bool ok_a = false, ok_b = false;
+  std::thread ta([&] { ok_a = layout.closest_hits(rays, a, RayBatchMode::interleaved); });
+  std::thread tb([&] { ok_b = layout.closest_hits(rays, b, RayBatchMode::interleaved); });
+  ta.join();
+  tb.join();
+  EXPECT_TRUE(ok_a);
+  EXPECT_TRUE(ok_b);
+  std::size_t differ = 0;
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    differ += a[i].id != serial[i].id || a[i].t != serial[i].t ? 1 : 0;
+    differ += b[i].id != serial[i].id || b[i].t != serial[i].t ? 1 : 0;
+  }
+  EXPECT_EQ(differ, 0u);
 }
 
 }  // namespace cullkit::test

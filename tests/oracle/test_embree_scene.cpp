@@ -83,7 +83,7 @@ TEST(EmbreeScene, RaysFromInsideACubeHitTheNearestFace) {
   }
 }
 
-TEST(EmbreeScene, PacketsEqualSingleRays) {
+TEST(EmbreeScene, PacketsAndStreamsEqualSingleRays) {
   std::vector<glm::vec3> p;
   std::vector<std::uint32_t> idx;
   for (int i = 0; i < 20; ++i)
@@ -98,24 +98,31 @@ TEST(EmbreeScene, PacketsEqualSingleRays) {
     r.direction = {n(rng), n(rng), n(rng)};
   }
   rays[5].origin.x = std::numeric_limits<float>::quiet_NaN();  // inactive lane
-  std::vector<OracleHit> h8(rays.size()), h16(rays.size());
+  rays[700].direction = glm::vec3(0.0f);                       // untraceable in the stream
+  std::vector<OracleHit> h8(rays.size()), h16(rays.size()), hm(rays.size());
   scene.intersect8(rays, h8);
   scene.intersect16(rays, h16);
+  scene.intersect_stream(rays, hm);  // rtcIntersect1M: several chunks of 256
   std::size_t hits = 0;
   for (std::size_t i = 0; i < rays.size(); ++i) {
     const OracleHit h1 = scene.intersect(rays[i]);
     hits += h1.hit() ? 1 : 0;
     ASSERT_EQ(h1.triangle, h8[i].triangle) << i;
     ASSERT_EQ(h1.triangle, h16[i].triangle) << i;
+    ASSERT_EQ(h1.triangle, hm[i].triangle) << i;
     if (h1.hit()) {
       EXPECT_FLOAT_EQ(h1.t, h8[i].t);
       EXPECT_FLOAT_EQ(h1.t, h16[i].t);
+      EXPECT_EQ(h1.t, hm[i].t);
     }
   }
   EXPECT_FALSE(h8[5].hit());
+  EXPECT_FALSE(hm[5].hit());
+  EXPECT_FALSE(hm[700].hit());
   EXPECT_GT(hits, rays.size() / 10) << "the test must exercise hits";
   std::vector<OracleHit> wrong(3);
   EXPECT_THROW(scene.intersect8(rays, wrong), std::invalid_argument);
+  EXPECT_THROW(scene.intersect_stream(rays, wrong), std::invalid_argument);
 }
 
 TEST(EmbreeScene, EmptySceneMissesEverything) {

@@ -161,8 +161,35 @@ TEST(RayBvh, ConcurrentQueriesAgree) {
   const TriangleMeshView mesh{set.positions, set.indices};
   const Bvh bvh = Bvh::build(mesh);
   const RayBvh wide = prepare_triangles(bvh, mesh);
-  cullkit::test::expect_concurrent_queries_agree(wide,
-                                                 make_ray_mix(set.positions, set.indices, 4000 / divisor, 9));
+  const std::vector<Ray> rays = make_ray_mix(set.positions, set.indices, 4000 / divisor, 9);
+  cullkit::test::expect_concurrent_queries_agree(wide, rays);
+  cullkit::test::expect_concurrent_batches_agree(wide, rays);
+}
+
+// closest_hits()/any_hits() in every mode equal closest_hit()/any_hit() ray for ray: on the
+// generated sets (leaves of 1 and of 16 triangles), with untraceable rays mixed in, on a root
+// leaf and on an empty layout.
+TEST(RayBvh, BatchesEqualSingleRays) {
+  std::uint64_t seed = 40;
+  for (const auto& set : {cullkit::test::heightfield(40, 1), cullkit::test::triangle_soup(1500, 2),
+                          cullkit::test::box_city(150, 3), cullkit::test::axis_grid(20)}) {
+    SCOPED_TRACE(set.name);
+    const TriangleMeshView mesh{set.positions, set.indices};
+    const std::vector<Ray> rays = cullkit::test::with_untraceable_rays(
+        make_ray_mix(set.positions, set.indices, 3001 / divisor, ++seed));
+    const Bvh bvh = Bvh::build(mesh);
+    for (const std::uint32_t leaf : {1u, 16u}) {
+      const RayBvh wide = RayBvh::build(bvh, mesh, RayBvhConfig{leaf});
+      cullkit::test::expect_batches_equal_single_rays(wide, rays);
+    }
+  }
+  const cullkit::test::OneTriangle one;
+  const RayBvh root_leaf = prepare_triangles(Bvh::build(one.mesh()), one.mesh());
+  const std::vector<Ray> down(37, Ray{{0.25f, 0.25f, 2.0f}, {0.0f, 0.0f, -1.0f}});
+  cullkit::test::expect_batches_equal_single_rays(root_leaf, cullkit::test::with_untraceable_rays(down));
+  std::vector<RayHit> hits(down.size());
+  ASSERT_TRUE(RayBvh{}.closest_hits(down, hits, RayBatchMode::interleaved));
+  for (const RayHit& h : hits) EXPECT_FALSE(h.hit());
 }
 
 }  // namespace

@@ -186,8 +186,36 @@ TEST(RayKdTree, ConcurrentQueriesAgree) {
   const TriangleMeshView mesh{set.positions, set.indices};
   const KdTree tree = KdTree::build(mesh, KdTreeConfig::for_rays());
   const RayKdTree layout = prepare_triangles(tree, mesh);
-  cullkit::test::expect_concurrent_queries_agree(layout,
-                                                 make_ray_mix(set.positions, set.indices, 4000 / divisor, 9));
+  const std::vector<Ray> rays = make_ray_mix(set.positions, set.indices, 4000 / divisor, 9);
+  cullkit::test::expect_concurrent_queries_agree(layout, rays);
+  cullkit::test::expect_concurrent_batches_agree(layout, rays);
+}
+
+// closest_hits()/any_hits() in every mode equal closest_hit()/any_hit() ray for ray: on the
+// generated sets (trees with small and many-block leaves, and resident triangles), with
+// untraceable rays mixed in, on a root leaf and on an empty layout.
+TEST(RayKdTree, BatchesEqualSingleRays) {
+  KdTreeConfig wide_groups = KdTreeConfig::for_rays();
+  wide_groups.leaf_group = 16;
+  std::uint64_t seed = 40;
+  for (const auto& set : {cullkit::test::heightfield(40, 1), cullkit::test::triangle_soup(1500, 2),
+                          cullkit::test::box_city(150, 3), cullkit::test::axis_grid(20)}) {
+    SCOPED_TRACE(set.name);
+    const TriangleMeshView mesh{set.positions, set.indices};
+    const std::vector<Ray> rays = cullkit::test::with_untraceable_rays(
+        make_ray_mix(set.positions, set.indices, 3001 / divisor, ++seed));
+    for (const KdTreeConfig& config : {KdTreeConfig{}, KdTreeConfig::for_rays(), wide_groups}) {
+      const RayKdTree layout = RayKdTree::build(KdTree::build(mesh, config), mesh);
+      cullkit::test::expect_batches_equal_single_rays(layout, rays);
+    }
+  }
+  const cullkit::test::OneTriangle one;
+  const RayKdTree root_leaf = prepare_triangles(KdTree::build(one.mesh()), one.mesh());
+  const std::vector<Ray> down(37, Ray{{0.25f, 0.25f, 2.0f}, {0.0f, 0.0f, -1.0f}});
+  cullkit::test::expect_batches_equal_single_rays(root_leaf, cullkit::test::with_untraceable_rays(down));
+  std::vector<RayHit> hits(down.size());
+  ASSERT_TRUE(RayKdTree{}.closest_hits(down, hits, RayBatchMode::interleaved));
+  for (const RayHit& h : hits) EXPECT_FALSE(h.hit());
 }
 
 }  // namespace

@@ -22,6 +22,7 @@
 #include <fstream>
 #include <limits>
 
+#include "ray_layout_checks.hpp"
 #include "test_data.hpp"
 
 namespace {
@@ -144,6 +145,9 @@ TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
       EXPECT_EQ(any_differ, 0u) << name << " RayBvh any_hit vs Embree occluded";
       std::printf("%s RayBvh vs reference: %zu identical, %zu same t other triangle, %zu within rounding\n",
                   name.c_str(), wide_same, wide_ties, wide_other);
+      // The interleaved batch query (what closest_hits() runs on a large layout) gives the same
+      // answers as single rays here too, on real scenes of every size.
+      cullkit::test::expect_batches_equal_single_rays(wide, rays, {RayBatchMode::interleaved});
     }
     if (mesh.triangle_count() <= kd_triangle_limit) {
       (void)build_and_check([&] { return KdTree::build(mesh); }, oracle, rays, reference, name + " kdtree");
@@ -172,6 +176,7 @@ TEST(RaysVsEmbreeShared, EverySharedSceneEveryStructure) {
       EXPECT_EQ(not_tie, 0u) << name << " RayKdTree other triangle without a tie";
       EXPECT_EQ(layout_any_differ, 0u) << name << " RayKdTree any_hit vs Embree occluded";
       EXPECT_EQ(layout_mismatches, 0u) << name << " RayKdTree vs Embree";
+      cullkit::test::expect_batches_equal_single_rays(layout, rays, {RayBatchMode::interleaved});
     }
     if (mesh.triangle_count() <= bsp_triangle_limit) {
       const std::size_t n = std::min(bsp_rays, rays.size());

@@ -63,6 +63,10 @@ class EmbreeScene {
   void intersect8(std::span<const Ray> rays, std::span<OracleHit> hits) const;
   /// Closest hits of many rays, in packets of 16 (rtcIntersect16).
   void intersect16(std::span<const Ray> rays, std::span<OracleHit> hits) const;
+  /// Closest hits of many rays through Embree's ray-stream API (rtcIntersect1M, incoherent
+  /// flag: Embree's own batch path for unrelated rays); throws std::invalid_argument when
+  /// hits.size() != rays.size().
+  void intersect_stream(std::span<const Ray> rays, std::span<OracleHit> hits) const;
   /// Number of triangles.
   [[nodiscard]] std::size_t triangle_count() const noexcept;
   /// Source of a global triangle id.

@@ -20,6 +20,7 @@
 #include <cullkit/spatial/bvh.hpp>
 #include <cullkit/spatial/detail/huge_page_allocator.hpp>
 #include <cullkit/spatial/query.hpp>
+#include <cullkit/spatial/ray_batch.hpp>
 #include <cullkit/spatial/triangle_block.hpp>
 
 #include <cstdint>
@@ -76,6 +77,15 @@ class RayBvh {
   [[nodiscard]] RayHit closest_hit(const Ray& ray) const noexcept;
   /// True when any triangle is hit in [ray.tmin, ray.tmax]; stops at the first hit found.
   [[nodiscard]] bool any_hit(const Ray& ray) const noexcept;
+  /// closest_hit() of every ray into hits[i], scheduled by `mode` (interleaved: ray_stream_width
+  /// rays in flight with their memory accesses overlapped). Identical results to closest_hit()
+  /// in every mode; allocates nothing. False (nothing written) when hits.size() != rays.size().
+  [[nodiscard]] bool closest_hits(std::span<const Ray> rays, std::span<RayHit> hits,
+                                  RayBatchMode mode = RayBatchMode::automatic) const noexcept;
+  /// any_hit() of every ray into occluded[i] (1 = hit, 0 = none), scheduled as closest_hits().
+  /// False (nothing written) when occluded.size() != rays.size().
+  [[nodiscard]] bool any_hits(std::span<const Ray> rays, std::span<std::uint8_t> occluded,
+                              RayBatchMode mode = RayBatchMode::automatic) const noexcept;
 
   /// Number of wide nodes.
   [[nodiscard]] std::size_t node_count() const noexcept { return nodes_.size(); }
@@ -91,6 +101,13 @@ class RayBvh {
   }
 
  private:
+  template <bool Any>
+  class Trace;  // one ray's resumable traversal (ray_bvh.cpp)
+  template <bool Any>
+  RayHit trace(const Ray& ray) const noexcept;
+  template <bool Any, class Write>
+  void trace_batch(std::span<const Ray> rays, RayBatchMode mode, Write&& write) const noexcept;
+
   // Huge pages: rays read both arrays at random (detail/huge_page_allocator.hpp).
   std::vector<RayBvhNode, detail::HugePageAllocator<RayBvhNode>> nodes_;         // nodes_[0] is the root
   std::vector<TriangleBlock, detail::HugePageAllocator<TriangleBlock>> blocks_;  // leaf triangles, each leaf

@@ -18,9 +18,12 @@
 #include <cullkit/spatial/detail/ray_box.hpp>
 #include <cullkit/spatial/kd_tree.hpp>
 #include <cullkit/spatial/query.hpp>
+#include <cullkit/spatial/ray_batch.hpp>
 #include <cullkit/spatial/triangle_block.hpp>
 
+#include <cstddef>
 #include <cstdint>
+#include <span>
 #include <vector>
 
 namespace cullkit {
@@ -81,6 +84,15 @@ class RayKdTree {
   [[nodiscard]] RayHit closest_hit(const Ray& ray) const noexcept;
   /// True when any triangle is hit in [ray.tmin, ray.tmax]; stops at the first hit found.
   [[nodiscard]] bool any_hit(const Ray& ray) const noexcept;
+  /// closest_hit() of every ray into hits[i], scheduled by `mode` (interleaved: ray_stream_width
+  /// rays in flight with their memory accesses overlapped). Identical results to closest_hit()
+  /// in every mode; allocates nothing. False (nothing written) when hits.size() != rays.size().
+  [[nodiscard]] bool closest_hits(std::span<const Ray> rays, std::span<RayHit> hits,
+                                  RayBatchMode mode = RayBatchMode::automatic) const noexcept;
+  /// any_hit() of every ray into occluded[i] (1 = hit, 0 = none), interleaved as closest_hits().
+  /// False (nothing written) when occluded.size() != rays.size().
+  [[nodiscard]] bool any_hits(std::span<const Ray> rays, std::span<std::uint8_t> occluded,
+                              RayBatchMode mode = RayBatchMode::automatic) const noexcept;
 
   /// Inner nodes in the KdTree's preorder (leaves live in their parents' child references).
   [[nodiscard]] std::span<const RayKdNode> nodes() const noexcept { return nodes_; }
@@ -100,7 +112,11 @@ class RayKdTree {
 
  private:
   template <bool Any>
+  class Trace;  // one ray's resumable traversal (ray_kd_tree.cpp)
+  template <bool Any>
   RayHit trace(const Ray& ray) const noexcept;
+  template <bool Any, class Write>
+  void trace_batch(std::span<const Ray> rays, RayBatchMode mode, Write&& write) const noexcept;
   // Triangle count of the leaf with first block `ref` whose stored count is `stored`.
   [[nodiscard]] std::uint32_t leaf_triangles(RayKdRef ref, std::uint32_t stored) const noexcept;
 
