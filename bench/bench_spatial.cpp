@@ -257,8 +257,11 @@ BENCHMARK(BM_OverlapBruteForce)->Unit(benchmark::kMicrosecond);
 
 // Ray throughput: 100,000 rays of the standard mix, single thread, closest hit. BM_RaysIndex
 // uses each index's fast path (prepare_triangles: the 4-wide RayBvh for the BVH, the RayKdTree
-// over a KdTreeConfig::for_rays() tree for the KD-tree); BM_RaysBvhBinary and BM_RaysKdTreeScalar
-// are the scalar traversals they replaced (the KD-tree one with the default config).
+// over a KdTreeConfig::for_rays() tree for the KD-tree) one ray at a time; BM_RaysBatch traces
+// the same rays with the layout's batch query (closest_hits, RayBatchMode::automatic:
+// interleaved on this scene); BM_RaysBvhBinary and BM_RaysKdTreeScalar are the scalar traversals
+// the layouts replaced (the KD-tree one with the default config). Embree: rtcIntersect1 per ray
+// (BM_RaysEmbree, the reference rate) and its ray-stream API rtcIntersect1M (BM_RaysEmbreeStream).
 // Casts the 100k rays through `index` with `triangles` (any prepare_triangles() result).
 template <class Index, class Prepared>
 void cast_rays(benchmark::State& state, const Index& index, const Prepared& triangles,
@@ -289,6 +292,25 @@ void BM_RaysIndex(benchmark::State& state) {
   cast_rays(state, index, prepare_triangles(index, mesh),
             make_ray_mix(mesh.positions, mesh.indices, 100000, 1), s.name);
 }
+template <class Index>
+void BM_RaysBatch(benchmark::State& state) {
+  const SharedTriangles& s = shared_triangles();
+  const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
+  const Index index = build_for_rays<Index>(mesh);
+  const auto layout = prepare_triangles(index, mesh);
+  const auto rays = make_ray_mix(mesh.positions, mesh.indices, 100000, 1);
+  std::vector<RayHit> hits(rays.size());
+  for (auto _ : state) {
+    if (!closest_triangle_hits(index, layout, rays, hits)) state.SkipWithError("batch size mismatch");
+    benchmark::DoNotOptimize(hits.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["Mrays_per_s"] = benchmark::Counter(static_cast<double>(rays.size()) * 1e-6,
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+  state.SetLabel(s.name + (batch_interleaves(RayBatchMode::automatic, layout.memory_bytes())
+                               ? " interleaved"
+                               : " sequential"));
+}
 void BM_RaysBvhBinary(benchmark::State& state) {
   const SharedTriangles& s = shared_triangles();
   const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
@@ -315,11 +337,27 @@ void BM_RaysEmbree(benchmark::State& state) {
                                                      benchmark::Counter::kIsIterationInvariantRate);
   state.SetLabel(s.name);
 }
+void BM_RaysEmbreeStream(benchmark::State& state) {
+  const SharedTriangles& s = shared_triangles();
+  const auto rays = make_ray_mix(s.oracle->positions(), s.oracle->indices(), 100000, 1);
+  std::vector<OracleHit> hits(rays.size());
+  for (auto _ : state) {
+    s.oracle->intersect_stream(rays, hits);
+    benchmark::DoNotOptimize(hits.data());
+    benchmark::ClobberMemory();
+  }
+  state.counters["Mrays_per_s"] = benchmark::Counter(static_cast<double>(rays.size()) * 1e-6,
+                                                     benchmark::Counter::kIsIterationInvariantRate);
+  state.SetLabel(s.name);
+}
 BENCHMARK(BM_RaysIndex<Bvh>)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RaysBatch<Bvh>)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RaysBvhBinary)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RaysIndex<KdTree>)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RaysBatch<KdTree>)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RaysKdTreeScalar)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_RaysEmbree)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_RaysEmbreeStream)->Unit(benchmark::kMillisecond);
 
 // Dynamic: move 10% of 100k objects per frame (a different tenth each frame, seeded steps).
 struct MovingObjects {

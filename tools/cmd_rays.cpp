@@ -1,8 +1,12 @@
-// `cullkit rays SCENE --structure kdtree|bsp|bvh --count N --seed S [--threads T] [--json]`:
+// `cullkit rays SCENE --structure kdtree|bsp|bvh --count N --seed S [--threads T] [--batch MODE] [--json]`:
 // builds the index over the scene's flattened triangles, casts the seeded ray mix of
 // ray_check.hpp through it and through Embree (both single-threaded, closest hit) and compares
-// every hit. Exit 1 when any ray mismatches (edge ties, where the ray passes within input
-// rounding of a triangle boundary, are reported, not failures: see compare_hits).
+// every hit. Our rays are cast twice: as one batch (closest_triangle_hits: the ray layout's
+// interleaved batch query on a large layout; mrays_per_s) and one ray at a time
+// (single_ray_mrays_per_s); Embree's rate is rtcIntersect1 per ray (embree_mrays_per_s), and its
+// ray-stream API rtcIntersect1M is timed too (embree_stream_mrays_per_s). Exit 1 when any ray
+// mismatches (edge ties, where the ray passes within input rounding of a triangle boundary, are
+// reported, not failures: see compare_hits) or the batch differs from the single rays.
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "scene_source.hpp"
@@ -33,16 +37,26 @@ struct RaysOptions {
   std::size_t count{100000};
   std::uint64_t seed{1};
   int threads{0};
+  std::string batch{"auto"};  // RayBatchMode of the batch: auto, sequential or interleaved
   bool json{false};
 };
+
+RayBatchMode batch_mode(const std::string& name) {
+  if (name == "sequential") return RayBatchMode::sequential;
+  if (name == "interleaved") return RayBatchMode::interleaved;
+  return RayBatchMode::automatic;
+}
 
 double ms_since(std::chrono::steady_clock::time_point start) {
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
 
 struct Traced {
-  std::vector<RayHit> hits;
-  double ms{0.0};
+  std::vector<RayHit> hits;          // the batch's
+  double ms{0.0};                    // the batch
+  double single_ms{0.0};             // the same rays one at a time
+  std::size_t batch_differences{0};  // rays whose batch answer differs from the single-ray one
+  bool interleaved{false};           // the batch ran interleaved
   IndexStats stats;
   double build_ms{0.0};
   double prepare_ms{0.0};         // ray layout (RayBvh, RayKdTree or gathered triangles), part of build_ms
@@ -50,7 +64,8 @@ struct Traced {
 };
 
 template <class Index, class Build>
-Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<Ray>& rays, int threads) {
+Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<Ray>& rays, int threads,
+                 RayBatchMode mode) {
   Traced out;
   const auto t0 = std::chrono::steady_clock::now();
   Index index = [&] {
@@ -74,9 +89,19 @@ Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<
   out.build_ms = ms_since(t0);
   out.stats = index.stats();
   out.hits.resize(rays.size());
+  std::vector<RayHit> single(rays.size());
   const auto t1 = std::chrono::steady_clock::now();
-  for (std::size_t i = 0; i < rays.size(); ++i) out.hits[i] = closest_triangle_hit(index, triangles, rays[i]);
-  out.ms = ms_since(t1);
+  for (std::size_t i = 0; i < rays.size(); ++i) single[i] = closest_triangle_hit(index, triangles, rays[i]);
+  out.single_ms = ms_since(t1);
+  const auto t2 = std::chrono::steady_clock::now();
+  (void)closest_triangle_hits(index, triangles, rays, out.hits, mode);  // sizes match by construction
+  out.ms = ms_since(t2);
+  for (std::size_t i = 0; i < rays.size(); ++i) {
+    out.batch_differences += single[i].id != out.hits[i].id || single[i].t != out.hits[i].t ? 1 : 0;
+  }
+  if constexpr (RayLayout<std::remove_cvref_t<decltype(triangles)>>) {
+    out.interleaved = batch_interleaves(mode, triangles.memory_bytes());
+  }
   return out;
 }
 
@@ -93,18 +118,23 @@ int run_rays(const RaysOptions& o) {
   const TriangleMeshView mesh{oracle.positions(), oracle.indices()};
   const std::vector<Ray> rays = make_ray_mix(mesh.positions, mesh.indices, o.count, o.seed);
   Traced ours;
+  const RayBatchMode mode = batch_mode(o.batch);
   if (o.structure == "bvh") {
-    ours = run_index<Bvh>([&] { return Bvh::build(mesh); }, mesh, rays, o.threads);
+    ours = run_index<Bvh>([&] { return Bvh::build(mesh); }, mesh, rays, o.threads, mode);
   } else if (o.structure == "kdtree") {
     ours = run_index<KdTree>([&] { return KdTree::build(mesh, KdTreeConfig::for_rays()); }, mesh, rays,
-                             o.threads);
+                             o.threads, mode);
   } else {
-    ours = run_index<Bsp>([&] { return Bsp::build(mesh); }, mesh, rays, o.threads);
+    ours = run_index<Bsp>([&] { return Bsp::build(mesh); }, mesh, rays, o.threads, mode);
   }
   std::vector<OracleHit> reference(rays.size());
   const auto t0 = std::chrono::steady_clock::now();
   for (std::size_t i = 0; i < rays.size(); ++i) reference[i] = oracle.intersect(rays[i]);
   const double embree_ms = ms_since(t0);
+  std::vector<OracleHit> streamed(rays.size());
+  const auto t_stream = std::chrono::steady_clock::now();
+  oracle.intersect_stream(rays, streamed);
+  const double embree_stream_ms = ms_since(t_stream);
   std::size_t mismatches = 0;
   std::size_t ties = 0;
   std::size_t hits = 0;
@@ -134,7 +164,11 @@ int run_rays(const RaysOptions& o) {
     j["build_ms"] = ours.build_ms;
     j["embree_build_ms"] = oracle.build_ms();
     j["mrays_per_s"] = rate(ours.ms);
+    j["single_ray_mrays_per_s"] = rate(ours.single_ms);
+    j["batch"] = ours.interleaved ? "interleaved" : "sequential";
+    j["batch_differences"] = ours.batch_differences;
     j["embree_mrays_per_s"] = rate(embree_ms);
+    j["embree_stream_mrays_per_s"] = rate(embree_stream_ms);
     j["nodes"] = ours.stats.nodes;
     j["max_depth"] = ours.stats.max_depth;
     j["references_per_primitive"] = ours.stats.references_per_primitive;
@@ -145,8 +179,17 @@ int run_rays(const RaysOptions& o) {
   } else {
     std::printf("%s over %zu triangles: %zu rays, %zu hits, %zu mismatches, %zu edge ties\n",
                 o.structure.c_str(), oracle.triangle_count(), rays.size(), hits, mismatches, ties);
-    std::printf("build %.2f ms (Embree %.2f ms); %.2f Mrays/s (Embree %.2f Mrays/s)\n", ours.build_ms,
-                oracle.build_ms(), rate(ours.ms), rate(embree_ms));
+    std::printf("build %.2f ms (Embree %.2f ms)\n", ours.build_ms, oracle.build_ms());
+    std::printf(
+        "%.2f Mrays/s as one batch (%s), %.2f Mrays/s one ray at a time (Embree: %.2f Mrays/s "
+        "rtcIntersect1, %.2f Mrays/s rtcIntersect1M)\n",
+        rate(ours.ms), ours.interleaved ? "interleaved" : "sequential", rate(ours.single_ms), rate(embree_ms),
+        rate(embree_stream_ms));
+  }
+  if (ours.batch_differences > 0) {
+    std::fprintf(stderr, "error: %zu of %zu rays differ between the batch and single-ray queries\n",
+                 ours.batch_differences, rays.size());
+    return 1;
   }
   if (mismatches > 0) {
     const auto i = static_cast<std::size_t>(first_mismatch);
@@ -175,6 +218,10 @@ CommandRunner add_rays_command(CLI::App& root) {
       ->check(CLI::Range(std::size_t{1}, std::size_t{100000000}));
   sub->add_option("--seed", opts->seed, "Ray seed");
   sub->add_option("--threads", opts->threads, "Build threads (0 = all)")->check(CLI::Range(0, 1024));
+  sub->add_option("--batch", opts->batch,
+                  "Batch scheduling of our rays: auto (interleaved on layouts from 16 MiB), sequential or "
+                  "interleaved (results are identical)")
+      ->check(CLI::IsMember({"auto", "sequential", "interleaved"}));
   sub->add_flag("--json", opts->json, "JSON output");
   return [opts] { return run_rays(*opts); };
 }

@@ -31,6 +31,29 @@ TEST(CliRays, EveryStructureAgreesWithEmbreeOnAGeneratedCity) {
   }
 }
 
+// The batch (closest_triangle_hits) against single rays: identical in every --batch mode, and
+// the report names how it ran; Embree's stream rate is reported beside rtcIntersect1's.
+TEST(CliRays, BatchModesAgreeWithSingleRays) {
+  TempDir dir("cli-rays-batch");
+  for (const char* structure : {"bvh", "kdtree"}) {
+    for (const char* mode : {"auto", "sequential", "interleaved"}) {
+      const auto r = run_cli(std::string("rays gen:city:n=200 --structure ") + structure +
+                                 " --count 2000 --seed 5 --batch " + mode + " --json",
+                             dir);
+      ASSERT_EQ(r.code, 0) << structure << " " << mode << ": " << r.err;
+      const auto j = nlohmann::json::parse(r.out);
+      EXPECT_EQ(j["batch_differences"].get<int>(), 0) << structure << " " << mode;
+      EXPECT_EQ(j["mismatches"].get<int>(), 0) << structure << " " << mode;
+      // A 200-building city's layout is far below the automatic threshold.
+      EXPECT_EQ(j["batch"].get<std::string>(),
+                std::string(mode) == "interleaved" ? "interleaved" : "sequential");
+      EXPECT_GT(j["single_ray_mrays_per_s"].get<double>(), 0.0);
+      EXPECT_GT(j["embree_stream_mrays_per_s"].get<double>(), 0.0);
+    }
+  }
+  EXPECT_EQ(run_cli("rays gen:city:n=10 --batch sideways", dir).code, 2);
+}
+
 TEST(CliRays, SameSeedSameHitsAndThreadsOption) {
   TempDir dir("cli-rays-seed");
   const auto a =

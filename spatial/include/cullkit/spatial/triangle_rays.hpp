@@ -11,11 +11,14 @@
 // the smaller id and the index's own traversal the one it meets first.
 #include <cullkit/spatial/kd_tree.hpp>
 #include <cullkit/spatial/query.hpp>
+#include <cullkit/spatial/ray_batch.hpp>
 #include <cullkit/spatial/ray_bvh.hpp>
 #include <cullkit/spatial/ray_kd_tree.hpp>
 #include <cullkit/spatial/triangle_intersector.hpp>
 
 #include <concepts>
+#include <cstdint>
+#include <span>
 #include <utility>
 
 namespace cullkit {
@@ -28,11 +31,14 @@ concept HasLeafSlots = requires(const Index& index, const Ray& ray, PreparedTria
 };
 
 /// True for the self-contained ray layouts (RayBvh, RayKdTree): they carry their tree and
-/// triangles and answer closest_hit(ray) / any_hit(ray) on their own.
+/// triangles and answer closest_hit(ray) / any_hit(ray) and their batch forms on their own.
 template <class Layout>
-concept RayLayout = requires(const Layout& layout, const Ray& ray) {
+concept RayLayout = requires(const Layout& layout, const Ray& ray, std::span<const Ray> rays,
+                             std::span<RayHit> hits, std::span<std::uint8_t> occluded, RayBatchMode mode) {
   { layout.closest_hit(ray) } -> std::same_as<RayHit>;
   { layout.any_hit(ray) } -> std::same_as<bool>;
+  { layout.closest_hits(rays, hits, mode) } -> std::same_as<bool>;
+  { layout.any_hits(rays, occluded, mode) } -> std::same_as<bool>;
 };
 
 /// The mesh's triangles laid out for closest_triangle_hit() on `index` (built over `mesh`): a
@@ -74,6 +80,22 @@ template <class Index>
 template <class Index, RayLayout Layout>
 [[nodiscard]] RayHit closest_triangle_hit(const Index&, const Layout& triangles, const Ray& ray) noexcept {
   return triangles.closest_hit(ray);
+}
+
+/// closest_triangle_hit() of every ray into hits[i]: the layout's batch query (scheduled by
+/// `mode`, identical results) for a ray layout, one ray after another for PreparedTriangles.
+/// Allocates nothing; false (nothing written) when hits.size() != rays.size().
+template <class Index, class Prepared>
+[[nodiscard]] bool closest_triangle_hits(const Index& index, const Prepared& triangles,
+                                         std::span<const Ray> rays, std::span<RayHit> hits,
+                                         RayBatchMode mode = RayBatchMode::automatic) {
+  if constexpr (RayLayout<Prepared>) {
+    return triangles.closest_hits(rays, hits, mode);
+  } else {
+    if (hits.size() != rays.size()) return false;
+    for (std::size_t i = 0; i < rays.size(); ++i) hits[i] = closest_triangle_hit(index, triangles, rays[i]);
+    return true;
+  }
 }
 
 /// True when `ray` hits any triangle in [tmin, tmax] (occlusion), for indices without leaf slots
