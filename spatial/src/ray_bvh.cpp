@@ -233,8 +233,8 @@ CULLKIT_ALWAYS_INLINE bool scan_leaf(const WideRay& wr, const StackItem& leaf,
 
 // One ray's traversal as a resumable state machine: advance() visits one node or leaf and
 // returns false once the ray is finished (result() is then its answer). Single rays call it in
-// a loop; interleaved rays (ray_stream.hpp) call step(), which also requests the memory the next
-// visit reads. The visits and their order are the same either way, so the results are too.
+// a loop (run()); interleaved rays (ray_stream.hpp) call step(), which also requests the memory
+// the next visit reads. The visits and their order are the same either way, so the results are too.
 // Closest hit visits children nearest first and skips subtrees entered beyond the best hit; any
 // hit takes them in slot order and stops at the first hit.
 template <bool Any>
@@ -317,6 +317,12 @@ class RayBvh::Trace {
     return true;
   }
 
+  // Every visit to the end (single rays).
+  CULLKIT_ALWAYS_INLINE void run() noexcept {
+    while (advance()) {
+    }
+  }
+
   // advance(), then a prefetch of what the next visit reads (both lines of a node, or the
   // leaf's blocks up to 2 KiB).
   CULLKIT_ALWAYS_INLINE bool step() noexcept {
@@ -345,45 +351,22 @@ class RayBvh::Trace {
   StackItem stack_[stack_capacity];
 };
 
-template <bool Any>
-RayHit RayBvh::trace(const Ray& ray) const noexcept {
-  Trace<Any> trace(*this, ray);
-  if (trace.running()) {
-    while (trace.advance()) {
-    }
-  }
-  return trace.result();
-}
-
-template <bool Any, class Write>
-void RayBvh::trace_batch(std::span<const Ray> rays, RayBatchMode mode, Write&& write) const noexcept {
-  if (batch_interleaves(mode, memory_bytes())) {
-    detail::trace_interleaved<Trace<Any>>(*this, rays, write);
-  } else {
-    for (std::size_t i = 0; i < rays.size(); ++i) write(i, trace<Any>(rays[i]));
-  }
-}
-
 RayHit RayBvh::closest_hit(const Ray& ray) const noexcept {
-  return trace<false>(ray);
+  return detail::trace_one<Trace<false>>(*this, ray);
 }
 
 bool RayBvh::any_hit(const Ray& ray) const noexcept {
-  return trace<true>(ray).hit();
+  return detail::trace_one<Trace<true>>(*this, ray).hit();
 }
 
 bool RayBvh::closest_hits(std::span<const Ray> rays, std::span<RayHit> hits,
                           RayBatchMode mode) const noexcept {
-  if (hits.size() != rays.size()) return false;
-  trace_batch<false>(rays, mode, [&](std::size_t i, RayHit h) { hits[i] = h; });
-  return true;
+  return detail::batch_closest_hits<Trace<false>>(*this, rays, hits, mode);
 }
 
 bool RayBvh::any_hits(std::span<const Ray> rays, std::span<std::uint8_t> occluded,
                       RayBatchMode mode) const noexcept {
-  if (occluded.size() != rays.size()) return false;
-  trace_batch<true>(rays, mode, [&](std::size_t i, RayHit h) { occluded[i] = h.hit() ? 1 : 0; });
-  return true;
+  return detail::batch_any_hits<Trace<true>>(*this, rays, occluded, mode);
 }
 
 }  // namespace cullkit

@@ -105,8 +105,8 @@ std::uint32_t RayKdTree::leaf_triangles(RayKdRef ref, std::uint32_t stored) cons
 }
 
 // One ray's front-to-back traversal as a resumable state machine. The constructor sets it up;
-// descend() and visit_leaf() (single rays) or step() (interleaved rays, ray_stream.hpp) advance
-// it, and return false once the ray is finished (result() is then its answer). Each ray runs the
+// run() (single rays) or step() (interleaved rays, ray_stream.hpp, false once finished) advance
+// it; result() is then its answer. Each ray runs the
 // very same node and leaf visits in the same order either way, so both give identical results.
 template <bool Any>
 class RayKdTree::Trace {
@@ -137,12 +137,14 @@ class RayKdTree::Trace {
     }
   }
 
-  // Inner nodes down to the next leaf (single rays); false when the ray is finished.
-  CULLKIT_ALWAYS_INLINE bool descend() noexcept {
-    while (!(cur_ & RayKdNode::leaf_flag)) {
-      if (!visit_inner()) return false;
+  // Every visit to the end (single rays): the inner nodes down to a leaf, the leaf, again.
+  CULLKIT_ALWAYS_INLINE void run() noexcept {
+    for (;;) {
+      while (!(cur_ & RayKdNode::leaf_flag)) {
+        if (!visit_inner()) return;
+      }
+      if (!visit_leaf()) return;
     }
-    return true;
   }
 
   // One leaf and the pop after it (the current reference is a leaf); false when finished.
@@ -277,45 +279,22 @@ class RayKdTree::Trace {
   Item stack_[KdTree::stack_capacity + 1];
 };
 
-template <bool Any>
-RayHit RayKdTree::trace(const Ray& ray) const noexcept {
-  Trace<Any> trace(*this, ray);
-  if (trace.running()) {
-    while (trace.descend() && trace.visit_leaf()) {
-    }
-  }
-  return trace.result();
-}
-
-template <bool Any, class Write>
-void RayKdTree::trace_batch(std::span<const Ray> rays, RayBatchMode mode, Write&& write) const noexcept {
-  if (batch_interleaves(mode, memory_bytes())) {
-    detail::trace_interleaved<Trace<Any>>(*this, rays, write);
-  } else {
-    for (std::size_t i = 0; i < rays.size(); ++i) write(i, trace<Any>(rays[i]));
-  }
-}
-
 RayHit RayKdTree::closest_hit(const Ray& ray) const noexcept {
-  return trace<false>(ray);
+  return detail::trace_one<Trace<false>>(*this, ray);
 }
 
 bool RayKdTree::any_hit(const Ray& ray) const noexcept {
-  return trace<true>(ray).hit();
+  return detail::trace_one<Trace<true>>(*this, ray).hit();
 }
 
 bool RayKdTree::closest_hits(std::span<const Ray> rays, std::span<RayHit> hits,
                              RayBatchMode mode) const noexcept {
-  if (hits.size() != rays.size()) return false;
-  trace_batch<false>(rays, mode, [&](std::size_t i, RayHit h) { hits[i] = h; });
-  return true;
+  return detail::batch_closest_hits<Trace<false>>(*this, rays, hits, mode);
 }
 
 bool RayKdTree::any_hits(std::span<const Ray> rays, std::span<std::uint8_t> occluded,
                          RayBatchMode mode) const noexcept {
-  if (occluded.size() != rays.size()) return false;
-  trace_batch<true>(rays, mode, [&](std::size_t i, RayHit h) { occluded[i] = h.hit() ? 1 : 0; });
-  return true;
+  return detail::batch_any_hits<Trace<true>>(*this, rays, occluded, mode);
 }
 
 }  // namespace cullkit

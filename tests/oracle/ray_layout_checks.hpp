@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "ray_test_meshes.hpp"
+
 #include <cstdint>
 #include <initializer_list>
 #include <limits>
@@ -150,6 +152,30 @@ void expect_batches_equal_single_rays(const Layout& layout, std::span<const Ray>
     EXPECT_TRUE(layout.closest_hits({}, {}, mode));
     EXPECT_TRUE(layout.any_hits({}, {}, mode));
   }
+}
+
+/// check(mesh, rays) on each generated set of the batch tests (heightfield, soup, box city, axis
+/// grid) with `ray_count` rays of its mix and untraceable rays spliced in.
+template <class Check>
+void for_each_batch_set(std::size_t ray_count, Check&& check) {
+  std::uint64_t seed = 40;
+  for (const TriangleSet& set :
+       {heightfield(40, 1), triangle_soup(1500, 2), box_city(150, 3), axis_grid(20)}) {
+    SCOPED_TRACE(set.name);
+    const TriangleMeshView mesh{set.positions, set.indices};
+    check(mesh, with_untraceable_rays(make_ray_mix(set.positions, set.indices, ray_count, ++seed)));
+  }
+}
+
+/// Batches on the OneTriangle layout `root_leaf` (a tree that is one leaf: all hits, mixed with
+/// untraceable rays) equal its single-ray queries, and on an empty layout every ray misses.
+template <RayLayout Layout>
+void expect_root_leaf_and_empty_batches(const Layout& root_leaf) {
+  const std::vector<Ray> down(37, Ray{{0.25f, 0.25f, 2.0f}, {0.0f, 0.0f, -1.0f}});
+  expect_batches_equal_single_rays(root_leaf, with_untraceable_rays(down));
+  std::vector<RayHit> hits(down.size());
+  ASSERT_TRUE(Layout{}.closest_hits(down, hits, RayBatchMode::interleaved));
+  for (const RayHit& h : hits) EXPECT_FALSE(h.hit());
 }
 
 /// Two threads running interleaved batches of `rays` through `layout` at once get the serial

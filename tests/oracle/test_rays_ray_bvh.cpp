@@ -170,26 +170,16 @@ TEST(RayBvh, ConcurrentQueriesAgree) {
 // generated sets (leaves of 1 and of 16 triangles), with untraceable rays mixed in, on a root
 // leaf and on an empty layout.
 TEST(RayBvh, BatchesEqualSingleRays) {
-  std::uint64_t seed = 40;
-  for (const auto& set : {cullkit::test::heightfield(40, 1), cullkit::test::triangle_soup(1500, 2),
-                          cullkit::test::box_city(150, 3), cullkit::test::axis_grid(20)}) {
-    SCOPED_TRACE(set.name);
-    const TriangleMeshView mesh{set.positions, set.indices};
-    const std::vector<Ray> rays = cullkit::test::with_untraceable_rays(
-        make_ray_mix(set.positions, set.indices, 3001 / divisor, ++seed));
-    const Bvh bvh = Bvh::build(mesh);
-    for (const std::uint32_t leaf : {1u, 16u}) {
-      const RayBvh wide = RayBvh::build(bvh, mesh, RayBvhConfig{leaf});
-      cullkit::test::expect_batches_equal_single_rays(wide, rays);
-    }
-  }
+  cullkit::test::for_each_batch_set(
+      3001 / divisor, [](const TriangleMeshView& mesh, std::span<const Ray> rays) {
+        const Bvh bvh = Bvh::build(mesh);
+        for (const std::uint32_t leaf : {1u, 16u}) {
+          cullkit::test::expect_batches_equal_single_rays(RayBvh::build(bvh, mesh, RayBvhConfig{leaf}), rays);
+        }
+      });
   const cullkit::test::OneTriangle one;
   const RayBvh root_leaf = prepare_triangles(Bvh::build(one.mesh()), one.mesh());
-  const std::vector<Ray> down(37, Ray{{0.25f, 0.25f, 2.0f}, {0.0f, 0.0f, -1.0f}});
-  cullkit::test::expect_batches_equal_single_rays(root_leaf, cullkit::test::with_untraceable_rays(down));
-  std::vector<RayHit> hits(down.size());
-  ASSERT_TRUE(RayBvh{}.closest_hits(down, hits, RayBatchMode::interleaved));
-  for (const RayHit& h : hits) EXPECT_FALSE(h.hit());
+  cullkit::test::expect_root_leaf_and_empty_batches(root_leaf);
 }
 
 }  // namespace

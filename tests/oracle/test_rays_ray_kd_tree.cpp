@@ -197,25 +197,16 @@ TEST(RayKdTree, ConcurrentQueriesAgree) {
 TEST(RayKdTree, BatchesEqualSingleRays) {
   KdTreeConfig wide_groups = KdTreeConfig::for_rays();
   wide_groups.leaf_group = 16;
-  std::uint64_t seed = 40;
-  for (const auto& set : {cullkit::test::heightfield(40, 1), cullkit::test::triangle_soup(1500, 2),
-                          cullkit::test::box_city(150, 3), cullkit::test::axis_grid(20)}) {
-    SCOPED_TRACE(set.name);
-    const TriangleMeshView mesh{set.positions, set.indices};
-    const std::vector<Ray> rays = cullkit::test::with_untraceable_rays(
-        make_ray_mix(set.positions, set.indices, 3001 / divisor, ++seed));
-    for (const KdTreeConfig& config : {KdTreeConfig{}, KdTreeConfig::for_rays(), wide_groups}) {
-      const RayKdTree layout = RayKdTree::build(KdTree::build(mesh, config), mesh);
-      cullkit::test::expect_batches_equal_single_rays(layout, rays);
-    }
-  }
+  cullkit::test::for_each_batch_set(
+      3001 / divisor, [&](const TriangleMeshView& mesh, std::span<const Ray> rays) {
+        for (const KdTreeConfig& config : {KdTreeConfig{}, KdTreeConfig::for_rays(), wide_groups}) {
+          cullkit::test::expect_batches_equal_single_rays(RayKdTree::build(KdTree::build(mesh, config), mesh),
+                                                          rays);
+        }
+      });
   const cullkit::test::OneTriangle one;
   const RayKdTree root_leaf = prepare_triangles(KdTree::build(one.mesh()), one.mesh());
-  const std::vector<Ray> down(37, Ray{{0.25f, 0.25f, 2.0f}, {0.0f, 0.0f, -1.0f}});
-  cullkit::test::expect_batches_equal_single_rays(root_leaf, cullkit::test::with_untraceable_rays(down));
-  std::vector<RayHit> hits(down.size());
-  ASSERT_TRUE(RayKdTree{}.closest_hits(down, hits, RayBatchMode::interleaved));
-  for (const RayHit& h : hits) EXPECT_FALSE(h.hit());
+  cullkit::test::expect_root_leaf_and_empty_batches(root_leaf);
 }
 
 }  // namespace

@@ -16,6 +16,10 @@
 // rounding of a triangle's boundary, the binary tree's box test may drop a hit that the float
 // edge test accepts here (a few per 10,000 grazing rays, t within the tolerance; every
 // hit reported is one intersect_triangle_sheared reports at exactly that t).
+//
+// Batches: closest_hits()/any_hits() answer many rays exactly as the single-ray queries do,
+// interleaving them on layouts larger than the caches (ray_batch.hpp; x2 rays/s on the
+// 1M-triangle scene).
 #include <cullkit/scene/triangle.hpp>
 #include <cullkit/spatial/bvh.hpp>
 #include <cullkit/spatial/detail/huge_page_allocator.hpp>
@@ -103,10 +107,6 @@ class RayBvh {
  private:
   template <bool Any>
   class Trace;  // one ray's resumable traversal (ray_bvh.cpp)
-  template <bool Any>
-  RayHit trace(const Ray& ray) const noexcept;
-  template <bool Any, class Write>
-  void trace_batch(std::span<const Ray> rays, RayBatchMode mode, Write&& write) const noexcept;
 
   // Huge pages: rays read both arrays at random (detail/huge_page_allocator.hpp).
   std::vector<RayBvhNode, detail::HugePageAllocator<RayBvhNode>> nodes_;         // nodes_[0] is the root

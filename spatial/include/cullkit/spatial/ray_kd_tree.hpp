@@ -11,6 +11,10 @@
 // intersect_triangle_sheared reports at exactly that t (the 4-wide test is bit-identical per
 // lane), and an exact tie (two triangles at the very same t) goes to the smaller triangle id.
 //
+// Batches: closest_hits()/any_hits() answer many rays exactly as the single-ray queries do,
+// interleaving them on layouts larger than the caches (ray_batch.hpp; x1.1-1.3 rays/s on the
+// 1M-triangle scene).
+//
 // Memory: a triangle referenced by r leaves is stored r times, and each leaf is padded to whole
 // blocks (160 bytes per block with the ids), so this costs more than the KdTree's 4-byte
 // references; memory_bytes() reports it.
@@ -113,10 +117,6 @@ class RayKdTree {
  private:
   template <bool Any>
   class Trace;  // one ray's resumable traversal (ray_kd_tree.cpp)
-  template <bool Any>
-  RayHit trace(const Ray& ray) const noexcept;
-  template <bool Any, class Write>
-  void trace_batch(std::span<const Ray> rays, RayBatchMode mode, Write&& write) const noexcept;
   // Triangle count of the leaf with first block `ref` whose stored count is `stored`.
   [[nodiscard]] std::uint32_t leaf_triangles(RayKdRef ref, std::uint32_t stored) const noexcept;
 
