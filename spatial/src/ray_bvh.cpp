@@ -234,9 +234,9 @@ CULLKIT_ALWAYS_INLINE bool scan_leaf(const WideRay& wr, const StackItem& leaf,
 // One ray's traversal as a resumable state machine: advance() visits one node or leaf and
 // returns false once the ray is finished (result() is then its answer). Single rays call it in
 // a loop (run()); interleaved rays (ray_stream.hpp) call step(), which also requests the memory
-// the next visit reads. The visits and their order are the same either way, so the results are too.
-// Closest hit visits children nearest first and skips subtrees entered beyond the best hit; any
-// hit takes them in slot order and stops at the first hit.
+// the next visit reads. The visits and their order are the same either way, and so are the
+// results. Closest hit visits children nearest first and skips subtrees entered beyond the best
+// hit; any hit takes them in slot order and stops at the first hit.
 template <bool Any>
 class RayBvh::Trace {
  public:

@@ -105,9 +105,9 @@ std::uint32_t RayKdTree::leaf_triangles(RayKdRef ref, std::uint32_t stored) cons
 }
 
 // One ray's front-to-back traversal as a resumable state machine. The constructor sets it up;
-// run() (single rays) or step() (interleaved rays, ray_stream.hpp, false once finished) advance
-// it; result() is then its answer. Each ray runs the
-// very same node and leaf visits in the same order either way, so both give identical results.
+// run() (single rays) or step() (interleaved rays, ray_stream.hpp; false once finished) advance
+// it; result() is then its answer. Each ray makes the very same node and leaf visits in the same
+// order either way, so both give identical results.
 template <bool Any>
 class RayKdTree::Trace {
  public:

@@ -1,10 +1,10 @@
 #pragma once
 // Interleaved tracing of many independent rays on one thread, shared by the ray layouts
 // (RayBvh, RayKdTree). A traversal that misses the caches waits ~100 ns per node or leaf it
-// reads; with ray_stream_width rays in flight, each step of one ray requests (prefetches) what its next
-// step reads and the other rays work meanwhile, so the misses overlap. This is memory-level
-// parallelism only: every ray runs exactly the steps of its single-ray traversal, in the same
-// order, so results are identical to tracing the rays one by one.
+// reads. With ray_stream_width rays in flight, each step of one ray requests (prefetches) what
+// its next step reads and the other rays work meanwhile, so the misses overlap. This is
+// memory-level parallelism only: every ray runs exactly the steps of its single-ray traversal,
+// in the same order, so results are identical to tracing the rays one by one.
 //
 // A Trace is constructible from (tree, ray) and offers running() (false when the ray finished
 // before any step), step() (one unit of work; false once finished), run() (to completion, the
