@@ -240,17 +240,24 @@ struct BspFragmentBuilder::Work {
     return out;
   }
 
-  std::uint32_t open_node(Parts& out, const std::vector<Piece>& ps, std::uint32_t depth) const {
-    const auto index = static_cast<std::uint32_t>(out.nodes.size());
-    out.nodes.emplace_back();
-    // Subtree content = the source triangles' boxes, so box queries equal brute force over the
-    // input triangles exactly as in the plain geometry BSP.
+  // Appends an empty node at `depth` in storage order to the parallel node arrays; its content is
+  // the source triangles' boxes of `ps`, so box queries equal brute force over the input
+  // triangles exactly as in the plain geometry BSP. Returns its index.
+  std::uint32_t append_node(std::vector<BspNode>& nodes, std::vector<Aabb>& contents,
+                            std::vector<std::uint32_t>& depths, std::vector<std::uint8_t>& kinds,
+                            const std::vector<Piece>& ps, std::uint32_t depth) const {
+    const auto index = static_cast<std::uint32_t>(nodes.size());
+    nodes.emplace_back();
     Aabb content;
     for (const Piece& p : ps) content.expand(bsp.bounds_[p.source]);
-    out.content.push_back(content);
-    out.depth.push_back(depth);
-    out.kind.push_back(Bsp::leaf_storage_order);
+    contents.push_back(content);
+    depths.push_back(depth);
+    kinds.push_back(Bsp::leaf_storage_order);
     return index;
+  }
+
+  std::uint32_t open_node(Parts& out, const std::vector<Piece>& ps, std::uint32_t depth) const {
+    return append_node(out.nodes, out.content, out.depth, out.kind, ps, depth);
   }
 
   // Stores a node's fragments; `kind` = the order inside it (Bsp::leaf_*), `exact` = whether
@@ -454,14 +461,7 @@ struct BspFragmentBuilder::Work {
 
   std::uint32_t add_node(const std::vector<Piece>& ps, std::uint32_t depth) {
     if (bsp.nodes_.size() + 1 >= BspNode::none) throw SpatialBuildError("Bsp: more than 2^32 - 2 nodes");
-    const auto index = static_cast<std::uint32_t>(bsp.nodes_.size());
-    bsp.nodes_.emplace_back();
-    Aabb content;
-    for (const Piece& p : ps) content.expand(bsp.bounds_[p.source]);
-    bsp.content_.push_back(content);
-    bsp.depth_.push_back(depth);
-    bsp.leaf_order_.push_back(Bsp::leaf_storage_order);
-    return index;
+    return append_node(bsp.nodes_, bsp.content_, bsp.depth_, bsp.leaf_order_, ps, depth);
   }
 
   void add_fragments(std::uint32_t node, const std::vector<Piece>& ps, bool exact, std::uint8_t kind) {
