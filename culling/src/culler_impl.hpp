@@ -8,11 +8,40 @@
 #include <chrono>
 #include <cstdint>
 #include <memory>
+#include <span>
+#include <utility>
 #include <vector>
 
 namespace cullkit::detail {
 
 inline constexpr std::uint32_t no_index = 0xffffffffu;
+
+/// Heap bytes one buffer holds: a vector's capacity, or what a type that owns buffers reports
+/// (capacity_bytes(), or a spatial index's IndexStats::bytes).
+template <class Buffer>
+[[nodiscard]] std::size_t buffer_bytes(const Buffer& b) noexcept {
+  if constexpr (requires { b.capacity_bytes(); }) {
+    return b.capacity_bytes();
+  } else if constexpr (requires { b.stats().bytes; }) {
+    return b.stats().bytes;
+  } else {
+    return b.capacity() * sizeof(typename Buffer::value_type);
+  }
+}
+
+/// Calls f on each of `buffers`.
+template <class F, class... Buffers>
+void apply_to_each(F& f, const Buffers&... buffers) {
+  (f(buffers), ...);
+}
+
+/// Sum of buffer_bytes() over what `for_each(f)` lists.
+template <class ForEach>
+[[nodiscard]] std::size_t listed_bytes(ForEach&& for_each) noexcept {
+  std::size_t bytes = 0;
+  for_each([&](const auto& buffer) { bytes += buffer_bytes(buffer); });
+  return bytes;
+}
 
 /// Objects (mesh instances) and clusters in flat arrays.
 struct CullUnits {
@@ -43,6 +72,21 @@ struct CullUnits {
 
   [[nodiscard]] AabbSoaView object_soa() const noexcept { return {cx, cy, cz, ex, ey, ez}; }
   [[nodiscard]] AabbSoaView cluster_soa() const noexcept { return {kcx, kcy, kcz, kex, key, kez}; }
+
+  /// Calls f on every array, the object SoA included.
+  template <class F>
+  void for_each_buffer(F&& f) const {
+    apply_to_each(f, node, object_of_node, aabb, sphere, obb, triangles, cluster_begin, cell);
+    apply_to_each(f, touch_begin, touch_cells, clusters, cluster_local, local_index_begin, local_indices);
+    apply_to_each(f, kcx, kcy, kcz, kex, key, kez);
+    apply_to_each(f, mesh_prim_begin, prim_tri_begin, tri_cluster, mesh_cluster_first, local_primitive);
+    for_each_object_soa_buffer(f);
+  }
+  /// Calls f on the object SoA arrays (the flat structure's whole traversal data).
+  template <class F>
+  void for_each_object_soa_buffer(F&& f) const {
+    apply_to_each(f, cx, cy, cz, ex, ey, ez);
+  }
 };
 
 /// Builds objects and clusters from a scene (throws std::invalid_argument on bad input).
@@ -62,6 +106,13 @@ struct GraphHierarchy {
   std::vector<Aabb> sub_aabb, own_aabb;
   std::vector<Obb> sub_obb, own_obb;
   std::uint32_t max_depth{0};
+
+  /// Calls f on every array.
+  template <class F>
+  void for_each_buffer(F&& f) const {
+    apply_to_each(f, skip, depth, object, object_begin, preorder_objects);
+    apply_to_each(f, sub_sphere, own_sphere, sub_aabb, own_aabb, sub_obb, own_obb);
+  }
 };
 void build_graph_hierarchy(const Scene& scene, const CullUnits& units, GraphHierarchy& h);
 
@@ -77,11 +128,20 @@ struct PortalGraph {
   std::vector<std::uint32_t> polygon_begin;  // portals + 1
   std::vector<Aabb> cell_bounds;
   std::vector<glm::vec4> portal_plane;  // plane of each portal (n, d), unit n
+
+  /// Calls f on every array.
+  template <class F>
+  void for_each_buffer(F&& f) const {
+    apply_to_each(f, cell_portal_begin, links, polygon_points, polygon_begin, cell_bounds, portal_plane);
+  }
 };
 void build_portal_graph(const Scene& scene, PortalGraph& g);
 
-/// Spatial structures (only the configured one is built).
+/// Spatial structures (only the configured one is built; spatial_structures.hpp).
 struct SpatialStructures;
+/// Calls f on every buffer of the spatial structures (defined in spatial_structures.hpp).
+template <class Structures, class F>
+void for_each_spatial_buffer(Structures& s, F&& f);
 
 /// The BVH re-laid for the single-view frustum fast path (frustum_bvh.cpp): nodes as built,
 /// leaf-order ids and SoA boxes, subtree slot ranges, prefix sums of triangles in leaf order.
@@ -92,7 +152,12 @@ struct FlatBvh {
   std::vector<float> cx, cy, cz, ex, ey, ez;          // leaf-order boxes (centre / half extent)
   std::vector<std::uint64_t> triangle_prefix;         // slots + 1
   void build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles);
-  [[nodiscard]] std::size_t bytes() const noexcept;
+  /// Calls f on every array.
+  template <class F>
+  void for_each_buffer(F&& f) const {
+    apply_to_each(f, nodes, ids, range_begin, range_end, cx, cy, cz, ex, ey, ez);
+    apply_to_each(f, triangle_prefix);
+  }
 };
 /// What the fast path counted.
 struct FlatBvhResult {
@@ -116,6 +181,31 @@ struct CullerImpl {
   std::size_t structure_nodes{0};
   std::uint64_t total_triangles{0};  // over all objects (frustum counters derive culled = total - kept)
   double build_ms{0.0};
+
+  /// Calls f on every buffer the culler owns, each once: memory_bytes() is their sum. Graph
+  /// arrays and spatial structures that the configured structure does not use are empty.
+  template <class F>
+  void for_each_buffer(F&& f) const {
+    units.for_each_buffer(f);
+    graph.for_each_buffer(f);
+    portals.for_each_buffer(f);
+    if (spatial) for_each_spatial_buffer(std::as_const(*spatial), f);
+  }
+  /// Calls f on the buffers of the structure the frustum stage traverses (structure_bytes()).
+  template <class F>
+  void for_each_structure_buffer(F&& f) const {
+    switch (config.structure) {
+      case CullStructure::flat:
+        units.for_each_object_soa_buffer(f);
+        break;
+      case CullStructure::graph:
+        graph.for_each_buffer(f);
+        break;
+      default:
+        if (spatial) for_each_spatial_buffer(std::as_const(*spatial), f);
+        break;
+    }
+  }
 };
 
 /// A narrowed frustum of the portal stage, linked per cell.
@@ -133,6 +223,12 @@ struct ViewScratch {
   std::vector<CullReason> cluster_reason;      // per cluster
   std::vector<std::uint8_t> previous_visible;  // per object, last frame
   bool has_previous{false};
+
+  /// Calls f on every buffer.
+  template <class F>
+  void for_each_buffer(F&& f) const {
+    apply_to_each(f, survivors, survivor_inside, node_hints, object_hints, cluster_reason, previous_visible);
+  }
 };
 
 struct ContextImpl {
@@ -174,6 +270,18 @@ struct ContextImpl {
   std::span<const float> depth_view;             // depth of the last occlusion run (or empty)
   std::vector<std::uint32_t> level_mask;         // graph traversal: child mask per depth
   QueryScratch query_scratch;                    // spatial-index mailbox
+
+  /// Calls f on every buffer the context owns, each once: capacity_bytes() is their sum. A buffer
+  /// added to the context must be listed here.
+  template <class F>
+  void for_each_buffer(F&& f) const {
+    for (const ViewScratch& v : views) v.for_each_buffer(f);
+    apply_to_each(f, containment, ids, cluster_alive, level_mask, query_scratch);
+    apply_to_each(f, portal_frusta, cell_head, on_path, portal_stack, poly_a, poly_b);
+    // occlusion stage
+    apply_to_each(f, depth, hiz, occludees, occludee_sort_buffer, occludee_buckets, candidates);
+    apply_to_each(f, occluders, drawn, ortho_positions, occluder_objects, occluder_clusters);
+  }
 };
 
 /// Everything a stage after the frustum stage needs for one view.
@@ -203,8 +311,15 @@ std::size_t compact_survivors(ViewScratch& vs, Keep keep) {
   return n - w;
 }
 
+/// Frustum stage (frustum_stage.cpp) for every view of one cull_views() call: one traversal of
+/// the configured structure shared by all views, then per view the cluster tests of the survivors
+/// that straddle the frustum and the frustum counters. Expects each frame's outputs filled with
+/// CullReason::frustum and its survivor lists empty.
+void run_frustum_stage(const CullerImpl& c, ContextImpl& ctx, std::span<StageFrame> frames);
 /// Portal stage (portal_stage.cpp).
 void run_portal_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
+/// Cluster backface stage (backface_stage.cpp).
+void run_backface_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
 /// Occlusion stage (occlusion_stage.cpp).
 void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
 /// Culls object o at object level for `reason`: marks its clusters too.
@@ -222,3 +337,9 @@ inline double ms_since(Clock::time_point t0) {
 }
 
 }  // namespace cullkit::detail
+
+namespace cullkit {
+// The public classes' pimpls are the internal state itself.
+struct Culler::Impl : detail::CullerImpl {};
+struct CullContext::Impl : detail::ContextImpl {};
+}  // namespace cullkit

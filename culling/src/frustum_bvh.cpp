@@ -42,13 +42,6 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
   }
 }
 
-std::size_t FlatBvh::bytes() const noexcept {
-  return nodes.capacity() * sizeof(BvhNode) +
-         (ids.capacity() + range_begin.capacity() + range_end.capacity()) * 4 +
-         (cx.capacity() + cy.capacity() + cz.capacity() + ex.capacity() + ey.capacity() + ez.capacity()) * 4 +
-         triangle_prefix.capacity() * 8;
-}
-
 FlatBvhResult frustum_flat_bvh(const FlatBvh& t, const PlaneSet& planes, CoherencyHint* node_hints,
                                SimdPath simd, ViewScratch& vs, CullReason* out, Containment* scratch) {
   FlatBvhResult res;

@@ -1,6 +1,6 @@
 #pragma once
 // The frustum-stage visitor shared by every traversed structure (spatial indices through their
-// FrustumVisitor interface, the scene graph through the preorder scan in culler.cpp). It culls up
+// FrustumVisitor interface, the scene graph through the preorder scan in frustum_stage.cpp). It culls up
 // to Culler::max_views views in one traversal: the 32-bit plane mask holds 8 bits per view, bits
 // 0..5 the view's planes still to test and bit 7 "the view still sees this subtree". A node is
 // outside only when every view rejects it and inside only when it is inside every live view.

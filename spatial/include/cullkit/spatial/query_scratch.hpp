@@ -24,6 +24,8 @@ class QueryScratch {
     stamps_[index] = epoch_;
     return true;
   }
+  /// Heap bytes held (the stamps' capacity).
+  [[nodiscard]] std::size_t capacity_bytes() const noexcept { return stamps_.capacity() * sizeof(std::uint32_t); }
 
  private:
   std::vector<std::uint32_t> stamps_;

@@ -1,0 +1,216 @@
+// Culler::build (units, hierarchy, portal graph, the configured spatial structure) and
+// Culler::make_context (every per-frame buffer sized up front).
+#include "culler_impl.hpp"
+#include "spatial_structures.hpp"
+
+#include <cullkit/culling/depth_sort.hpp>
+
+#include <algorithm>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <variant>
+
+namespace cullkit {
+namespace detail {
+namespace {
+
+// Builds the index of `structure` over the objects' boxes (leaf = objects per leaf).
+void build_spatial_index(CullStructure structure, std::span<const BoxPrimitive> prims, std::uint32_t leaf,
+                         SpatialStructures& out) {
+  switch (structure) {
+    case CullStructure::octree:
+    case CullStructure::quadtree: {
+      // Lazy subdivision at `leaf` objects per cell; the world is the objects' bounds.
+      LooseTreeConfig lc;
+      lc.leaf_capacity = leaf;
+      if (structure == CullStructure::octree) {
+        out.index = LooseOctree::build(prims, lc);
+      } else {
+        out.index = LooseQuadtree::build(prims, lc);
+      }
+      break;
+    }
+    case CullStructure::kdtree: {
+      KdTreeConfig kc;
+      kc.max_leaf_size = leaf;
+      out.index = KdTree::build(prims, kc);
+      break;
+    }
+    case CullStructure::bsp: {
+      BspConfig bc;
+      bc.max_leaf_size = leaf;
+      out.index = Bsp::build(prims, bc);
+      break;
+    }
+    default: {
+      BvhConfig bc;
+      bc.max_leaf_size = leaf;
+      out.index = Bvh::build(prims, bc);
+      break;
+    }
+  }
+}
+
+// KD-tree/BSP oversize rule: moves the objects whose box diagonal exceeds 1/4 of the scene's out
+// of `prims` into `overflow` (see SpatialStructures::overflow for why).
+void split_oversize_objects(std::vector<BoxPrimitive>& prims, std::vector<std::uint32_t>& overflow) {
+  if (prims.size() <= 1) return;
+  Aabb all;
+  for (const BoxPrimitive& p : prims) all.expand(p.bounds);
+  const float limit = 0.25f * glm::length(all.max - all.min);
+  std::vector<BoxPrimitive> kept;
+  kept.reserve(prims.size());
+  for (const BoxPrimitive& p : prims) {
+    if (glm::length(p.bounds.max - p.bounds.min) > limit) {
+      overflow.push_back(p.id);
+    } else {
+      kept.push_back(p);
+    }
+  }
+  prims = std::move(kept);
+}
+
+// Builds the spatial index of config.structure over the objects (and the BVH fast-path layout);
+// returns its node count.
+std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits& units,
+                                     SpatialStructures& out) {
+  // Objects with empty bounds (no triangles) are never visible and stay out of the index.
+  std::vector<BoxPrimitive> prims;
+  prims.reserve(units.node.size());
+  for (std::uint32_t o = 0; o < units.node.size(); ++o) {
+    if (!units.aabb[o].empty()) prims.push_back({o, units.aabb[o]});
+  }
+  if (config.structure == CullStructure::kdtree || config.structure == CullStructure::bsp) {
+    split_oversize_objects(prims, out.overflow);
+  }
+  if (prims.empty()) return 0;  // an empty scene keeps the empty variant: nothing to traverse
+  const std::uint32_t leaf = std::max<std::uint32_t>(1, config.leaf_size);
+  try {
+    build_spatial_index(config.structure, prims, leaf, out);
+  } catch (const SpatialBuildError& e) {
+    throw std::invalid_argument(std::string("building the ") + to_string(config.structure) +
+                                " for culling failed: " + e.what());
+  }
+  if (const Bvh* bvh = std::get_if<Bvh>(&out.index)) out.flat_bvh.build(*bvh, units.triangles);
+  std::size_t nodes = 0;
+  visit_spatial_index(out, [&](const auto& index) { nodes = index.stats().nodes; });
+  return nodes;
+}
+
+// Throws std::invalid_argument naming the first setting Culler::build cannot accept.
+void validate_config(const Scene& scene, const CullerConfig& config) {
+  const OcclusionConfig& oc = config.occlusion;
+  if (oc.width < 16 || oc.width > 4096 || oc.height < 16 || oc.height > 4096) {
+    throw std::invalid_argument("OcclusionConfig size must be within [16, 4096] per axis (got " +
+                                std::to_string(oc.width) + "x" + std::to_string(oc.height) + ")");
+  }
+  if (oc.batch_size == 0) throw std::invalid_argument("OcclusionConfig::batch_size must be > 0");
+  if (config.portals.max_depth < 1 || config.portals.max_frusta < 1) {
+    throw std::invalid_argument("PortalConfig limits must be >= 1");
+  }
+  if (scene.graph.size() > 0xfffffff0u)
+    throw std::invalid_argument("scene has too many nodes for 32-bit ids");
+}
+
+}  // namespace
+}  // namespace detail
+
+Culler Culler::build(const Scene& scene, const CullerConfig& config) {
+  const auto t0 = detail::Clock::now();
+  auto impl = std::make_unique<Impl>();
+  impl->scene = &scene;
+  impl->config = config;
+  detail::validate_config(scene, config);
+  detail::build_units(scene, config.clusters, impl->units);
+  for (std::uint32_t id : config.occlusion.designated_occluders) {
+    if (id >= impl->units.node.size()) {
+      throw std::invalid_argument(
+          "designated occluder " + std::to_string(id) +
+          " is not an object index (objects: " + std::to_string(impl->units.node.size()) + ")");
+    }
+  }
+  detail::assign_cells(scene, impl->units);
+  for (const std::uint32_t t : impl->units.triangles) impl->total_triangles += t;
+  detail::build_portal_graph(scene, impl->portals);
+  impl->spatial = std::make_unique<detail::SpatialStructures>();
+  switch (config.structure) {
+    case CullStructure::flat:
+      impl->structure_nodes = 0;
+      break;
+    case CullStructure::graph:
+      detail::build_graph_hierarchy(scene, impl->units, impl->graph);
+      impl->structure_nodes = impl->graph.skip.size();
+      break;
+    case CullStructure::octree:
+    case CullStructure::quadtree:
+    case CullStructure::kdtree:
+    case CullStructure::bsp:
+    case CullStructure::bvh:
+      impl->structure_nodes = detail::build_spatial_structures(config, impl->units, *impl->spatial);
+      break;
+    default:
+      throw std::invalid_argument(std::string("structure '") + to_string(config.structure) +
+                                  "' is not available in this build");
+  }
+  impl->build_ms = detail::ms_since(t0);
+  return Culler(std::move(impl));
+}
+
+CullContext Culler::make_context() const {
+  CullContext ctx;
+  detail::ContextImpl& c = *ctx.impl_;
+  const detail::CullerImpl& s = *impl_;
+  c.owner = &s;
+  const std::size_t n = s.units.node.size(), k = s.units.clusters.size();
+  std::size_t max_clusters_per_object = 0;
+  for (std::size_t o = 0; o < n; ++o) {
+    max_clusters_per_object = std::max<std::size_t>(max_clusters_per_object,
+                                                    s.units.cluster_begin[o + 1] - s.units.cluster_begin[o]);
+  }
+  c.containment.resize(std::max(n, max_clusters_per_object));
+  c.ids.resize(std::max(n, max_clusters_per_object));
+  c.level_mask.resize(s.graph.max_depth + 2);
+  for (auto& v : c.views) {
+    v.survivors.reserve(n);
+    v.survivor_inside.reserve(n);
+    v.node_hints.assign(s.structure_nodes, 0);
+    v.object_hints.assign(n, 0);
+    v.cluster_reason.assign(k, CullReason::visible);
+    v.previous_visible.assign(n, 0);
+  }
+  const std::size_t cells = s.portals.cell_bounds.size();
+  c.portal_frusta.reserve(static_cast<std::size_t>(s.config.portals.max_frusta));
+  c.cell_head.assign(cells, detail::no_index);
+  c.on_path.assign(cells, 0);
+  c.portal_stack.reserve(static_cast<std::size_t>(s.config.portals.max_depth) + 2);
+  c.poly_a.reserve(64);
+  c.poly_b.reserve(64);
+  const std::size_t pixels = static_cast<std::size_t>(s.config.occlusion.width) *
+                             static_cast<std::size_t>(s.config.occlusion.height);
+  c.depth.resize(pixels);
+  c.occludees.reserve(n + k);
+  c.candidates.reserve(n);
+  if (has_stage(s.config.stages, CullStage::occlusion)) {
+    c.occludee_sort_buffer.reserve(n + k);
+    c.occludee_buckets.resize(depth_sort_max_buckets + 1);
+  }
+  c.occluders.reserve(n + k);
+  c.drawn.assign(n, 0);
+  if (has_stage(s.config.stages, CullStage::occlusion)) {
+    // Orthographic occluders are re-encoded vertex by vertex (occlusion_stage.cpp).
+    std::size_t max_vertices = 0;
+    for (const Mesh& m : s.scene->meshes) {
+      for (const Primitive& p : m.primitives) max_vertices = std::max(max_vertices, p.positions.size());
+    }
+    c.ortho_positions.resize(max_vertices);
+    c.occluder_objects.reserve(n);
+    c.occluder_clusters.reserve(k);
+  }
+  c.cluster_alive.resize(n);
+  // Size the KD-tree/BSP mailbox now so that no frame allocates (one stamp per object).
+  c.query_scratch.begin(n);
+  return ctx;
+}
+
+}  // namespace cullkit

@@ -1,0 +1,219 @@
+// The frustum stage: one traversal of the configured structure (flat SoA array, scene graph
+// preorder scan, BVH single-view fast path, or a spatial index through its frustum visitor) for
+// every view at once, then per view the cluster tests and the frustum counters.
+#include "frustum_visitor.hpp"
+#include "spatial_structures.hpp"
+
+#include <optional>
+#include <span>
+#include <type_traits>
+
+namespace cullkit::detail {
+namespace {
+
+// What the traversal shared by all views found.
+struct SharedTraversal {
+  std::uint64_t nodes_visited{0};                    // nodes classified, over all views
+  std::uint64_t nodes_inside{0};                     // of which inside every live view
+  std::optional<std::uint64_t> fast_triangles_kept;  // set by the BVH single-view fast path
+  double ms_per_view{0.0};                           // traversal time, split evenly over the views
+};
+
+// Scene-graph hierarchy: preorder scan with skip links (no stack), the child plane mask of each
+// depth kept in level_mask.
+void frustum_graph(const CullerImpl& c, MultiViewVisitor& vis, std::uint32_t* level_mask) {
+  const GraphHierarchy& h = c.graph;
+  const std::uint32_t n = static_cast<std::uint32_t>(h.skip.size());
+  const GraphVolume vol = c.config.graph_volume;
+  std::uint32_t pos = 0;
+  while (pos < n) {
+    const std::uint32_t d = h.depth[pos];
+    const PlaneMask m = d == 0 ? all_planes : level_mask[d - 1];
+    NodeClassification nc;
+    if (vol == GraphVolume::sphere) {
+      nc = vis.classify_node(pos, h.sub_sphere[pos], m);
+    } else if (vol == GraphVolume::obb) {
+      nc = vis.classify_node(pos, h.sub_obb[pos], m);
+    } else {
+      nc = vis.classify_node(pos, h.sub_aabb[pos], m);
+    }
+    if (nc.containment == Containment::outside) {
+      pos = h.skip[pos];
+      continue;
+    }
+    if (nc.containment == Containment::inside) {
+      for (std::uint32_t i = h.object_begin[pos]; i < h.object_begin[h.skip[pos]]; ++i) {
+        vis.emit(h.preorder_objects[i], Containment::inside);
+      }
+      pos = h.skip[pos];
+      continue;
+    }
+    const std::uint32_t obj = h.object[pos];
+    if (obj != no_index) {
+      NodeClassification pc;
+      if (vol == GraphVolume::sphere) {
+        pc = vis.classify_primitive(obj, h.own_sphere[pos], nc.child_mask);
+      } else if (vol == GraphVolume::obb) {
+        pc = vis.classify_primitive(obj, h.own_obb[pos], nc.child_mask);
+      } else {
+        pc = vis.classify_primitive(obj, h.own_aabb[pos], nc.child_mask);
+      }
+      if (pc.containment != Containment::outside) vis.emit(obj, pc.containment);
+    }
+    level_mask[d] = nc.child_mask;
+    ++pos;
+  }
+}
+
+// Flat SoA array: every object box through the batch kernel, view by view.
+void frustum_flat(const CullerImpl& c, ContextImpl& ctx, MultiViewVisitor& vis) {
+  const CullUnits& u = c.units;
+  const std::size_t n = u.node.size();
+  for (int v = 0; v < vis.views; ++v) {
+    classify_aabbs(*vis.planes[v], u.object_soa(), std::span<Containment>(ctx.containment.data(), n),
+                   c.config.simd);
+    ViewScratch& vs = *vis.scratch[v];
+    CullReason* out = vis.out[v];
+    for (std::size_t i = 0; i < n; ++i) {
+      const Containment k = ctx.containment[i];
+      if (k == Containment::outside) continue;
+      out[i] = CullReason::visible;
+      vs.survivors.push_back(static_cast<std::uint32_t>(i));
+      vs.survivor_inside.push_back(k == Containment::inside ? 1 : 0);
+    }
+  }
+}
+
+// A spatial index through its frustum visitor; KD-tree/BSP overflow objects are tested directly.
+void frustum_spatial(const CullerImpl& c, ContextImpl& ctx, MultiViewVisitor& vis) {
+  for (const std::uint32_t o : c.spatial->overflow) {
+    const NodeClassification k = vis.classify_primitive(o, c.units.aabb[o], all_planes);
+    if (k.containment != Containment::outside) vis.emit(o, k.containment);
+  }
+  visit_spatial_index(*c.spatial, [&](const auto& index) { index.frustum(vis, ctx.query_scratch); });
+}
+
+// The multi-view visitor over the frames' planes, outputs, survivor lists and coherency hints.
+MultiViewVisitor make_visitor(const CullerImpl& c, std::span<StageFrame> frames) {
+  MultiViewVisitor vis;
+  vis.views = static_cast<int>(frames.size());
+  for (std::size_t v = 0; v < frames.size(); ++v) {
+    StageFrame& f = frames[v];
+    vis.planes[v] = &f.frustum;
+    vis.out[v] = f.objects;
+    vis.scratch[v] = f.scratch;
+    vis.node_hints[v] =
+        c.config.plane_coherency && !f.scratch->node_hints.empty() ? f.scratch->node_hints.data() : nullptr;
+    vis.object_hints[v] = c.config.plane_coherency ? f.scratch->object_hints.data() : nullptr;
+  }
+  vis.init_valid();
+  return vis;
+}
+
+// One traversal of the configured structure for all views: marks kept objects visible and
+// appends them to each view's survivors.
+SharedTraversal traverse_all_views(const CullerImpl& c, ContextImpl& ctx, std::span<StageFrame> frames) {
+  const auto t0 = Clock::now();
+  MultiViewVisitor vis = make_visitor(c, frames);
+  SharedTraversal result;
+  switch (c.config.structure) {
+    case CullStructure::flat:
+      frustum_flat(c, ctx, vis);
+      break;
+    case CullStructure::graph:
+      frustum_graph(c, vis, ctx.level_mask.data());
+      break;
+    case CullStructure::bvh:
+      if (frames.size() == 1 && !c.spatial->flat_bvh.nodes.empty()) {
+        StageFrame& f = frames[0];
+        const FlatBvhResult r =
+            frustum_flat_bvh(c.spatial->flat_bvh, f.frustum, vis.node_hints[0], c.config.simd, *f.scratch,
+                             f.objects, ctx.containment.data());
+        vis.nodes_visited = r.nodes_visited;
+        vis.nodes_inside = r.nodes_inside;
+        result.fast_triangles_kept = r.triangles_kept;
+        break;
+      }
+      frustum_spatial(c, ctx, vis);
+      break;
+    default:
+      frustum_spatial(c, ctx, vis);
+      break;
+  }
+  result.nodes_visited = vis.nodes_visited;
+  result.nodes_inside = vis.nodes_inside;
+  result.ms_per_view = ms_since(t0) / static_cast<double>(frames.size());
+  return result;
+}
+
+// Object-level frustum counters of one view. Culled = total - kept, summed over the survivors
+// only: a pass over every object would cost more than the hierarchical traversal at 1M objects.
+void count_objects_kept(const CullerImpl& c, const StageFrame& f, const SharedTraversal& t) {
+  const CullUnits& u = c.units;
+  const std::size_t n = u.node.size(), nk = u.clusters.size();
+  StageCounters& sc = f.stats->frustum;
+  sc.objects_tested = n;
+  sc.objects_culled = n - f.scratch->survivors.size();
+  sc.clusters_tested = nk;
+  std::uint64_t kept_triangles = 0, kept_clusters = 0;
+  if (nk == 0 && t.fast_triangles_kept) {
+    kept_triangles = *t.fast_triangles_kept;
+  } else {
+    for (const std::uint32_t o : f.scratch->survivors) {
+      kept_triangles += u.triangles[o];
+      kept_clusters += u.cluster_begin[o + 1] - u.cluster_begin[o];
+    }
+  }
+  sc.triangles_tested = c.total_triangles;
+  sc.triangles_culled = c.total_triangles - kept_triangles;
+  sc.clusters_culled = nk - kept_clusters;
+}
+
+// Cluster-level frustum test for survivors that straddle the frustum; an object whose clusters
+// are all outside is culled too.
+void frustum_clusters(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
+  const CullUnits& u = c.units;
+  ViewScratch& vs = *f.scratch;
+  StageCounters& sc = f.stats->frustum;
+  const std::size_t removed = compact_survivors(vs, [&](std::uint32_t o, bool inside) {
+    const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
+    for (std::uint32_t k = k0; k < k1; ++k) vs.cluster_reason[k] = CullReason::visible;
+    if (inside || k0 == k1) return true;
+    const std::size_t nk = k1 - k0;
+    for (std::size_t i = 0; i < nk; ++i) ctx.ids[i] = k0 + static_cast<std::uint32_t>(i);
+    classify_aabbs_indexed(f.frustum, u.cluster_soa(), std::span<const std::uint32_t>(ctx.ids.data(), nk),
+                           std::span<Containment>(ctx.containment.data(), nk), c.config.simd);
+    std::size_t alive = 0;
+    for (std::size_t i = 0; i < nk; ++i) {
+      if (ctx.containment[i] == Containment::outside) {
+        vs.cluster_reason[k0 + i] = CullReason::frustum;
+        ++sc.clusters_culled;
+        sc.triangles_culled += u.clusters[k0 + i].triangle_count;
+      } else {
+        ++alive;
+      }
+    }
+    if (alive == 0) {
+      f.objects[o] = CullReason::frustum;
+      return false;
+    }
+    return true;
+  });
+  sc.objects_culled += removed;
+}
+
+}  // namespace
+
+void run_frustum_stage(const CullerImpl& c, ContextImpl& ctx, std::span<StageFrame> frames) {
+  const SharedTraversal t = traverse_all_views(c, ctx, frames);
+  for (StageFrame& f : frames) {
+    const auto t0 = Clock::now();
+    f.stats->nodes_visited = t.nodes_visited;
+    f.stats->nodes_inside = t.nodes_inside;
+    count_objects_kept(c, f, t);
+    if (!c.units.clusters.empty()) frustum_clusters(c, ctx, f);
+    f.stats->frustum.ms = t.ms_per_view + ms_since(t0);
+  }
+}
+
+}  // namespace cullkit::detail

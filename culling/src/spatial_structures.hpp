@@ -1,0 +1,59 @@
+#pragma once
+// The spatial index the frustum stage traverses, shared by the build (culler_build.cpp), the
+// frustum stage (frustum_stage.cpp) and inspection (culler_inspect.cpp). Internal, not installed.
+#include "culler_impl.hpp"
+
+#include <cullkit/spatial/bsp.hpp>
+#include <cullkit/spatial/bvh.hpp>
+#include <cullkit/spatial/kd_tree.hpp>
+#include <cullkit/spatial/loose_octree.hpp>
+#include <cullkit/spatial/loose_quadtree.hpp>
+
+#include <cstdint>
+#include <type_traits>
+#include <variant>
+#include <vector>
+
+namespace cullkit::detail {
+
+// The spatial index the frustum stage traverses (monostate: flat, graph or an empty scene). Every
+// alternative offers frustum(visitor, QueryScratch&) over object AABBs (primitive id = object
+// index), with plane masks handed down and fully-inside subtrees emitted without tests. Node
+// bounds always contain the full boxes of the objects below them (KD-tree/BSP content boxes are
+// unions of unclipped object boxes; loose boxes contain their objects), so a subtree rejected for
+// a view holds nothing that view can see: the result is conservative, and each object is emitted
+// at most once (KD-tree/BSP references are de-duplicated by the context's QueryScratch).
+struct SpatialStructures {
+  std::variant<std::monostate, Bvh, LooseOctree, LooseQuadtree, KdTree, Bsp> index;
+  // KD-tree/BSP only: objects too large for the index (box diagonal > 1/4 of the scene's), tested
+  // directly each frame. One such object (a ground plane) is referenced by nearly every leaf and
+  // would make every node's content box span the scene, so no subtree could ever be rejected.
+  std::vector<std::uint32_t> overflow;
+  // BVH only: the single-view fast path's layout (frustum_bvh.cpp).
+  FlatBvh flat_bvh;
+};
+
+// Calls f on the built index (buffer_bytes() counts it from its IndexStats), the overflow list and
+// the fast-path layout's arrays.
+template <class Structures, class F>
+void for_each_spatial_buffer(Structures& s, F&& f) {
+  std::visit(
+      [&](auto& index) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(index)>, std::monostate>) f(index);
+      },
+      s.index);
+  f(s.overflow);
+  s.flat_bvh.for_each_buffer(f);
+}
+
+// Visits the built index with `visit(index)` (nothing for the empty variant).
+template <class Visit>
+void visit_spatial_index(const SpatialStructures& s, Visit&& visit) {
+  std::visit(
+      [&](const auto& index) {
+        if constexpr (!std::is_same_v<std::decay_t<decltype(index)>, std::monostate>) visit(index);
+      },
+      s.index);
+}
+
+}  // namespace cullkit::detail
