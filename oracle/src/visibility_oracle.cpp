@@ -1,4 +1,4 @@
-// Embree per-pixel visibility oracle and the seeded random views of the validation sweeps.
+// Embree per-pixel visibility oracle (the seeded random views are in random_views.cpp).
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/raster/camera.hpp>
 
@@ -7,72 +7,12 @@
 #include <limits>
 
 namespace cullkit {
-namespace {
-
-// splitmix64: portable, seedable, no std::distribution (same numbers everywhere).
-struct Rng {
-  std::uint64_t s;
-  std::uint64_t next() noexcept {
-    std::uint64_t z = (s += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
-  }
-  float uniform() noexcept { return static_cast<float>(next() >> 40) * (1.0f / 16777216.0f); }
-  glm::vec3 direction() noexcept {
-    for (;;) {
-      const glm::vec3 d(uniform() * 2 - 1, uniform() * 2 - 1, uniform() * 2 - 1);
-      const float l = glm::length(d);
-      if (l > 0.05f && l <= 1.0f) return d / l;
-    }
-  }
-};
-
-glm::vec3 up_for(const glm::vec3& dir) noexcept {
-  return std::fabs(dir.y) > 0.95f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
-}
-
-}  // namespace
 
 double VisibilityComparison::tightness() const noexcept {
   const std::uint64_t invisible = objects - oracle_visible;
   if (invisible == 0) return 1.0;
   const std::uint64_t culled = objects - kept;
   return static_cast<double>(culled) / static_cast<double>(invisible);
-}
-
-std::vector<View> random_views(const Aabb& bounds_in, const RandomViewParams& p) {
-  Aabb bounds = bounds_in;
-  if (bounds.empty()) bounds = Aabb{glm::vec3(-1.0f), glm::vec3(1.0f)};
-  const float diag = std::max(glm::length(bounds.size()), 1e-3f);
-  Rng rng{p.seed * 0x2545f4914f6cdd1dull + 12345u};
-  std::vector<View> views;
-  views.reserve(p.count);
-  const float aspect = static_cast<float>(p.width) / static_cast<float>(p.height);
-  for (std::size_t i = 0; i < p.count; ++i) {
-    auto point = [&]() {
-      return bounds.min + glm::vec3(rng.uniform(), rng.uniform(), rng.uniform()) * bounds.size();
-    };
-    glm::vec3 eye, dir;
-    if (i % 2 == 0) {
-      eye = point();
-      dir = rng.direction();
-    } else {
-      const glm::vec3 a = point(), b = point();
-      const float t = rng.uniform();
-      eye = a + (b - a) * t;
-      dir = glm::length(b - a) > 1e-6f * diag ? glm::normalize(b - a) : rng.direction();
-    }
-    const DepthConvention depth = i % 3 == 2 ? DepthConvention::reversed : DepthConvention::standard;
-    const float n = std::max(1e-3f * diag, 1e-3f);
-    const float f = i % 4 == 3 ? std::numeric_limits<float>::infinity() : 4.0f * diag;
-    const glm::mat4 v = look_at_matrix(eye, eye + dir, up_for(dir));
-    const glm::mat4 proj = perspective_matrix(p.fovy, aspect, n, f, depth);
-    View view = make_view(v, proj, p.width, p.height, depth);
-    view.eye = eye;
-    views.push_back(view);
-  }
-  return views;
 }
 
 VisibilityOracle::VisibilityOracle(const Scene& scene, const Culler& culler)

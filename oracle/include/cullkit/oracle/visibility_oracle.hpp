@@ -45,17 +45,59 @@ struct VisibilityComparison {
 
 /// Parameters of the seeded random cameras used by `cullkit validate` and the tests.
 struct RandomViewParams {
-  std::size_t count{16};  ///< Views.
-  std::uint64_t seed{1};  ///< PRNG seed (same seed, same views on every machine).
-  int width{64};          ///< Viewport width, pixels.
-  int height{48};         ///< Viewport height, pixels.
-  float fovy{1.0f};       ///< Vertical field of view, radians.
+  std::size_t count{16};          ///< Views.
+  std::uint64_t seed{1};          ///< PRNG seed (same seed, same views on every machine).
+  int width{64};                  ///< Viewport width, pixels.
+  int height{48};                 ///< Viewport height, pixels.
+  float fovy{1.0f};               ///< Vertical field of view, radians.
+  float eye_height{1.7f};         ///< Walk views: eye height above the floor (world units = metres).
+  std::uint32_t max_redraws{32};  ///< Redraws of a view whose eye is in or near a closed mesh.
 };
 
-/// Seeded cameras: even views at uniform points inside `bounds` looking in uniform directions;
-/// odd views along straight paths through the box (eye on the segment, looking along it).
-/// Every 3rd view uses reversed-Z, every 4th an infinite far plane; near = 1e-3 of the diagonal
-/// (at least 1e-3), far = 4 diagonals. Degenerate bounds give views around the origin.
+/// How a random view was drawn.
+enum class RandomViewKind : std::uint8_t {
+  point,  ///< Eye uniform in the scene bounds, uniform direction.
+  path,   ///< Eye on a straight segment between two uniform points, looking along it.
+  walk,   ///< Eye at eye height above the floor, looking nearly horizontally along a straight walk.
+};
+
+/// One seeded view and how it was made (the record the tests and tools can inspect).
+struct RandomView {
+  View view;                                   ///< The camera (perspective).
+  RandomViewKind kind{RandomViewKind::point};  ///< How the eye and direction were drawn.
+  glm::vec3 direction{0.0f, 0.0f, -1.0f};      ///< Unit view direction.
+  float near_plane{0.0f};                      ///< Near-plane distance (world units).
+  float far_plane{0.0f};                       ///< Far-plane distance (+inf for an infinite far plane).
+  float floor{0.0f};                           ///< Walk views: height of the floor below the eye.
+  std::uint32_t redraws{0};  ///< Draws rejected because the eye was in or near a closed mesh.
+  /// True when every one of 1 + max_redraws draws put the eye inside a closed mesh (or nearer to
+  /// its surface than the near-plane rectangle's corners): the last draw is kept and reported.
+  bool eye_in_closed_mesh{false};
+};
+
+/// Near-plane distance of the random views: 0.2 m (a first-person camera's near plane; glTF and
+/// the generators use metres), clamped to [1e-5 diag, max(1e-5 diag, min(1e-3 diag, small / 2))]
+/// with diag the bounds' diagonal and `small` the 10th percentile of the objects' largest box
+/// extents (+inf without objects). The upper clamp keeps a small object right in front of the
+/// camera from being cut away whole in scenes not modelled in metres and never exceeds the old
+/// 1e-3 diag rule; the lower clamp keeps the near plane more than ~100 float ulps of the scene's
+/// coordinates away from the eye.
+[[nodiscard]] float random_view_near(const Aabb& bounds, float small_object) noexcept;
+
+/// Seeded cameras through a scene, cycling point / path / walk views (view i is kind i % 3; odd
+/// views use reversed-Z, every 4th (i % 4 == 3) an infinite far plane, the others far = 4
+/// diagonals; near = random_view_near()). Walk views: the eye stands eye_height (at most 3/4 of
+/// the scene's height) above the floor below it (the highest object-box top under the eye that
+/// lies at most eye_height above the scene's lowest point, else the scene's bottom), looking
+/// within 0.1 rad of horizontal. A draw whose eye lies inside a closed mesh (ray parity on its
+/// world triangles, majority of three directions) or nearer to such a mesh's surface than the
+/// near-plane rectangle's corners is re-drawn from the same PRNG stream, at most max_redraws
+/// times; after that it is kept and reported (RandomView::eye_in_closed_mesh).
+[[nodiscard]] std::vector<RandomView> random_view_records(const Scene& scene, const RandomViewParams& params);
+/// The views of random_view_records(scene, params).
+[[nodiscard]] std::vector<View> random_views(const Scene& scene, const RandomViewParams& params);
+/// The same cameras for a bare box (no objects: no closed-mesh test, walk floors at bounds.min.y,
+/// near clamped by the diagonal only). Degenerate bounds give views around the origin.
 [[nodiscard]] std::vector<View> random_views(const Aabb& bounds, const RandomViewParams& params);
 
 /// Embree ground truth for a scene and the culler built over it (object and cluster numbering).
