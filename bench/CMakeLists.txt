@@ -8,3 +8,26 @@ cullkit_add_executable(cullkit_bench SOURCES ${CULLKIT_BENCH_SOURCES}
 target_include_directories(cullkit_bench PRIVATE ${CMAKE_SOURCE_DIR}/tests/common)
 target_compile_definitions(cullkit_bench PRIVATE CULLKIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 set_target_properties(cullkit_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# Peers measured side by side (bench_moc.cpp, docs/peers.md); absent peers skip their benchmarks.
+include(CullkitPeers)
+if(TARGET cullkit_peer_moc)
+  target_link_libraries(cullkit_bench PRIVATE cullkit_peer_moc)
+  target_compile_definitions(cullkit_bench PRIVATE CULLKIT_HAVE_MOC=1)
+endif()
+
+# The conservative OcclusionBuffer (raster/occlusion_buffer.hpp) is benchmarked once it has an
+# implementation; AUTO = when raster/src/occlusion_buffer.cpp exists, OFF while it does not link.
+set(CULLKIT_BENCH_OCCLUSION_BUFFER AUTO CACHE STRING "Benchmark cullkit::OcclusionBuffer (AUTO, ON, OFF)")
+if(CULLKIT_BENCH_OCCLUSION_BUFFER STREQUAL "AUTO")
+  if(EXISTS ${CMAKE_SOURCE_DIR}/raster/src/occlusion_buffer.cpp)
+    set(bench_occlusion_buffer ON)
+  else()
+    set(bench_occlusion_buffer OFF)
+  endif()
+else()
+  set(bench_occlusion_buffer ${CULLKIT_BENCH_OCCLUSION_BUFFER})
+endif()
+if(bench_occlusion_buffer)
+  target_compile_definitions(cullkit_bench PRIVATE CULLKIT_HAVE_OCCLUSION_BUFFER=1)
+endif()

@@ -8,6 +8,7 @@
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
 
+#include "bench_triangle_sets.hpp"
 #include "test_data.hpp"
 
 #include <fstream>
@@ -18,31 +19,17 @@
 namespace cullkit {
 namespace {
 
-const char* const sets[] = {"tri-small-100k.f32", "tri-medium-100k.f32", "tri-large-10k.f32"};
-const int sizes[][2] = {{512, 256}, {1920, 1080}};
-
-const std::vector<glm::vec4>* load_set(int i) {
-  static std::map<int, std::vector<glm::vec4>> cache;
-  if (auto it = cache.find(i); it != cache.end()) return &it->second;
-  const auto dir = test::shared_data_dir();
-  if (!dir) return nullptr;
-  std::ifstream f(*dir / "bench" / sets[i], std::ios::binary | std::ios::ate);
-  if (!f) return nullptr;
-  const auto bytes = std::size_t(f.tellg());
-  std::vector<glm::vec4> v(bytes / 16);
-  f.seekg(0);
-  f.read(reinterpret_cast<char*>(v.data()), std::streamsize(v.size() * 16));
-  return &(cache[i] = std::move(v));
-}
+using bench::fill_sizes;
+using bench::triangle_sets;
 
 void BM_DepthFill(benchmark::State& state) {
   const int set = int(state.range(0)), size = int(state.range(1)), threads = int(state.range(2));
-  const auto* tris = load_set(set);
+  const auto* tris = bench::load_triangle_set(set);
   if (tris == nullptr) {
-    state.SkipWithError((std::string("shared triangle set absent: ") + sets[set]).c_str());
+    state.SkipWithError((std::string("shared triangle set absent: ") + triangle_sets[set]).c_str());
     return;
   }
-  const int w = sizes[size][0], h = sizes[size][1];
+  const int w = fill_sizes[size][0], h = fill_sizes[size][1];
   std::vector<float> depth(std::size_t(w) * h);
   DepthRasterizer r;
   DepthRasterOptions o;
@@ -55,7 +42,7 @@ void BM_DepthFill(benchmark::State& state) {
     benchmark::DoNotOptimize(depth.data());
   }
   state.SetItemsProcessed(std::int64_t(state.iterations()) * std::int64_t(tris->size() / 3));
-  state.SetLabel(std::string(sets[set]) + " " + std::to_string(w) + "x" + std::to_string(h) + " t" +
+  state.SetLabel(std::string(triangle_sets[set]) + " " + std::to_string(w) + "x" + std::to_string(h) + " t" +
                  std::to_string(threads));
 }
 BENCHMARK(BM_DepthFill)
