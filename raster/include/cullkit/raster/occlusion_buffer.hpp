@@ -1,0 +1,187 @@
+#pragma once
+// Conservative occlusion buffer: occluder triangles drawn depth-only into a tiled farthest-depth
+// buffer, then boxes or screen rectangles tested against it. Usable on its own (as engines use
+// Intel's Masked Occlusion Culling) and by the Culler's occlusion stage.
+//
+// Contract (perspective projections; clip w = view depth):
+// * Each pixel holds an upper bound D of the view depth at which occluder geometry covers the
+//   WHOLE pixel square: every point that projects into the pixel at a view depth > D is hidden
+//   by a drawn triangle. Empty pixels hold +infinity. Pixel (i, j) is the square
+//   [i, i+1) x [j, j+1) of x_s = (x_ndc + 1) W / 2, y_s = (1 - y_ndc) H / 2 (row 0 on top).
+// * Coverage is inner-conservative per pixel square, made watertight across shared edges: a
+//   pixel straddling edge e of triangle A counts as covered when the part beyond e lies inside
+//   the neighbour B across e (B's other two edges contain the square and B lies on the other
+//   side of e on screen), because then the square lies in A u B. Its depth bound is then the
+//   farther of A's and B's planes over the square. Silhouette edges stay inner-conservative.
+// * Depth: 1/w is affine in screen space, so the farthest depth of a triangle's plane over a
+//   square is at one corner; it is evaluated in float with an error bound derived per triangle
+//   (coefficient magnitudes times the screen extent) subtracted from 1/w, so rounding can only
+//   make the stored depth farther.
+// * Homogeneous rasterisation (Olano and Greer 1997): edge and depth functions come from cross
+//   products of the clip-space vertices in double (products of floats are exact there), so no
+//   clipped vertex is ever computed; a triangle reaching in front of the near plane is drawn
+//   where it lies beyond it (one more edge: 1/w <= 1/near), never skipped, and any finite input
+//   is drawn exactly up to the margins above (a triangle with |x|, |y| = 3e38 covering the
+//   viewport fills it).
+// * Tests: a rectangle is hidden when every pixel in it holds a depth < nearest_w / (1 + 1e-5);
+//   tiles of 8 x 8 pixels keep their maximum (a two-level hierarchy) so a hidden tile costs one
+//   compare. A box reaching in front of the near plane is never hidden.
+// Kernels: scalar reference, SSE4.1 and AVX2 (chosen at run time), identical bits.
+#include <cullkit/raster/camera.hpp>
+#include <cullkit/raster/framebuffer.hpp>
+#include <cullkit/raster/raster_types.hpp>
+#include <cullkit/scene/aabb.hpp>
+
+#include <glm/glm.hpp>
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace cullkit {
+
+/// What the buffer measures as depth. Perspective: clip w (view depth). Orthographic: clip w is 1
+/// everywhere, so the normalised depth t ((z_ndc + 1) / 2 standard, 1 - z_ndc reversed; 0 at the
+/// near plane, 1 at the far plane), affine in screen space, is re-encoded as w' = 1 / (4 - t):
+/// strictly increasing in t and with 1/w' affine in screen space, so the same conservative
+/// machinery applies unchanged. The near plane is then w' = 1/4.
+enum class OcclusionProjection : std::uint8_t {
+  perspective,            ///< Depth = clip w.
+  orthographic_standard,  ///< Depth = 1 / (4 - t), NDC z in [-1, 1].
+  orthographic_reversed,  ///< Depth = 1 / (4 - t), reversed-Z NDC z in [0, 1].
+};
+
+/// The projection mode of a view-projection matrix (orthographic when its last row is
+/// (0, 0, 0, 1)) under depth convention `depth`.
+[[nodiscard]] OcclusionProjection occlusion_projection(const glm::mat4& view_projection,
+                                                       DepthConvention depth) noexcept;
+
+/// Re-encodes a clip-space vertex for `mode`: itself (perspective), or (x_ndc w', y_ndc w', 0, w')
+/// (orthographic), with w' <= 0 when the vertex is beyond t = 3.5 or non-finite.
+[[nodiscard]] glm::vec4 encode_occlusion_clip(const glm::vec4& clip, OcclusionProjection mode) noexcept;
+
+/// Marks a triangle edge without a neighbour in an opposite-vertex table.
+inline constexpr std::uint32_t no_opposite_vertex = 0xffffffffu;
+
+/// Fills `opposite` (3 entries per triangle of `indices`) with, for edge i of each triangle
+/// (vertices i and (i + 1) % 3), the vertex of the other triangle sharing that edge, or
+/// no_opposite_vertex when the edge has no neighbour or more than one (non-manifold). Shared
+/// means the same two vertex indices. Allocates scratch; build once per mesh, not per frame.
+/// Returns false (and writes nothing) when opposite.size() != indices.size() or
+/// indices.size() % 3 != 0.
+[[nodiscard]] bool build_opposite_vertices(std::span<const std::uint32_t> indices,
+                                           std::span<std::uint32_t> opposite);
+
+/// Counters of the draws since the last clear() (accumulated).
+struct OccluderDrawStats {
+  std::uint64_t triangles{0};      ///< Triangles submitted.
+  std::uint64_t clipped{0};        ///< Triangles reaching in front of the near plane (drawn beyond it).
+  std::uint64_t rejected{0};       ///< Outside the view volume, degenerate, or with bad indices.
+  std::uint64_t tiles_touched{0};  ///< 8 x 8 tiles rasterised.
+};
+
+/// A screen rectangle in pixels, inclusive on both ends (row 0 on top).
+struct OcclusionRect {
+  int x0{0};  ///< First column.
+  int y0{0};  ///< First row.
+  int x1{0};  ///< Last column.
+  int y1{0};  ///< Last row.
+};
+
+/// A box projected for an occlusion test: its covering pixel rectangle and nearest depth.
+struct ProjectedBox {
+  OcclusionRect rect;        ///< Pixels its projection can touch (one pixel of margin), clamped.
+  float nearest{0.0f};       ///< Smallest depth (clip w, or w' when orthographic) of its corners.
+  float area{0.0f};          ///< On-screen part of its rectangle as a fraction of the screen.
+  bool crosses_near{false};  ///< Some corner is at or before the near plane (never hidden).
+  bool offscreen{false};     ///< The rectangle misses the screen.
+};
+
+/// Projects an AABB under clip = clip_from_world * (p, 1) for a width x height buffer, depth as
+/// `mode` measures it. A box with a corner at depth <= near, or non-finite, crosses the near
+/// plane. The eight corners come from one matrix product and the column sums scaled by the
+/// extent; the one-pixel margin absorbs their rounding.
+[[nodiscard]] ProjectedBox project_box(const glm::mat4& clip_from_world, const Aabb& box, float near,
+                                       int width, int height,
+                                       OcclusionProjection mode = OcclusionProjection::perspective) noexcept;
+
+/// Conservative tiled farthest-depth occlusion buffer (see the file comment). Holds its scratch
+/// between frames: after the first frames nothing is allocated. Not thread-safe for draws; const
+/// queries may run from many threads.
+class OcclusionBuffer {
+ public:
+  static constexpr int tile_size = 8;  ///< Tiles are 8 x 8 pixels.
+
+  /// An empty 0 x 0 buffer.
+  OcclusionBuffer();
+  /// Sizes the buffer (allocates) and clears it; bad_argument outside 1..4096 per side.
+  [[nodiscard]] RasterStatus resize(int width, int height, SimdLevel simd = SimdLevel::best);
+  /// Starts a frame: every pixel empty (+infinity), counters reset, and the near plane (depth
+  /// `near` > 0 as `mode` measures it: the near distance for perspective, 1/4 orthographic)
+  /// and depth mode fixed for the draws and tests that follow. bad_argument for near <= 0.
+  [[nodiscard]] RasterStatus begin(float near, OcclusionProjection mode = OcclusionProjection::perspective);
+  /// Width in pixels.
+  [[nodiscard]] int width() const noexcept { return width_; }
+  /// Height in pixels.
+  [[nodiscard]] int height() const noexcept { return height_; }
+  /// Kernel in use (never `best`).
+  [[nodiscard]] SimdLevel simd() const noexcept { return simd_; }
+  /// Near plane depth of the current frame.
+  [[nodiscard]] float near_depth() const noexcept { return near_; }
+  /// Depth mode of the current frame.
+  [[nodiscard]] OcclusionProjection projection() const noexcept { return mode_; }
+
+  /// Draws an indexed triangle list (model-space positions, 3 indices per triangle, either
+  /// winding) with clip = clip_from_model * (p, 1). `opposite` is empty or the table of
+  /// build_opposite_vertices() for `indices` (watertight coverage across shared edges).
+  /// Triangles with an index out of range are skipped (counted as rejected); bad_index when
+  /// indices.size() % 3 != 0 or opposite has the wrong size, non_finite_input for a non-finite
+  /// matrix (nothing drawn either way). Allocates only for a mesh larger than any drawn before.
+  [[nodiscard]] RasterStatus draw(const glm::mat4& clip_from_model, std::span<const glm::vec3> positions,
+                                  std::span<const std::uint32_t> indices,
+                                  std::span<const std::uint32_t> opposite = {});
+  /// Draws clip-space triangles (3 consecutive vertices each, no adjacency); vertices are encoded
+  /// for the frame's mode first. Non-finite triangles are skipped (counted as rejected).
+  [[nodiscard]] RasterStatus draw_clip(std::span<const glm::vec4> clip);
+
+  /// True when some pixel of `rect` (clamped to the buffer) may show a point at depth `nearest`:
+  /// the rectangle is not proven hidden. An empty rectangle is hidden.
+  [[nodiscard]] bool rect_visible(const OcclusionRect& rect, float nearest) const noexcept;
+  /// Pixels of `rect` not proven hidden at depth `nearest`, counting up to `limit`.
+  [[nodiscard]] std::uint32_t count_visible_pixels(const OcclusionRect& rect, float nearest,
+                                                   std::uint32_t limit) const noexcept;
+  /// False when the box is proven hidden (or off screen); true when it may be visible, always
+  /// for a box crossing the near plane.
+  [[nodiscard]] bool box_visible(const glm::mat4& clip_from_world, const Aabb& box) const noexcept;
+
+  /// Farthest occluder depth of pixel (x, y): +infinity when empty or outside the buffer.
+  [[nodiscard]] float depth_at(int x, int y) const noexcept;
+  /// Copies the depth row-major into `out` (width * height floats); false on a size mismatch.
+  bool read_depth(std::span<float> out) const noexcept;
+  /// Counters since begin().
+  [[nodiscard]] const OccluderDrawStats& stats() const noexcept { return stats_; }
+  /// Bytes of storage held (capacity).
+  [[nodiscard]] std::size_t capacity_bytes() const noexcept;
+
+ private:
+  // Clips, sets up and rasterises one triangle of encoded clip vertices; opposite[i] is the
+  // neighbour's vertex across edge i where has_opposite[i].
+  void draw_triangle(const glm::vec4* v, const glm::vec4* opposite, const bool* has_opposite);
+
+  int width_{0}, height_{0};
+  int tiles_x_{0}, tiles_y_{0};
+  SimdLevel simd_{SimdLevel::scalar};
+  float near_{1.0f};
+  OcclusionProjection mode_{OcclusionProjection::perspective};
+  // Inverse depth 1/D per pixel (0 = empty, +inf outside the requested size), tile-major: tile
+  // (tx, ty) holds 64 floats, row-major inside. Larger = nearer, so draws combine with max.
+  std::vector<float> inverse_depth_;
+  std::vector<float> tile_min_;  // per tile: minimum inverse depth (its farthest pixel)
+  std::vector<glm::vec4> clip_;        // scratch: transformed vertices of the current draw
+  std::vector<std::uint32_t> stamp_;  // per vertex: the draw that transformed it into clip_
+  std::uint32_t draw_stamp_{0};
+  OccluderDrawStats stats_;
+};
+
+}  // namespace cullkit

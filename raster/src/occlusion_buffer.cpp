@@ -1,0 +1,562 @@
+// Conservative tiled occlusion buffer (contract in occlusion_buffer.hpp): double-precision
+// clipping and setup, float tile kernels (occlusion_kernel_*.cpp), tile-level minimum for the
+// rectangle tests.
+#include "occlusion_setup.hpp"
+
+#include <cullkit/raster/occlusion_buffer.hpp>
+#include <cullkit/scene/cpu_features.hpp>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+
+namespace cullkit {
+namespace {
+
+using detail::OcclusionEdge;
+using detail::OcclusionPlane;
+using detail::OcclusionTriangle;
+
+constexpr float inf = std::numeric_limits<float>::infinity();
+constexpr int tile_pixels = OcclusionBuffer::tile_size * OcclusionBuffer::tile_size;
+// Unit roundoff of float, and the safety factor on the float evaluation error bounds (a handful
+// of roundings per value, each bounded by eps times the magnitudes involved).
+constexpr double float_eps = 1.0 / 8388608.0;  // 2^-23
+constexpr double error_factor = 8.0;
+// Relative margin of the occludee test: hidden only when the occluder is nearer by this much.
+constexpr double occludee_margin = 1e-5;
+
+inline bool finite4(const glm::vec4& v) noexcept {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && std::isfinite(v.w);
+}
+
+// Orthographic re-encoding of the normalised depth t: w' = 1 / (4 - t), or -1 past t = 3.5.
+inline float ortho_encoded_w(float z_ndc, bool reversed) noexcept {
+  const float t = reversed ? 1.0f - z_ndc : (z_ndc + 1.0f) * 0.5f;
+  if (!(t < 3.5f)) return -1.0f;
+  return 1.0f / (4.0f - t);
+}
+
+// A homogeneous 2D point (clip x, y, w) or line (a, b, c: a x_ndc + b y_ndc + c = 0), double.
+struct H3 {
+  double x, y, w;
+};
+inline H3 cross(const H3& p, const H3& q) noexcept {
+  return {p.y * q.w - p.w * q.y, p.w * q.x - p.x * q.w, p.x * q.y - p.y * q.x};
+}
+inline double dot(const H3& l, const H3& p) noexcept { return l.x * p.x + l.y * p.y + l.w * p.w; }
+inline double abs_dot(const H3& l, const H3& p) noexcept {
+  return std::fabs(l.x * p.x) + std::fabs(l.y * p.y) + std::fabs(l.w * p.w);
+}
+
+// An affine function of pixel coordinates f = a px + b py + c (double) with the float margin
+// that bounds the kernels' evaluation error; c_in / c_out take the worst / best corner of a
+// pixel square, so c_in >= 0 proves the whole square inside, c_out < 0 the whole square outside.
+struct EdgeSetup {
+  double a, b, c_in, c_out;
+};
+
+// The NDC line l = (A, B, C) in pixel coordinates: x_ndc = 2 px / W - 1, y_ndc = 1 - 2 py / H.
+struct PixelLine {
+  double a, b, c;
+};
+PixelLine to_pixels(const H3& l, double W, double H) noexcept {
+  return {l.x * 2.0 / W, -l.y * 2.0 / H, l.w - l.x + l.y};
+}
+
+EdgeSetup make_edge(PixelLine e, double extent_x, double extent_y) noexcept {
+  const double s = std::fabs(e.a) + std::fabs(e.b);
+  e.a /= s, e.b /= s, e.c /= s;
+  const double margin =
+      error_factor * float_eps * (std::fabs(e.a) * extent_x + std::fabs(e.b) * extent_y + std::fabs(e.c) + 2.0);
+  return {e.a, e.b, e.c + std::min(e.a, 0.0) + std::min(e.b, 0.0) - margin,
+          e.c + std::max(e.a, 0.0) + std::max(e.b, 0.0) + margin};
+}
+
+OcclusionEdge to_float(const EdgeSetup& e) noexcept {
+  return {static_cast<float>(e.a), static_cast<float>(e.b), static_cast<float>(e.c_in)};
+}
+
+// Inverse depth over the plane of triangle (p0, p1, p2) (homogeneous clip vertices, w > 0 where
+// it is evaluated): with l_k = p_{k+1} x p_{k+2} and det = det[p0 p1 p2], a screen point p of
+// the triangle is the clip point s p with barycentrics s l_k . p / det summing to one, so
+// 1/s = (l0 + l1 + l2) . p / det (Olano and Greer, "Triangle scan conversion using 2D
+// homogeneous coordinates", 1997). The products of float inputs are exact in double; the error
+// bound below covers the remaining roundings, including those of det.
+struct PlaneSetup {
+  PixelLine f;         // inverse depth = f(px, py)
+  double error;        // bound of |computed - exact| of f over the buffer, before float margins
+  double det;          // det[p0 p1 p2]
+};
+bool make_plane(const H3& p0, const H3& p1, const H3& p2, double W, double H, double extent_x, double extent_y,
+                PlaneSetup& out) noexcept {
+  const H3 l0 = cross(p1, p2), l1 = cross(p2, p0), l2 = cross(p0, p1);
+  const double det = dot(l0, p0);
+  // |rounding of det| <= a few eps times the magnitudes of its terms.
+  const double det_terms = abs_dot(l0, p0) + std::fabs(p0.x) * (std::fabs(p1.y * p2.w) + std::fabs(p1.w * p2.y)) +
+                           std::fabs(p0.y) * (std::fabs(p1.w * p2.x) + std::fabs(p1.x * p2.w)) +
+                           std::fabs(p0.w) * (std::fabs(p1.x * p2.y) + std::fabs(p1.y * p2.x));
+  const double det_error = 4.0 * std::numeric_limits<double>::epsilon() * det_terms;
+  // Degenerate (or too close to it for a bounded relative error): nothing to draw.
+  if (!(std::fabs(det) > 1e9 * det_error) || !std::isfinite(det)) return false;
+  const H3 sum{l0.x + l1.x + l2.x, l0.y + l1.y + l2.y, l0.w + l1.w + l2.w};
+  PixelLine f = to_pixels(sum, W, H);
+  f.a /= det, f.b /= det, f.c /= det;
+  // Magnitude of the terms that were summed, in pixel space over the buffer, for the rounding
+  // bound of the coefficients (cancellation in the sums is then covered).
+  const auto terms = [&](const H3& l) {
+    const PixelLine t = to_pixels({std::fabs(l.x), std::fabs(l.y), std::fabs(l.w)}, W, H);
+    return std::fabs(t.a) * extent_x + std::fabs(t.b) * extent_y + std::fabs(l.w) + std::fabs(l.x) + std::fabs(l.y);
+  };
+  const double magnitude = (terms(l0) + terms(l1) + terms(l2)) / std::fabs(det);
+  out.f = f;
+  out.error = 16.0 * std::numeric_limits<double>::epsilon() * magnitude;
+  out.det = det;
+  return std::isfinite(f.a) && std::isfinite(f.b) && std::isfinite(f.c) && std::isfinite(magnitude);
+}
+
+// The float lower bound of inverse depth over a pixel square from a plane: worst corner, minus
+// the float evaluation margin, the double error and a relative slack of `relative` times the
+// largest value it can take (`max_value`), never below `floor` (rounded down to float).
+OcclusionPlane to_float_plane(const PlaneSetup& ps, double floor, double max_value, double extent_x,
+                              double extent_y) noexcept {
+  const PixelLine& f = ps.f;
+  const double margin = error_factor * float_eps *
+                            (std::fabs(f.a) * extent_x + std::fabs(f.b) * extent_y + std::fabs(f.c) +
+                             std::fabs(f.a) + std::fabs(f.b)) +
+                        ps.error + 1e-9 * max_value;
+  float floor_f = static_cast<float>(floor);
+  if (static_cast<double>(floor_f) > floor) floor_f = std::nextafter(floor_f, 0.0f);
+  return {static_cast<float>(f.a), static_cast<float>(f.b),
+          static_cast<float>(f.c + std::min(f.a, 0.0) + std::min(f.b, 0.0) - margin), floor_f};
+}
+
+// Pixel bounding box of the region where all `lines` (pixel coordinates) are >= 0 inside the
+// screen rectangle: the rectangle clipped by each half-plane (small, well-scaled coordinates).
+bool region_bounds(const PixelLine* lines, int count, double W, double H, int& px0, int& py0, int& px1,
+                   int& py1) noexcept {
+  double poly[2][16][2];
+  int n = 4;
+  const double rect[4][2] = {{0, 0}, {W, 0}, {W, H}, {0, H}};
+  for (int i = 0; i < 4; ++i) poly[0][i][0] = rect[i][0], poly[0][i][1] = rect[i][1];
+  int cur = 0;
+  for (int k = 0; k < count && n > 0; ++k) {
+    const PixelLine& l = lines[k];
+    // A small outward tolerance: the box only limits which tiles are visited.
+    const double slack = 1e-3 * (std::fabs(l.a) + std::fabs(l.b));
+    int m = 0;
+    for (int i = 0; i < n && m < 15; ++i) {
+      const double* a = poly[cur][i];
+      const double* b = poly[cur][(i + 1) % n];
+      const double da = l.a * a[0] + l.b * a[1] + l.c + slack, db = l.a * b[0] + l.b * b[1] + l.c + slack;
+      if (da >= 0.0) poly[1 - cur][m][0] = a[0], poly[1 - cur][m][1] = a[1], ++m;
+      if ((da >= 0.0) != (db >= 0.0) && m < 15) {
+        const double t = da / (da - db);
+        poly[1 - cur][m][0] = a[0] + t * (b[0] - a[0]);
+        poly[1 - cur][m][1] = a[1] + t * (b[1] - a[1]);
+        ++m;
+      }
+    }
+    n = m;
+    cur = 1 - cur;
+  }
+  if (n < 3) return false;
+  double xmin = W, xmax = 0, ymin = H, ymax = 0;
+  for (int i = 0; i < n; ++i) {
+    xmin = std::min(xmin, poly[cur][i][0]), xmax = std::max(xmax, poly[cur][i][0]);
+    ymin = std::min(ymin, poly[cur][i][1]), ymax = std::max(ymax, poly[cur][i][1]);
+  }
+  px0 = std::max(0, static_cast<int>(std::floor(xmin)));
+  py0 = std::max(0, static_cast<int>(std::floor(ymin)));
+  px1 = std::min(static_cast<int>(W) - 1, static_cast<int>(std::ceil(xmax)) - 1);
+  py1 = std::min(static_cast<int>(H) - 1, static_cast<int>(std::ceil(ymax)) - 1);
+  return px0 <= px1 && py0 <= py1;
+}
+
+detail::OcclusionTileKernel pick_kernel(SimdLevel level) noexcept {
+  switch (level) {
+    case SimdLevel::avx2:
+      return detail::occlusion_tile_avx2;
+    case SimdLevel::sse41:
+      return detail::occlusion_tile_sse41;
+    default:
+      return detail::occlusion_tile_scalar;
+  }
+}
+
+SimdLevel resolve(SimdLevel requested) noexcept {
+  const bool avx2 = cpu_has_avx2(), sse = cpu_has_sse41();
+  switch (requested) {
+    case SimdLevel::scalar:
+      return SimdLevel::scalar;
+    case SimdLevel::sse41:
+      return sse ? SimdLevel::sse41 : SimdLevel::scalar;
+    default:
+      return avx2 ? SimdLevel::avx2 : sse ? SimdLevel::sse41 : SimdLevel::scalar;
+  }
+}
+
+}  // namespace
+
+OcclusionProjection occlusion_projection(const glm::mat4& m, DepthConvention depth) noexcept {
+  const bool perspective = std::fabs(m[0][3]) + std::fabs(m[1][3]) + std::fabs(m[2][3]) > 0.0f;
+  if (perspective) return OcclusionProjection::perspective;
+  return depth == DepthConvention::reversed ? OcclusionProjection::orthographic_reversed
+                                            : OcclusionProjection::orthographic_standard;
+}
+
+glm::vec4 encode_occlusion_clip(const glm::vec4& c, OcclusionProjection mode) noexcept {
+  if (mode == OcclusionProjection::perspective) return c;
+  const float we = ortho_encoded_w(c.z / c.w, mode == OcclusionProjection::orthographic_reversed);
+  if (!(we > 0.0f)) return {0.0f, 0.0f, 0.0f, -1.0f};
+  return {c.x / c.w * we, c.y / c.w * we, 0.0f, we};
+}
+
+ProjectedBox project_box(const glm::mat4& vp, const Aabb& b, float near, int w, int h,
+                         OcclusionProjection mode) noexcept {
+  ProjectedBox r;
+  r.nearest = inf;
+  const glm::vec4 base = vp * glm::vec4(b.min, 1.0f);
+  const glm::vec4 ex = vp[0] * (b.max.x - b.min.x);
+  const glm::vec4 ey = vp[1] * (b.max.y - b.min.y);
+  const glm::vec4 ez = vp[2] * (b.max.z - b.min.z);
+  // Eight-lane arrays with no early exit, so the compiler vectorises the loops.
+  float cx[8], cy[8], cz[8], cw[8], d[8];
+  for (int i = 0; i < 8; ++i) {
+    const float mx = (i & 1) ? 1.0f : 0.0f, my = (i & 2) ? 1.0f : 0.0f, mz = (i & 4) ? 1.0f : 0.0f;
+    cx[i] = base.x + mx * ex.x + my * ey.x + mz * ez.x;
+    cy[i] = base.y + mx * ex.y + my * ey.y + mz * ez.y;
+    cz[i] = base.z + mx * ex.z + my * ey.z + mz * ez.z;
+    cw[i] = base.w + mx * ex.w + my * ey.w + mz * ez.w;
+  }
+  if (mode == OcclusionProjection::perspective) {
+    for (int i = 0; i < 8; ++i) d[i] = cw[i];
+  } else {
+    const bool reversed = mode == OcclusionProjection::orthographic_reversed;
+    for (int i = 0; i < 8; ++i) d[i] = ortho_encoded_w(cz[i] / cw[i], reversed);
+  }
+  bool crosses = false;
+  float nearest = inf, xmin = inf, ymin = inf, xmax = -inf, ymax = -inf;
+  const float half_w = 0.5f * static_cast<float>(w), half_h = 0.5f * static_cast<float>(h);
+  for (int i = 0; i < 8; ++i) {
+    crosses |= !(cw[i] > 0.0f) || !(d[i] > near);
+    nearest = std::min(nearest, d[i]);
+    const float sx = (cx[i] / cw[i] + 1.0f) * half_w;
+    const float sy = (1.0f - cy[i] / cw[i]) * half_h;
+    xmin = std::min(xmin, sx), xmax = std::max(xmax, sx);
+    ymin = std::min(ymin, sy), ymax = std::max(ymax, sy);
+  }
+  if (crosses || !std::isfinite(xmin + xmax + ymin + ymax)) {
+    r.crosses_near = true;
+    return r;
+  }
+  r.nearest = nearest;
+  const float fw = static_cast<float>(w), fh = static_cast<float>(h);
+  if (!(xmax >= 0.0f && ymax >= 0.0f && xmin < fw && ymin < fh)) {
+    r.offscreen = true;
+    return r;
+  }
+  r.area = (std::min(xmax, fw) - std::max(xmin, 0.0f)) * (std::min(ymax, fh) - std::max(ymin, 0.0f)) / (fw * fh);
+  // One pixel of margin absorbs the rounding of the projected corners.
+  r.rect.x0 = std::clamp(static_cast<int>(std::floor(xmin)) - 1, 0, w - 1);
+  r.rect.x1 = std::clamp(static_cast<int>(std::floor(xmax)) + 1, 0, w - 1);
+  r.rect.y0 = std::clamp(static_cast<int>(std::floor(ymin)) - 1, 0, h - 1);
+  r.rect.y1 = std::clamp(static_cast<int>(std::floor(ymax)) + 1, 0, h - 1);
+  return r;
+}
+
+OcclusionBuffer::OcclusionBuffer() = default;
+
+RasterStatus OcclusionBuffer::resize(int width, int height, SimdLevel simd) {
+  if (width < 1 || height < 1 || width > 4096 || height > 4096) return RasterStatus::bad_argument;
+  width_ = width, height_ = height;
+  tiles_x_ = (width + tile_size - 1) / tile_size;
+  tiles_y_ = (height + tile_size - 1) / tile_size;
+  simd_ = resolve(simd);
+  const std::size_t tiles = static_cast<std::size_t>(tiles_x_) * static_cast<std::size_t>(tiles_y_);
+  inverse_depth_.assign(tiles * tile_pixels, 0.0f);
+  tile_min_.assign(tiles, 0.0f);
+  return begin(near_, mode_);
+}
+
+RasterStatus OcclusionBuffer::begin(float near, OcclusionProjection mode) {
+  if (!(near > 0.0f) || !std::isfinite(near)) return RasterStatus::bad_argument;
+  near_ = near, mode_ = mode;
+  stats_ = {};
+  // In-screen pixels empty (0); pixels of the edge tiles beyond the requested size +inf, so that
+  // they never lower a tile's minimum (queries never read them directly).
+  for (int ty = 0; ty < tiles_y_; ++ty) {
+    for (int tx = 0; tx < tiles_x_; ++tx) {
+      const std::size_t t = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+      float* p = inverse_depth_.data() + t * tile_pixels;
+      const bool interior = (tx + 1) * tile_size <= width_ && (ty + 1) * tile_size <= height_;
+      if (interior) {
+        std::fill(p, p + tile_pixels, 0.0f);
+      } else {
+        for (int y = 0; y < tile_size; ++y) {
+          for (int x = 0; x < tile_size; ++x) {
+            const bool inside = tx * tile_size + x < width_ && ty * tile_size + y < height_;
+            p[y * tile_size + x] = inside ? 0.0f : inf;
+          }
+        }
+      }
+      tile_min_[t] = 0.0f;
+    }
+  }
+  return RasterStatus::ok;
+}
+
+RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3> positions,
+                                   std::span<const std::uint32_t> indices, std::span<const std::uint32_t> opposite) {
+  if (indices.size() % 3 != 0 || (!opposite.empty() && opposite.size() != indices.size())) {
+    return RasterStatus::bad_index;
+  }
+  for (int c = 0; c < 4; ++c) {
+    if (!finite4(m[c])) return RasterStatus::non_finite_input;
+  }
+  // Vertices are transformed on first use in this draw (a cluster references a few of its
+  // primitive's vertices): a stamp per vertex says whether clip_ holds it already.
+  if (clip_.size() < positions.size()) {
+    clip_.resize(positions.size());
+    stamp_.resize(positions.size(), 0);
+  }
+  if (++draw_stamp_ == 0) {
+    std::fill(stamp_.begin(), stamp_.end(), 0u);
+    draw_stamp_ = 1;
+  }
+  const std::size_t n = positions.size();
+  const auto vertex = [&](std::uint32_t i) -> const glm::vec4& {
+    if (stamp_[i] != draw_stamp_) {
+      clip_[i] = encode_occlusion_clip(m * glm::vec4(positions[i], 1.0f), mode_);
+      stamp_[i] = draw_stamp_;
+    }
+    return clip_[i];
+  };
+  for (std::size_t t = 0; t < indices.size(); t += 3) {
+    const std::uint32_t i0 = indices[t], i1 = indices[t + 1], i2 = indices[t + 2];
+    if (i0 >= n || i1 >= n || i2 >= n) {
+      ++stats_.triangles;
+      ++stats_.rejected;
+      continue;
+    }
+    const glm::vec4 v[3] = {vertex(i0), vertex(i1), vertex(i2)};
+    glm::vec4 o[3];
+    bool has[3] = {false, false, false};
+    if (!opposite.empty()) {
+      for (int e = 0; e < 3; ++e) {
+        const std::uint32_t k = opposite[t + static_cast<std::size_t>(e)];
+        if (k < n) o[e] = vertex(k), has[e] = true;
+      }
+    }
+    draw_triangle(v, o, has);
+  }
+  return RasterStatus::ok;
+}
+
+RasterStatus OcclusionBuffer::draw_clip(std::span<const glm::vec4> clip) {
+  if (clip.size() % 3 != 0) return RasterStatus::bad_index;
+  const bool none[3] = {false, false, false};
+  for (std::size_t t = 0; t < clip.size(); t += 3) {
+    const glm::vec4 v[3] = {encode_occlusion_clip(clip[t], mode_), encode_occlusion_clip(clip[t + 1], mode_),
+                            encode_occlusion_clip(clip[t + 2], mode_)};
+    draw_triangle(v, v, none);
+  }
+  return RasterStatus::ok;
+}
+
+void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, const bool* has_opp) {
+  ++stats_.triangles;
+  if (!finite4(v[0]) || !finite4(v[1]) || !finite4(v[2])) {
+    ++stats_.rejected;
+    return;
+  }
+  const double W = width_, H = height_;
+  const double extent_x = tiles_x_ * tile_size, extent_y = tiles_y_ * tile_size;
+  // The near plane, tightened so that rounding never admits a point in front of it.
+  const double near = static_cast<double>(near_) * (1.0 + 1e-6);
+  const H3 p[3] = {{v[0].x, v[0].y, v[0].w}, {v[1].x, v[1].y, v[1].w}, {v[2].x, v[2].y, v[2].w}};
+  double max_w = 0.0;
+  int in_front = 0;
+  for (const H3& q : p) {
+    if (q.w >= near) {
+      max_w = std::max(max_w, q.w);
+    } else {
+      ++in_front;
+    }
+  }
+  if (in_front == 3) {
+    ++stats_.rejected;
+    return;
+  }
+  PlaneSetup plane;
+  if (!make_plane(p[0], p[1], p[2], W, H, extent_x, extent_y, plane)) {
+    ++stats_.rejected;
+    return;
+  }
+  // The part beyond the near plane is bounded: its farthest point is a vertex beyond it, or on it.
+  const double floor = 1.0 / std::max(max_w, near);
+  const double sign = plane.det > 0.0 ? 1.0 : -1.0;
+  // A screen point p is covered when every barycentric numerator sign * l_k . p is >= 0 (then
+  // inverse depth, their sum over det, is >= 0 too) and, for a triangle reaching before the near
+  // plane, when its inverse depth is at most 1 / near: no clipped vertex is ever computed.
+  PixelLine lines[4];
+  int n = 0;
+  int edge_of_vertex[3];
+  for (int k = 0; k < 3; ++k) {
+    const H3 l = cross(p[(k + 1) % 3], p[(k + 2) % 3]);
+    PixelLine e = to_pixels({sign * l.x, sign * l.y, sign * l.w}, W, H);
+    if (!(std::fabs(e.a) + std::fabs(e.b) > 1e-300 * std::fabs(e.c))) {
+      edge_of_vertex[k] = -1;  // a line at infinity: a constant sign over the screen
+      if (!(e.c > 0.0)) {
+        ++stats_.rejected;
+        return;
+      }
+      continue;
+    }
+    edge_of_vertex[k] = n;
+    lines[n++] = e;
+  }
+  if (in_front > 0) {
+    ++stats_.clipped;
+    lines[n++] = {-plane.f.a, -plane.f.b, 1.0 / near - plane.f.c};
+  }
+  int px0, py0, px1, py1;
+  if (!region_bounds(lines, n, W, H, px0, py0, px1, py1)) {
+    ++stats_.rejected;
+    return;
+  }
+  OcclusionTriangle tri;
+  tri.edge_count = n;
+  EdgeSetup edges[4];
+  for (int i = 0; i < n; ++i) {
+    edges[i] = make_edge(lines[i], extent_x, extent_y);
+    if (i == n - 1 && in_front > 0) {
+      // The near edge's coefficients carry the plane's rounding too.
+      const double s = std::fabs(lines[i].a) + std::fabs(lines[i].b);
+      edges[i].c_in -= plane.error / s;
+      edges[i].c_out += plane.error / s;
+    }
+    tri.edge[i] = to_float(edges[i]);
+    tri.neighbour_of_edge[i] = -1;
+  }
+  tri.plane = to_float_plane(plane, floor, 1.0 / near, extent_x, extent_y);
+  // Neighbours across the edges of a triangle wholly beyond the near plane: input edge e joins
+  // vertices e and e + 1, the edge opposite vertex (e + 2) % 3.
+  int neighbours = 0;
+  if (in_front == 0) {
+    for (int e = 0; e < 3; ++e) {
+      const int k = (e + 2) % 3;
+      const int i = edge_of_vertex[k];
+      if (!has_opp[e] || i < 0) continue;
+      const glm::vec4& oc = opp[e];
+      if (!finite4(oc) || !(oc.w >= near)) continue;
+      const H3 o{oc.x, oc.y, oc.w};
+      const H3& a = p[e];
+      const H3& b = p[(e + 1) % 3];
+      // The neighbour must lie strictly on the other side of the shared edge on screen (all w > 0,
+      // so the sign of l . o is the side of o's projection).
+      const H3 l = cross(p[(k + 1) % 3], p[(k + 2) % 3]);
+      if (!(sign * dot(l, o) < -1e-9 * abs_dot(l, o))) continue;
+      PlaneSetup nplane;
+      if (!make_plane(a, b, o, W, H, extent_x, extent_y, nplane)) continue;
+      // Its other two edges, oriented towards its interior (b for the edge a-o, a for o-b).
+      const H3 la = cross(a, o), lb = cross(o, b);
+      const double sa = dot(la, b) > 0.0 ? 1.0 : -1.0, sb = dot(lb, a) > 0.0 ? 1.0 : -1.0;
+      const PixelLine fa = to_pixels({sa * la.x, sa * la.y, sa * la.w}, W, H);
+      const PixelLine fb = to_pixels({sb * lb.x, sb * lb.y, sb * lb.w}, W, H);
+      if (!(std::fabs(fa.a) + std::fabs(fa.b) > 0.0) || !(std::fabs(fb.a) + std::fabs(fb.b) > 0.0)) continue;
+      detail::OcclusionNeighbour& nbr = tri.neighbour[neighbours];
+      nbr.f1 = to_float(make_edge(fa, extent_x, extent_y));
+      nbr.f2 = to_float(make_edge(fb, extent_x, extent_y));
+      nbr.plane = to_float_plane(nplane, 1.0 / std::max({a.w, b.w, o.w}), 1.0 / near, extent_x, extent_y);
+      tri.neighbour_of_edge[i] = static_cast<std::int8_t>(neighbours++);
+    }
+  }
+  const detail::OcclusionTileKernel kernel = pick_kernel(simd_);
+  const int tx0 = px0 / tile_size, tx1 = px1 / tile_size, ty0 = py0 / tile_size, ty1 = py1 / tile_size;
+  for (int ty = ty0; ty <= ty1; ++ty) {
+    const double y_lo = ty * tile_size, y_hi = y_lo + (tile_size - 1);
+    for (int tx = tx0; tx <= tx1; ++tx) {
+      const double x_lo = tx * tile_size, x_hi = x_lo + (tile_size - 1);
+      std::uint32_t active = 0;
+      bool reject = false;
+      for (int i = 0; i < n && !reject; ++i) {
+        const EdgeSetup& e = edges[i];
+        const double best = e.a * (e.a > 0.0 ? x_hi : x_lo) + e.b * (e.b > 0.0 ? y_hi : y_lo) + e.c_out;
+        // Every pixel square of the tile lies outside this edge: the triangle touches none of
+        // them (a neighbour that covers them draws them itself).
+        if (best < 0.0) reject = true;
+        const double worst = e.a * (e.a > 0.0 ? x_lo : x_hi) + e.b * (e.b > 0.0 ? y_lo : y_hi) + e.c_in;
+        if (!(worst >= 0.0)) active |= 1u << i;
+      }
+      if (reject) continue;
+      const std::size_t t = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+      tile_min_[t] = kernel(tri, active, tx * tile_size, ty * tile_size, inverse_depth_.data() + t * tile_pixels);
+      ++stats_.tiles_touched;
+    }
+  }
+}
+
+bool OcclusionBuffer::rect_visible(const OcclusionRect& rect, float nearest) const noexcept {
+  return count_visible_pixels(rect, nearest, 1) > 0;
+}
+
+std::uint32_t OcclusionBuffer::count_visible_pixels(const OcclusionRect& rect, float nearest,
+                                                    std::uint32_t limit) const noexcept {
+  if (limit == 0) return 0;
+  const int x0 = std::max(rect.x0, 0), y0 = std::max(rect.y0, 0);
+  const int x1 = std::min(rect.x1, width_ - 1), y1 = std::min(rect.y1, height_ - 1);
+  if (x1 < x0 || y1 < y0) return 0;
+  // Hidden at a pixel when its stored inverse depth exceeds the occludee's by the margin.
+  if (!(nearest > 0.0f)) return limit;
+  const float threshold = static_cast<float>(1.0 / static_cast<double>(nearest) * (1.0 + occludee_margin));
+  std::uint32_t open = 0;
+  for (int ty = y0 / tile_size; ty <= y1 / tile_size; ++ty) {
+    for (int tx = x0 / tile_size; tx <= x1 / tile_size; ++tx) {
+      const std::size_t t = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+      if (tile_min_[t] > threshold) continue;
+      const float* p = inverse_depth_.data() + t * tile_pixels;
+      const int ya = std::max(y0 - ty * tile_size, 0), yb = std::min(y1 - ty * tile_size, tile_size - 1);
+      const int xa = std::max(x0 - tx * tile_size, 0), xb = std::min(x1 - tx * tile_size, tile_size - 1);
+      for (int y = ya; y <= yb; ++y) {
+        for (int x = xa; x <= xb; ++x) {
+          if (!(p[y * tile_size + x] > threshold) && ++open >= limit) return open;
+        }
+      }
+    }
+  }
+  return open;
+}
+
+bool OcclusionBuffer::box_visible(const glm::mat4& clip_from_world, const Aabb& box) const noexcept {
+  const ProjectedBox pb = project_box(clip_from_world, box, near_, width_, height_, mode_);
+  if (pb.crosses_near) return true;
+  if (pb.offscreen) return false;
+  return rect_visible(pb.rect, pb.nearest);
+}
+
+float OcclusionBuffer::depth_at(int x, int y) const noexcept {
+  if (x < 0 || y < 0 || x >= width_ || y >= height_) return inf;
+  const std::size_t t = static_cast<std::size_t>(y / tile_size) * static_cast<std::size_t>(tiles_x_) +
+                        static_cast<std::size_t>(x / tile_size);
+  const float iw = inverse_depth_[t * tile_pixels + static_cast<std::size_t>((y % tile_size) * tile_size + x % tile_size)];
+  return iw > 0.0f ? 1.0f / iw : inf;
+}
+
+bool OcclusionBuffer::read_depth(std::span<float> out) const noexcept {
+  if (out.size() != static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_)) return false;
+  for (int y = 0; y < height_; ++y) {
+    for (int x = 0; x < width_; ++x) {
+      out[static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x)] = depth_at(x, y);
+    }
+  }
+  return true;
+}
+
+std::size_t OcclusionBuffer::capacity_bytes() const noexcept {
+  return inverse_depth_.capacity() * sizeof(float) + tile_min_.capacity() * sizeof(float) +
+         clip_.capacity() * sizeof(glm::vec4) + stamp_.capacity() * sizeof(std::uint32_t);
+}
+
+}  // namespace cullkit

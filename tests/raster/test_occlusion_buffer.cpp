@@ -1,0 +1,350 @@
+// OcclusionBuffer: conservative against exact ray casts (every point of a covered pixel beyond the
+// stored depth is behind a drawn triangle), watertight across shared edges, exact clipping of
+// huge and near-crossing triangles, identical kernels, rectangle tests against a per-pixel loop.
+#include <cullkit/raster/camera.hpp>
+#include <cullkit/raster/occlusion_buffer.hpp>
+#include <cullkit/scene/cpu_features.hpp>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
+
+namespace cullkit {
+namespace {
+
+constexpr float inf = std::numeric_limits<float>::infinity();
+
+// Nearest clip w >= near at which the ray through NDC (xn, yn) meets clip-space triangle t
+// (barycentrics solved in double), or +inf.
+double ray_hit_w(const glm::vec4* t, double xn, double yn, double near) {
+  // sum l_k (x_k - xn w_k) = 0, sum l_k (y_k - yn w_k) = 0, sum l_k = 1.
+  double m[3][3], rhs[3] = {0, 0, 1};
+  for (int k = 0; k < 3; ++k) {
+    m[0][k] = t[k].x - xn * t[k].w;
+    m[1][k] = t[k].y - yn * t[k].w;
+    m[2][k] = 1.0;
+  }
+  const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  if (std::fabs(det) < 1e-300) return std::numeric_limits<double>::infinity();
+  double l[3];
+  for (int c = 0; c < 3; ++c) {
+    double a[3][3];
+    std::memcpy(a, m, sizeof(a));
+    for (int r = 0; r < 3; ++r) a[r][c] = rhs[r];
+    l[c] = (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+            a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])) /
+           det;
+  }
+  if (l[0] < 0 || l[1] < 0 || l[2] < 0) return std::numeric_limits<double>::infinity();
+  const double w = l[0] * t[0].w + l[1] * t[1].w + l[2] * t[2].w;
+  return w >= near ? w : std::numeric_limits<double>::infinity();
+}
+
+// Checks every covered pixel at a 5 x 5 grid of points (corners included): the nearest exact hit
+// must exist and lie no farther than the stored depth. Returns the number of covered pixels.
+int expect_conservative(const OcclusionBuffer& buf, const std::vector<glm::vec4>& tris, double near) {
+  const int W = buf.width(), H = buf.height();
+  int covered = 0;
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      const float d = buf.depth_at(x, y);
+      if (d == inf) continue;
+      ++covered;
+      for (int sy = 0; sy <= 4; ++sy) {
+        for (int sx = 0; sx <= 4; ++sx) {
+          const double px = x + sx / 4.0, py = y + sy / 4.0;
+          const double xn = px / W * 2.0 - 1.0, yn = 1.0 - py / H * 2.0;
+          double best = std::numeric_limits<double>::infinity();
+          for (std::size_t t = 0; t < tris.size(); t += 3) best = std::min(best, ray_hit_w(&tris[t], xn, yn, near));
+          if (!(best <= static_cast<double>(d) * (1.0 + 1e-7))) {
+            ADD_FAILURE() << "pixel " << x << "," << y << " sample " << sx << "," << sy << " stored " << d
+                          << " nearest hit " << best;
+            return covered;
+          }
+        }
+      }
+    }
+  }
+  return covered;
+}
+
+glm::mat4 test_view_projection() {
+  return perspective_matrix(glm::radians(60.0f), 1.5f, 0.5f, 100.0f, DepthConvention::standard) *
+         look_at_matrix(glm::vec3(0, 0, 0), glm::vec3(0, 0, -1), glm::vec3(0, 1, 0));
+}
+
+// A box's 12 triangles (outward, counter-clockwise) and its 8 corners.
+void box_mesh(const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::vec3>& p, std::vector<std::uint32_t>& idx) {
+  const auto base = static_cast<std::uint32_t>(p.size());
+  for (int i = 0; i < 8; ++i) p.emplace_back(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z);
+  const std::uint32_t f[12][3] = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
+                                  {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
+  for (const auto& t : f) {
+    for (std::uint32_t k : t) idx.push_back(base + k);
+  }
+}
+
+std::vector<glm::vec4> to_clip(const glm::mat4& m, const std::vector<glm::vec3>& p, const std::vector<std::uint32_t>& idx) {
+  std::vector<glm::vec4> out;
+  for (std::uint32_t i : idx) out.push_back(m * glm::vec4(p[i], 1.0f));
+  return out;
+}
+
+TEST(OcclusionBuffer, RandomSoupsAreConservativeAgainstExactRays) {
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  const glm::mat4 vp = test_view_projection();
+  for (int round = 0; round < 6; ++round) {
+    std::vector<glm::vec3> p;
+    std::vector<std::uint32_t> idx;
+    for (int b = 0; b < 4; ++b) {
+      const glm::vec3 c(u(rng) * 4.0f, u(rng) * 3.0f, -6.0f + u(rng) * 4.0f);
+      const glm::vec3 e(0.5f + std::fabs(u(rng)) * 2.0f, 0.5f + std::fabs(u(rng)) * 2.0f, 0.3f + std::fabs(u(rng)));
+      box_mesh(c - e, c + e, p, idx);
+    }
+    for (int t = 0; t < 8; ++t) {  // loose triangles, some crossing the near plane
+      for (int k = 0; k < 3; ++k) {
+        p.emplace_back(u(rng) * 5.0f, u(rng) * 4.0f, -3.0f + u(rng) * 3.5f);
+        idx.push_back(static_cast<std::uint32_t>(p.size() - 1));
+      }
+    }
+    std::vector<std::uint32_t> opp(idx.size());
+    ASSERT_TRUE(build_opposite_vertices(idx, opp));
+    OcclusionBuffer buf;
+    ASSERT_EQ(buf.resize(48, 32), RasterStatus::ok);
+    ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+    ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
+    const int covered = expect_conservative(buf, to_clip(vp, p, idx), 0.5);
+    EXPECT_GT(covered, 100) << "round " << round;
+  }
+}
+
+TEST(OcclusionBuffer, SharedEdgesAreWatertight) {
+  // A wall of two triangles filling most of the view: with adjacency every pixel inside the
+  // silhouette is covered; without it the diagonal stays open.
+  const glm::mat4 vp = test_view_projection();
+  const std::vector<glm::vec3> p = {{-3, -2, -5}, {3, -2, -5}, {3, 2, -5}, {-3, 2, -5}};
+  const std::vector<std::uint32_t> idx = {0, 1, 2, 0, 2, 3};
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  const auto count = [&](bool adjacency) {
+    OcclusionBuffer buf;
+    EXPECT_EQ(buf.resize(96, 64), RasterStatus::ok);
+    EXPECT_EQ(buf.begin(0.5f), RasterStatus::ok);
+    EXPECT_EQ(buf.draw(vp, p, idx, adjacency ? std::span<const std::uint32_t>(opp) : std::span<const std::uint32_t>()),
+              RasterStatus::ok);
+    expect_conservative(buf, to_clip(vp, p, idx), 0.5);
+    // Pixels whose square lies inside the wall's projection by more than a pixel.
+    const glm::vec4 a = vp * glm::vec4(p[0], 1.0f), c = vp * glm::vec4(p[2], 1.0f);
+    const double x0 = (a.x / a.w + 1) * 48, x1 = (c.x / c.w + 1) * 48;
+    const double y0 = (1 - c.y / c.w) * 32, y1 = (1 - a.y / a.w) * 32;
+    int open = 0, interior = 0;
+    for (int y = 0; y < 64; ++y) {
+      for (int x = 0; x < 96; ++x) {
+        if (x < x0 + 1 || x + 1 > x1 - 1 || y < y0 + 1 || y + 1 > y1 - 1) continue;
+        ++interior;
+        open += buf.depth_at(x, y) == inf;
+      }
+    }
+    EXPECT_GT(interior, 1000);
+    return open;
+  };
+  EXPECT_EQ(count(true), 0);
+  EXPECT_GT(count(false), 50);
+}
+
+TEST(OcclusionBuffer, ClosedBoxCoversItsSilhouetteInterior) {
+  const glm::mat4 vp = test_view_projection() * glm::rotate(glm::mat4(1.0f), 0.4f, glm::vec3(0.3f, 1.0f, 0.1f));
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  box_mesh({-1, -1, -7}, {1, 1, -5}, p, idx);
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  for (std::uint32_t o : opp) EXPECT_NE(o, no_opposite_vertex);  // closed: every edge has a neighbour
+  OcclusionBuffer buf;
+  ASSERT_EQ(buf.resize(64, 64), RasterStatus::ok);
+  ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+  ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
+  const std::vector<glm::vec4> clip = to_clip(vp, p, idx);
+  expect_conservative(buf, clip, 0.5);
+  // A pixel whose 3 x 3 neighbourhood is entirely hit by exact rays must be covered.
+  int open = 0;
+  for (int y = 1; y < 63; ++y) {
+    for (int x = 1; x < 63; ++x) {
+      bool inside = true;
+      for (int sy = -1; sy <= 2 && inside; ++sy) {
+        for (int sx = -1; sx <= 2 && inside; ++sx) {
+          const double xn = (x + sx) / 32.0 - 1.0, yn = 1.0 - (y + sy) / 32.0;
+          double best = std::numeric_limits<double>::infinity();
+          for (std::size_t t = 0; t < clip.size(); t += 3) best = std::min(best, ray_hit_w(&clip[t], xn, yn, 0.5));
+          inside = best < 1e30;
+        }
+      }
+      if (inside) open += buf.depth_at(x, y) == inf;
+    }
+  }
+  EXPECT_EQ(open, 0);
+}
+
+TEST(OcclusionBuffer, HugeClipCoordinatesFillTheViewport) {
+  for (const float big : {1e10f, 3e38f}) {
+    // One triangle whose projection contains the whole viewport, at w = 2.
+    const std::vector<glm::vec4> tri = {{-big, -big, 0, 2}, {big, -big, 0, 2}, {0, big, 0, 2}};
+    OcclusionBuffer buf;
+    ASSERT_EQ(buf.resize(256, 256), RasterStatus::ok);
+    ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+    ASSERT_EQ(buf.draw_clip(tri), RasterStatus::ok);
+    int open = 0;
+    for (int y = 0; y < 256; ++y) {
+      for (int x = 0; x < 256; ++x) {
+        const float d = buf.depth_at(x, y);
+        open += !(d >= 2.0f && d < 2.001f);
+      }
+    }
+    EXPECT_EQ(open, 0) << big;
+    EXPECT_EQ(buf.stats().rejected, 0u);
+  }
+}
+
+TEST(OcclusionBuffer, NearCrossingOccludersAreClippedNotSkipped) {
+  // A floor from behind the camera to far ahead, and a wall crossing the near plane at the left.
+  const glm::mat4 vp = test_view_projection();
+  const std::vector<glm::vec3> p = {{-20, -1, 5}, {20, -1, 5}, {20, -1, -60}, {-20, -1, -60},
+                                    {-1, -5, 2},  {-1, -5, -30}, {-1, 5, -30}, {-1, 5, 2}};
+  const std::vector<std::uint32_t> idx = {0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7};
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  OcclusionBuffer buf;
+  ASSERT_EQ(buf.resize(60, 40), RasterStatus::ok);
+  ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+  ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
+  EXPECT_EQ(buf.stats().clipped, 4u);
+  const int covered = expect_conservative(buf, to_clip(vp, p, idx), 0.5);
+  EXPECT_GT(covered, 60 * 40 / 2);
+  // The bottom-left corner sees the wall right in front of the camera.
+  EXPECT_LT(buf.depth_at(0, 39), 5.0f);
+}
+
+TEST(OcclusionBuffer, KernelsGiveIdenticalBits) {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  const glm::mat4 vp = test_view_projection();
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  for (int b = 0; b < 40; ++b) {
+    const glm::vec3 c(u(rng) * 8.0f, u(rng) * 5.0f, -10.0f + u(rng) * 9.0f);
+    const glm::vec3 e(0.2f + std::fabs(u(rng)), 0.2f + std::fabs(u(rng)), 0.2f + std::fabs(u(rng)));
+    box_mesh(c - e, c + e, p, idx);
+  }
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  std::vector<std::vector<float>> results;
+  for (SimdLevel level : {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2}) {
+    OcclusionBuffer buf;
+    ASSERT_EQ(buf.resize(203, 117, level), RasterStatus::ok);
+    ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+    ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
+    std::vector<float> d(203 * 117);
+    ASSERT_TRUE(buf.read_depth(d));
+    results.push_back(d);
+  }
+  for (std::size_t k = 1; k < results.size(); ++k) {
+    EXPECT_EQ(std::memcmp(results[0].data(), results[k].data(), results[0].size() * sizeof(float)), 0) << k;
+  }
+  std::size_t covered = 0;
+  for (float d : results[0]) covered += d != inf;
+  EXPECT_GT(covered, 2000u);
+}
+
+TEST(OcclusionBuffer, RectTestsEqualAPerPixelLoop) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  const glm::mat4 vp = test_view_projection();
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  for (int b = 0; b < 12; ++b) {
+    const glm::vec3 c(u(rng) * 6.0f, u(rng) * 4.0f, -8.0f + u(rng) * 4.0f);
+    box_mesh(c - glm::vec3(1.5f), c + glm::vec3(1.5f), p, idx);
+  }
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  OcclusionBuffer buf;
+  ASSERT_EQ(buf.resize(100, 70), RasterStatus::ok);
+  ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+  ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
+  std::uniform_int_distribution<int> px(-5, 104), py(-5, 74);
+  int hidden = 0;
+  for (int q = 0; q < 3000; ++q) {
+    OcclusionRect r{px(rng), py(rng), 0, 0};
+    r.x1 = r.x0 + q % 17, r.y1 = r.y0 + q % 13;
+    const float nearest = 2.0f + std::fabs(u(rng)) * 12.0f;
+    // Pixels clearly open (occluder not nearer) and not clearly hidden (nearer by less than
+    // twice the buffer's margin): the buffer's count must lie between the two.
+    std::uint32_t open = 0, not_hidden = 0;
+    for (int y = std::max(r.y0, 0); y <= std::min(r.y1, 69); ++y) {
+      for (int x = std::max(r.x0, 0); x <= std::min(r.x1, 99); ++x) {
+        const double d = buf.depth_at(x, y);
+        open += d >= nearest;
+        not_hidden += !(d * (1.0 + 2e-5) < nearest);
+      }
+    }
+    const std::uint32_t counted = buf.count_visible_pixels(r, nearest, 1u << 30);
+    EXPECT_GE(counted, open);
+    EXPECT_LE(counted, not_hidden);
+    EXPECT_EQ(buf.rect_visible(r, nearest), counted > 0);
+    hidden += counted == 0;
+  }
+  EXPECT_GT(hidden, 100);
+}
+
+TEST(OcclusionBuffer, BadInputIsRefused) {
+  OcclusionBuffer buf;
+  EXPECT_EQ(buf.resize(0, 10), RasterStatus::bad_argument);
+  EXPECT_EQ(buf.resize(5000, 10), RasterStatus::bad_argument);
+  ASSERT_EQ(buf.resize(16, 16), RasterStatus::ok);
+  EXPECT_EQ(buf.begin(0.0f), RasterStatus::bad_argument);
+  EXPECT_EQ(buf.begin(std::nanf("")), RasterStatus::bad_argument);
+  ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+  const std::vector<glm::vec3> p = {{-1, -1, -2}, {1, -1, -2}, {0, 1, -2}};
+  glm::mat4 bad = test_view_projection();
+  bad[1][2] = std::nanf("");
+  EXPECT_EQ(buf.draw(bad, p, std::vector<std::uint32_t>{0, 1, 2}), RasterStatus::non_finite_input);
+  EXPECT_EQ(buf.draw(test_view_projection(), p, std::vector<std::uint32_t>{0, 1}), RasterStatus::bad_index);
+  EXPECT_EQ(buf.draw(test_view_projection(), p, std::vector<std::uint32_t>{0, 1, 7}), RasterStatus::ok);
+  EXPECT_EQ(buf.stats().rejected, 1u);
+  const std::vector<glm::vec4> nan_tri = {{0, 0, 0, 1}, {std::nanf(""), 0, 0, 1}, {0, 1, 0, 1}};
+  EXPECT_EQ(buf.draw_clip(nan_tri), RasterStatus::ok);
+  EXPECT_EQ(buf.stats().rejected, 2u);
+  for (int y = 0; y < 16; ++y) {
+    for (int x = 0; x < 16; ++x) EXPECT_EQ(buf.depth_at(x, y), inf);
+  }
+  EXPECT_TRUE(buf.rect_visible({0, 0, 15, 15}, 1.0f));
+  EXPECT_FALSE(buf.rect_visible({20, 20, 30, 30}, 1.0f));  // off the buffer: nothing to see
+}
+
+TEST(OppositeVertices, ManifoldNonManifoldAndSizes) {
+  // Two triangles sharing edge 0-2, plus a third on the same edge (non-manifold) in the second set.
+  const std::vector<std::uint32_t> two = {0, 1, 2, 0, 2, 3};
+  std::vector<std::uint32_t> opp(6);
+  ASSERT_TRUE(build_opposite_vertices(two, opp));
+  EXPECT_EQ(opp[2], 3u);  // edge 2 of triangle 0 is 2-0: the other triangle's third vertex is 3
+  EXPECT_EQ(opp[3], 1u);  // edge 0 of triangle 1 is 0-2
+  EXPECT_EQ(opp[0], no_opposite_vertex);
+  const std::vector<std::uint32_t> three = {0, 1, 2, 0, 2, 3, 2, 0, 4};
+  std::vector<std::uint32_t> opp3(9);
+  ASSERT_TRUE(build_opposite_vertices(three, opp3));
+  EXPECT_EQ(opp3[2], no_opposite_vertex);
+  EXPECT_EQ(opp3[3], no_opposite_vertex);
+  std::vector<std::uint32_t> short_out(5);
+  EXPECT_FALSE(build_opposite_vertices(two, short_out));
+}
+
+}  // namespace
+}  // namespace cullkit
