@@ -280,6 +280,7 @@ void report(benchmark::State& state, const OcclusionScene& s, const Tally& t) {
   state.counters["false_culls"] = double(t.false_culls);
   state.counters["share_H_obj"] = share(t.objects_culled_hidden, t.objects_hidden);
   state.counters["H_obj"] = double(t.objects_hidden);
+  state.counters["culled_H_obj"] = double(t.objects_culled_hidden);
   state.counters["false_culls_obj"] = double(t.objects_false_culls);
   state.counters["survivors"] = double(t.survivors) / views;
   state.counters["occluders"] = double(t.occluders) / views;
