@@ -50,7 +50,8 @@ FlatBvhResult frustum_flat_bvh(const FlatBvh& t, const PlaneSet& planes, Coheren
     std::uint32_t node;
     PlaneMask mask;
   };
-  // Depth <= BvhConfig::max_depth (60) and each pop pushes at most two: 128 entries suffice.
+  // Depth <= Bvh::depth_limit (the build clamps it) and each pop pushes at most two children, so
+  // Bvh::stack_capacity entries suffice (static_assert in bvh.hpp).
   Item stack[Bvh::stack_capacity];
   std::size_t top = 0;
   stack[top++] = {0u, planes.full_mask()};

@@ -322,6 +322,7 @@ struct BspBuilder {
 Bsp Bsp::build(std::span<const BoxPrimitive> primitives, const BspConfig& config) {
   Bsp bsp;
   bsp.config_ = config;
+  bsp.config_.max_depth = std::min(config.max_depth, depth_limit);
   detail::boxes_from("Bsp", primitives, bsp.bounds_, bsp.ids_);
   BspBuilder{bsp, bsp.config_, nullptr}.build_root();
   return bsp;
@@ -330,6 +331,7 @@ Bsp Bsp::build(std::span<const BoxPrimitive> primitives, const BspConfig& config
 Bsp Bsp::build(const TriangleMeshView& mesh, const BspConfig& config) {
   Bsp bsp;
   bsp.config_ = config;
+  bsp.config_.max_depth = std::min(config.max_depth, depth_limit);
   detail::boxes_from("Bsp", mesh, bsp.bounds_, bsp.ids_);
   if (config.split_triangles) {
     BspFragmentBuilder::build(bsp, mesh);

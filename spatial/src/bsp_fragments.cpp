@@ -51,8 +51,8 @@ namespace {
 
 constexpr std::size_t parallel_split_threshold = 1u << 11;
 constexpr std::size_t parallel_candidate_threshold = 1u << 13;
-constexpr std::uint32_t split_depth_cap = 64;   // Bsp::stack_capacity = 3 x 64
-constexpr std::size_t convex_leaf_limit = 512;  // convexity test is O(n^2)
+constexpr std::uint32_t split_depth_cap = Bsp::depth_limit;  // bounds the traversal stacks
+constexpr std::size_t convex_leaf_limit = 512;               // convexity test is O(n^2)
 
 enum class Side : std::uint8_t { front, back, on, straddle };
 

@@ -368,13 +368,21 @@ void BasicBvh<Volume>::compute_volumes() {
   }
 }
 
+namespace {
+// `config` with max_depth clamped to the depth every traversal stack holds.
+BvhConfig clamped(BvhConfig config) noexcept {
+  config.max_depth = std::min(config.max_depth, BasicBvh<Aabb>::depth_limit);
+  return config;
+}
+}  // namespace
+
 template <class Volume>
 BasicBvh<Volume> BasicBvh<Volume>::build(std::span<const BoxPrimitive> primitives, const BvhConfig& config) {
   std::vector<Aabb> boxes;
   std::vector<PrimitiveId> ids;
   detail::boxes_from("Bvh", primitives, boxes, ids);
   BasicBvh bvh;
-  bvh.config_ = config;
+  bvh.config_ = clamped(config);
   bvh.build_from(std::move(boxes), std::move(ids));
   return bvh;
 }
@@ -386,7 +394,7 @@ BasicBvh<Volume> BasicBvh<Volume>::build(std::span<const SpherePrimitive> primit
   std::vector<PrimitiveId> ids;
   detail::boxes_from("Bvh", primitives, boxes, ids);
   BasicBvh bvh;
-  bvh.config_ = config;
+  bvh.config_ = clamped(config);
   bvh.build_from(std::move(boxes), std::move(ids));
   return bvh;
 }
@@ -397,7 +405,7 @@ BasicBvh<Volume> BasicBvh<Volume>::build(const TriangleMeshView& mesh, const Bvh
   std::vector<PrimitiveId> ids;
   detail::boxes_from("Bvh", mesh, boxes, ids);
   BasicBvh bvh;
-  bvh.config_ = config;
+  bvh.config_ = clamped(config);
   bvh.build_from(std::move(boxes), std::move(ids));
   return bvh;
 }

@@ -56,8 +56,8 @@ struct BspConfig {
   std::uint32_t max_leaf_size{4};    ///< Leaves hold at most this many (unless stuck); inside
                                      ///< a leaf the order is storage order, so use 1 for an
                                      ///< exact painter's order. Not used in split mode.
-  std::uint32_t max_depth{48};       ///< Depth limit (bounds traversal stacks; split mode caps
-                                     ///< it at 64).
+  std::uint32_t max_depth{48};       ///< Depth limit; build() clamps it to Bsp::depth_limit
+                                     ///< (64), which bounds every traversal stack.
   float coplanar_epsilon{1e-5f};     ///< Plane thickness, relative to the scene diagonal.
   float max_reference_factor{4.0f};  ///< Reference budget: this x primitives, shared by subtrees
                                      ///< (split mode: fragments, this x triangles).
@@ -85,8 +85,15 @@ struct BspNode {
 /// BSP tree over triangles (geometry BSP) or boxes (object BSP).
 class Bsp {
  public:
+  /// Deepest tree any configuration builds, plain or split mode: build() clamps
+  /// BspConfig::max_depth to it, so no input, however degenerate, outgrows the traversal stacks.
+  static constexpr std::uint32_t depth_limit = 64;
   /// Traversal stack bound.
   static constexpr std::size_t stack_capacity = 3 * 64;
+  // The painter's walk pops a node and pushes three items (far child, the node's own references,
+  // near child): at most two pending per level above the deepest node plus those three.
+  static_assert(stack_capacity >= 2 * depth_limit + 1,
+                "BSP traversal stacks must hold a depth_limit-deep walk");
 
   /// Empty tree.
   Bsp() = default;

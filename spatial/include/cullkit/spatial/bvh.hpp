@@ -27,7 +27,8 @@ struct BvhConfig {
   float traversal_cost{1.0f};      ///< SAH cost of visiting an inner node.
   float intersection_cost{1.0f};   ///< SAH cost of testing one primitive.
   float rebuild_threshold{1.3f};   ///< update() rebuilds when sah_now > threshold * sah_built.
-  std::uint32_t max_depth{60};     ///< Depth limit (traversal stacks are sized from it).
+  std::uint32_t max_depth{60};     ///< Depth limit; build() clamps it to BasicBvh::depth_limit
+                                   ///< (64), which bounds every traversal stack.
 };
 
 /// What update() did.
@@ -48,8 +49,14 @@ class BasicBvh {
                 "BVH node volumes are Aabb, Sphere or Obb");
 
  public:
+  /// Deepest tree any configuration builds: build() clamps BvhConfig::max_depth to it (config()
+  /// reports the clamped value), so no input, however degenerate, outgrows the traversal stacks.
+  static constexpr std::uint32_t depth_limit = 64;
   /// Deepest traversal stack any query needs.
   static constexpr std::size_t stack_capacity = 128;
+  // A depth-first walk pops a node and pushes at most its two children, so the stack holds at most
+  // one pending sibling per level above the deepest node plus both of that node's children.
+  static_assert(stack_capacity >= depth_limit + 1, "BVH traversal stacks must hold a depth_limit-deep walk");
 
   /// Empty index (every query reports nothing).
   BasicBvh() = default;

@@ -86,6 +86,10 @@ class KdTree {
   static constexpr std::size_t stack_capacity = 64;
   /// Deepest tree any configuration builds (keeps traversal stacks within stack_capacity).
   static constexpr std::uint32_t depth_limit = 60;
+  // A walk pops a node and pushes at most its two children (ray traversal: the far child only):
+  // one pending item per level above the deepest node plus the deepest node's children.
+  static_assert(stack_capacity >= depth_limit + 1,
+                "KD-tree traversal stacks must hold a depth_limit-deep walk");
   /// Depth limit a build over n primitives uses: `requested`, or for 0 the automatic
   /// 4 + bit_width(n) (about 4 + log2 n), both capped at depth_limit. The automatic limit is what
   /// keeps triangle trees lean: depth 40 on the 58.8k-triangle zdm2 gave 20.9 references per

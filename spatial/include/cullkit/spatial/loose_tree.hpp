@@ -388,6 +388,10 @@ class LooseTree {
 
  private:
   static constexpr std::size_t stack_capacity = arity * (depth_limit + 2);
+  // A walk pops a cell and pushes at most its `arity` children: arity - 1 pending per level above
+  // the deepest cell plus that cell's children (build() rejects max_depth > depth_limit).
+  static_assert(stack_capacity >= (arity - 1) * depth_limit + arity,
+                "loose-tree traversal stacks must hold a depth_limit-deep walk");
   static constexpr std::uint32_t dead = 0xfffffffeu;
   static constexpr std::uint32_t overflow_node = 0xfffffffdu;
   static constexpr std::uint32_t released_depth = 0xffffffffu;  // Node::depth of a free-list node
