@@ -320,6 +320,18 @@ struct BoxRect {
   bool crosses_near;
 };
 
+enum class Method { moc_same, moc_largest10, moc_all, ob_same };
+
+// Per-view scratch reused across views and passes (no allocation in the timed loop after the
+// first pass).
+struct MethodScratch {
+  std::vector<BoxRect> rects;
+  std::vector<std::uint32_t> order;
+  std::vector<std::uint8_t> culled;
+  std::uint64_t occluders{0}, occluder_triangles{0};
+};
+
+#if defined(CULLKIT_HAVE_MOC)
 BoxRect project(const glm::mat4& vp, const Aabb& b, float near_w) {
   BoxRect r{1.0f, 1.0f, -1.0f, -1.0f, std::numeric_limits<float>::infinity(), 0.0f, false};
   for (int i = 0; i < 8; ++i) {
@@ -348,18 +360,6 @@ BoxRect project(const glm::mat4& vp, const Aabb& b, float near_w) {
   return r;
 }
 
-enum class Method { moc_same, moc_largest10, moc_all, ob_same };
-
-// Per-view scratch reused across views and passes (no allocation in the timed loop after the
-// first pass).
-struct MethodScratch {
-  std::vector<BoxRect> rects;
-  std::vector<std::uint32_t> order;
-  std::vector<std::uint8_t> culled;
-  std::uint64_t occluders{0}, occluder_triangles{0};
-};
-
-#if defined(CULLKIT_HAVE_MOC)
 void moc_draw_unit(MaskedOcclusionCulling& moc, const OcclusionScene& s, std::uint32_t u, const glm::mat4& vp,
                    MethodScratch& m) {
   const glm::mat4 clip_from_model = vp * s.object_world[s.unit_object[u]];
