@@ -208,7 +208,7 @@ std::vector<View> views_of(const std::vector<RandomView>& records) {
 float random_view_near(const Aabb& bounds, float small_object) noexcept {
   const float diag = bounds.empty() ? 1e-3f : std::max(glm::length(bounds.size()), 1e-3f);
   const float lo = 1e-5f * diag;
-  const float hi = std::max(lo, std::min(1e-3f * diag, 0.5f * small_object));
+  const float hi = std::max(lo, std::min(1e-2f * diag, small_object));
   return std::clamp(0.2f, lo, hi);
 }
 
@@ -227,7 +227,7 @@ std::vector<RandomView> random_view_records(const Scene& scene, const RandomView
     if (m >= 0 && scene.meshes[static_cast<std::size_t>(m)].closed()) w.closed.push_back({box, node, m});
   }
   if (!sizes.empty()) {
-    const auto k = sizes.begin() + static_cast<std::ptrdiff_t>(sizes.size() / 10);
+    const auto k = sizes.begin() + static_cast<std::ptrdiff_t>(sizes.size() / 2);
     std::nth_element(sizes.begin(), k, sizes.end());
     w.small_object = *k;
   }

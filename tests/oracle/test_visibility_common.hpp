@@ -69,7 +69,7 @@ inline std::size_t run_sweep(const std::string& name, const Scene& scene, const 
   rp.seed = seed;
   rp.width = width;
   rp.height = height;
-  const std::vector<View> vs = random_views(compute_stats(scene).bounds, rp);
+  const std::vector<View> vs = random_views(scene, rp);
   std::vector<SweepTotals> totals(cases.size());
   const std::size_t n = cullers.front().object_count();
   std::vector<CullReason> objects(n);

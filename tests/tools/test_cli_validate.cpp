@@ -49,6 +49,88 @@ TEST(CliValidate, JsonFieldsAndNoFalseCulls) {
   }
 }
 
+// The occlusion-share fields of one record (per view or total), object or cluster level.
+struct Share {
+  long long survivors, hidden, culled;
+  bool has_share;
+  double share;
+};
+
+Share share_of(const nlohmann::json& j, const std::string& prefix) {
+  for (const char* k : {"frustum_survivors", "hidden_survivors", "occlusion_culled", "occlusion_share"}) {
+    EXPECT_TRUE(j.contains(prefix + k)) << prefix << k;
+  }
+  const auto& s = j[prefix + "occlusion_share"];
+  return {j[prefix + "frustum_survivors"].get<long long>(), j[prefix + "hidden_survivors"].get<long long>(),
+          j[prefix + "occlusion_culled"].get<long long>(), !s.is_null(), s.is_null() ? 0.0 : s.get<double>()};
+}
+
+// Per view and in total: H <= S, C <= H (no false culls), share = C / H in [0, 1] or null when
+// H = 0, totals = sums of the views; returns the totals.
+std::pair<Share, Share> check_shares(const nlohmann::json& j) {
+  std::pair<Share, Share> sum{};
+  for (const char* prefix : {"", "cluster_"}) {
+    Share& acc = *prefix == '\0' ? sum.first : sum.second;
+    for (const auto& v : j["per_view"]) {
+      const Share s = share_of(v, prefix);
+      EXPECT_LE(s.hidden, s.survivors) << prefix;
+      EXPECT_LE(s.culled, s.hidden) << prefix;
+      EXPECT_EQ(s.has_share, s.hidden > 0) << prefix;
+      if (s.has_share) {
+        EXPECT_NEAR(s.share, static_cast<double>(s.culled) / static_cast<double>(s.hidden), 1e-12);
+        EXPECT_GE(s.share, 0.0);
+        EXPECT_LE(s.share, 1.0);
+      }
+      acc.survivors += s.survivors;
+      acc.hidden += s.hidden;
+      acc.culled += s.culled;
+    }
+    const Share t = share_of(j["total"], prefix);
+    EXPECT_EQ(t.survivors, acc.survivors) << prefix;
+    EXPECT_EQ(t.hidden, acc.hidden) << prefix;
+    EXPECT_EQ(t.culled, acc.culled) << prefix;
+    EXPECT_EQ(t.has_share, t.hidden > 0) << prefix;
+    if (t.has_share) {
+      EXPECT_NEAR(t.share, static_cast<double>(t.culled) / static_cast<double>(t.hidden), 1e-12);
+    }
+    acc.has_share = t.has_share;
+    acc.share = t.share;
+  }
+  return sum;
+}
+
+TEST(CliValidate, OcclusionShareObjects) {
+  const Result r =
+      run("validate gen:city:n=1500,seed=3 --views 12 --seed 2 --size 96x64 --cull frustum,occlusion --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  const auto [objects, clusters] = check_shares(j);
+  EXPECT_GT(objects.culled, 0) << "the occlusion stage culls hidden buildings";
+  EXPECT_LT(objects.survivors, 12 * 1501) << "the frustum stage culls";
+  EXPECT_GT(objects.hidden, objects.culled) << "and leaves some hidden survivors";
+  EXPECT_EQ(clusters.survivors, 0);
+  EXPECT_FALSE(clusters.has_share) << "no clusters: null share";
+  // Survivors also match the other fields: kept = S - (units culled after the frustum stage).
+  for (const auto& v : j["per_view"]) {
+    EXPECT_EQ(v["frustum_survivors"].get<long long>(),
+              j["total"]["objects"].get<long long>() - v["culled_by"]["frustum"].get<long long>());
+    EXPECT_EQ(v["occlusion_culled"].get<long long>(), v["culled_by"]["occlusion"].get<long long>());
+  }
+}
+
+TEST(CliValidate, OcclusionShareClusters) {
+  const Result r =
+      run("validate gen:scatter:n=600,seed=9,clustered=1 --views 10 --seed 4 --size 96x64 --cull "
+          "frustum,occlusion "
+          "--json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto [objects, clusters] = check_shares(nlohmann::json::parse(r.out));
+  EXPECT_GT(clusters.survivors, 0);
+  EXPECT_GT(clusters.hidden, 0);
+  EXPECT_GT(clusters.culled, 0);
+  EXPECT_TRUE(clusters.has_share);
+}
+
 TEST(CliValidate, UsageErrors) {
   EXPECT_EQ(run("validate gen:city:n=50 --cull frustum,bogus").code, 2);
   EXPECT_EQ(run("validate gen:city:n=50 --structure nonsense").code, 2);
@@ -61,6 +143,9 @@ TEST(CliValidate, TextOutput) {
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("total:"), std::string::npos);
   EXPECT_NE(r.out.find("false_culls 0"), std::string::npos);
+  EXPECT_NE(r.out.find("occlusion_share "), std::string::npos);
+  const std::size_t total = r.out.find("total:");
+  EXPECT_NE(r.out.find("occlusion_share ", total), std::string::npos) << "in the total line too";
 }
 
 }  // namespace

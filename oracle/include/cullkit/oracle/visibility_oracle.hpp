@@ -76,12 +76,11 @@ struct RandomView {
 };
 
 /// Near-plane distance of the random views: 0.2 m (a first-person camera's near plane; glTF and
-/// the generators use metres), clamped to [1e-5 diag, max(1e-5 diag, min(1e-3 diag, small / 2))]
-/// with diag the bounds' diagonal and `small` the 10th percentile of the objects' largest box
-/// extents (+inf without objects). The upper clamp keeps a small object right in front of the
-/// camera from being cut away whole in scenes not modelled in metres and never exceeds the old
-/// 1e-3 diag rule; the lower clamp keeps the near plane more than ~100 float ulps of the scene's
-/// coordinates away from the eye.
+/// the generators use metres), clamped to [1e-5 diag, max(1e-5 diag, min(1e-2 diag, small))] with
+/// diag the bounds' diagonal and `small` the median of the objects' largest box extents (+inf
+/// without objects). The upper clamp keeps the near plane no deeper than a typical object and
+/// within 1% of the scene's extent (scenes of small objects, or not modelled in metres); the lower
+/// clamp keeps it more than ~100 float ulps of the scene's coordinates away from the eye.
 [[nodiscard]] float random_view_near(const Aabb& bounds, float small_object) noexcept;
 
 /// Seeded cameras through a scene, cycling point / path / walk views (view i is kind i % 3; odd
