@@ -293,6 +293,8 @@ void run_cullkit(benchmark::State& state, const OcclusionScene& s) {
   const Culler& c = *s.culler;
   CullContext ctx = c.make_context();
   std::vector<CullReason> objects(c.object_count()), clusters(c.cluster_count());
+  // A context allocates on its first frame: one untimed pass first, as an engine's steady state.
+  for (const ViewRecord& r : s.views) (void)c.cull(r.view, ctx, {objects, clusters});
   double total_ms = 0.0, passes = 0.0;
   for (auto _ : state) {
     double ms = 0.0;
@@ -468,29 +470,32 @@ void run_method(benchmark::State& state, const OcclusionScene& s, Method method)
   }
 #endif
   MethodScratch m;
+  auto run_view = [&](const ViewRecord& v) {
+    (void)v;  // unused when neither MOC nor the OcclusionBuffer is built
+    m.occluders = m.occluder_triangles = 0;
+#if defined(CULLKIT_HAVE_MOC)
+    if (method != Method::ob_same) moc_view(*moc, s, v, method, m);
+#endif
+#if defined(CULLKIT_HAVE_OCCLUSION_BUFFER)
+    if (method == Method::ob_same) ob_view(ob, s, v, m);
+#endif
+  };
+  // Results are the same every pass: tally one untimed pass, which also sizes the scratch.
   Tally t;
-  bool first = true;
+  for (const ViewRecord& v : s.views) {
+    run_view(v);
+    tally_view(s, v, m.culled, t);
+    t.occluders += m.occluders;
+    t.occluder_triangles += m.occluder_triangles;
+  }
   for (auto _ : state) {
     double seconds = 0.0;
     for (const ViewRecord& v : s.views) {
-      m.occluders = m.occluder_triangles = 0;
       const auto t0 = std::chrono::steady_clock::now();
-#if defined(CULLKIT_HAVE_MOC)
-      if (method != Method::ob_same) moc_view(*moc, s, v, method, m);
-#endif
-#if defined(CULLKIT_HAVE_OCCLUSION_BUFFER)
-      if (method == Method::ob_same) ob_view(ob, s, v, m);
-#endif
+      run_view(v);
       seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       benchmark::DoNotOptimize(m.culled.data());
-      // Results are the same every pass: tally the first (outside the timed region).
-      if (first) {
-        tally_view(s, v, m.culled, t);
-        t.occluders += m.occluders;
-        t.occluder_triangles += m.occluder_triangles;
-      }
     }
-    first = false;
     state.SetIterationTime(seconds / double(s.views.size()));
   }
   report(state, s, t);
