@@ -206,7 +206,8 @@ CullContext& CullContext::operator=(CullContext&&) noexcept = default;
 CullContext::~CullContext() = default;
 
 std::span<const float> CullContext::occlusion_depth() const noexcept {
-  return impl_->depth_view;
+  if (!impl_->occlusion_ran || !impl_->occlusion.read_depth(impl_->depth_readback)) return {};
+  return impl_->depth_readback;
 }
 std::span<const std::uint32_t> CullContext::occluder_objects() const noexcept {
   return impl_->occluder_objects;
@@ -235,6 +236,7 @@ CullStatus Culler::cull_views(std::span<const View> views, CullContext& context,
   if (const CullStatus status = detail::check_call(s, ctx, views, outputs, stats); status != CullStatus::ok) {
     return status;
   }
+  ctx.occlusion_ran = false;
   CullStats unreported_stats[max_views];
   detail::StageFrame frame_storage[max_views];
   const std::span<detail::StageFrame> frames(frame_storage, views.size());

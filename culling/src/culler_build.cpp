@@ -188,7 +188,7 @@ CullContext Culler::make_context() const {
   c.poly_b.reserve(64);
   const std::size_t pixels = static_cast<std::size_t>(s.config.occlusion.width) *
                              static_cast<std::size_t>(s.config.occlusion.height);
-  c.depth.resize(pixels);
+  c.depth_readback.resize(pixels);
   c.occludees.reserve(n + k);
   c.candidates.reserve(n);
   if (has_stage(s.config.stages, CullStage::occlusion)) {
@@ -198,12 +198,18 @@ CullContext Culler::make_context() const {
   c.occluders.reserve(n + k);
   c.drawn.assign(n, 0);
   if (has_stage(s.config.stages, CullStage::occlusion)) {
-    // Orthographic occluders are re-encoded vertex by vertex (occlusion_stage.cpp).
+    // The occlusion buffer's vertex scratch is sized for the largest primitive now, so no frame
+    // grows it.
     std::size_t max_vertices = 0;
     for (const Mesh& m : s.scene->meshes) {
       for (const Primitive& p : m.primitives) max_vertices = std::max(max_vertices, p.positions.size());
     }
-    c.ortho_positions.resize(max_vertices);
+    const SimdPath sp = s.config.simd;
+    const SimdLevel level = sp == SimdPath::scalar ? SimdLevel::scalar
+                            : sp == SimdPath::sse  ? SimdLevel::sse41
+                                                   : SimdLevel::best;
+    (void)c.occlusion.resize(s.config.occlusion.width, s.config.occlusion.height, level);  // size checked in build()
+    c.occlusion.reserve_vertices(max_vertices);
     c.occluder_objects.reserve(n);
     c.occluder_clusters.reserve(k);
   }

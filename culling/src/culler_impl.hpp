@@ -1,7 +1,7 @@
 #pragma once
 // Internal state of Culler and CullContext (not installed).
 #include <cullkit/culling/culler.hpp>
-#include <cullkit/culling/hiz.hpp>
+#include <cullkit/raster/occlusion_buffer.hpp>
 #include <cullkit/spatial/bvh.hpp>
 #include <cullkit/spatial/query_scratch.hpp>
 
@@ -69,6 +69,11 @@ struct CullUnits {
   std::vector<std::uint32_t> tri_cluster;      // mesh-local cluster id per triangle
   std::vector<std::uint32_t> mesh_cluster_first;  // meshes + 1: first local cluster of each mesh
   std::vector<std::uint32_t> local_primitive;     // primitive of each local cluster
+  // Occluder adjacency (OcclusionBuffer's watertight coverage): opposite vertices of every edge,
+  // 3 per triangle, for unclustered primitives and parallel to local_indices for clusters.
+  std::vector<std::uint32_t> prim_opposite_begin;  // per (mesh, primitive) like prim_tri_begin; no_index = clustered
+  std::vector<std::uint32_t> prim_opposite;
+  std::vector<std::uint32_t> local_opposite;
 
   [[nodiscard]] AabbSoaView object_soa() const noexcept { return {cx, cy, cz, ex, ey, ez}; }
   [[nodiscard]] AabbSoaView cluster_soa() const noexcept { return {kcx, kcy, kcz, kex, key, kez}; }
@@ -80,6 +85,7 @@ struct CullUnits {
     apply_to_each(f, touch_begin, touch_cells, clusters, cluster_local, local_index_begin, local_indices);
     apply_to_each(f, kcx, kcy, kcz, kex, key, kez);
     apply_to_each(f, mesh_prim_begin, prim_tri_begin, tri_cluster, mesh_cluster_first, local_primitive);
+    apply_to_each(f, prim_opposite_begin, prim_opposite, local_opposite);
     for_each_object_soa_buffer(f);
   }
   /// Calls f on the object SoA arrays (the flat structure's whole traversal data).
@@ -250,8 +256,9 @@ struct ContextImpl {
   std::vector<PortalItem> portal_stack;
   std::vector<glm::vec3> poly_a, poly_b;
   // occlusion stage
-  std::vector<float> depth;  // conservative occluder depth
-  HiZPyramid hiz;
+  OcclusionBuffer occlusion;                  // conservative occluder depth, tiled
+  mutable std::vector<float> depth_readback;  // row-major copy made by occlusion_depth()
+  bool occlusion_ran{false};                  // the last frame ran the occlusion stage
   struct Occludee {
     float key;                     // nearest view depth (candidates: -projected area)
     std::uint32_t unit;            // object index, or cluster index | 0x80000000
@@ -264,10 +271,8 @@ struct ContextImpl {
   std::vector<Occludee> candidates;              // occluder candidates, key = -projected area
   std::vector<std::uint32_t> occluders;          // units drawn this frame
   std::vector<std::uint8_t> drawn;               // per object: drawn as occluder this frame
-  std::vector<glm::vec3> ortho_positions;        // orthographic occluder vertices, re-encoded depth
   std::vector<std::uint32_t> occluder_objects;   // objects drawn whole this frame (accessor)
   std::vector<std::uint32_t> occluder_clusters;  // clusters drawn this frame (accessor)
-  std::span<const float> depth_view;             // depth of the last occlusion run (or empty)
   std::vector<std::uint32_t> level_mask;         // graph traversal: child mask per depth
   QueryScratch query_scratch;                    // spatial-index mailbox
 
@@ -279,8 +284,8 @@ struct ContextImpl {
     apply_to_each(f, containment, ids, cluster_alive, level_mask, query_scratch);
     apply_to_each(f, portal_frusta, cell_head, on_path, portal_stack, poly_a, poly_b);
     // occlusion stage
-    apply_to_each(f, depth, hiz, occludees, occludee_sort_buffer, occludee_buckets, candidates);
-    apply_to_each(f, occluders, drawn, ortho_positions, occluder_objects, occluder_clusters);
+    apply_to_each(f, occlusion, depth_readback, occludees, occludee_sort_buffer, occludee_buckets, candidates);
+    apply_to_each(f, occluders, drawn, occluder_objects, occluder_clusters);
   }
 };
 

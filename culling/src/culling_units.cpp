@@ -3,6 +3,7 @@
 // cell assignment used by the stages.
 #include "culler_impl.hpp"
 
+#include <cullkit/raster/occlusion_buffer.hpp>
 #include <cullkit/spatial/bvh.hpp>
 
 #include <meshoptimizer.h>
@@ -111,6 +112,39 @@ void cluster_primitive(const Primitive& prim, std::uint32_t prim_index, const Cl
   }
 }
 
+// Opposite-vertex tables for the occlusion buffer's watertight coverage, once per mesh (shared
+// by its instances): per unclustered primitive, and for clustered ones over the run of their
+// clusters' triangles in local_indices (the same triangles in meshlet order, so every edge
+// finds its neighbour even in another cluster).
+void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
+  u.prim_opposite_begin.clear();
+  u.prim_opposite.clear();
+  u.local_opposite.assign(u.local_indices.size(), no_opposite_vertex);
+  for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
+    const Mesh& mesh = scene.meshes[m];
+    for (std::size_t p = 0; p < mesh.primitives.size(); ++p) {
+      const Primitive& prim = mesh.primitives[p];
+      if (u.prim_tri_begin[u.mesh_prim_begin[m] + p] != no_index || prim.indices.size() % 3 != 0) {
+        u.prim_opposite_begin.push_back(no_index);
+        continue;
+      }
+      const std::size_t at = u.prim_opposite.size();
+      u.prim_opposite_begin.push_back(static_cast<std::uint32_t>(at));
+      u.prim_opposite.resize(at + prim.indices.size());
+      (void)build_opposite_vertices(prim.indices, std::span<std::uint32_t>(u.prim_opposite.data() + at, prim.indices.size()));
+    }
+    const std::uint32_t lc0 = u.mesh_cluster_first[m], lc1 = u.mesh_cluster_first[m + 1];
+    for (std::uint32_t lc = lc0; lc < lc1;) {
+      std::uint32_t end = lc + 1;
+      while (end < lc1 && u.local_primitive[end] == u.local_primitive[lc]) ++end;
+      const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[end];
+      (void)build_opposite_vertices(std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0),
+                                    std::span<std::uint32_t>(u.local_opposite.data() + i0, i1 - i0));
+      lc = end;
+    }
+  }
+}
+
 }  // namespace
 
 void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
@@ -155,6 +189,7 @@ void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
     u.mesh_cluster_first.push_back(static_cast<std::uint32_t>(u.local_primitive.size()));
   }
   u.local_index_begin.push_back(static_cast<std::uint32_t>(u.local_indices.size()));
+  build_occluder_adjacency(scene, u);
 
   // Objects and their clusters in world space.
   u.object_of_node.assign(g.size(), no_index);

@@ -280,6 +280,13 @@ RasterStatus OcclusionBuffer::resize(int width, int height, SimdLevel simd) {
   return begin(near_, mode_);
 }
 
+void OcclusionBuffer::reserve_vertices(std::size_t count) {
+  if (clip_.size() < count) {
+    clip_.resize(count);
+    stamp_.resize(count, 0);
+  }
+}
+
 RasterStatus OcclusionBuffer::begin(float near, OcclusionProjection mode) {
   if (!(near > 0.0f) || !std::isfinite(near)) return RasterStatus::bad_argument;
   near_ = near, mode_ = mode;
@@ -317,10 +324,7 @@ RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3
   }
   // Vertices are transformed on first use in this draw (a cluster references a few of its
   // primitive's vertices): a stamp per vertex says whether clip_ holds it already.
-  if (clip_.size() < positions.size()) {
-    clip_.resize(positions.size());
-    stamp_.resize(positions.size(), 0);
-  }
+  reserve_vertices(positions.size());
   if (++draw_stamp_ == 0) {
     std::fill(stamp_.begin(), stamp_.end(), 0u);
     draw_stamp_ = 1;

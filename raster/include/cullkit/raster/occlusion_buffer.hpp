@@ -121,6 +121,9 @@ class OcclusionBuffer {
   /// `near` > 0 as `mode` measures it: the near distance for perspective, 1/4 orthographic)
   /// and depth mode fixed for the draws and tests that follow. bad_argument for near <= 0.
   [[nodiscard]] RasterStatus begin(float near, OcclusionProjection mode = OcclusionProjection::perspective);
+  /// Sizes the vertex scratch for meshes of up to `count` vertices (allocates), so that draws of
+  /// such meshes allocate nothing.
+  void reserve_vertices(std::size_t count);
   /// Width in pixels.
   [[nodiscard]] int width() const noexcept { return width_; }
   /// Height in pixels.
