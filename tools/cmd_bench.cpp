@@ -10,6 +10,7 @@
 #include "scene_source.hpp"
 #include "viz.hpp"
 
+#include <cullkit/oracle/occlusion_meter.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/raster/renderer.hpp>
 
@@ -39,6 +40,7 @@ struct FrameRecord {
   std::uint64_t culled[4];  // frustum, portal, backface, occlusion (objects + clusters)
   std::uint64_t oracle_visible, false_culls;
   double tightness;
+  OcclusionAccounting share;  // --validate: frustum/hidden survivors and occlusion culls
 };
 
 struct RunRecord {
@@ -102,6 +104,31 @@ double raster_kept(Renderer& r, Framebuffer& fb, const Scene& scene, const CullR
   }
   (void)r.end();
   return ms_since(t0);
+}
+
+// Pooled occlusion share of a run, "55.3% (31469/56909)" (culled / hidden), or "n/a".
+std::string share_cell(const std::vector<FrameRecord>& frames, bool clusters, bool validate) {
+  OcclusionShare sum;
+  for (const FrameRecord& f : frames) sum += clusters ? f.share.clusters : f.share.objects;
+  if (!validate || sum.hidden_survivors == 0) return "n/a";
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "%.1f%% (%llu/%llu)", 100.0 * sum.share(),
+                static_cast<unsigned long long>(sum.occlusion_culled),
+                static_cast<unsigned long long>(sum.hidden_survivors));
+  return buf;
+}
+
+// The CSV's occlusion-share columns after `tightness` (empty without --validate or when nothing
+// was hidden).
+std::string share_csv(const OcclusionAccounting& a, bool validate) {
+  if (!validate) return ",,,,,,,";
+  auto share = [](const OcclusionShare& s) {
+    return s.hidden_survivors == 0 ? std::string() : std::to_string(s.share());
+  };
+  return "," + std::to_string(a.objects.frustum_survivors) + "," +
+         std::to_string(a.objects.hidden_survivors) + "," + share(a.objects) + "," +
+         std::to_string(a.clusters.frustum_survivors) + "," + std::to_string(a.clusters.hidden_survivors) +
+         "," + std::to_string(a.clusters.occlusion_culled) + "," + share(a.clusters);
 }
 
 std::string csv_field(const std::string& s) {
@@ -204,7 +231,9 @@ CommandRunner add_bench_command(CLI::App& root) {
           }
           std::unique_ptr<VisibilityOracle> oracle;
           VisibilityImage image;
+          std::unique_ptr<OcclusionMeter> meter;
           if (o->validate) oracle = std::make_unique<VisibilityOracle>(scene, run->culler);
+          if (o->validate) meter = std::make_unique<OcclusionMeter>(scene, run->culler);
           Renderer renderer(RendererOptions{1, 0});
           Framebuffer fb(size.width, size.height, true, true);
           RunRecord rec;
@@ -249,6 +278,7 @@ CommandRunner add_bench_command(CLI::App& root) {
               f.oracle_visible = cmp.oracle_visible;
               f.false_culls = cmp.false_culls;
               f.tightness = cmp.tightness();
+              f.share = meter->measure(view, *oracle, image, CullOutputs{run->objects, run->clusters});
             }
             if (k == 0) rec.bytes = run->culler.structure_bytes();
             if (!o->frames_out.empty() && k % o->every == 0) {
@@ -279,7 +309,9 @@ CommandRunner add_bench_command(CLI::App& root) {
                "cull_ms,"
                "objects_kept,clusters_kept,triangles_kept,frustum_culled,portal_culled,backface_culled,"
                "occlusion_culled,"
-               "raster_ms,oracle_visible,false_culls,tightness\n";
+               "raster_ms,oracle_visible,false_culls,tightness,frustum_survivors,hidden_survivors,"
+               "occlusion_share,cluster_frustum_survivors,cluster_hidden_survivors,cluster_occlusion_culled,"
+               "cluster_occlusion_share\n";
         for (const RunRecord& r : runs) {
           for (std::size_t k = 0; k < r.frames.size(); ++k) {
             const FrameRecord& f = r.frames[k];
@@ -300,7 +332,7 @@ CommandRunner add_bench_command(CLI::App& root) {
               csv << f.oracle_visible << "," << f.false_culls << "," << f.tightness;
             else
               csv << ",,";
-            csv << "\n";
+            csv << share_csv(f.share, o->validate) << "\n";
           }
         }
         if (!csv) {
@@ -314,8 +346,9 @@ CommandRunner add_bench_command(CLI::App& root) {
       md +=
           "| scene | structure | build ms | bytes | cull ms median (p95) | frustum ms | portal ms | backface "
           "ms | "
-          "occlusion ms | culled: frustum | portal | backface | occlusion | kept | false culls |\n";
-      md += "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+          "occlusion ms | culled: frustum | portal | backface | occlusion | kept | false culls | "
+          "occlusion share (culled/hidden) | cluster occlusion share |\n";
+      md += "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n";
       std::uint64_t all_false = 0;
       for (const RunRecord& r : runs) {
         auto col = [&](auto get) {
@@ -356,7 +389,9 @@ CommandRunner add_bench_command(CLI::App& root) {
               med_p95([](const FrameRecord& f) { return f.backface_ms; }) + " | " +
               med_p95([](const FrameRecord& f) { return f.occlusion_ms; }) + " | " + frac(0) + " | " +
               frac(1) + " | " + frac(2) + " | " + frac(3) + " | " + kept_s + " | " +
-              (o->validate ? std::to_string(false_culls) : std::string("n/a")) + " |\n";
+              (o->validate ? std::to_string(false_culls) : std::string("n/a")) + " | " +
+              share_cell(r.frames, false, o->validate) + " | " + share_cell(r.frames, true, o->validate) +
+              " |\n";
       }
       std::printf("%s", md.c_str());
       if (!o->md.empty()) {
@@ -364,7 +399,8 @@ CommandRunner add_bench_command(CLI::App& root) {
         out << "Culling per frame (ms) along each scene's camera path: " << o->frames << " frames at "
             << size.width << "x" << size.height << ", stages " << stages_to_string(stages)
             << ". Culled fractions are per object"
-            << " over all frames.\n\n"
+            << " over all frames; occlusion shares (with --validate) are occlusion-culled / hidden frustum"
+            << " survivors (frustum survivors the Embree oracle does not see), pooled over all frames.\n\n"
             << md;
         if (!out) {
           std::fprintf(stderr, "error: %s: cannot write Markdown\n", o->md.c_str());
@@ -374,6 +410,7 @@ CommandRunner add_bench_command(CLI::App& root) {
       if (!o->plot.empty()) {
         PlotPanel time_panel{"cull ms per frame", {}};
         PlotPanel frac_panel{"culled fraction", {}};
+        PlotPanel share_panel{"occlusion share of hidden frustum survivors (objects)", {}};
         for (const RunRecord& r : runs) {
           PlotSeries t{runs.size() > structures.size() ? r.scene + " " + r.structure : r.structure, {}};
           PlotSeries c{t.label, {}};
@@ -382,12 +419,16 @@ CommandRunner add_bench_command(CLI::App& root) {
             c.y.push_back(1.0 - static_cast<double>(f.kept) /
                                     std::max<double>(1.0, static_cast<double>(r.objects)));
           }
+          PlotSeries sh{t.label, {}};
+          for (const FrameRecord& f : r.frames) sh.y.push_back(f.share.objects.share());  // NaN = gap
+          share_panel.series.push_back(std::move(sh));
           time_panel.series.push_back(std::move(t));
           frac_panel.series.push_back(std::move(c));
         }
         const Framebuffer img =
-            draw_plot({time_panel, frac_panel}, "cullkit bench: " + stages_to_string(stages),
-                      "frame along the camera path", 1000, 640);
+            draw_plot(o->validate ? std::vector<PlotPanel>{time_panel, frac_panel, share_panel}
+                                  : std::vector<PlotPanel>{time_panel, frac_panel},
+                      "cullkit bench: " + stages_to_string(stages), "frame along the camera path", 1000, 640);
         if (write_color_png(img, o->plot) != RasterStatus::ok) {
           std::fprintf(stderr, "error: %s: cannot write PNG\n", o->plot.c_str());
           return 1;

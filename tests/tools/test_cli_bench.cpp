@@ -71,15 +71,38 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
   const auto lines = split(slurp(csv), '\n');
   ASSERT_EQ(lines.size(), 1u + 24u);
   const auto header = split(lines[0], ',');
-  const std::vector<std::string> expected = {
-      "scene",           "structure",        "frame",          "build_ms",
-      "bytes",           "objects",          "frustum_ms",     "portal_ms",
-      "backface_ms",     "occlusion_ms",     "cull_ms",        "objects_kept",
-      "clusters_kept",   "triangles_kept",   "frustum_culled", "portal_culled",
-      "backface_culled", "occlusion_culled", "raster_ms",      "oracle_visible",
-      "false_culls",     "tightness"};
+  const std::vector<std::string> expected = {"scene",
+                                             "structure",
+                                             "frame",
+                                             "build_ms",
+                                             "bytes",
+                                             "objects",
+                                             "frustum_ms",
+                                             "portal_ms",
+                                             "backface_ms",
+                                             "occlusion_ms",
+                                             "cull_ms",
+                                             "objects_kept",
+                                             "clusters_kept",
+                                             "triangles_kept",
+                                             "frustum_culled",
+                                             "portal_culled",
+                                             "backface_culled",
+                                             "occlusion_culled",
+                                             "raster_ms",
+                                             "oracle_visible",
+                                             "false_culls",
+                                             "tightness",
+                                             "frustum_survivors",
+                                             "hidden_survivors",
+                                             "occlusion_share",
+                                             "cluster_frustum_survivors",
+                                             "cluster_hidden_survivors",
+                                             "cluster_occlusion_culled",
+                                             "cluster_occlusion_share"};
   ASSERT_EQ(header, expected);
-  std::map<std::string, double> bytes;  // scene/structure -> bytes column
+  std::map<std::string, double> bytes;                         // scene/structure -> bytes column
+  std::map<std::string, double> pooled_hidden, pooled_culled;  // scene/structure -> sums
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const auto f = csv_fields(lines[i]);
     ASSERT_EQ(f.size(), expected.size()) << lines[i];
@@ -98,6 +121,20 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
     for (int k = 14; k <= 17; ++k) culled += std::stod(f[static_cast<std::size_t>(k)]);
     EXPECT_EQ(culled + kept, objects) << "every object is kept or culled by one stage: " << lines[i];
     bytes[f[0] + "/" + f[1]] = std::stod(f[4]);
+    // Occlusion share: S = objects - frustum culled, H <= S, occlusion culled <= H, share = C / H.
+    const double survivors = std::stod(f[22]), hidden = std::stod(f[23]);
+    EXPECT_EQ(survivors, objects - std::stod(f[14])) << lines[i];
+    EXPECT_LE(hidden, survivors) << lines[i];
+    EXPECT_LE(std::stod(f[17]), hidden) << lines[i];
+    if (hidden > 0) {
+      EXPECT_NEAR(std::stod(f[24]), std::stod(f[17]) / hidden, 1e-5) << lines[i];
+    } else {
+      EXPECT_EQ(f[24], "") << lines[i];
+    }
+    pooled_hidden[f[0] + "/" + f[1]] += hidden;
+    pooled_culled[f[0] + "/" + f[1]] += std::stod(f[17]);
+    EXPECT_EQ(f[25], "0") << "no clustered meshes: " << lines[i];
+    EXPECT_EQ(f[28], "") << lines[i];
   }
   // `bytes` is the structure's size as the library reports it (not the context's scratch).
   for (const char* spec : {"city:n=300,seed=1", "rooms:n=200,seed=1"}) {
@@ -120,6 +157,20 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
   EXPECT_NE(mdtext.find("build ms"), std::string::npos);
   EXPECT_NE(mdtext.find("false culls"), std::string::npos);
   EXPECT_NE(mdtext.find("| city:n=300,seed=1 | bvh |"), std::string::npos);
+  EXPECT_NE(mdtext.find("occlusion share (culled/hidden)"), std::string::npos);
+  // Each row's pooled share cell is the CSV's culled / hidden summed over frames.
+  for (const auto& [key, hidden] : pooled_hidden) {
+    const auto slash = key.find('/');
+    const std::string row = "| " + key.substr(0, slash) + " | " + key.substr(slash + 1) + " |";
+    const auto at = mdtext.find(row);
+    ASSERT_NE(at, std::string::npos) << row;
+    const std::string line = mdtext.substr(at, mdtext.find('\n', at) - at);
+    char cell[96];
+    std::snprintf(cell, sizeof cell, "%.1f%% (%.0f/%.0f)", 100.0 * pooled_culled[key] / hidden,
+                  pooled_culled[key], hidden);
+    EXPECT_NE(line.find(cell), std::string::npos) << line << " lacks " << cell;
+    EXPECT_GT(hidden, 0.0) << key;
+  }
   EXPECT_EQ(png_size(plot), std::make_pair(1000, 640));
   EXPECT_GT(cullkit::test::decode_png(plot).distinct_colors(), 4u);
   // frames-out: frames 0 and 3 of each run.
@@ -145,6 +196,14 @@ TEST(CliBench, PathFileIsUsed) {
                          dir);
   ASSERT_EQ(r.code, 0) << r.err;
   EXPECT_EQ(line_count(slurp(csv)), 4u);
+  // Without --validate the oracle and occlusion-share columns are empty, the table says n/a.
+  const auto lines = split(slurp(csv), '\n');
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const auto f = csv_fields(lines[i]);
+    ASSERT_EQ(f.size(), 29u) << lines[i];
+    for (std::size_t k = 19; k < f.size(); ++k) EXPECT_EQ(f[k], "") << k << ": " << lines[i];
+  }
+  EXPECT_NE(r.out.find("| n/a | n/a | n/a |"), std::string::npos) << r.out;
 }
 
 TEST(CliBench, BadInputAndUsage) {
