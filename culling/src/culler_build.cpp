@@ -190,13 +190,14 @@ CullContext Culler::make_context() const {
                              static_cast<std::size_t>(s.config.occlusion.height);
   c.depth_readback.resize(pixels);
   c.occludees.reserve(n + k);
-  c.candidates.reserve(n);
+  c.candidates.reserve(n + k);  // objects and clusters
   if (has_stage(s.config.stages, CullStage::occlusion)) {
     c.occludee_sort_buffer.reserve(n + k);
     c.occludee_buckets.resize(depth_sort_max_buckets + 1);
   }
   c.occluders.reserve(n + k);
   c.drawn.assign(n, 0);
+  c.cluster_drawn.assign(k, 0);
   if (has_stage(s.config.stages, CullStage::occlusion)) {
     // The occlusion buffer's vertex scratch is sized for the largest primitive now, so no frame
     // grows it.

@@ -271,6 +271,7 @@ struct ContextImpl {
   std::vector<Occludee> candidates;              // occluder candidates, key = -projected area
   std::vector<std::uint32_t> occluders;          // units drawn this frame
   std::vector<std::uint8_t> drawn;               // per object: drawn as occluder this frame
+  std::vector<std::uint8_t> cluster_drawn;       // per cluster: drawn as occluder this frame
   std::vector<std::uint32_t> occluder_objects;   // objects drawn whole this frame (accessor)
   std::vector<std::uint32_t> occluder_clusters;  // clusters drawn this frame (accessor)
   std::vector<std::uint32_t> level_mask;         // graph traversal: child mask per depth
@@ -285,7 +286,7 @@ struct ContextImpl {
     apply_to_each(f, portal_frusta, cell_head, on_path, portal_stack, poly_a, poly_b);
     // occlusion stage
     apply_to_each(f, occlusion, depth_readback, occludees, occludee_sort_buffer, occludee_buckets, candidates);
-    apply_to_each(f, occluders, drawn, occluder_objects, occluder_clusters);
+    apply_to_each(f, occluders, drawn, cluster_drawn, occluder_objects, occluder_clusters);
   }
 };
 

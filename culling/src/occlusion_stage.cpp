@@ -89,6 +89,26 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   of.ctx.occluder_clusters.push_back(k);  // reserved for every cluster
 }
 
+// True when the unit (object, or cluster | cluster_flag) was drawn this frame, itself or as part
+// of its whole object.
+bool already_drawn(const OcclusionFrame& of, std::uint32_t unit) noexcept {
+  if ((unit & cluster_flag) == 0) return of.ctx.drawn[unit] != 0;
+  const std::uint32_t k = unit & ~cluster_flag;
+  return of.ctx.cluster_drawn[k] != 0 || of.ctx.drawn[of.c.units.clusters[k].object] != 0;
+}
+
+// Draws a unit once per frame.
+void draw_unit(OcclusionFrame& of, std::uint32_t unit) {
+  if (already_drawn(of, unit)) return;
+  if (unit & cluster_flag) {
+    draw_cluster(of, unit & ~cluster_flag);
+    of.ctx.cluster_drawn[unit & ~cluster_flag] = 1;
+  } else {
+    draw_object(of, unit);
+    of.ctx.drawn[unit] = 1;
+  }
+}
+
 // Front to back by (nearest depth, unit): keys are > near plane >= 0, as depth_sort() needs.
 void sort_front_to_back(ContextImpl& ctx) {
   using Occludee = ContextImpl::Occludee;
@@ -123,37 +143,44 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   (void)ctx.occlusion.begin(near_depth, mode);
   ctx.occlusion_ran = true;
   std::fill(ctx.drawn.begin(), ctx.drawn.end(), 0);
+  std::fill(ctx.cluster_drawn.begin(), ctx.cluster_drawn.end(), 0);
 
   // Occludees (front to back) and occluder candidates by projected area; objects reaching in
   // front of the near plane are candidates first (never occludees).
   ctx.occludees.clear();
   ctx.candidates.clear();
+  // Units: objects without clusters, or the clusters of clustered objects (a clustered object is
+  // often a whole level: its clusters are the occluders worth drawing, not all of it).
+  const auto add_candidate = [&](std::uint32_t unit, const ProjectedBox& r) {
+    if (r.crosses_near) {
+      ctx.candidates.push_back(occludee(near_candidate_key, unit, r));
+    } else if (!r.offscreen && r.area >= cfg.min_occluder_area) {
+      ctx.candidates.push_back(occludee(-r.area, unit, r));
+    }
+  };
   for (std::uint32_t o : vs.survivors) {
     const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
-    const ProjectedBox r = project_box(vp, u.aabb[o], near_depth, w, h, mode);
-    if (r.crosses_near) {
-      ctx.candidates.push_back(occludee(near_candidate_key, o, r));
-    } else if (!r.offscreen && r.area >= cfg.min_occluder_area) {
-      ctx.candidates.push_back(occludee(-r.area, o, r));
-    }
     if (k0 == k1) {
+      const ProjectedBox r = project_box(vp, u.aabb[o], near_depth, w, h, mode);
+      add_candidate(o, r);
       if (!r.crosses_near && !r.offscreen) ctx.occludees.push_back(occludee(r.nearest, o, r));
       continue;
     }
     for (std::uint32_t k = k0; k < k1; ++k) {
       if (vs.cluster_reason[k] != CullReason::visible) continue;
       const ProjectedBox rk = project_box(vp, u.clusters[k].aabb, near_depth, w, h, mode);
+      add_candidate(k | cluster_flag, rk);
       if (!rk.crosses_near && !rk.offscreen) ctx.occludees.push_back(occludee(rk.nearest, k | cluster_flag, rk));
     }
   }
   sort_front_to_back(ctx);
   // Initial occluders: designated, last frame's visible set, then the largest on screen.
   for (std::uint32_t o : cfg.designated_occluders) {
-    if (!ctx.drawn[o]) draw_object(of, o), ctx.drawn[o] = 1;
+    if (o < ctx.drawn.size()) draw_unit(of, o);
   }
   if (cfg.use_previous_visible && vs.has_previous) {
     for (std::uint32_t o : vs.survivors) {
-      if (vs.previous_visible[o] && !ctx.drawn[o]) draw_object(of, o), ctx.drawn[o] = 1;
+      if (vs.previous_visible[o]) draw_unit(of, o);
     }
   }
   const std::size_t k_first = std::min<std::size_t>(ctx.candidates.size(), cfg.max_occluders);
@@ -164,10 +191,7 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
                      [](const ContextImpl::Occludee& a, const ContextImpl::Occludee& b) {
                        return a.key < b.key || (a.key == b.key && a.unit < b.unit);
                      });
-    for (std::size_t i = 0; i < k_first; ++i) {
-      const std::uint32_t o = ctx.candidates[i].unit;
-      if (!ctx.drawn[o]) draw_object(of, o), ctx.drawn[o] = 1;
-    }
+    for (std::size_t i = 0; i < k_first; ++i) draw_unit(of, ctx.candidates[i].unit);
   }
 
   // Front-to-back tests in batches; visible units become occluders after each batch.
@@ -199,21 +223,12 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
         continue;
       }
       if (is_cluster) ++ctx.cluster_alive[u.clusters[id].object];
-      if (cfg.visible_become_occluders && r.area >= cfg.min_occluder_area) {
-        const std::uint32_t owner = is_cluster ? u.clusters[id].object : id;
-        if (!ctx.drawn[owner]) ctx.occluders.push_back(unit);
+      if (cfg.visible_become_occluders && r.area >= cfg.min_occluder_area && !already_drawn(of, unit)) {
+        ctx.occluders.push_back(unit);
       }
     }
-    if (!ctx.occluders.empty() && of.budget > 0) {
-      for (std::uint32_t unit : ctx.occluders) {
-        if (unit & cluster_flag) {
-          draw_cluster(of, unit & ~cluster_flag);
-        } else {
-          draw_object(of, unit);
-          ctx.drawn[unit] = 1;
-        }
-      }
-      ctx.occluders.clear();
+    if (of.budget > 0) {
+      for (std::uint32_t unit : ctx.occluders) draw_unit(of, unit);
     }
     ctx.occluders.clear();
   }
