@@ -4,7 +4,10 @@
 // cullkit's conservative OcclusionBuffer (draw_clip). All three read the same loaded vertices in
 // the same process, so their ratios are meaningful even on a noisy machine. Only the draw is
 // timed: each buffer is cleared with the timer paused (the clears differ in size: a float per
-// pixel for DepthRasterizer, a few bits and two depths per pixel group for MOC).
+// pixel for DepthRasterizer, a few bits and two depths per pixel group for MOC). Time is the
+// benchmark thread's CPU time (Google Benchmark's default): every rasterizer here runs on that
+// one thread, so it equals wall time when the machine is idle and, unlike wall time, does not
+// count the slices other processes take on a shared machine.
 // Names: BM_MocFill/SET/WxH/RASTERIZER; counter Mtri (a rate: Mtri/s).
 // Run: bin/cullkit_bench --benchmark_filter=MocFill (or Fill, with BM_DepthFill).
 #include <cullkit/raster/depth_rasterizer.hpp>
@@ -152,9 +155,7 @@ const bool registered = [] {
            {FillRasterizer::moc_avx2, FillRasterizer::depth_rasterizer, FillRasterizer::occlusion_buffer}) {
         const std::string name = "BM_MocFill/" + stem + "/" + std::to_string(bench::fill_sizes[size][0]) +
                                  "x" + std::to_string(bench::fill_sizes[size][1]) + "/" + to_string(r);
-        benchmark::RegisterBenchmark(name.c_str(), BM_MocFill, set, size, r)
-            ->Unit(benchmark::kMillisecond)
-            ->UseRealTime();
+        benchmark::RegisterBenchmark(name.c_str(), BM_MocFill, set, size, r)->Unit(benchmark::kMillisecond);
       }
     }
   }

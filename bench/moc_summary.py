@@ -36,7 +36,8 @@ def main(path):
         elif parts[0] == "BM_MocOcclusion" and len(parts) == 3:
             occ.setdefault(parts[1], {})[parts[2]] = b
     if fill:
-        names = sorted({r for v in fill.values() for r in v})
+        # MOC first: the other columns carry their ratio to it.
+        names = sorted({r for v in fill.values() for r in v}, key=lambda n: (n != "moc_avx2", n))
         print("| set | size | " + " | ".join(f"{n} Mtri/s" for n in names) + " |")
         print("|---" * (2 + len(names)) + "|")
         for (tset, size), v in fill.items():
@@ -60,7 +61,7 @@ def main(path):
                     methods.append(m)
         print("| scene | H | " + " | ".join(f"{m}: share_H, ms, false culls" for m in methods) + " |")
         print("|---" * (2 + len(methods)) + "|")
-        pooled = {m: [0.0, 0.0, 0.0] for m in methods}
+        pooled = {m: [0.0, 0.0, 0.0, 0.0, 0.0] for m in methods}
         for scene, v in occ.items():
             h = next(iter(v.values()))["H"]
             cells = []
@@ -73,9 +74,13 @@ def main(path):
                 pooled[m][0] += b["culled_H"]
                 pooled[m][1] += b["H"]
                 pooled[m][2] += b["false_culls"]
+                pooled[m][3] += b.get("culled_H_obj", 0.0)
+                pooled[m][4] += b.get("H_obj", 0.0)
             print(f"| {scene} | {int(h)} | " + " | ".join(cells) + " |")
         cells = [f"{p[0] / p[1]:.2f}, -, {int(p[2])}" if p[1] else "-" for p in pooled.values()]
-        print("| pooled | | " + " | ".join(cells) + " |")
+        print("| pooled (units) | | " + " | ".join(cells) + " |")
+        cells = [f"{p[3] / p[4]:.2f}" if p[4] else "-" for p in pooled.values()]
+        print("| pooled (objects) | | " + " | ".join(cells) + " |")
 
 
 if __name__ == "__main__":
