@@ -11,13 +11,13 @@
 #include <cullkit/spatial/kd_tree.hpp>
 #include <cullkit/spatial/loose_octree.hpp>
 #include <cullkit/spatial/loose_quadtree.hpp>
-#include <cullkit/spatial/plane_set_visitor.hpp>
 #include <cullkit/spatial/triangle_rays.hpp>
 
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "plane_set_visitor.hpp"
 #include "test_data.hpp"
 
 #include <algorithm>

@@ -205,11 +205,8 @@ CullContext Culler::make_context() const {
     for (const Mesh& m : s.scene->meshes) {
       for (const Primitive& p : m.primitives) max_vertices = std::max(max_vertices, p.positions.size());
     }
-    const SimdPath sp = s.config.simd;
-    const SimdLevel level = sp == SimdPath::scalar ? SimdLevel::scalar
-                            : sp == SimdPath::sse  ? SimdLevel::sse41
-                                                   : SimdLevel::best;
-    (void)c.occlusion.resize(s.config.occlusion.width, s.config.occlusion.height, level);  // size checked in build()
+    (void)c.occlusion.resize(s.config.occlusion.width, s.config.occlusion.height,
+                             s.config.simd);  // size checked in build()
     c.occlusion.reserve_vertices(max_vertices);
     c.occluder_objects.reserve(n);
     c.occluder_clusters.reserve(k);

@@ -175,7 +175,7 @@ struct ViewScratch;
 /// One view through FlatBvh: marks kept objects visible in `out` and appends them to the
 /// survivors. `scratch` holds >= max_leaf_size Containment bytes; node_hints may be null.
 FlatBvhResult frustum_flat_bvh(const FlatBvh& tree, const PlaneSet& planes, CoherencyHint* node_hints,
-                               SimdPath simd, ViewScratch& vs, CullReason* out, Containment* scratch);
+                               SimdLevel simd, ViewScratch& vs, CullReason* out, Containment* scratch);
 
 struct CullerImpl {
   const Scene* scene{nullptr};

@@ -2,8 +2,9 @@
 // Lane result: outside = any plane has dist + r + slack < 0 (or the volume is empty/NaN);
 // inside = no plane has dist - r - slack < 0; otherwise intersecting. The kernels perform the
 // same float operations in the same order, so they agree bit for bit with the scalar loop.
-#include <cullkit/culling/frustum_batch.hpp>
 #include <cullkit/scene/cpu_features.hpp>
+
+#include "frustum_batch_kernels.hpp"
 
 #include <emmintrin.h>
 
@@ -112,8 +113,8 @@ void sse_spheres(const PlaneSet& ps, const SphereSoaView& s, std::size_t begin, 
   for (; i < end; ++i) out[i - begin] = scalar_sphere(ps, s.x[i], s.y[i], s.z[i], s.radius[i]);
 }
 
-bool use_avx2(SimdPath path) noexcept {
-  return (path == SimdPath::automatic || path == SimdPath::avx2) && cpu_has_avx2();
+bool use_avx2(SimdLevel simd) noexcept {
+  return (simd == SimdLevel::best || simd == SimdLevel::avx2) && cpu_has_avx2();
 }
 
 }  // namespace
@@ -129,11 +130,11 @@ Containment classify_sphere_scalar(const PlaneSet& ps, const SphereSoaView& s, s
 }  // namespace detail
 
 void classify_aabbs(const PlaneSet& planes, const AabbSoaView& boxes, std::span<Containment> out,
-                    SimdPath path) noexcept {
+                    SimdLevel simd) noexcept {
   const std::size_t n = std::min(boxes.size(), out.size());
-  if (path == SimdPath::scalar) {
+  if (simd == SimdLevel::scalar) {
     for (std::size_t i = 0; i < n; ++i) out[i] = detail::classify_box_scalar(planes, boxes, i);
-  } else if (use_avx2(path)) {
+  } else if (use_avx2(simd)) {
     detail::classify_aabbs_avx2(planes, boxes, 0, n, out.data());
   } else {
     sse_aabbs(planes, boxes, 0, n, out.data());
@@ -141,11 +142,11 @@ void classify_aabbs(const PlaneSet& planes, const AabbSoaView& boxes, std::span<
 }
 
 void classify_spheres(const PlaneSet& planes, const SphereSoaView& spheres, std::span<Containment> out,
-                      SimdPath path) noexcept {
+                      SimdLevel simd) noexcept {
   const std::size_t n = std::min(spheres.size(), out.size());
-  if (path == SimdPath::scalar) {
+  if (simd == SimdLevel::scalar) {
     for (std::size_t i = 0; i < n; ++i) out[i] = detail::classify_sphere_scalar(planes, spheres, i);
-  } else if (use_avx2(path)) {
+  } else if (use_avx2(simd)) {
     detail::classify_spheres_avx2(planes, spheres, 0, n, out.data());
   } else {
     sse_spheres(planes, spheres, 0, n, out.data());
@@ -154,10 +155,10 @@ void classify_spheres(const PlaneSet& planes, const SphereSoaView& spheres, std:
 
 void classify_aabbs_indexed(const PlaneSet& planes, const AabbSoaView& boxes,
                             std::span<const std::uint32_t> ids, std::span<Containment> out,
-                            SimdPath path) noexcept {
+                            SimdLevel simd) noexcept {
   const std::size_t n = std::min(ids.size(), out.size());
   const std::size_t count = boxes.size();
-  if (use_avx2(path)) {
+  if (use_avx2(simd)) {
     // The AVX2 gather kernel trusts its ids: route out-of-range ones to the scalar path.
     std::size_t i = 0;
     while (i < n) {

@@ -1,16 +1,13 @@
 // AVX2 (8-lane) batch classification. Compiled with -mavx2 (cullkit_enable_avx2); callers
 // dispatch with cpu_has_avx2(). Explicit mul/add intrinsics (no FMA) keep results identical to
 // the scalar reference.
-#include <cullkit/culling/frustum_batch.hpp>
+#include "frustum_batch_kernels.hpp"
 
 #include <immintrin.h>
 
 #include <cmath>
 
 namespace cullkit::detail {
-
-Containment classify_box_scalar(const PlaneSet& ps, const AabbSoaView& b, std::size_t i) noexcept;
-Containment classify_sphere_scalar(const PlaneSet& ps, const SphereSoaView& s, std::size_t i) noexcept;
 
 namespace {
 

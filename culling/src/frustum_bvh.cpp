@@ -43,7 +43,7 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
 }
 
 FlatBvhResult frustum_flat_bvh(const FlatBvh& t, const PlaneSet& planes, CoherencyHint* node_hints,
-                               SimdPath simd, ViewScratch& vs, CullReason* out, Containment* scratch) {
+                               SimdLevel simd, ViewScratch& vs, CullReason* out, Containment* scratch) {
   FlatBvhResult res;
   if (t.nodes.empty()) return res;
   struct Item {

@@ -92,7 +92,7 @@ TEST(CullerStructures, NeverCullsWhatFlatOrBruteForceKeeps) {
     const Scene scene = open_scene(sc.spec);
     CullerConfig flat_cfg;
     flat_cfg.structure = CullStructure::flat;
-    flat_cfg.simd = SimdPath::scalar;
+    flat_cfg.simd = SimdLevel::scalar;
     // Object-level results only: with clusters, an object whose box meets the frustum may still be
     // culled because all its (tighter) cluster boxes miss it, which the box reference cannot see.
     flat_cfg.clusters.enabled = false;
@@ -236,7 +236,7 @@ TEST(CullerStructures, EdgeCasesAndNoScratchGrowth) {
 TEST(CullerStructures, BvhFastPathCountersMatchOutputs) {
   const Scene scene = open_scene("gen:city:n=5000,seed=4");
   const Aabb bounds = compute_stats(scene).bounds;
-  for (SimdPath simd : {SimdPath::scalar, SimdPath::automatic}) {
+  for (SimdLevel simd : {SimdLevel::scalar, SimdLevel::best}) {
     CullerConfig cfg;
     cfg.structure = CullStructure::bvh;
     cfg.clusters.enabled = false;

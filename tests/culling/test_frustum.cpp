@@ -180,10 +180,10 @@ TEST(FrustumBatch, SimdMatchesScalar) {
   for (int c = 0; c < 20; ++c, ++cams) {
     const Camera3 cam = random_camera(rng);
     const PlaneSet ps = frustum_from_matrix(cam.vp, cam.depth);
-    classify_aabbs(ps, boxes, ref, SimdPath::scalar);
-    classify_aabbs(ps, boxes, sse, SimdPath::sse);
-    classify_aabbs(ps, boxes, avx, SimdPath::avx2);
-    classify_aabbs(ps, boxes, aut, SimdPath::automatic);
+    classify_aabbs(ps, boxes, ref, SimdLevel::scalar);
+    classify_aabbs(ps, boxes, sse, SimdLevel::sse41);
+    classify_aabbs(ps, boxes, avx, SimdLevel::avx2);
+    classify_aabbs(ps, boxes, aut, SimdLevel::best);
     for (std::size_t i = 0; i < n; ++i) {
       ASSERT_EQ(ref[i], sse[i]) << i;
       ASSERT_EQ(ref[i], avx[i]) << i;
@@ -200,15 +200,15 @@ TEST(FrustumBatch, SimdMatchesScalar) {
         }
       }
     }
-    classify_aabbs_indexed(ps, boxes, ids, sse, SimdPath::sse);
-    classify_aabbs_indexed(ps, boxes, ids, avx, SimdPath::avx2);
+    classify_aabbs_indexed(ps, boxes, ids, sse, SimdLevel::sse41);
+    classify_aabbs_indexed(ps, boxes, ids, avx, SimdLevel::avx2);
     for (std::size_t i = 0; i < n; ++i) {
       ASSERT_EQ(sse[i], ref[ids[i]]);
       ASSERT_EQ(avx[i], ref[ids[i]]);
     }
-    classify_spheres(ps, spheres, ref, SimdPath::scalar);
-    classify_spheres(ps, spheres, sse, SimdPath::sse);
-    classify_spheres(ps, spheres, avx, SimdPath::avx2);
+    classify_spheres(ps, spheres, ref, SimdLevel::scalar);
+    classify_spheres(ps, spheres, sse, SimdLevel::sse41);
+    classify_spheres(ps, spheres, avx, SimdLevel::avx2);
     for (std::size_t i = 0; i < n; ++i) {
       ASSERT_EQ(ref[i], sse[i]);
       ASSERT_EQ(ref[i], avx[i]);

@@ -1,7 +1,6 @@
 // Shared helpers of the spatial tests: seeded random primitives, frusta and the brute-force
 // references every index query is compared with.
 #pragma once
-#include <cullkit/spatial/plane_set_visitor.hpp>
 #include <cullkit/spatial/query.hpp>
 
 #include <gtest/gtest.h>
@@ -17,6 +16,8 @@
 #include <random>
 #include <span>
 #include <vector>
+
+#include "plane_set_visitor.hpp"
 
 namespace cullkit::test {
 

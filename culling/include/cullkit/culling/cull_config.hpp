@@ -93,7 +93,7 @@ struct CullerConfig {
   ClusterConfig clusters;                       ///< Mesh splitting.
   OcclusionConfig occlusion;                    ///< Occlusion stage.
   PortalConfig portals;                         ///< Portal stage.
-  SimdPath simd{SimdPath::automatic};           ///< Batch kernel choice (tests force scalar).
+  SimdLevel simd{SimdLevel::best};              ///< Kernels of the frustum batches and occlusion buffer.
   bool plane_coherency{true};                   ///< Test last frame's rejecting plane first.
   std::uint32_t leaf_size{8};                   ///< Objects per leaf for the spatial structures.
 };

@@ -5,17 +5,17 @@
 // Planes (Gribb-Hartmann): with clip = M * (x, 1) and rows r0..r3 of M, a point is inside the
 // clip volume when -w <= x_c <= w, -w <= y_c <= w and the depth range holds. Each inequality is a
 // plane (r3 +- r_i) . (x, 1) >= 0; the planes are normalised so that dot(n, x) + d is a distance
-// in world units. Depth conventions (cullkit::DepthConvention from raster/camera.hpp): standard
-// NDC z in [-1, 1] (near: r3 + r2, far: r3 - r2) and reversed-Z z in [0, 1] with near at 1
-// (near: r3 - r2, far: r2). A plane
-// whose normal is (nearly) zero, e.g. the far plane of an infinite projection, is dropped.
+// in world units. Depth conventions (DepthConvention, <cullkit/scene/depth_convention.hpp>):
+// standard NDC z in [-1, 1] (near: r3 + r2, far: r3 - r2) and reversed-Z z in [0, 1] with near at
+// 1 (near: r3 - r2, far: r2). A plane whose normal is (nearly) zero, e.g. the far plane of an
+// infinite projection, is dropped.
 //
 // Conservativeness: a volume is called `outside` only when it lies strictly behind one plane by
 // more than a rounding slack (slack = 1e-5 * (1 + |d|) world units per plane), and `inside` only
 // when it lies in front of every plane by more than that slack. Rounding can therefore only turn
 // an answer into `intersecting`, never hide a visible volume. Empty volumes are `outside`.
-#include <cullkit/raster/camera.hpp>
 #include <cullkit/scene/aabb.hpp>
+#include <cullkit/scene/depth_convention.hpp>
 #include <cullkit/scene/obb.hpp>
 #include <cullkit/scene/sphere.hpp>
 #include <cullkit/spatial/query.hpp>  // Containment, PlaneMask (shared with the spatial indices)

@@ -2,38 +2,20 @@
 // Camera model of the reference notes (section 3.4): right-handed world, the camera looks down its
 // local -z with +y up, projections map the view volume into NDC with x, y in [-1, 1].
 //
-// Depth conventions (DepthConvention):
-//  - standard: the notes' frustum matrix; NDC z in [-1, 1], near -> -1, far -> +1. Clip volume
-//    -w <= z <= w. Depth buffers store NDC z; nearer is smaller (compare `less`), clear to 1.
-//  - reversed: reversed-Z for precision in large scenes; NDC z in [0, 1], near -> 1, far -> 0
-//    (infinite far allowed: z_ndc = n / -z_view). Clip volume 0 <= z <= w. Nearer is larger
-//    (compare `greater`), clear to 0. Float precision is then nearly uniform in log(distance).
-// In both, a far distance of +infinity gives the infinite-far limit of the matrix.
+// Depth conventions: DepthConvention (<cullkit/scene/depth_convention.hpp>), NDC z in [-1, 1]
+// (standard) or [0, 1] (reversed-Z); in both, a far distance of +infinity gives the infinite-far
+// limit of the matrix.
 //
 // Viewport map (Viewport): pixel (i, j) covers [i, i+1) x [j, j+1) in screen space and its centre
 // is (i + 0.5, j + 0.5). x_s = (x_ndc + 1) * W / 2; with y_down (default, image rows top to
 // bottom as in PNG) y_s = (1 - y_ndc) * H / 2, otherwise y_s = (y_ndc + 1) * H / 2.
 #include <cullkit/scene/camera_desc.hpp>
+#include <cullkit/scene/depth_convention.hpp>
 #include <cullkit/scene/ray.hpp>
 
 #include <glm/glm.hpp>
 
 namespace cullkit {
-
-/// How projection matrices map view depth to NDC z (see the file comment).
-enum class DepthConvention {
-  standard,  ///< NDC z in [-1, 1], near -> -1 (OpenGL, the notes' matrix).
-  reversed,  ///< NDC z in [0, 1], near -> 1, far -> 0 (reversed-Z).
-};
-
-/// Smallest NDC z inside the clip volume: -1 (standard) or 0 (reversed).
-[[nodiscard]] constexpr float ndc_z_min(DepthConvention c) noexcept {
-  return c == DepthConvention::standard ? -1.0f : 0.0f;
-}
-/// Depth-buffer clear value meaning "nothing drawn" (the far end): 1 (standard) or 0 (reversed).
-[[nodiscard]] constexpr float far_depth(DepthConvention c) noexcept {
-  return c == DepthConvention::standard ? 1.0f : 0.0f;
-}
 
 /// World-to-view look-at matrix (notes 3.4): r = normalize(d x up), u = r x d, the eye goes to the
 /// origin and d = normalize(target - eye) to -z. Requires eye != target and up not parallel to d.

@@ -1,5 +1,8 @@
 #pragma once
-// Small enums shared by the depth-only and the shaded rasterizer.
+// Small enums shared by the depth-only and the shaded rasterizer (SimdLevel, the kernel choice,
+// comes from scene/ because culling takes it too).
+#include <cullkit/scene/simd_level.hpp>
+
 #include <cstdint>
 
 namespace cullkit {
@@ -21,15 +24,6 @@ enum class CullMode : std::uint8_t {
   none,   ///< Draw both faces.
   back,   ///< Discard clockwise (back) faces.
   front,  ///< Discard counter-clockwise (front) faces.
-};
-
-/// Kernel choice of the depth-only path. `best` picks AVX2 when cpu_has_avx2(), else SSE4.1 when
-/// cpu_has_sse41(), else scalar. All produce bit-identical depth.
-enum class SimdLevel : std::uint8_t {
-  best,    ///< Fastest the CPU supports.
-  scalar,  ///< Portable reference.
-  sse41,   ///< SSE4.1 (falls back to scalar when unsupported).
-  avx2,    ///< AVX2 (falls back to SSE4.1/scalar when unsupported).
 };
 
 /// Number of sub-pixel bits of the fixed-point vertex positions (1/256 pixel).

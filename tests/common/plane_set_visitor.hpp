@@ -1,7 +1,8 @@
 #pragma once
-// A ready-made FrustumVisitor: classifies against a caller-given set of up to 32 planes (plane
-// masking included) and appends the ids it is given to a caller-owned buffer. The culling module
-// builds its own visitors the same way; tests use this one against brute force.
+// Test and benchmark support (not installed): a ready-made FrustumVisitor that classifies against
+// a caller-given set of up to 32 planes (plane masking included) and appends the ids it is given
+// to a caller-owned buffer. The culling module builds its own visitors the same way; tests use
+// this one against brute force.
 #include <cullkit/scene/obb.hpp>
 #include <cullkit/scene/plane.hpp>
 #include <cullkit/spatial/query.hpp>

@@ -1,0 +1,18 @@
+#pragma once
+// Which SIMD kernels a component uses. One enum for every module: the depth-only rasterizer and
+// the occlusion buffer (raster) and the frustum batches (culling) take it, so a culler
+// configuration passes one value to all of them. Choosing a level never changes results: every
+// kernel family gives bit-identical output at every level.
+#include <cstdint>
+
+namespace cullkit {
+
+/// Kernel choice. Levels the CPU lacks (cpu_features.hpp) fall back to the next narrower one.
+enum class SimdLevel : std::uint8_t {
+  best,    ///< The widest the CPU supports: AVX2 when cpu_has_avx2(), else the 4-lane kernels.
+  scalar,  ///< Portable reference loops.
+  sse41,   ///< 4 lanes: SSE4.1 where a kernel needs it (raster; scalar without it), SSE2 otherwise.
+  avx2,    ///< 8 lanes (falls back to the 4-lane kernels, then scalar, when unsupported).
+};
+
+}  // namespace cullkit
