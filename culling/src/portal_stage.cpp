@@ -14,16 +14,22 @@
 //  - a cell already on the current chain is not re-entered (a straight line of sight cannot
 //    leave and re-enter a convex cell); chains longer than max_depth or more than max_frusta
 //    frusta make the stage keep everything this frame (portal_fallback); so do orthographic views.
+#include <cullkit/scene/clip_polygon.hpp>
+
 #include "culler_impl.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <span>
 
 namespace cullkit::detail {
 namespace {
 
-// Clips polygon `in` against every plane of `ps` into `out` (uses `tmp`); returns false when the
-// polygon would exceed the scratch capacity (caller then treats the portal as unclipped).
+// Clips polygon `poly` against every plane of `ps` (cullkit::clip_convex_polygon, using `tmp`);
+// returns false when the polygon would exceed the scratch capacity (caller then treats the
+// portal as unclipped). Crossing points are interpolated along the polygon's edges
+// (CutAlongEdge), as the narrowed frusta have always been built; a portal is one polygon, so the
+// shared-edge agreement of CutFromFront buys nothing here.
 // Only planes through (or behind) the eye clip: a line of sight crosses the portal between the
 // eye and the visible point, so the near plane must not cut the portal (a portal closer than the
 // near plane still lets the rays that start beyond it through).
@@ -31,20 +37,13 @@ bool clip_polygon(const PlaneSet& ps, const glm::vec3& eye, float eye_tol, std::
                   std::vector<glm::vec3>& tmp) {
   for (int i = 0; i < ps.count && poly.size() >= 3; ++i) {
     if (ps.distance(i, eye) < -eye_tol) continue;
-    tmp.clear();
-    const std::size_t n = poly.size();
     const float slack = ps.slack[static_cast<std::size_t>(i)];
-    for (std::size_t k = 0; k < n; ++k) {
-      const glm::vec3& a = poly[k];
-      const glm::vec3& b = poly[(k + 1) % n];
-      const float da = ps.distance(i, a) + slack, db = ps.distance(i, b) + slack;
-      if (da >= 0.0f) tmp.push_back(a);
-      if ((da >= 0.0f) != (db >= 0.0f)) {
-        const float t = da / (da - db);
-        tmp.push_back(a + (b - a) * t);
-      }
-      if (tmp.size() + 2 > tmp.capacity()) return false;
-    }
+    tmp.resize(tmp.capacity());  // reserved in make_context: never allocates
+    const std::size_t m = clip_convex_polygon(
+        std::span<const glm::vec3>(poly), std::span<glm::vec3>(tmp),
+        [&](const glm::vec3& p) { return ps.distance(i, p) + slack; }, HalfSpace{}, CutAlongEdge{});
+    if (m == clip_overflow) return false;
+    tmp.resize(m);
     poly.swap(tmp);
   }
   return true;

@@ -1,9 +1,15 @@
 #pragma once
-// Internal: Sutherland-Hodgman clipping in homogeneous clip space (notes 4.2) of a convex polygon
-// whose vertices are K floats (x, y, z, w, attributes...). Attributes are clipped linearly in clip
-// space, which is exact for anything that is affine in clip space (all our attributes).
+// Internal: Sutherland-Hodgman clipping in homogeneous clip space of a convex polygon whose
+// vertices are K floats (x, y, z, w, attributes...), with cullkit::clip_convex_polygon per plane.
+// Attributes are clipped linearly in clip space, which is exact for anything that is affine in
+// clip space (all our attributes).
+#include <cullkit/scene/clip_polygon.hpp>
+
 #include <array>
+#include <cstddef>
 #include <cstdint>
+#include <span>
+#include <utility>
 
 namespace cullkit::detail {
 
@@ -45,43 +51,30 @@ inline ClipPlanes make_clip_planes(float z_min, float gx, float gy) noexcept {
 inline constexpr int max_clip_vertices = 3 + ClipPlanes::max_planes;
 
 /// Clips the polygon in `poly` (n vertices of K floats) against the planes whose bit is set in
-/// `mask`; returns the new vertex count (0 when nothing is left). `tmp` is scratch.
+/// `mask` (cullkit::clip_convex_polygon per plane: keeps distance >= 0, crossing points from the
+/// inside vertex, so two triangles sharing a clipped edge get the same point); returns the new
+/// vertex count, 0 when nothing is left or when rounding made the polygon outgrow the arrays (not
+/// seen in practice: a triangle against 8 planes needs at most 11 vertices when convex). `tmp`
+/// is scratch.
 template <int K>
 int clip_polygon(std::array<std::array<float, K>, max_clip_vertices>& poly, int n,
                  std::array<std::array<float, K>, max_clip_vertices>& tmp, const ClipPlanes& planes,
                  std::uint32_t mask) noexcept {
+  using Vertex = std::array<float, K>;
   auto* in = &poly;
   auto* out = &tmp;
-  for (int p = 0; p < planes.count && n > 0; ++p) {
+  std::size_t count = static_cast<std::size_t>(n);
+  for (int p = 0; p < planes.count && count > 0; ++p) {
     if ((mask & (1u << p)) == 0) continue;
-    int m = 0;
-    for (int i = 0; i < n; ++i) {
-      const auto& a = (*in)[i];
-      const auto& b = (*in)[(i + 1) % n];
-      const float da = planes.distance(p, a.data());
-      const float db = planes.distance(p, b.data());
-      if (da >= 0.0f) (*out)[m++] = a;  // inside start vertex is kept
-      if ((da >= 0.0f) != (db >= 0.0f)) {
-        // Intersection computed from the inside vertex towards the outside one, so a shared
-        // edge of two triangles produces the same point in both.
-        const bool a_in = da >= 0.0f;
-        const auto& s = a_in ? a : b;
-        const auto& e = a_in ? b : a;
-        const float ds = a_in ? da : db;
-        const float de = a_in ? db : da;
-        const float t = ds / (ds - de);
-        auto& v = (*out)[m++];
-        for (int k = 0; k < K; ++k) v[k] = s[k] + t * (e[k] - s[k]);
-      }
-      if (m >= max_clip_vertices) break;
-    }
-    n = m;
+    count = clip_convex_polygon(std::span<const Vertex>(in->data(), count), std::span<Vertex>(*out),
+                                [&](const Vertex& v) { return planes.distance(p, v.data()); });
+    if (count == clip_overflow) return 0;
     std::swap(in, out);
   }
   if (in != &poly) {
-    for (int i = 0; i < n; ++i) poly[i] = (*in)[i];
+    for (std::size_t i = 0; i < count; ++i) poly[i] = (*in)[i];
   }
-  return n;
+  return static_cast<int>(count);
 }
 
 }  // namespace cullkit::detail

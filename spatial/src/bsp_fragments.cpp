@@ -2,11 +2,11 @@
 // Per node, candidates are the source planes of evenly sampled fragments plus the three axis
 // planes through the median of the sampled centroids; cost = split_weight * straddling +
 // balance_weight * |front - back| (as the plain builder). A straddling fragment is cut by the
-// plane (Sutherland-Hodgman on the triangle, the convex piece on each side fan-triangulated);
-// fragments within epsilon of the plane stay at the node. Splitting continues until a node holds
-// at most one fragment, only fragments in one plane, or a convex set (convex_kind()): then no two
-// fragments of a leaf can overlap along a ray in an order the traversal does not know, and the
-// far side / own / near side traversal is exact.
+// plane (Sutherland-Hodgman, cullkit::split_convex_polygon, on the triangle; the convex piece on
+// each side fan-triangulated); fragments within epsilon of the plane stay at the node. Splitting
+// continues until a node holds at most one fragment, only fragments in one plane, or a convex set
+// (convex_kind()): then no two fragments of a leaf can overlap along a ray in an order the
+// traversal does not know, and the far side / own / near side traversal is exact.
 //
 // Why it terminates: the candidates of a node include the plane of one of its fragments, which
 // lies "on" it, so each side is strictly smaller than the node unless cuts add pieces; with cuts
@@ -28,6 +28,7 @@
 //
 // Parallel and deterministic exactly as the plain builder: chunks per TBB task, concatenated in
 // preorder by one sequential pass.
+#include <cullkit/scene/clip_polygon.hpp>
 #include <cullkit/spatial/build_error.hpp>
 
 #include "bsp_build_common.hpp"
@@ -43,6 +44,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <span>
 #include <string>
 
 namespace cullkit {
@@ -143,33 +145,32 @@ struct BspFragmentBuilder::Work {
     }
   }
 
-  // Sutherland-Hodgman against the plane with signed distances d; vertices within eps are on the
-  // plane and go to both sides, so cuts happen only on edges crossing from > eps to < -eps.
+  // Splits the piece by the plane with signed distances d (cullkit::split_convex_polygon, Slab
+  // rule): vertices within eps are on the plane and go to both sides, so cuts happen only on
+  // edges crossing from > eps to < -eps. Crossing points are interpolated along the triangle's
+  // edges (CutAlongEdge), as the trees have always been built (byte-identical fragments).
   void cut(const Piece& f, const std::array<float, 3>& d, std::vector<Piece>& front,
            std::vector<Piece>& back) const {
+    struct Corner {
+      glm::vec3 p;
+      float d;
+      std::uint8_t tag;
+    };
+    const std::array<Corner, 3> in{Corner{f.v[0], d[0], f.corner[0]}, Corner{f.v[1], d[1], f.corner[1]},
+                                   Corner{f.v[2], d[2], f.corner[2]}};
+    std::array<Corner, 4> fc{}, bc{};  // a triangle split by a plane: at most 4 corners a side
+    std::size_t nf = 0, nb = 0;
+    const bool fits = split_convex_polygon(
+        std::span<const Corner>(in), std::span<Corner>(fc), std::span<Corner>(bc), nf, nb,
+        [](const Corner& c) { return c.d; }, Slab{eps},
+        [](const Corner& a, const Corner& b, float da, float db) {
+          return Corner{CutAlongEdge{}(a.p, b.p, da, db), 0.0f, cut_point};
+        });
+    if (!fits) return;  // unreachable: at most two of the three edges are cut
     std::array<glm::vec3, 4> fp{}, bp{};
     std::array<std::uint8_t, 4> ft{}, bt{};
-    std::size_t nf = 0, nb = 0;
-    for (std::size_t i = 0; i < 3; ++i) {
-      const std::size_t j = (i + 1) % 3;
-      const int si = d[i] > eps ? 1 : (d[i] < -eps ? -1 : 0);
-      const int sj = d[j] > eps ? 1 : (d[j] < -eps ? -1 : 0);
-      if (si >= 0) {
-        ft[nf] = f.corner[i];
-        fp[nf++] = f.v[i];
-      }
-      if (si <= 0) {
-        bt[nb] = f.corner[i];
-        bp[nb++] = f.v[i];
-      }
-      if (si * sj < 0) {
-        const glm::vec3 p = f.v[i] + (f.v[j] - f.v[i]) * (d[i] / (d[i] - d[j]));
-        ft[nf] = cut_point;
-        fp[nf++] = p;
-        bt[nb] = cut_point;
-        bp[nb++] = p;
-      }
-    }
+    for (std::size_t i = 0; i < nf; ++i) fp[i] = fc[i].p, ft[i] = fc[i].tag;
+    for (std::size_t i = 0; i < nb; ++i) bp[i] = bc[i].p, bt[i] = bc[i].tag;
     emit(fp, ft, static_cast<int>(nf), f.source, front);
     emit(bp, bt, static_cast<int>(nb), f.source, back);
   }

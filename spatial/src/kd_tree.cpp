@@ -8,6 +8,7 @@
 // concatenates the chunks in preorder. Bins are integer sums (parallel_reduce at big nodes) and
 // boxes only take min/max, and the split choice reads nothing but the node's own references, so
 // the node arrays are byte-identical for any thread count.
+#include <cullkit/scene/clip_polygon.hpp>
 #include <cullkit/spatial/build_error.hpp>
 #include <cullkit/spatial/kd_tree.hpp>
 
@@ -22,6 +23,7 @@
 #include <bit>
 #include <limits>
 #include <memory>
+#include <span>
 #include <string>
 
 namespace cullkit {
@@ -36,32 +38,31 @@ struct Ref {
   Aabb box;
 };
 
-// Exact box of triangle (a, b, c) clipped to `cell` (Sutherland-Hodgman on the 6 slabs), grown
-// by a relative epsilon and intersected with the cell. Empty when the triangle misses the cell.
+// Exact box of triangle (a, b, c) clipped to `cell` (cullkit::clip_convex_polygon on the 6 slab
+// planes), grown by a relative epsilon and intersected with the cell. Empty when the triangle
+// misses the cell. Crossing points are interpolated along the polygon's edges with t from the
+// split coordinate alone and that coordinate set to the plane exactly, as the trees have always
+// been built (so the trees stay byte-identical); the padding keeps the box conservative for
+// either direction of interpolation.
 Aabb clipped_box(const glm::vec3& a, const glm::vec3& b, const glm::vec3& c, const Aabb& cell) {
-  std::array<glm::vec3, 16> poly{a, b, c};
+  std::array<glm::vec3, 16> poly{a, b, c};  // a triangle clipped by 6 planes has at most 9 vertices
   std::array<glm::vec3, 16> next{};
   std::size_t n = 3;
   for (int axis = 0; axis < 3 && n > 0; ++axis) {
     for (int side = 0; side < 2 && n > 0; ++side) {
       const float plane = side == 0 ? cell.min[axis] : cell.max[axis];
-      auto inside = [&](const glm::vec3& p) { return side == 0 ? p[axis] >= plane : p[axis] <= plane; };
-      std::size_t m = 0;
-      for (std::size_t i = 0; i < n; ++i) {
-        const glm::vec3& p = poly[i];
-        const glm::vec3& q = poly[(i + 1) % n];
-        const bool pin = inside(p);
-        const bool qin = inside(q);
-        if (pin) next[m++] = p;
-        if (pin != qin && m < next.size()) {
-          const float t = (plane - p[axis]) / (q[axis] - p[axis]);
-          glm::vec3 x = p + (q - p) * t;
-          x[axis] = plane;
-          next[m++] = x;
-        }
-      }
+      // Inside: p[axis] >= plane (min side) or <= plane (max side); exact as a float difference.
+      auto distance = [&](const glm::vec3& p) { return side == 0 ? p[axis] - plane : plane - p[axis]; };
+      auto cut = [&](const glm::vec3& p, const glm::vec3& q, float, float) {
+        const float t = (plane - p[axis]) / (q[axis] - p[axis]);
+        glm::vec3 x = p + (q - p) * t;
+        x[axis] = plane;
+        return x;
+      };
+      n = clip_convex_polygon(std::span<const glm::vec3>(poly.data(), n), std::span<glm::vec3>(next),
+                              distance, HalfSpace{}, cut);
+      if (n == clip_overflow) n = 0;  // unreachable (at most 9 of 16); an empty box is then safe
       poly = next;
-      n = m;
     }
   }
   Aabb box;
