@@ -5,8 +5,10 @@
 #include "cli_tool_util.hpp"
 #include "commands.hpp"
 #include "cull_run.hpp"
+#include "output_file.hpp"
 #include "path_io.hpp"
 #include "scene_source.hpp"
+#include "view_camera.hpp"
 #include "viz.hpp"
 
 #include <chrono>
@@ -23,6 +25,7 @@ CommandRunner add_demo_command(CLI::App& root) {
     std::string size{"1280x720"};
     std::string cull{"all"};
     std::string structure{"bvh"};
+    std::string camera;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd =
@@ -34,12 +37,17 @@ CommandRunner add_demo_command(CLI::App& root) {
       ->capture_default_str();
   cmd->add_option("--structure", o->structure, "flat, graph, octree, quadtree, kdtree, bsp or bvh")
       ->capture_default_str();
+  cmd->add_option("--camera", o->camera,
+                  "gltf:N, a scene camera's name, or eye=X,Y,Z:target=X,Y,Z[:up=X,Y,Z][:fovy=DEG] "
+                  "(default: inside the scene)");
   return [o] {
     return run_with_usage_errors([&] {
       const ImageSize size = parse_size(o->size);
       const CullStage stages = parse_stages(o->cull);
-      const auto structures = parse_structures(o->structure);
-      if (structures.size() != 1) throw CLI::ValidationError("--structure", "demo takes one structure");
+      CullerConfig config;
+      config.stages = stages;
+      config.structure = parse_structure_name(o->structure, "demo");
+      const CameraChoice choice = parse_camera_choice(o->camera);
 
       const auto t0 = std::chrono::steady_clock::now();
       const Scene scene = open_scene_source(o->scene);
@@ -60,12 +68,10 @@ CommandRunner add_demo_command(CLI::App& root) {
       viz.overlays.occluders = true;  // the demo culls with occlusion: show what occluded
       const glm::ivec2 panel = camera_panel_size(viz);
       const Aabb bounds = scene_bounds(scene);
-      const CameraSpec spec = inside_camera(scene, bounds);
-      const Camera camera =
-          make_camera(spec, static_cast<float>(panel.x) / static_cast<float>(panel.y), bounds);
-      CullerConfig config;
-      config.stages = stages;
-      config.structure = structures.front();
+      const ViewCamera view = resolve_camera(choice, inside_camera(scene, bounds), o->scene, scene, bounds,
+                                             static_cast<float>(panel.x) / static_cast<float>(panel.y));
+      const CameraSpec& spec = view.pose;
+      const Camera& camera = view.camera;
       CullRun run(scene, config);
       // Two frames: the first warms the context (allocation, coherency); the second is reported.
       for (int k = 0; k < 2; ++k) {
@@ -106,10 +112,7 @@ CommandRunner add_demo_command(CLI::App& root) {
           "cullkit demo: " + scene_label(o->scene) + "  structure " + to_string(config.structure));
       const auto t1 = std::chrono::steady_clock::now();
       const Framebuffer image = render_visualisation(frame, viz);
-      if (const RasterStatus ws = write_color_png(image, o->out); ws != RasterStatus::ok) {
-        std::fprintf(stderr, "error: %s: cannot write PNG (%s)\n", o->out.c_str(), to_string(ws));
-        return 1;
-      }
+      write_png_file(image, o->out);  // OutputError: main() prints "error: FILE: reason", exit 1
       std::printf("wrote %s (%dx%d, rendered in %.0f ms)\n", o->out.c_str(), size.width, size.height,
                   std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count());
       return 0;

@@ -3,6 +3,7 @@
 // "error: FILE: PATH: reason" with exit code 1.
 #include "cli_common.hpp"
 #include "commands.hpp"
+#include "gltf_node_map.hpp"
 
 #include <cullkit/scene/scene_generators.hpp>
 
@@ -57,6 +58,12 @@ int run_info(const InfoArgs& args) {
                 s.bounds.min.z, s.bounds.max.x, s.bounds.max.y, s.bounds.max.z);
   }
   std::printf("cameras         %zu\n", scene.cameras.size());
+  const GltfNodeMap nodes(args.scene, scene);
+  for (const CameraDesc& c : scene.cameras) {
+    const std::int64_t g = nodes.camera_index(c.node);
+    std::printf("  - %s%s'%s' (%s)\n", g >= 0 ? "gltf:" : "", g >= 0 ? (std::to_string(g) + " ").c_str() : "",
+                c.name.c_str(), c.kind == CameraDesc::Kind::perspective ? "perspective" : "orthographic");
+  }
   if (!scene.cells.empty())
     std::printf("cells/portals   %zu / %zu\n", scene.cells.size(), scene.portals.size());
   std::printf("warnings        %zu\n", scene.warnings.size());

@@ -8,6 +8,7 @@
 // mismatches (edge ties, where the ray passes within input rounding of a triangle boundary, are
 // reported, not failures: see compare_hits) or the batch differs from the single rays.
 #include "cli_common.hpp"
+#include "cli_tool_util.hpp"
 #include "commands.hpp"
 #include "scene_source.hpp"
 
@@ -22,6 +23,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <fstream>
+#include <limits>
 #include <memory>
 #include <string>
 #include <type_traits>
@@ -34,6 +37,8 @@ namespace {
 struct RaysOptions {
   std::string scene;
   std::string structure{"bvh"};
+  std::string count_text{"100000"};  // strict whole numbers (cli_parse.hpp), parsed by the runner
+  std::string seed_text{"1"};
   std::size_t count{100000};
   std::uint64_t seed{1};
   int threads{0};
@@ -105,7 +110,35 @@ Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<
   return out;
 }
 
+// Bytes each ray holds while the command runs: the ray, our batch and single-ray hits, and
+// Embree's single and stream hits.
+constexpr std::size_t kBytesPerRay = sizeof(Ray) + 2 * sizeof(RayHit) + 2 * sizeof(OracleHit);
+
+// Memory the kernel reports as available (MemAvailable), or 0 when unknown.
+std::uint64_t available_memory_bytes() {
+  std::ifstream in("/proc/meminfo");
+  std::string key;
+  std::uint64_t kib = 0;
+  std::string unit;
+  while (in >> key >> kib >> unit) {
+    if (key == "MemAvailable:") return kib * 1024;
+  }
+  return 0;
+}
+
 int run_rays(const RaysOptions& o) {
+  // Refuse a count whose rays and hits alone cannot fit before loading or building anything.
+  const std::uint64_t need = static_cast<std::uint64_t>(o.count) * kBytesPerRay;
+  const std::uint64_t have = available_memory_bytes();
+  if (have > 0 && need > have / 2) {
+    std::fprintf(
+        stderr,
+        "error: --count: %zu rays need %.2f GiB for rays and hits (%zu bytes each), more than half of "
+        "the %.2f GiB available; at most %llu rays here\n",
+        o.count, static_cast<double>(need) / 1073741824.0, kBytesPerRay,
+        static_cast<double>(have) / 1073741824.0, static_cast<unsigned long long>(have / 2 / kBytesPerRay));
+    return 2;
+  }
   const Scene scene = open_scene_source(o.scene);
   const EmbreeScene oracle = [&] {
     if (o.threads > 0) {
@@ -214,16 +247,23 @@ CommandRunner add_rays_command(CLI::App& root) {
   sub->add_option("scene", opts->scene, "glTF file or generator spec (gen:city:n=1000,...)")->required();
   sub->add_option("--structure", opts->structure, "Index: kdtree, bsp or bvh")
       ->check(CLI::IsMember({"kdtree", "bsp", "bvh"}));
-  sub->add_option("--count", opts->count, "Number of rays")
-      ->check(CLI::Range(std::size_t{1}, std::size_t{100000000}));
-  sub->add_option("--seed", opts->seed, "Ray seed");
+  sub->add_option("--count", opts->count_text,
+                  "Number of rays (1..100000000, and rays and hits must fit in "
+                  "half the available memory)");
+  sub->add_option("--seed", opts->seed_text, "Ray seed (0..2^64-1)");
   sub->add_option("--threads", opts->threads, "Build threads (0 = all)")->check(CLI::Range(0, 1024));
   sub->add_option("--batch", opts->batch,
                   "Batch scheduling of our rays: auto (interleaved on layouts from 16 MiB), sequential or "
                   "interleaved (results are identical)")
       ->check(CLI::IsMember({"auto", "sequential", "interleaved"}));
   sub->add_flag("--json", opts->json, "JSON output");
-  return [opts] { return run_rays(*opts); };
+  return [opts] {
+    return run_with_usage_errors([&] {
+      opts->count = static_cast<std::size_t>(parse_whole(opts->count_text, "--count", 1, 100000000));
+      opts->seed = parse_whole(opts->seed_text, "--seed", 0, std::numeric_limits<std::uint64_t>::max());
+      return run_rays(*opts);
+    });
+  };
 }
 
 }  // namespace cullkit::cli

@@ -1,7 +1,7 @@
-// `cullkit validate SCENE --views N --seed S --size WxH --cull STAGES [--structure NAME] [--json]`:
-// runs the culler and the Embree visibility oracle on N seeded random views and reports, per view
-// and in total, oracle_visible, kept, false_culls (visible by the oracle but culled), tightness
-// (culled / (objects - oracle_visible)), times, and the occlusion share (occlusion_meter.hpp:
+// `cullkit validate SCENE --views N --seed S --size WxH --cull STAGES [--structure NAME] [--camera C]
+// [--json]`: runs the culler and the Embree visibility oracle on N seeded random views (or one --camera) and
+// reports, per view and in total, oracle_visible, kept, false_culls (visible by the oracle but culled),
+// tightness (culled / (objects - oracle_visible)), times, and the occlusion share (occlusion_meter.hpp:
 // frustum survivors, hidden survivors, occlusion culled, at object and cluster level). Exit 1
 // when any false cull occurs.
 #include <cullkit/culling/culler.hpp>
@@ -10,49 +10,37 @@
 #include <cullkit/scene/scene_generators.hpp>
 
 #include <algorithm>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <memory>
-#include <sstream>
+#include <numbers>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 #include "cli_common.hpp"
 #include "commands.hpp"
+#include "gltf_node_map.hpp"
+#include "path_io.hpp"
+#include "scene_source.hpp"
+#include "view_camera.hpp"
 
 namespace cullkit::cli {
 namespace {
 
 struct ValidateOptions {
   std::string scene;
-  std::size_t views{16};
-  std::uint64_t seed{1};
+  std::string views{"16"};  // strict whole numbers (cli_parse.hpp)
+  std::string seed{"1"};
   std::string size{"128x96"};
   std::string cull{"frustum"};
   std::string structure{"bvh"};
+  std::string camera;       // one scene or explicit camera instead of the random views
+  bool views_given{false};  // --views or --seed given (they contradict --camera)
   bool json{false};
 };
-
-CullStage parse_stages(const std::string& text) {
-  CullStage stages = CullStage::none;
-  std::stringstream ss(text);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (item == "frustum") {
-      stages = stages | CullStage::frustum;
-    } else if (item == "backface") {
-      stages = stages | CullStage::backface;
-    } else if (item == "portal") {
-      stages = stages | CullStage::portal;
-    } else if (item == "occlusion") {
-      stages = stages | CullStage::occlusion;
-    } else {
-      throw CLI::ValidationError("--cull",
-                                 "unknown stage '" + item + "' (use frustum,backface,portal,occlusion)");
-    }
-  }
-  if (stages == CullStage::none) throw CLI::ValidationError("--cull", "no stage given");
-  return stages;
-}
 
 // The share as JSON: null when there was nothing hidden to cull.
 nlohmann::json share_json(const OcclusionShare& s) {
@@ -85,25 +73,69 @@ double tightness(std::uint64_t objects, std::uint64_t visible, std::uint64_t kep
   return invisible == 0 ? 1.0 : static_cast<double>(objects - kept) / static_cast<double>(invisible);
 }
 
+// One view and what an independent renderer needs to reproduce it.
+struct ViewRecord {
+  View view;                 // culled and rendered by the oracle
+  glm::vec3 target{0.0f};    // eye + unit forward
+  glm::vec3 up{0.0f};        // camera +y in world space
+  float fovy_degrees{0.0f};  // 0 for an orthographic camera
+  float near_plane{0.0f};    // world units
+  float far_plane{0.0f};     // +inf for an infinite far plane
+};
+
+nlohmann::json vec_json(const glm::vec3& v) {
+  return nlohmann::json::array({v.x, v.y, v.z});
+}
+
+nlohmann::json camera_json(const ViewRecord& r) {
+  nlohmann::json vp = nlohmann::json::array();
+  for (int c = 0; c < 4; ++c) {
+    for (int k = 0; k < 4; ++k) vp.push_back(r.view.view_projection[c][k]);
+  }
+  return {{"eye", vec_json(r.view.eye)},
+          {"target", vec_json(r.target)},
+          {"up", vec_json(r.up)},
+          {"fovy_deg", r.fovy_degrees},
+          {"near", r.near_plane},
+          {"far", std::isfinite(r.far_plane) ? nlohmann::json(r.far_plane) : nlohmann::json(nullptr)},
+          {"size", {r.view.width, r.view.height}},
+          {"depth", r.view.depth == DepthConvention::standard ? "standard" : "reversed"},
+          {"view_projection", vp}};
+}
+
+// Sorted, distinct glTF node indices of the objects whose flag is set (null without a map).
+nlohmann::json node_list(const Culler& culler, const GltfNodeMap& nodes,
+                         const std::vector<std::uint8_t>& flags) {
+  if (!nodes.available()) return nullptr;
+  std::vector<std::int64_t> out;
+  for (std::uint32_t i = 0; i < flags.size(); ++i) {
+    if (flags[i] != 0) out.push_back(nodes.node_index(culler.object_node(i)));
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+  return out;
+}
+
 int run_validate(const ValidateOptions& o) {
   ImageSize size;
   CullerConfig config;
+  RandomViewParams rp;
+  CameraChoice choice;
   try {
     size = parse_size(o.size);
     config.stages = parse_stages(o.cull);
+    config.structure = parse_structure_name(o.structure, "validate");
+    rp.count = static_cast<std::size_t>(parse_whole(o.views, "--views", 1, 100000));
+    rp.seed = parse_whole(o.seed, "--seed", 0, std::numeric_limits<std::uint64_t>::max());
+    choice = parse_camera_choice(o.camera);
+    if (choice.kind != CameraChoice::Kind::default_view && o.views_given) {
+      throw CLI::ValidationError("--camera", "culls one camera: --views and --seed do not apply");
+    }
   } catch (const CLI::ValidationError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;  // usage
   }
-  if (!parse_structure(o.structure.c_str(), config.structure) || config.structure == CullStructure::flat) {
-    if (o.structure != "flat") {
-      std::fprintf(stderr,
-                   "error: --structure must be one of octree,quadtree,kdtree,bsp,bvh,graph (got '%s')\n",
-                   o.structure.c_str());
-      return 2;
-    }
-  }
-  const Scene scene = open_scene(o.scene);
+  const Scene scene = open_scene_source(o.scene);
   Culler culler = [&] {
     try {
       return Culler::build(scene, config);
@@ -114,13 +146,47 @@ int run_validate(const ValidateOptions& o) {
   CullContext context = culler.make_context();
   const VisibilityOracle oracle(scene, culler);
   OcclusionMeter meter(scene, culler);
+  const GltfNodeMap nodes(o.scene, scene);
   OcclusionAccounting t_share;
-  RandomViewParams rp;
-  rp.count = o.views;
-  rp.seed = o.seed;
   rp.width = size.width;
   rp.height = size.height;
-  const std::vector<View> views = random_views(scene, rp);
+  std::vector<ViewRecord> records;
+  if (choice.kind != CameraChoice::Kind::default_view) {
+    ViewCamera vc;
+    try {
+      vc = resolve_camera(choice, CameraSpec{}, o.scene, scene, scene_bounds(scene),
+                          static_cast<float>(size.width) / static_cast<float>(size.height));
+    } catch (const CLI::ValidationError& e) {
+      std::fprintf(stderr, "error: %s\n", e.what());
+      return 2;
+    }
+    ViewRecord r;
+    r.view = make_view(vc.camera.view(), vc.camera.projection(), size.width, size.height,
+                       vc.camera.depth_convention());
+    r.target = vc.pose.target;
+    r.up = vc.pose.up;
+    r.fovy_degrees = vc.pose.fovy_degrees;
+    r.near_plane = vc.camera.near_distance();
+    r.far_plane = vc.camera.far_distance();
+    records.push_back(r);
+  } else {
+    for (const RandomView& v : random_view_records(scene, rp)) {
+      ViewRecord r;
+      r.view = v.view;
+      r.target = v.view.eye + v.direction;
+      // Row 1 of a symmetric perspective's P * V is cot(fovy / 2) times the camera's up axis.
+      const glm::mat4& m = v.view.view_projection;
+      const glm::vec3 row1(m[0][1], m[1][1], m[2][1]);
+      r.up = glm::normalize(row1);
+      r.fovy_degrees = 2.0f * std::atan(1.0f / glm::length(row1)) * 180.0f / std::numbers::pi_v<float>;
+      r.near_plane = v.near_plane;
+      r.far_plane = v.far_plane;
+      records.push_back(r);
+    }
+  }
+  std::vector<View> views;
+  for (const ViewRecord& r : records) views.push_back(r.view);
+  std::vector<std::uint8_t> seen(culler.object_count()), kept(culler.object_count());
   std::vector<CullReason> objects(culler.object_count()), clusters(culler.cluster_count());
   VisibilityImage image;
   nlohmann::json per_view = nlohmann::json::array();
@@ -134,7 +200,10 @@ int run_validate(const ValidateOptions& o) {
       return 1;
     }
     const auto t0 = std::chrono::steady_clock::now();
-    (void)oracle.render(views[v], image);
+    if (!oracle.render(views[v], image)) {
+      std::fprintf(stderr, "error: view %zu: the oracle refused the view\n", v);
+      return 1;
+    }
     const double oracle_ms =
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     const VisibilityComparison cmp = oracle.compare(image, {objects, clusters});
@@ -161,6 +230,13 @@ int run_validate(const ValidateOptions& o) {
                                {"occlusion", stats.occlusion.objects_culled}}}};
     add_share_fields(record, "", share.objects);
     add_share_fields(record, "cluster_", share.clusters);
+    record["camera"] = camera_json(records[v]);
+    if (o.json) {
+      oracle.visible_sets(image, seen, {});
+      for (std::size_t i = 0; i < objects.size(); ++i) kept[i] = objects[i] == CullReason::visible ? 1 : 0;
+      record["oracle_visible_nodes"] = node_list(culler, nodes, seen);
+      record["kept_nodes"] = node_list(culler, nodes, kept);
+    }
     per_view.push_back(std::move(record));
     if (!o.json) {
       std::printf(
@@ -185,7 +261,10 @@ int run_validate(const ValidateOptions& o) {
                             {"cull_ms_median", median}};
     add_share_fields(total, "", t_share.objects);
     add_share_fields(total, "cluster_", t_share.clusters);
-    print_json({{"per_view", per_view}, {"total", total}});
+    // Where the node indices come from: the glTF file, or the file `cullkit gen SPEC` writes.
+    nlohmann::json node_source = nullptr;
+    if (nodes.available()) node_source = o.scene.rfind("gen:", 0) == 0 ? "cullkit gen" : "gltf";
+    print_json({{"node_indices", node_source}, {"per_view", per_view}, {"total", total}});
   } else {
     std::printf(
         "total: views %zu  objects %zu  oracle_visible %llu  kept %llu  false_culls %llu  tightness %.3f  "
@@ -205,13 +284,19 @@ CommandRunner add_validate_command(CLI::App& root) {
   CLI::App* sub =
       root.add_subcommand("validate", "Cull seeded random views and check them against the Embree oracle");
   sub->add_option("scene", opts->scene, "glTF file or gen:NAME:key=value,...")->required();
-  sub->add_option("--views", opts->views, "Number of random views")->check(CLI::Range(1, 100000));
-  sub->add_option("--seed", opts->seed, "PRNG seed");
+  sub->add_option("--views", opts->views, "Number of random views (1..100000)");
+  sub->add_option("--seed", opts->seed, "PRNG seed (0..2^64-1)");
   sub->add_option("--size", opts->size, "Image size WxH (oracle and viewport)");
-  sub->add_option("--cull", opts->cull, "Stages: comma list of frustum,backface,portal,occlusion");
-  sub->add_option("--structure", opts->structure, "octree|quadtree|kdtree|bsp|bvh|graph (or flat)");
+  sub->add_option("--cull", opts->cull, "Stages: frustum,backface,portal,occlusion | all | none");
+  sub->add_option("--structure", opts->structure, "flat, graph, octree, quadtree, kdtree, bsp or bvh");
+  sub->add_option("--camera", opts->camera,
+                  "Validate one camera instead of random views: gltf:N, a scene camera's name, or "
+                  "eye=X,Y,Z:target=X,Y,Z[:up=X,Y,Z][:fovy=DEG]");
   sub->add_flag("--json", opts->json, "JSON output");
-  return [opts] { return run_validate(*opts); };
+  return [opts, sub] {
+    opts->views_given = sub->count("--views") + sub->count("--seed") > 0;
+    return run_validate(*opts);
+  };
 }
 
 }  // namespace cullkit::cli

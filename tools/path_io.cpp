@@ -1,6 +1,8 @@
 // Camera-path JSON files and default paths.
 #include "path_io.hpp"
 
+#include "output_file.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <deque>
@@ -109,9 +111,11 @@ CameraPathDesc read_path_file(const std::filesystem::path& file) {
 
 void write_path_file(const CameraPathDesc& desc, const std::filesystem::path& file) {
   const CameraPath path(desc);
-  std::ofstream out(file);
-  out << path_to_json(desc, path.length()).dump(2) << "\n";
-  if (!out) throw PathFileError(file.string() + ": cannot write path file");
+  try {
+    write_output_file(file.string(), path_to_json(desc, path.length()).dump(2) + "\n");
+  } catch (const OutputError& e) {
+    throw PathFileError(e.what());
+  }
 }
 
 Aabb scene_bounds(const Scene& scene) {

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <numbers>
@@ -24,16 +25,6 @@ std::vector<std::string> split(const std::string& text, char sep) {
   std::istringstream in(text);
   while (std::getline(in, cur, sep)) out.push_back(cur);
   return out;
-}
-
-glm::vec3 parse_vec(const std::string& key, const std::string& value) {
-  glm::vec3 v;
-  char extra = 0;
-  if (std::sscanf(value.c_str(), "%f,%f,%f%c", &v.x, &v.y, &v.z, &extra) != 3 || !std::isfinite(v.x) ||
-      !std::isfinite(v.y) || !std::isfinite(v.z)) {
-    throw CLI::ValidationError("--camera", key + " expects three finite numbers X,Y,Z, got '" + value + "'");
-  }
-  return v;
 }
 
 void check(RasterStatus s, const char* what) {
@@ -153,7 +144,9 @@ void draw_structure_cells(Renderer& r, const VizFrame& f, std::uint32_t max_dept
   }
 }
 
-Framebuffer camera_view(const VizFrame& f, const VizOptions& o, int w, int h) {
+Framebuffer camera_view(const VizFrame& f, const VizOptions& o, int w, int h, RenderStats& stats,
+                        double& ms) {
+  const auto t0 = std::chrono::steady_clock::now();
   Framebuffer fb(w, h, true, true);
   fb.clear_color(kSky);
   fb.clear_depth(far_depth(f.camera.depth_convention()));
@@ -192,10 +185,13 @@ Framebuffer camera_view(const VizFrame& f, const VizOptions& o, int w, int h) {
     }
   }
   check(r.end(), "end");
+  stats = r.stats();
+  ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return fb;
 }
 
-Framebuffer top_view(const VizFrame& f, const VizOptions& o, int w, int h) {
+Framebuffer top_view(const VizFrame& f, const VizOptions& o, int w, int h, RenderStats& stats, double& ms) {
+  const auto t0 = std::chrono::steady_clock::now();
   Framebuffer fb(w, h, true, true);
   fb.clear_color(glm::vec4(0.16f, 0.17f, 0.2f, 1.0f));
   fb.clear_depth(far_depth(DepthConvention::standard));
@@ -211,11 +207,20 @@ Framebuffer top_view(const VizFrame& f, const VizOptions& o, int w, int h) {
   } else {
     hz = hx / aspect;
   }
-  const float top = box.max.y + 1.0f;
-  const float depth = box.max.y - box.min.y + 2.0f;
-  Camera cam =
-      Camera::look_at(glm::vec3(c.x, top, c.z), glm::vec3(c.x, top - 1.0f, c.z), glm::vec3(0, 0, -1));
-  cam.set_orthographic(-hx, hx, -hz, hz, 0.01f, depth);
+  // Margins scale with the scene so that the eye, the flattened frustum and the near plane stay
+  // apart in float at any size (a fixed 1 m collapses onto the eye from about 4e6 m across).
+  const float margin = std::max(1.0f, 1e-3f * std::max({hx, hz, box.max.y - box.min.y}));
+  const float top = box.max.y + margin;
+  const float depth = box.max.y - box.min.y + 2.0f * margin;
+  // Looking straight down (-y) with -z up, built from the axes: no look_at target to subtract.
+  glm::mat4 view(1.0f);
+  view[0] = glm::vec4(1.0f, 0.0f, 0.0f, 0.0f);
+  view[1] = glm::vec4(0.0f, 0.0f, 1.0f, 0.0f);
+  view[2] = glm::vec4(0.0f, -1.0f, 0.0f, 0.0f);
+  view[3] = glm::vec4(-c.x, c.z, -top, 1.0f);
+  Camera cam;
+  cam.set_view(view);
+  cam.set_orthographic(-hx, hx, -hz, hz, 0.01f * margin, depth);
   Renderer r(RendererOptions{o.samples, 0});
   Lights lights;
   check(r.begin(fb, cam, lights.lighting), "begin");
@@ -243,19 +248,20 @@ Framebuffer top_view(const VizFrame& f, const VizOptions& o, int w, int h) {
   }
   if (o.overlays.portals) draw_portals(r, *f.scene, false);
   if (o.overlays.frustum) {
-    // Frustum corners: unproject the NDC cube corners (far plane limited to the scene's reach).
-    const glm::mat4 inv = glm::inverse(f.camera.view_projection());
-    const float zn = ndc_z_min(f.camera.depth_convention());
-    const float zf = f.camera.depth_convention() == DepthConvention::standard ? 1.0f : 1e-6f;
+    // Frustum corners along the corner rays, the far ones limited to the scene's reach (an
+    // infinite far plane, or one far beyond the scene, would leave the picture or float).
+    const Camera& fc = f.camera;
+    const float reach = std::sqrt(distance_squared(box, fc.eye())) + 2.0f * glm::length(box.half_extents());
+    const float far_t = std::min(fc.far_distance(), std::max(reach, fc.near_distance()));
     std::array<glm::vec3, 8> corner;
     for (int k = 0; k < 8; ++k) {
-      const glm::vec4 ndc((k & 1) ? 1.0f : -1.0f, (k & 2) ? 1.0f : -1.0f, (k & 4) ? zf : zn, 1.0f);
-      const glm::vec4 p = inv * ndc;
-      corner[static_cast<std::size_t>(k)] = glm::vec3(p) / p.w;
+      const Ray ray = fc.ray_through_ndc(glm::vec2((k & 1) ? 1.0f : -1.0f, (k & 2) ? 1.0f : -1.0f));
+      corner[static_cast<std::size_t>(k)] =
+          ray.origin + ray.direction * ((k & 4) ? far_t : fc.near_distance());
     }
     // Seen from above: flatten the frustum onto a plane just under the top camera (its far
     // corners may lie far above or below the scene, outside the orthographic depth range).
-    for (glm::vec3& q : corner) q.y = top - 0.5f;
+    for (glm::vec3& q : corner) q.y = top - 0.5f * margin;
     LineOptions lo;
     lo.color = glm::vec4(1.0f, 1.0f, 0.3f, 1.0f);
     lo.depth_test = false;
@@ -264,6 +270,8 @@ Framebuffer top_view(const VizFrame& f, const VizOptions& o, int w, int h) {
     for (const auto& e : edges) check(r.draw_line(corner[e[0]], corner[e[1]], lo), "frustum");
   }
   check(r.end(), "end");
+  stats = r.stats();
+  ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return fb;
 }
 
@@ -357,144 +365,6 @@ void draw_legend(Framebuffer& fb, int x, int y, int scale, bool occluders) {
 
 }  // namespace
 
-CameraSpec parse_camera(const std::string& text) {
-  CameraSpec spec;
-  bool have_eye = false;
-  bool have_target = false;
-  for (const std::string& part : split(text, ':')) {
-    const auto eq = part.find('=');
-    if (eq == std::string::npos) {
-      throw CLI::ValidationError("--camera",
-                                 "expected key=value parts (eye, target, up, fovy), got '" + part + "'");
-    }
-    const std::string key = part.substr(0, eq);
-    const std::string value = part.substr(eq + 1);
-    if (key == "eye") {
-      spec.eye = parse_vec(key, value);
-      have_eye = true;
-    } else if (key == "target") {
-      spec.target = parse_vec(key, value);
-      have_target = true;
-    } else if (key == "up") {
-      spec.up = parse_vec(key, value);
-    } else if (key == "fovy") {
-      char extra = 0;
-      if (std::sscanf(value.c_str(), "%f%c", &spec.fovy_degrees, &extra) != 1 ||
-          !(spec.fovy_degrees > 0.0f && spec.fovy_degrees < 180.0f)) {
-        throw CLI::ValidationError("--camera", "fovy must be in (0, 180) degrees, got '" + value + "'");
-      }
-    } else {
-      throw CLI::ValidationError("--camera", "unknown key '" + key + "' (eye, target, up, fovy)");
-    }
-  }
-  if (!have_eye || !have_target) throw CLI::ValidationError("--camera", "needs eye=X,Y,Z and target=X,Y,Z");
-  if (glm::length(spec.target - spec.eye) < 1e-6f)
-    throw CLI::ValidationError("--camera", "eye and target coincide");
-  if (glm::length(spec.up) < 1e-6f ||
-      glm::length(glm::cross(glm::normalize(spec.target - spec.eye), glm::normalize(spec.up))) < 1e-4f) {
-    throw CLI::ValidationError("--camera", "up must be non-zero and not parallel to the view direction");
-  }
-  return spec;
-}
-
-CullStage parse_stages(const std::string& text) {
-  if (text == "all") return CullStage::all;
-  if (text == "none") return CullStage::none;
-  CullStage s = CullStage::none;
-  for (const std::string& name : split(text, ',')) {
-    if (name == "frustum") {
-      s = s | CullStage::frustum;
-    } else if (name == "backface") {
-      s = s | CullStage::backface;
-    } else if (name == "portal") {
-      s = s | CullStage::portal;
-    } else if (name == "occlusion") {
-      s = s | CullStage::occlusion;
-    } else {
-      throw CLI::ValidationError("--cull",
-                                 "unknown stage '" + name + "' (frustum, backface, portal, occlusion, all)");
-    }
-  }
-  return s;
-}
-
-std::string stages_to_string(CullStage stages) {
-  std::string out;
-  const std::pair<CullStage, const char*> names[] = {{CullStage::frustum, "frustum"},
-                                                     {CullStage::portal, "portal"},
-                                                     {CullStage::backface, "backface"},
-                                                     {CullStage::occlusion, "occlusion"}};
-  for (const auto& [s, n] : names) {
-    if (!has_stage(stages, s)) continue;
-    if (!out.empty()) out += ",";
-    out += n;
-  }
-  return out.empty() ? "none" : out;
-}
-
-std::vector<CullStructure> parse_structures(const std::string& text) {
-  if (text == "all") {
-    return {CullStructure::flat,   CullStructure::graph, CullStructure::octree, CullStructure::quadtree,
-            CullStructure::kdtree, CullStructure::bsp,   CullStructure::bvh};
-  }
-  std::vector<CullStructure> out;
-  for (const std::string& name : split(text, ',')) {
-    CullStructure s{};
-    if (!parse_structure(name.c_str(), s)) {
-      throw CLI::ValidationError(
-          "--structure",
-          "unknown structure '" + name + "' (flat, graph, octree, quadtree, kdtree, bsp, bvh, all)");
-    }
-    out.push_back(s);
-  }
-  if (out.empty()) throw CLI::ValidationError("--structure", "empty structure list");
-  return out;
-}
-
-CameraSpec framing_camera(const Aabb& bounds) {
-  CameraSpec spec;
-  const glm::vec3 c = bounds.empty() ? glm::vec3(0.0f) : bounds.center();
-  const float radius = bounds.empty() ? 1.0f : std::max(glm::length(bounds.half_extents()), 1e-3f);
-  const glm::vec3 dir = glm::normalize(glm::vec3(0.9f, 0.75f, 1.1f));
-  const float dist = radius / std::sin(0.5f * spec.fovy_degrees * std::numbers::pi_v<float> / 180.0f) * 1.02f;
-  spec.eye = c + dir * dist;
-  spec.target = c;
-  return spec;
-}
-
-CameraSpec inside_camera(const Scene& scene, const Aabb& bounds) {
-  CameraSpec spec;
-  spec.fovy_degrees = 60.0f;
-  if (!scene.cells.empty()) {
-    // Stand in the first room, looking towards the centre of the scene.
-    const Aabb& room = scene.cells.front().bounds;
-    spec.eye = glm::vec3(room.center().x, room.min.y + std::min(1.6f, 0.55f * (room.max.y - room.min.y)),
-                         room.center().z);
-    spec.target = glm::vec3(bounds.center().x, spec.eye.y, bounds.center().z);
-    if (glm::length(spec.target - spec.eye) < 1e-3f) spec.target = spec.eye + glm::vec3(1, 0, 0);
-    spec.fovy_degrees = 75.0f;
-    return spec;
-  }
-  const glm::vec3 c = bounds.center();
-  const glm::vec3 h = bounds.half_extents();
-  const float height = bounds.max.y - bounds.min.y;
-  spec.eye = glm::vec3(c.x - 0.55f * h.x, bounds.min.y + 0.45f * height, c.z + 0.5f * h.z);
-  spec.target = glm::vec3(c.x + 0.25f * h.x, bounds.min.y + 0.1f * height, c.z - 0.2f * h.z);
-  return spec;
-}
-
-Camera make_camera(const CameraSpec& spec, float aspect, const Aabb& bounds) {
-  Camera cam = Camera::look_at(spec.eye, spec.target, spec.up);
-  float far = 1000.0f;
-  if (!bounds.empty()) {
-    far = std::sqrt(distance_squared(bounds, spec.eye)) + 2.0f * glm::length(bounds.half_extents());
-    far = std::max(far * 1.02f, 1.0f);
-  }
-  const float near = std::clamp(far * 2e-5f, 0.02f, 0.5f);
-  cam.set_perspective(spec.fovy_degrees * std::numbers::pi_v<float> / 180.0f, aspect, near, far);
-  return cam;
-}
-
 Overlays parse_overlays(const std::string& text) {
   Overlays o{false, false, false, false, true, false};  // ghosts stay on (--no-ghosts turns them off)
   if (text == "none") return o;
@@ -540,7 +410,11 @@ glm::ivec2 camera_panel_size(const VizOptions& o) {
   return {cw, o.height};
 }
 
-Framebuffer render_visualisation(const VizFrame& f, const VizOptions& o) {
+Framebuffer render_visualisation(const VizFrame& f, const VizOptions& o, VizReport* report) {
+  const auto t0 = std::chrono::steady_clock::now();
+  VizReport local;
+  VizReport& rep = report != nullptr ? *report : local;
+  rep = VizReport{};
   Framebuffer out(o.width, o.height, true, false);
   out.clear_color(kBackground);
   const glm::ivec2 cam_size = camera_panel_size(o);
@@ -549,12 +423,14 @@ Framebuffer render_visualisation(const VizFrame& f, const VizOptions& o) {
   const int scale = std::clamp(std::min(o.width, o.height) / 360, 1, 3);
   int top_x = 0;
   if (has_camera) {
-    blit(out, camera_view(f, o, cam_size.x, cam_size.y), 0, 0);
+    blit(out, camera_view(f, o, cam_size.x, cam_size.y, rep.camera, rep.camera_ms), 0, 0);
+    rep.has_camera = true;
     top_x = cam_size.x;
   }
   if (has_top) {
     const int tw = o.width - top_x;
-    blit(out, top_view(f, o, tw, o.height), top_x, 0);
+    blit(out, top_view(f, o, tw, o.height, rep.top, rep.top_ms), top_x, 0);
+    rep.has_top = true;
     if (top_x > 0) fill_rect(out, top_x, 0, top_x + 1, o.height, glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
     draw_text(out, top_x + 6 * scale, 6 * scale, "bird's-eye view", kText, scale);
   }
@@ -591,6 +467,7 @@ Framebuffer render_visualisation(const VizFrame& f, const VizOptions& o) {
   const int legend_x = (has_top ? o.width : panel_w) - 84 * scale;
   draw_legend(out, std::max(0, legend_x), has_top ? 18 * scale : 4 * scale, scale,
               o.overlays.occluders && !(f.occluder_objects.empty() && f.occluder_clusters.empty()));
+  rep.total_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   return out;
 }
 

@@ -1,10 +1,11 @@
 #pragma once
-// The culling visualisation shared by `render`, `bench --frames-out` and `demo`: option parsing
-// (camera, stages, structures), default cameras, and the composed picture (camera view with
-// culled objects ghosted by stage, bird's-eye view, occlusion insets, counters and legend).
+// The culling visualisation shared by `render`, `bench --frames-out` and `demo`: the composed
+// picture (camera view with culled objects ghosted by stage, bird's-eye view, occlusion insets,
+// counters and legend) and its `--overlay` switches.
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/camera.hpp>
 #include <cullkit/raster/framebuffer.hpp>
+#include <cullkit/raster/renderer.hpp>
 #include <cullkit/scene/scene.hpp>
 
 #include <nlohmann/json.hpp>
@@ -15,32 +16,6 @@
 #include <vector>
 
 namespace cullkit::cli {
-
-/// A camera given on the command line: eye=X,Y,Z:target=X,Y,Z[:up=X,Y,Z][:fovy=DEG].
-struct CameraSpec {
-  glm::vec3 eye{0.0f};                  ///< World position.
-  glm::vec3 target{0.0f, 0.0f, -1.0f};  ///< Point looked at.
-  glm::vec3 up{0.0f, 1.0f, 0.0f};       ///< Up hint.
-  float fovy_degrees{60.0f};            ///< Vertical field of view.
-};
-
-/// Parses a camera spec; throws CLI::ValidationError (exit 2) naming the bad part.
-[[nodiscard]] CameraSpec parse_camera(const std::string& text);
-/// Parses "frustum,backface,portal,occlusion" (any subset, or "all", or "none"); throws
-/// CLI::ValidationError.
-[[nodiscard]] CullStage parse_stages(const std::string& text);
-/// Comma list of stage names in pipeline order.
-[[nodiscard]] std::string stages_to_string(CullStage stages);
-/// Parses "all" or a comma list of structure names; throws CLI::ValidationError.
-[[nodiscard]] std::vector<CullStructure> parse_structures(const std::string& text);
-
-/// A view that frames the whole scene from above at three-quarters (the render default).
-[[nodiscard]] CameraSpec framing_camera(const Aabb& bounds);
-/// A view from inside the scene (demo default): elevated eye near one side looking across it,
-/// so frustum and occlusion both have work; for scenes with cells, the eye sits in a room.
-[[nodiscard]] CameraSpec inside_camera(const Scene& scene, const Aabb& bounds);
-/// Camera for a spec and aspect, near and far fitted to the scene bounds (standard depth).
-[[nodiscard]] Camera make_camera(const CameraSpec& spec, float aspect, const Aabb& bounds);
 
 /// Which panels the picture has.
 enum class ViewMode { camera, top, both };
@@ -85,11 +60,23 @@ struct VizOptions {
   int samples{4};                 ///< 1 or 4 (anti-aliasing of the shaded views).
 };
 
+/// What drawing one picture cost, per view (`render --stats`).
+struct VizReport {
+  double camera_ms{0.0};   ///< Camera view: begin() to end() of its renderer.
+  double top_ms{0.0};      ///< Bird's-eye view.
+  double total_ms{0.0};    ///< The whole picture (views, insets, text, legend).
+  RenderStats camera;      ///< Camera view's raster counters.
+  RenderStats top;         ///< Bird's-eye view's raster counters.
+  bool has_camera{false};  ///< The camera view was drawn.
+  bool has_top{false};     ///< The bird's-eye view was drawn.
+};
+
 /// Colour of a cull reason (visible: neutral grey-green).
 [[nodiscard]] glm::vec4 reason_color(CullReason reason);
 /// Renders the composed picture into a new framebuffer of options.width x options.height.
 /// Throws std::runtime_error when the rasterizer refuses a draw (message names the status).
-[[nodiscard]] Framebuffer render_visualisation(const VizFrame& frame, const VizOptions& options);
+[[nodiscard]] Framebuffer render_visualisation(const VizFrame& frame, const VizOptions& options,
+                                               VizReport* report = nullptr);
 /// The panel size the culled camera should use for a picture (aspect of the camera panel).
 [[nodiscard]] glm::ivec2 camera_panel_size(const VizOptions& options);
 

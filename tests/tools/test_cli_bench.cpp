@@ -66,7 +66,10 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
           csv + "' --md '" + md + "' --plot '" + plot + "' --frames-out '" + frames + "' --every 3",
       dir);
   ASSERT_EQ(r.code, 0) << r.err;
-  EXPECT_NE(r.err.find("100%"), std::string::npos) << "progress bar on stderr";
+  // stderr is a file here, not a terminal: one plain line per scene and no bar redraws.
+  EXPECT_EQ(r.err.find('\r'), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("bench: city:n=300,seed=1: 2 structures x 6 frames done"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("bench: rooms:n=200,seed=1: 2 structures x 6 frames done"), std::string::npos) << r.err;
   // CSV: header + 2 scenes x 2 structures x 6 frames.
   const auto lines = split(slurp(csv), '\n');
   ASSERT_EQ(lines.size(), 1u + 24u);
@@ -99,7 +102,17 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
                                              "cluster_frustum_survivors",
                                              "cluster_hidden_survivors",
                                              "cluster_occlusion_culled",
-                                             "cluster_occlusion_share"};
+                                             "cluster_occlusion_share",
+                                             "clusters",
+                                             "triangles",
+                                             "frustum_clusters_culled",
+                                             "portal_clusters_culled",
+                                             "backface_clusters_culled",
+                                             "occlusion_clusters_culled",
+                                             "frustum_triangles_culled",
+                                             "portal_triangles_culled",
+                                             "backface_triangles_culled",
+                                             "occlusion_triangles_culled"};
   ASSERT_EQ(header, expected);
   std::map<std::string, double> bytes;                         // scene/structure -> bytes column
   std::map<std::string, double> pooled_hidden, pooled_culled;  // scene/structure -> sums
@@ -200,8 +213,8 @@ TEST(CliBench, PathFileIsUsed) {
   const auto lines = split(slurp(csv), '\n');
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const auto f = csv_fields(lines[i]);
-    ASSERT_EQ(f.size(), 29u) << lines[i];
-    for (std::size_t k = 19; k < f.size(); ++k) EXPECT_EQ(f[k], "") << k << ": " << lines[i];
+    ASSERT_EQ(f.size(), 39u) << lines[i];
+    for (std::size_t k = 19; k < 29; ++k) EXPECT_EQ(f[k], "") << k << ": " << lines[i];
   }
   EXPECT_NE(r.out.find("| n/a | n/a | n/a |"), std::string::npos) << r.out;
 }

@@ -1,0 +1,156 @@
+// One scene flown with one structure (bench_flight.hpp).
+#include "bench_flight.hpp"
+
+#include "cull_run.hpp"
+#include "output_file.hpp"
+#include "path_io.hpp"
+#include "viz.hpp"
+
+#include <cullkit/culling/view.hpp>
+#include <cullkit/oracle/visibility_oracle.hpp>
+#include <cullkit/raster/renderer.hpp>
+
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <stdexcept>
+
+namespace cullkit::cli {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// Draws the kept set shaded (1 sample) and returns the wall time: the raster cost culling buys.
+double raster_kept(Renderer& r, Framebuffer& fb, const Scene& scene, const CullRun& run, const Camera& cam) {
+  const auto t0 = Clock::now();
+  fb.clear_color(glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
+  fb.clear_depth(far_depth(cam.depth_convention()));
+  std::array<Light, 1> light{};
+  light[0].kind = Light::Kind::directional;
+  light[0].direction = glm::normalize(glm::vec3(-0.4f, -1.0f, -0.3f));
+  Lighting lighting;
+  lighting.lights = light;
+  if (r.begin(fb, cam, lighting) != RasterStatus::ok) return NAN;
+  for (std::uint32_t i = 0; i < run.culler.object_count(); ++i) {
+    if (run.objects[i] != CullReason::visible) continue;
+    const NodeId node = run.culler.object_node(i);
+    const std::int32_t m = scene.graph.mesh(node);
+    if (m < 0) continue;
+    DrawOptions d;
+    d.model = scene.graph.world(node);
+    d.shading = ShadingModel::flat;
+    for (const Primitive& p : scene.meshes[static_cast<std::size_t>(m)].primitives) {
+      d.material.diffuse = glm::vec3(p.base_color);
+      d.cull = p.double_sided ? CullMode::none : CullMode::back;
+      (void)r.draw(MeshView{p.positions, p.normals, p.indices}, d);
+    }
+  }
+  (void)r.end();
+  return ms_since(t0);
+}
+
+// Triangles over every culling object (instances counted each time).
+std::uint64_t object_triangles(const Scene& scene, const Culler& culler) {
+  std::uint64_t n = 0;
+  for (std::uint32_t i = 0; i < culler.object_count(); ++i) {
+    const std::int32_t m = scene.graph.mesh(culler.object_node(i));
+    if (m < 0) continue;
+    for (const Primitive& p : scene.meshes[static_cast<std::size_t>(m)].primitives) n += p.triangle_count();
+  }
+  return n;
+}
+
+FrameRecord record_stats(const CullStats& s) {
+  FrameRecord f{};
+  f.frustum_ms = s.frustum.ms;
+  f.portal_ms = s.portal.ms;
+  f.backface_ms = s.backface.ms;
+  f.occlusion_ms = s.occlusion.ms;
+  f.total_ms = s.total_ms;
+  f.kept = s.objects_visible;
+  f.clusters_kept = s.clusters_visible;
+  f.triangles_kept = s.triangles_visible;
+  const StageCounters* c[4] = {&s.frustum, &s.portal, &s.backface, &s.occlusion};
+  for (int q = 0; q < 4; ++q) {
+    f.culled[q] = c[q]->objects_culled;
+    f.clusters_culled[q] = c[q]->clusters_culled;
+    f.triangles_culled[q] = c[q]->triangles_culled;
+  }
+  f.tightness = NAN;
+  return f;
+}
+
+}  // namespace
+
+RunRecord fly(const Scene& scene, const std::string& label, std::size_t scene_index, CullStructure structure,
+              const FrameCamera& camera, const FlightSettings& settings, Progress& progress) {
+  CullerConfig config;
+  config.stages = settings.stages;
+  config.structure = structure;
+  CullRun run(scene, config);  // std::invalid_argument: the caller decides skip or fail
+  const Aabb bounds = scene_bounds(scene);
+  const ImageSize size = settings.size;
+  std::unique_ptr<VisibilityOracle> oracle;
+  std::unique_ptr<OcclusionMeter> meter;
+  VisibilityImage image;
+  if (settings.validate) {
+    oracle = std::make_unique<VisibilityOracle>(scene, run.culler);
+    meter = std::make_unique<OcclusionMeter>(scene, run.culler);
+  }
+  Renderer renderer(RendererOptions{1, 0});
+  Framebuffer fb(size.width, size.height, true, true);
+  RunRecord rec;
+  rec.scene = label;
+  rec.structure = to_string(structure);
+  rec.build_ms = run.culler.build_ms();
+  rec.objects = run.culler.object_count();
+  rec.clusters = run.culler.cluster_count();
+  rec.triangles = object_triangles(scene, run.culler);
+  const auto fail = [&](int k, const std::string& why) {
+    return std::runtime_error(label + ": " + rec.structure + ": frame " + std::to_string(k) + ": " + why);
+  };
+  for (int k = 0; k < settings.frames; ++k) {
+    const Camera cam = camera(k);
+    if (const CullStatus st = run.cull(cam, size.width, size.height); st != CullStatus::ok) {
+      throw fail(k, std::string("cull failed: ") + to_string(st));
+    }
+    FrameRecord f = record_stats(run.stats);
+    f.raster_ms = settings.raster ? raster_kept(renderer, fb, scene, run, cam) : NAN;
+    if (oracle) {
+      const View view =
+          make_view(cam.view(), cam.projection(), size.width, size.height, cam.depth_convention());
+      if (!oracle->render(view, image)) throw fail(k, "oracle refused the view");
+      const CullOutputs outputs{run.objects, run.clusters};
+      const VisibilityComparison cmp = oracle->compare(image, outputs);
+      f.oracle_visible = cmp.oracle_visible;
+      f.false_culls = cmp.false_culls;
+      f.tightness = cmp.tightness();
+      f.share = meter->measure(view, *oracle, image, outputs);
+    }
+    if (k == 0) rec.bytes = run.culler.structure_bytes();
+    if (!settings.frames_out.empty() && k % settings.every == 0) {
+      const VizFrame vf =
+          run.viz_frame(scene, cam, bounds, label + "  " + rec.structure + "  frame " + std::to_string(k));
+      VizOptions vo;
+      vo.width = size.width;
+      vo.height = size.height;
+      vo.samples = 1;
+      char name[64];
+      std::snprintf(name, sizeof name, "scene%02zu_%s_%05d.png", scene_index, rec.structure.c_str(), k);
+      write_png_file(render_visualisation(vf, vo),
+                     (std::filesystem::path(settings.frames_out) / name).string());
+    }
+    rec.frames.push_back(f);
+    progress.step(label + " " + rec.structure + " frame " + std::to_string(k + 1));
+  }
+  return rec;
+}
+
+}  // namespace cullkit::cli
