@@ -3,7 +3,7 @@
 #include <cullkit/raster/depth_rasterizer.hpp>
 #include <cullkit/scene/cpu_features.hpp>
 
-#include "clip_polygon.hpp"
+#include "raster_front_end.hpp"
 #include "thread_arena.hpp"
 #include "triangle_setup.hpp"
 
@@ -35,8 +35,8 @@ SimdLevel resolve_simd_level(SimdLevel requested) noexcept {
 
 namespace {
 
-constexpr int tile_shift = 6;  // 64 x 64 pixel tiles
-constexpr int tile_size = 1 << tile_shift;
+using detail::tile_shift;
+using detail::tile_size;
 constexpr std::size_t chunk_triangles = 2048;  // fixed: bins never depend on the thread count
 
 struct Chunk {
@@ -74,20 +74,15 @@ struct DepthRasterizer::Impl {
   void emit(Chunk& c, const glm::vec4& a, const glm::vec4& b, const glm::vec4& d) {
     const glm::vec4* v[3] = {&a, &b, &d};
     detail::FixedVertex f[3];
-    const double hw = 0.5 * width, hh = 0.5 * height;
     for (int i = 0; i < 3; ++i) {
-      const double inv_w = 1.0 / double(v[i]->w);
-      const double xs = (double(v[i]->x) * inv_w + 1.0) * hw;
-      const double ndc_y = double(v[i]->y) * inv_w;
-      const double ys = options.y_down ? (1.0 - ndc_y) * hh : (ndc_y + 1.0) * hh;
-      // Only degenerate input (w ~ 0 on the clip boundary) can land outside the guard band.
-      if (!(std::abs(xs) <= 2.0 * guard_band_pixels && std::abs(ys) <= 2.0 * guard_band_pixels)) {
+      detail::ScreenPoint s;
+      if (!detail::to_screen(&v[i]->x, width, height, options.y_down, s)) {
         ++c.stats.culled;
         return;
       }
-      f[i].x = detail::round_to_fixed(xs);
-      f[i].y = detail::round_to_fixed(ys);
-      f[i].z = float(double(v[i]->z) * inv_w);
+      f[i].x = detail::round_to_fixed(s.x);
+      f[i].y = detail::round_to_fixed(s.y);
+      f[i].z = float(double(v[i]->z) * s.inv_w);
     }
     const std::int64_t area2 = (f[1].x - f[0].x) * (f[2].y - f[0].y) - (f[1].y - f[0].y) * (f[2].x - f[0].x);
     if (area2 == 0) {
@@ -119,26 +114,13 @@ struct DepthRasterizer::Impl {
       for (int k = 0; k < 3; ++k) v[k] = indices.empty() ? clip[3 * t + k] : clip[indices[3 * t + k]];
       ++c.stats.triangles;
       // Trivial reject against the real view volume (screen sides, near, far).
-      std::uint32_t all = ~0u, any = 0;
-      for (const auto& p : v) {
-        std::uint32_t code = 0;
-        code |= (p.x > p.w) ? 1u : 0u;
-        code |= (p.x < -p.w) ? 2u : 0u;
-        code |= (p.y > p.w) ? 4u : 0u;
-        code |= (p.y < -p.w) ? 8u : 0u;
-        all &= code;
-      }
-      std::uint32_t codes[3];
-      std::uint32_t all_clip = ~0u;
-      for (int k = 0; k < 3; ++k) {
-        codes[k] = planes.outcode(&v[k].x);
-        all_clip &= codes[k];
-        any |= codes[k];
-      }
-      if (all != 0 || all_clip != 0) {
+      const float* const corners[3] = {&v[0].x, &v[1].x, &v[2].x};
+      const detail::TriangleClipTest test = detail::test_triangle(planes, corners);
+      if (test.reject) {
         ++c.stats.culled;
         continue;
       }
+      const std::uint32_t any = test.clip;
       if (any == 0) {
         emit(c, v[0], v[1], v[2]);
         continue;
@@ -244,12 +226,9 @@ struct DepthRasterizer::Impl {
     if (pixels != std::size_t(w) * std::size_t(h)) return RasterStatus::size_mismatch;
     options = o;
     width = w, height = h;
-    tiles_x = (w + tile_size - 1) / tile_size;
-    tiles_y = (h + tile_size - 1) / tile_size;
-    // Guard band in NDC: x_s in [-G, G] <=> x_ndc in [-2G/W - 1, 2G/W - 1]; use the tighter side.
-    const float gx = 2.0f * float(guard_band_pixels) / float(w) - 1.0f;
-    const float gy = 2.0f * float(guard_band_pixels) / float(h) - 1.0f;
-    planes = detail::make_clip_planes(ndc_z_min(o.depth), gx, gy);
+    tiles_x = detail::tile_count(w);
+    tiles_y = detail::tile_count(h);
+    planes = detail::make_viewport_clip_planes(ndc_z_min(o.depth), w, h);
     switch (resolve_simd_level(o.simd)) {
       case SimdLevel::avx2:
         kernel = &detail::depth_tile_avx2;

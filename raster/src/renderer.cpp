@@ -5,7 +5,7 @@
 #include <cullkit/raster/lines.hpp>
 #include <cullkit/raster/renderer.hpp>
 
-#include "clip_polygon.hpp"
+#include "raster_front_end.hpp"
 #include "thread_arena.hpp"
 #include "triangle_setup.hpp"
 
@@ -23,8 +23,8 @@
 namespace cullkit {
 namespace {
 
-constexpr int tile_shift = 6;
-constexpr int tile_size = 1 << tile_shift;
+using detail::tile_shift;
+using detail::tile_size;
 constexpr int max_lights = 8;
 // Clip-vertex layout: x y z w | world xyz | normal xyz | colour rgba.
 constexpr int attr_floats = 14;
@@ -153,19 +153,17 @@ struct Renderer::Impl {
             bool mirrored) {
     const ClipVertex* v[3] = {&a, &b, &c};
     std::int64_t X[3], Y[3];
-    const double hw = 0.5 * width, hh = 0.5 * height;
     ShadedTri t;
     for (int i = 0; i < 3; ++i) {
       const ClipVertex& p = *v[i];
-      const double inv_w = 1.0 / double(p[3]);
-      const double xs = (double(p[0]) * inv_w + 1.0) * hw, ys = (1.0 - double(p[1]) * inv_w) * hh;
-      // Only degenerate input (w ~ 0 on the clip boundary) can land outside the guard band.
-      if (!(std::abs(xs) <= 2.0 * guard_band_pixels && std::abs(ys) <= 2.0 * guard_band_pixels)) {
+      detail::ScreenPoint s;
+      if (!detail::to_screen(p.data(), width, height, true, s)) {  // pictures: rows top to bottom
         ++stats.culled;
         return;
       }
-      X[i] = detail::round_to_fixed(xs);
-      Y[i] = detail::round_to_fixed(ys);
+      const double inv_w = s.inv_w;
+      X[i] = detail::round_to_fixed(s.x);
+      Y[i] = detail::round_to_fixed(s.y);
       t.z[i] = float(double(p[2]) * inv_w);
       t.inv_w[i] = float(inv_w);
       for (int k = 0; k < 10; ++k) t.attr_w[i][k] = float(double(p[4 + k]) * inv_w);
@@ -260,23 +258,13 @@ struct Renderer::Impl {
       for (int k = 0; k < 3; ++k)
         poly[k] = scratch[mesh.indices.empty() ? 3 * t + k : mesh.indices[3 * t + k]];
       // Trivial reject against the view volume; clip codes against near/far and the guard band.
-      std::uint32_t all_screen = ~0u, all = ~0u, any = 0;
-      for (int k = 0; k < 3; ++k) {
-        const auto& p = poly[k];
-        std::uint32_t s = 0;
-        s |= p[0] > p[3] ? 1u : 0u;
-        s |= p[0] < -p[3] ? 2u : 0u;
-        s |= p[1] > p[3] ? 4u : 0u;
-        s |= p[1] < -p[3] ? 8u : 0u;
-        all_screen &= s;
-        const std::uint32_t code = planes.outcode(p.data());
-        all &= code;
-        any |= code;
-      }
-      if (all_screen != 0 || all != 0) {
+      const float* const corners[3] = {poly[0].data(), poly[1].data(), poly[2].data()};
+      const detail::TriangleClipTest test = detail::test_triangle(planes, corners);
+      if (test.reject) {
         ++stats.culled;
         continue;
       }
+      const std::uint32_t any = test.clip;
       // Face normal in world space (outward for counter-clockwise model-space winding).
       const glm::vec3 pa(poly[0][4], poly[0][5], poly[0][6]), pb(poly[1][4], poly[1][5], poly[1][6]),
           pc(poly[2][4], poly[2][5], poly[2][6]);
@@ -532,11 +520,9 @@ struct Renderer::Impl {
     forward = cam.forward();
     view_projection = vp;
     width = target.width(), height = target.height();
-    tiles_x = (width + tile_size - 1) / tile_size;
-    tiles_y = (height + tile_size - 1) / tile_size;
-    const float gx = 2.0f * float(guard_band_pixels) / float(width) - 1.0f;
-    const float gy = 2.0f * float(guard_band_pixels) / float(height) - 1.0f;
-    planes = detail::make_clip_planes(ndc_z_min(cam.depth_convention()), gx, gy);
+    tiles_x = detail::tile_count(width);
+    tiles_y = detail::tile_count(height);
+    planes = detail::make_viewport_clip_planes(ndc_z_min(cam.depth_convention()), width, height);
     const std::size_t tiles = std::size_t(tiles_x) * std::size_t(tiles_y);
     for (auto* bins : {&opaque_bins, &xray_bins, &line_bins}) {
       if (bins->size() < tiles) bins->resize(tiles);
