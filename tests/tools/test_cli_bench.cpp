@@ -1,12 +1,14 @@
 // `cullkit bench`: CSV, Markdown and plot outputs with the documented fields, frames-out PNGs,
 // validation against the oracle, and error exit codes.
 #include "cli_util.hpp"
+#include "test_data.hpp"
 
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 
 #include <sstream>
@@ -69,7 +71,8 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
   // stderr is a file here, not a terminal: one plain line per scene and no bar redraws.
   EXPECT_EQ(r.err.find('\r'), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("bench: city:n=300,seed=1: 2 structures x 6 frames done"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("bench: rooms:n=200,seed=1: 2 structures x 6 frames done"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("bench: rooms:n=200,seed=1: 2 structures x 6 frames done"), std::string::npos)
+      << r.err;
   // CSV: header + 2 scenes x 2 structures x 6 frames.
   const auto lines = split(slurp(csv), '\n');
   ASSERT_EQ(lines.size(), 1u + 24u);
@@ -144,6 +147,14 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
     } else {
       EXPECT_EQ(f[24], "") << lines[i];
     }
+    // Clusters and triangles per stage: every triangle is kept or culled by exactly one stage.
+    const double triangles = std::stod(f[30]);
+    double triangles_culled = 0.0;
+    for (int k = 35; k <= 38; ++k) triangles_culled += std::stod(f[static_cast<std::size_t>(k)]);
+    EXPECT_GT(triangles, 0.0) << lines[i];
+    EXPECT_EQ(triangles_culled + std::stod(f[13]), triangles) << lines[i];
+    EXPECT_EQ(f[29], "0") << "no clustered meshes: " << lines[i];
+    for (int k = 31; k <= 34; ++k) EXPECT_EQ(f[static_cast<std::size_t>(k)], "0") << lines[i];
     pooled_hidden[f[0] + "/" + f[1]] += hidden;
     pooled_culled[f[0] + "/" + f[1]] += std::stod(f[17]);
     EXPECT_EQ(f[25], "0") << "no clustered meshes: " << lines[i];
@@ -193,6 +204,62 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
     ++pngs;
   }
   EXPECT_EQ(pngs, 8u);
+}
+
+// On one large clustered mesh the object columns say "100% kept" whatever the stages do; the
+// cluster and triangle columns show what they culled.
+TEST(CliBench, ClusterAndTriangleColumnsOnAClusteredScene) {
+  CULLKIT_REQUIRE_SHARED_DATA(data);
+  const auto scene = data / "scenes" / "Sauerbraten_zdm2" / "zdm2.glb";
+  if (!std::filesystem::exists(scene)) GTEST_SKIP() << scene << " missing";
+  TempDir dir("bench");
+  const std::string csv = dir.file("z.csv");
+  const auto r =
+      run_cli("bench '" + scene.string() +
+                  "' --frames 3 --structure bvh --cull frustum,backface,occlusion --size 160x96 --no-raster"
+                  " --csv '" +
+                  csv + "'",
+              dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto lines = split(slurp(csv), '\n');
+  ASSERT_EQ(lines.size(), 4u);
+  double clusters_culled = 0.0;
+  for (std::size_t i = 1; i < lines.size(); ++i) {
+    const auto f = csv_fields(lines[i]);
+    ASSERT_EQ(f.size(), 39u);
+    const double clusters = std::stod(f[29]);
+    EXPECT_GT(clusters, 0.0);
+    double culled = 0.0;
+    for (int k = 31; k <= 34; ++k) culled += std::stod(f[static_cast<std::size_t>(k)]);
+    EXPECT_LE(culled + std::stod(f[12]), clusters) << lines[i];
+    clusters_culled += culled;
+    double triangles_culled = 0.0;
+    for (int k = 35; k <= 38; ++k) triangles_culled += std::stod(f[static_cast<std::size_t>(k)]);
+    EXPECT_EQ(triangles_culled + std::stod(f[13]), std::stod(f[30])) << lines[i];
+  }
+  EXPECT_GT(clusters_culled, 0.0) << "the stages cull clusters of the one big mesh";
+  // The table's cluster and triangle columns are filled (not n/a).
+  const std::string row = r.out.substr(r.out.find("| zdm2 | bvh |"));
+  EXPECT_EQ(std::count(row.begin(), row.begin() + static_cast<long>(row.find('\n')), '|'), 28) << row;
+  EXPECT_EQ(row.substr(0, row.find('\n')).find("| n/a | n/a | n/a | n/a | n/a |"), std::string::npos) << row;
+}
+
+// The progress bar redraws with carriage returns only on a terminal (`script` provides one).
+TEST(CliBench, ProgressBarOnlyOnATerminal) {
+  TempDir dir("bench");
+  const std::string args = "bench gen:city:n=100 --frames 4 --structure bvh,flat --no-raster --size 64x48";
+  const auto logged = run_cli(args, dir);
+  ASSERT_EQ(logged.code, 0) << logged.err;
+  EXPECT_EQ(logged.err.find('\r'), std::string::npos) << logged.err;
+  EXPECT_EQ(cullkit::test::line_count(logged.err), 1u) << "one line per scene: " << logged.err;
+  if (std::system("command -v script >/dev/null 2>&1") != 0) GTEST_SKIP() << "no script(1) for a terminal";
+  const std::string log = dir.file("tty.log");
+  const std::string cmd = "script -qec \"'" + std::string(CULLKIT_CLI_PATH) + "' " + args +
+                          " >/dev/null\" '" + log + "' >/dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string tty = slurp(log);
+  EXPECT_NE(tty.find('\r'), std::string::npos) << "a terminal gets the redrawn bar: " << tty;
+  EXPECT_NE(tty.find("100%"), std::string::npos) << tty;
 }
 
 TEST(CliBench, PathFileIsUsed) {

@@ -42,6 +42,38 @@ TEST(CliRender, DefaultsFrameTheSceneAndWriteStats) {
   EXPECT_EQ(j.at("stages").at("frustum").at("objects_culled").get<std::uint64_t>(), 0u);
 }
 
+// `--stats` reports what drawing cost: render_ms and each view's raster counters. Without ghosts
+// the camera view draws exactly the kept triangles, so the counters show what culling saved.
+TEST(CliRender, StatsReportRenderTimeAndRasterCounters) {
+  TempDir dir("render");
+  const std::string stats = dir.file("s.json");
+  const std::string cam = " --camera eye=0,30,0:target=80,5,40:fovy=50 --size 320x200 --samples 1";
+  auto r =
+      run_cli("render gen:city:n=900,seed=1" + cam + " --cull frustum --no-ghosts --view camera --out '" +
+                  dir.file("a.png") + "' --stats '" + stats + "'",
+              dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  auto j = nlohmann::json::parse(slurp(stats));
+  EXPECT_GT(j.at("render_ms").get<double>(), 0.0);
+  const auto& c = j.at("render").at("camera");
+  for (const char* key : {"ms", "triangles", "triangles_culled", "triangles_drawn", "lines"}) {
+    EXPECT_TRUE(c.contains(key)) << key;
+  }
+  EXPECT_EQ(j.at("render").at("top"), nullptr) << "--view camera draws no bird's-eye view";
+  EXPECT_EQ(c.at("triangles").get<std::uint64_t>(), j.at("triangles_visible").get<std::uint64_t>());
+  EXPECT_LE(c.at("triangles_drawn").get<std::uint64_t>(), c.at("triangles").get<std::uint64_t>());
+  EXPECT_LE(c.at("ms").get<double>(), j.at("render_ms").get<double>());
+  const std::uint64_t culled_triangles = c.at("triangles").get<std::uint64_t>();
+  r = run_cli("render gen:city:n=900,seed=1" + cam + " --cull none --no-ghosts --out '" + dir.file("b.png") +
+                  "' --stats '" + stats + "'",
+              dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  j = nlohmann::json::parse(slurp(stats));
+  EXPECT_GT(j.at("render").at("camera").at("triangles").get<std::uint64_t>(), 2 * culled_triangles)
+      << "without culling the renderer gets every triangle";
+  EXPECT_GT(j.at("render").at("top").at("triangles").get<std::uint64_t>(), 0u);
+}
+
 TEST(CliRender, ExplicitCameraViewsAndStructures) {
   TempDir dir("render");
   const std::string cam = "eye=0,30,0:target=80,5,40:fovy=50";

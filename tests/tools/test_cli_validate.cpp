@@ -1,6 +1,14 @@
 // `cullkit validate`: JSON fields, zero false culls on a generated scene, usage errors.
+#include <cullkit/raster/camera.hpp>
+#include <cullkit/scene/scene_generators.hpp>
+
 #include <gtest/gtest.h>
+#include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
 
 #include <array>
 #include <cstdio>
@@ -47,6 +55,83 @@ TEST(CliValidate, JsonFieldsAndNoFalseCulls) {
     EXPECT_TRUE(v.contains("oracle_visible") && v.contains("kept") && v.contains("false_culls") &&
                 v.contains("tightness"));
   }
+}
+
+// Per view, the camera (enough to rebuild the view) and the glTF node indices of every
+// oracle-visible and every kept object. An ID buffer drawn by another renderer from the camera
+// fields must see the oracle's nodes; here the rebuilt view matrix is checked against the
+// reported one and the node lists against the culling invariants, and the nodes of a file
+// written by `cullkit gen` against the same scene loaded from that file.
+TEST(CliValidate, JsonCameraAndNodesPerView) {
+  const Result r =
+      run("validate gen:city:n=300,seed=4 --views 6 --seed 2 --size 80x60 --cull frustum,occlusion --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["node_indices"], "cullkit gen");
+  for (const auto& v : j["per_view"]) {
+    const auto& c = v["camera"];
+    for (const char* k :
+         {"eye", "target", "up", "fovy_deg", "near", "far", "size", "depth", "view_projection"}) {
+      ASSERT_TRUE(c.contains(k)) << k;
+    }
+    EXPECT_EQ(c["size"], nlohmann::json::array({80, 60}));
+    const auto v3 = [](const nlohmann::json& a) {
+      return glm::vec3(a[0].get<float>(), a[1].get<float>(), a[2].get<float>());
+    };
+    const bool reversed = c["depth"] == "reversed";
+    const float far = c["far"].is_null() ? INFINITY : c["far"].get<float>();
+    const glm::mat4 vp =
+        cullkit::perspective_matrix(
+            c["fovy_deg"].get<float>() * 3.14159265f / 180.0f, 80.0f / 60.0f, c["near"].get<float>(), far,
+            reversed ? cullkit::DepthConvention::reversed : cullkit::DepthConvention::standard) *
+        cullkit::look_at_matrix(v3(c["eye"]), v3(c["target"]), v3(c["up"]));
+    for (int k = 0; k < 16; ++k) {
+      const float got = c["view_projection"][static_cast<std::size_t>(k)].get<float>();
+      EXPECT_NEAR(vp[k / 4][k % 4], got, 1e-3f * std::max(1.0f, std::fabs(got))) << k;
+    }
+    const auto seen = v["oracle_visible_nodes"].get<std::vector<long long>>();
+    const auto kept = v["kept_nodes"].get<std::vector<long long>>();
+    EXPECT_EQ(seen.size(), v["oracle_visible"].get<std::size_t>());
+    EXPECT_EQ(kept.size(), v["kept"].get<std::size_t>());
+    EXPECT_TRUE(std::includes(kept.begin(), kept.end(), seen.begin(), seen.end())) << "no false culls";
+  }
+}
+
+TEST(CliValidate, NodeIndicesFollowTheGltfFile) {
+  const std::string file = std::string(CULLKIT_BINARY_DIR) + "/validate-nodes.glb";
+  ASSERT_EQ(run("gen rooms:n=200,seed=5 --out '" + file + "'").code, 0);
+  const Result r = run("validate '" + file + "' --views 4 --size 64x48 --cull frustum,portal --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const nlohmann::json j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["node_indices"], "gltf");
+  // The writer stores graph node n as glTF node n; the loader numbers nodes breadth-first, so
+  // the replayed map is what makes these the file's indices: each must name a mesh node.
+  const cullkit::Scene written = cullkit::open_scene("gen:rooms:n=200,seed=5");
+  std::size_t total = 0;
+  for (const auto& v : j["per_view"]) {
+    for (const long long n : v["kept_nodes"].get<std::vector<long long>>()) {
+      ASSERT_GE(n, 0);
+      ASSERT_LT(static_cast<std::size_t>(n), written.graph.size());
+      EXPECT_GE(written.graph.mesh(static_cast<cullkit::NodeId>(n)), 0)
+          << "glTF node " << n << " has no mesh";
+      ++total;
+    }
+  }
+  EXPECT_GT(total, 0u);
+  // The generated scene and the file hold the same objects: where a view is the same, the
+  // oracle sees the same glTF nodes in both.
+  const Result g = run("validate gen:rooms:n=200,seed=5 --views 4 --size 64x48 --cull frustum,portal --json");
+  ASSERT_EQ(g.code, 0);
+  const nlohmann::json gj = nlohmann::json::parse(g.out);
+  std::size_t same_views = 0;
+  for (std::size_t i = 0; i < 4; ++i) {
+    if (gj["per_view"][i]["camera"]["view_projection"] != j["per_view"][i]["camera"]["view_projection"])
+      continue;
+    ++same_views;
+    EXPECT_EQ(gj["per_view"][i]["oracle_visible_nodes"], j["per_view"][i]["oracle_visible_nodes"]) << i;
+  }
+  EXPECT_GT(same_views, 0u);
+  std::remove(file.c_str());
 }
 
 // The occlusion-share fields of one record (per view or total), object or cluster level.
