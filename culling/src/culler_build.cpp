@@ -178,6 +178,9 @@ CullContext Culler::make_context() const {
     v.object_hints.assign(n, 0);
     v.cluster_reason.assign(k, CullReason::visible);
     v.previous_visible.assign(n, 0);
+    if (has_stage(s.config.stages, CullStage::occlusion) && s.spatial) {
+      v.node_stamp.assign(s.spatial->flat_bvh.nodes.size(), 0u);
+    }
   }
   const std::size_t cells = s.portals.cell_bounds.size();
   c.portal_frusta.reserve(static_cast<std::size_t>(s.config.portals.max_frusta));
@@ -198,6 +201,7 @@ CullContext Culler::make_context() const {
   c.occluders.reserve(n + k);
   c.drawn.assign(n, 0);
   c.cluster_drawn.assign(k, 0);
+  if (has_stage(s.config.stages, CullStage::occlusion)) c.unit_state.assign(n, 0);
   if (has_stage(s.config.stages, CullStage::occlusion)) {
     // The occlusion buffer's vertex scratch is sized for the largest primitive now, so no frame
     // grows it.

@@ -229,11 +229,19 @@ struct ViewScratch {
   std::vector<CullReason> cluster_reason;      // per cluster
   std::vector<std::uint8_t> previous_visible;  // per object, last frame
   bool has_previous{false};
+  // BVH fast path: per FlatBvh node, node_stamp == bvh_stamp when the node was visited and not
+  // outside this frame, bvh_stamp + 1 when it was inside (its whole subtree survives). The
+  // hierarchical occlusion pass walks exactly these nodes. bvh_stamp_valid: set by the fast path,
+  // cleared by the occlusion stage.
+  std::vector<std::uint32_t> node_stamp;
+  std::uint32_t bvh_stamp{0};
+  bool bvh_stamp_valid{false};
 
   /// Calls f on every buffer.
   template <class F>
   void for_each_buffer(F&& f) const {
     apply_to_each(f, survivors, survivor_inside, node_hints, object_hints, cluster_reason, previous_visible);
+    apply_to_each(f, node_stamp);
   }
 };
 
@@ -272,6 +280,7 @@ struct ContextImpl {
   std::vector<std::uint32_t> occluders;          // units drawn this frame
   std::vector<std::uint8_t> drawn;               // per object: drawn as occluder this frame
   std::vector<std::uint8_t> cluster_drawn;       // per cluster: drawn as occluder this frame
+  std::vector<std::uint8_t> unit_state;          // hierarchical pass, per object: 0 not a survivor, 1 survivor, 2 kept
   std::vector<std::uint32_t> occluder_objects;   // objects drawn whole this frame (accessor)
   std::vector<std::uint32_t> occluder_clusters;  // clusters drawn this frame (accessor)
   std::vector<std::uint32_t> level_mask;         // graph traversal: child mask per depth
@@ -286,7 +295,7 @@ struct ContextImpl {
     apply_to_each(f, portal_frusta, cell_head, on_path, portal_stack, poly_a, poly_b);
     // occlusion stage
     apply_to_each(f, occlusion, depth_readback, occludees, occludee_sort_buffer, occludee_buckets, candidates);
-    apply_to_each(f, occluders, drawn, cluster_drawn, occluder_objects, occluder_clusters);
+    apply_to_each(f, occluders, drawn, cluster_drawn, unit_state, occluder_objects, occluder_clusters);
   }
 };
 

@@ -14,6 +14,7 @@
 // Orthographic views: the buffer measures depth as w' = 1 / (4 - t) (OcclusionProjection), so
 // occluders and occludees are compared on the same strictly increasing depth.
 #include "culler_impl.hpp"
+#include "spatial_structures.hpp"
 
 #include <cullkit/culling/depth_sort.hpp>
 
@@ -109,6 +110,156 @@ void draw_unit(OcclusionFrame& of, std::uint32_t unit) {
   }
 }
 
+void sort_front_to_back(ContextImpl& ctx);
+
+// Designated occluders and, optionally, last frame's visible set.
+void draw_initial_occluders(OcclusionFrame& of) {
+  const OcclusionConfig& cfg = of.c.config.occlusion;
+  const ViewScratch& vs = *of.f.scratch;
+  for (std::uint32_t o : cfg.designated_occluders) {
+    if (o < of.ctx.drawn.size()) draw_unit(of, o);
+  }
+  if (cfg.use_previous_visible && vs.has_previous) {
+    for (std::uint32_t o : vs.survivors) {
+      if (vs.previous_visible[o]) draw_unit(of, o);
+    }
+  }
+}
+
+// Culls cluster k for occlusion (it was visible so far).
+void cull_cluster(OcclusionFrame& of, std::uint32_t k) {
+  StageCounters& sc = of.f.stats->occlusion;
+  of.f.scratch->cluster_reason[k] = CullReason::occlusion;
+  ++sc.clusters_culled;
+  sc.triangles_culled += of.c.units.clusters[k].triangle_count;
+}
+
+// The view's projection state shared by the tests of one frame.
+struct ProjectionFrame {
+  const glm::mat4& vp;
+  float near_depth;
+  int w, h;
+  OcclusionProjection mode;
+  [[nodiscard]] ProjectedBox operator()(const Aabb& box) const noexcept {
+    return project_box(vp, box, near_depth, w, h, mode);
+  }
+};
+
+// One object met by the hierarchical walk: tested (its clusters too), drawn as an occluder when
+// visible and large enough (or reaching in front of the near plane). Returns true when kept.
+bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32_t o) {
+  const OcclusionConfig& cfg = of.c.config.occlusion;
+  const CullUnits& u = of.c.units;
+  const ProjectedBox r = proj(u.aabb[o]);
+  const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
+  // Off screen after rounding: kept, not tested (as in the flat path).
+  if (r.offscreen) return true;
+  const bool visible = r.crosses_near || of.ctx.occlusion.rect_visible(r.rect, r.nearest);
+  if (!visible) return false;  // its clusters are culled with it
+  if (k0 == k1) {
+    if (r.crosses_near || (cfg.visible_become_occluders && r.area >= cfg.min_occluder_area)) draw_unit(of, o);
+    return true;
+  }
+  // Clusters front to back (a clustered object is often a whole level): those reaching in front
+  // of the near plane are drawn first, the others tested in depth order and drawn when visible.
+  ContextImpl& ctx = of.ctx;
+  bool any = false;
+  ctx.occludees.clear();
+  for (std::uint32_t k = k0; k < k1; ++k) {
+    if (of.f.scratch->cluster_reason[k] != CullReason::visible) continue;
+    const ProjectedBox rk = proj(u.clusters[k].aabb);
+    if (rk.crosses_near || rk.offscreen) {
+      any = true;
+      if (rk.crosses_near) draw_unit(of, k | cluster_flag);
+      continue;
+    }
+    ctx.occludees.push_back(occludee(rk.nearest, k | cluster_flag, rk));
+  }
+  sort_front_to_back(ctx);
+  for (const ContextImpl::Occludee& q : ctx.occludees) {
+    const std::uint32_t k = q.unit & ~cluster_flag;
+    if (!ctx.occlusion.rect_visible(OcclusionRect{q.x0, q.y0, q.x1, q.y1}, q.key)) {
+      cull_cluster(of, k);
+      continue;
+    }
+    any = true;
+    if (cfg.visible_become_occluders && q.area >= cfg.min_occluder_area) draw_unit(of, q.unit);
+  }
+  return any;
+}
+
+// Hierarchical occludee tests: the nodes the BVH fast path found in the frustum (its stamps),
+// nearer child first, each node box tested against the buffer before its subtree (a node box
+// contains its objects' boxes, so a hidden node hides all of them), visible units drawn as
+// occluders as they are met, so what lies behind them meets a fuller buffer. Survivors never
+// reached lie in hidden subtrees: every survivor's ancestors were stamped by the fast path.
+void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const ProjectionFrame& proj) {
+  ContextImpl& ctx = of.ctx;
+  ViewScratch& vs = *of.f.scratch;
+  const CullUnits& u = of.c.units;
+  StageCounters& sc = of.f.stats->occlusion;
+  for (std::uint32_t o : vs.survivors) ctx.unit_state[o] = 1;
+  const std::uint32_t visited = vs.bvh_stamp;
+  const glm::vec3 eye = of.f.view->eye;
+  const auto distance2 = [&](const Aabb& b) {
+    const glm::vec3 d = glm::max(glm::max(b.min - eye, eye - b.max), glm::vec3(0.0f));
+    return glm::dot(d, d);
+  };
+  struct Item {
+    std::uint32_t node;
+    bool inside;  // an ancestor was inside the frustum: every node below survives
+  };
+  Item stack[Bvh::stack_capacity];
+  std::size_t top = 0;
+  stack[top++] = {0u, false};
+  while (top > 0) {
+    const Item it = stack[--top];
+    const std::uint32_t s = vs.node_stamp[it.node];
+    if (!it.inside && s != visited && s != visited + 1) continue;  // outside the frustum
+    const bool inside = it.inside || s == visited + 1;
+    const BvhNode& nd = t.nodes[it.node];
+    const ProjectedBox pb = proj(nd.box);
+    if (pb.offscreen) {
+      // Kept after rounding, as single objects are (rare: the frustum stage kept it).
+      for (std::uint32_t i = t.range_begin[it.node]; i < t.range_end[it.node]; ++i) {
+        if (ctx.unit_state[t.ids[i]] == 1) ctx.unit_state[t.ids[i]] = 2;
+      }
+      continue;
+    }
+    if (!pb.crosses_near && !ctx.occlusion.rect_visible(pb.rect, pb.nearest)) continue;  // hidden subtree
+    if (nd.count > 0) {
+      for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
+        const std::uint32_t o = t.ids[i];
+        if (ctx.unit_state[o] == 1 && occlude_object(of, proj, o)) ctx.unit_state[o] = 2;
+      }
+      continue;
+    }
+    if (top + 2 > Bvh::stack_capacity) {
+      // Cannot happen within the depth limit; keep the subtree (conservative).
+      for (std::uint32_t i = t.range_begin[it.node]; i < t.range_end[it.node]; ++i) {
+        if (ctx.unit_state[t.ids[i]] == 1) ctx.unit_state[t.ids[i]] = 2;
+      }
+      continue;
+    }
+    const std::uint32_t a = it.node + 1u, b = nd.first;
+    const bool a_first = distance2(t.nodes[a].box) <= distance2(t.nodes[b].box);
+    stack[top++] = {a_first ? b : a, inside};  // farther child below, popped second
+    stack[top++] = {a_first ? a : b, inside};
+  }
+  sc.objects_culled += compact_survivors(vs, [&](std::uint32_t o, bool) {
+    const bool kept = ctx.unit_state[o] == 2;
+    ctx.unit_state[o] = 0;
+    if (kept) return true;
+    const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
+    if (k0 == k1) sc.triangles_culled += u.triangles[o];
+    for (std::uint32_t k = k0; k < k1; ++k) {
+      if (vs.cluster_reason[k] == CullReason::visible) cull_cluster(of, k);
+    }
+    of.f.objects[o] = CullReason::occlusion;
+    return false;
+  });
+}
+
 // Front to back by (nearest depth, unit): keys are > near plane >= 0, as depth_sort() needs.
 void sort_front_to_back(ContextImpl& ctx) {
   using Occludee = ContextImpl::Occludee;
@@ -144,6 +295,14 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   ctx.occlusion_ran = true;
   std::fill(ctx.drawn.begin(), ctx.drawn.end(), 0);
   std::fill(ctx.cluster_drawn.begin(), ctx.cluster_drawn.end(), 0);
+  const bool stamped = vs.bvh_stamp_valid;
+  vs.bvh_stamp_valid = false;
+  if (cfg.hierarchical && stamped && c.spatial && !c.spatial->flat_bvh.nodes.empty() &&
+      vs.node_stamp.size() == c.spatial->flat_bvh.nodes.size()) {
+    draw_initial_occluders(of);
+    occlude_hierarchically(of, c.spatial->flat_bvh, ProjectionFrame{vp, near_depth, w, h, mode});
+    return;
+  }
 
   // Occludees (front to back) and occluder candidates by projected area; objects reaching in
   // front of the near plane are candidates first (never occludees).
@@ -175,14 +334,7 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   }
   sort_front_to_back(ctx);
   // Initial occluders: designated, last frame's visible set, then the largest on screen.
-  for (std::uint32_t o : cfg.designated_occluders) {
-    if (o < ctx.drawn.size()) draw_unit(of, o);
-  }
-  if (cfg.use_previous_visible && vs.has_previous) {
-    for (std::uint32_t o : vs.survivors) {
-      if (vs.previous_visible[o]) draw_unit(of, o);
-    }
-  }
+  draw_initial_occluders(of);
   const std::size_t k_first = std::min<std::size_t>(ctx.candidates.size(), cfg.max_occluders);
   if (k_first > 0) {
     // Largest projected area first (key = -area).

@@ -41,7 +41,8 @@ inline std::vector<SweepCase> standard_cases(bool with_portals) {
   add("frustum/graph-obb", CullStage::frustum, CullStructure::graph, GraphVolume::obb);
   add("frustum/bvh", CullStage::frustum, CullStructure::bvh);
   add("frustum+backface/bvh", CullStage::frustum | CullStage::backface, CullStructure::bvh);
-  add("frustum+occlusion/bvh", CullStage::frustum | CullStage::occlusion, CullStructure::bvh);
+  add("frustum+occlusion/bvh", CullStage::frustum | CullStage::occlusion, CullStructure::bvh);  // hierarchical
+  add("all/bvh", CullStage::all, CullStructure::bvh);  // hierarchical after portal and backface
   add("occlusion/flat", CullStage::occlusion, CullStructure::flat);
   add("all/graph-aabb", CullStage::all, CullStructure::graph);
   if (with_portals) {

@@ -73,6 +73,10 @@ struct OcclusionConfig {
                                                 ///< ones are drawn as occluders (front-to-back).
   bool visible_become_occluders{true};          ///< Draw visible units as occluders for what lies behind.
   bool use_previous_visible{false};             ///< Also draw last frame's visible set (kept in context).
+  /// Hierarchical occludee tests (BVH structure, single-view cull()): the frustum stage's BVH
+  /// nodes walked front to back, each node box tested before its subtree, visible units drawn as
+  /// occluders as they are met. Off: every survivor tested on its own, largest occluders first.
+  bool hierarchical{true};
   std::vector<std::uint32_t> designated_occluders;  ///< Object indices always drawn as occluders.
   /// NON-CONSERVATIVE when > 0: cull a unit when fewer than n of its occlusion-buffer pixels
   /// would be visible (the notes' LOD threshold). Default 0 = conservative.
