@@ -6,6 +6,7 @@
 #include <cullkit/culling/depth_sort.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <span>
 #include <stdexcept>
 #include <string>
@@ -106,6 +107,11 @@ void validate_config(const Scene& scene, const CullerConfig& config) {
                                 std::to_string(oc.width) + "x" + std::to_string(oc.height) + ")");
   }
   if (oc.batch_size == 0) throw std::invalid_argument("OcclusionConfig::batch_size must be > 0");
+  if (!(oc.min_occluder_area >= 0.0f) || !(oc.min_occluder_pixels_per_triangle >= 0.0f) ||
+      !std::isfinite(oc.min_occluder_area) || !std::isfinite(oc.min_occluder_pixels_per_triangle)) {
+    throw std::invalid_argument(
+        "OcclusionConfig::min_occluder_area and min_occluder_pixels_per_triangle must be finite and >= 0");
+  }
   if (config.portals.max_depth < 1 || config.portals.max_frusta < 1) {
     throw std::invalid_argument("PortalConfig limits must be >= 1");
   }

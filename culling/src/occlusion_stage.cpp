@@ -112,6 +112,20 @@ void draw_unit(OcclusionFrame& of, std::uint32_t unit) {
 
 void sort_front_to_back(ContextImpl& ctx);
 
+// Triangles of a unit (object, or cluster | cluster_flag).
+std::uint32_t unit_triangles(const CullUnits& u, std::uint32_t unit) noexcept {
+  return (unit & cluster_flag) != 0 ? u.clusters[unit & ~cluster_flag].triangle_count : u.triangles[unit];
+}
+
+// Whether a visible unit with this projected area (fraction of the screen) is worth drawing as an
+// occluder: large enough on screen, and not made of triangles much smaller than a pixel.
+bool worth_drawing(const OcclusionFrame& of, std::uint32_t unit, float area) noexcept {
+  const OcclusionConfig& cfg = of.c.config.occlusion;
+  if (!cfg.visible_become_occluders || area < cfg.min_occluder_area) return false;
+  const float pixels = area * static_cast<float>(cfg.width) * static_cast<float>(cfg.height);
+  return pixels >= cfg.min_occluder_pixels_per_triangle * static_cast<float>(unit_triangles(of.c.units, unit));
+}
+
 // Designated occluders and, optionally, last frame's visible set.
 void draw_initial_occluders(OcclusionFrame& of) {
   const OcclusionConfig& cfg = of.c.config.occlusion;
@@ -148,7 +162,6 @@ struct ProjectionFrame {
 // One object met by the hierarchical walk: tested (its clusters too), drawn as an occluder when
 // visible and large enough (or reaching in front of the near plane). Returns true when kept.
 bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32_t o) {
-  const OcclusionConfig& cfg = of.c.config.occlusion;
   const CullUnits& u = of.c.units;
   const ProjectedBox r = proj(u.aabb[o]);
   const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
@@ -157,7 +170,7 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
   const bool visible = r.crosses_near || of.ctx.occlusion.rect_visible(r.rect, r.nearest);
   if (!visible) return false;  // its clusters are culled with it
   if (k0 == k1) {
-    if (r.crosses_near || (cfg.visible_become_occluders && r.area >= cfg.min_occluder_area)) draw_unit(of, o);
+    if (r.crosses_near || worth_drawing(of, o, r.area)) draw_unit(of, o);
     return true;
   }
   // Clusters front to back (a clustered object is often a whole level): those reaching in front
@@ -183,7 +196,7 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
       continue;
     }
     any = true;
-    if (cfg.visible_become_occluders && q.area >= cfg.min_occluder_area) draw_unit(of, q.unit);
+    if (worth_drawing(of, q.unit, q.area)) draw_unit(of, q.unit);
   }
   return any;
 }
@@ -313,7 +326,9 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   const auto add_candidate = [&](std::uint32_t unit, const ProjectedBox& r) {
     if (r.crosses_near) {
       ctx.candidates.push_back(occludee(near_candidate_key, unit, r));
-    } else if (!r.offscreen && r.area >= cfg.min_occluder_area) {
+    } else if (!r.offscreen && r.area >= cfg.min_occluder_area &&
+               r.area * static_cast<float>(w) * static_cast<float>(h) >=
+                   cfg.min_occluder_pixels_per_triangle * static_cast<float>(unit_triangles(u, unit))) {
       ctx.candidates.push_back(occludee(-r.area, unit, r));
     }
   };
@@ -375,7 +390,7 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
         continue;
       }
       if (is_cluster) ++ctx.cluster_alive[u.clusters[id].object];
-      if (cfg.visible_become_occluders && r.area >= cfg.min_occluder_area && !already_drawn(of, unit)) {
+      if (worth_drawing(of, unit, r.area) && !already_drawn(of, unit)) {
         ctx.occluders.push_back(unit);
       }
     }

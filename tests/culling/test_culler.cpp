@@ -98,6 +98,12 @@ TEST(Culler, StatusCodes) {
   badcfg = CullerConfig{};
   badcfg.occlusion.designated_occluders = {7};
   EXPECT_THROW((void)Culler::build(scene, badcfg), std::invalid_argument);
+  badcfg = CullerConfig{};
+  badcfg.occlusion.min_occluder_pixels_per_triangle = std::nanf("");
+  EXPECT_THROW((void)Culler::build(scene, badcfg), std::invalid_argument);
+  badcfg = CullerConfig{};
+  badcfg.occlusion.min_occluder_area = -1.0f;
+  EXPECT_THROW((void)Culler::build(scene, badcfg), std::invalid_argument);
 }
 
 TEST(Culler, MultiViewEqualsSingleViews) {

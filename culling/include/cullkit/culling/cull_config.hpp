@@ -68,6 +68,11 @@ struct OcclusionConfig {
   int height{128};                              ///< Occlusion buffer height, pixels (128..512 typical).
   std::uint32_t max_occluders{64};              ///< Occluders drawn before occludees are tested.
   float min_occluder_area{0.002f};              ///< Minimum projected area (fraction of screen) to occlude.
+  /// Minimum projected rectangle area per triangle, in occlusion-buffer pixels, for a unit to be
+  /// drawn as an occluder: whole-pixel coverage gains nothing from triangles much smaller than a
+  /// pixel, and drawing them costs the same (units reaching in front of the near plane are always
+  /// drawn).
+  float min_occluder_pixels_per_triangle{1.0f};
   std::uint32_t max_occluder_triangles{65536};  ///< Triangle budget per frame for occluder drawing.
   std::uint32_t batch_size{64};                 ///< Occludees tested per batch before the found-visible
                                                 ///< ones are drawn as occluders (front-to-back).
