@@ -393,6 +393,25 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
     ++stats_.rejected;
     return;
   }
+  if (in_front == 0) {
+    // A pixel square can only count as covered when it fits inside this triangle and its
+    // neighbours: when their union is narrower than a pixel on screen the setup would find
+    // nothing (each neighbour's own draw still sees this one), so skip it.
+    double xmin = W, xmax = 0.0, ymin = H, ymax = 0.0;
+    const auto extend = [&](const glm::vec4& c) {
+      const double x = (static_cast<double>(c.x) / c.w + 1.0) * 0.5 * W;
+      const double y = (1.0 - static_cast<double>(c.y) / c.w) * 0.5 * H;
+      xmin = std::min(xmin, x), xmax = std::max(xmax, x), ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+    };
+    for (int k = 0; k < 3; ++k) extend(v[k]);
+    for (int e = 0; e < 3; ++e) {
+      if (has_opp[e] && finite4(opp[e]) && opp[e].w >= near) extend(opp[e]);
+    }
+    if (xmax - xmin < 1.0 || ymax - ymin < 1.0) {
+      ++stats_.rejected;
+      return;
+    }
+  }
   PlaneSetup plane;
   if (!make_plane(p[0], p[1], p[2], W, H, extent_x, extent_y, plane)) {
     ++stats_.rejected;
