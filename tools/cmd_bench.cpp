@@ -23,6 +23,26 @@
 #include <vector>
 
 namespace cullkit::cli {
+namespace {
+
+// The camera of each frame for one scene: the held --camera, or the --path (or the scene's
+// default path) sampled at even arc length.
+FrameCamera scene_frame_camera(const CameraChoice& choice, const std::optional<CameraPathDesc>& given_path,
+                               const std::string& source, const Scene& scene, const Aabb& bounds, int frames,
+                               float aspect) {
+  if (choice.kind != CameraChoice::Kind::default_view) {
+    const Camera fixed = resolve_camera(choice, CameraSpec{}, source, scene, bounds, aspect).camera;
+    return [fixed](int) { return fixed; };
+  }
+  auto path = std::make_shared<CameraPath>(given_path ? *given_path : default_path(scene));
+  const auto n = static_cast<std::size_t>(frames);
+  return [path, n, aspect, bounds](int k) {
+    const CameraPose pose = path->pose_at_fraction(path->frame_fraction(static_cast<std::size_t>(k), n));
+    return make_camera(CameraSpec{pose.eye, pose.target, pose.up, path->desc().fovy_degrees}, aspect, bounds);
+  };
+}
+
+}  // namespace
 
 CommandRunner add_bench_command(CLI::App& root) {
   struct Options {
@@ -106,20 +126,8 @@ CommandRunner add_bench_command(CLI::App& root) {
         const Scene scene = open_scene_source(source);
         const Aabb bounds = scene_bounds(scene);
         const std::string label = scene_label(source);
-        FrameCamera frame_camera;
-        if (choice.kind != CameraChoice::Kind::default_view) {
-          const Camera fixed = resolve_camera(choice, CameraSpec{}, source, scene, bounds, aspect).camera;
-          frame_camera = [fixed](int) { return fixed; };
-        } else {
-          auto path = std::make_shared<CameraPath>(given_path ? *given_path : default_path(scene));
-          const auto frames = static_cast<std::size_t>(settings.frames);
-          frame_camera = [path, frames, aspect, bounds](int k) {
-            const CameraPose pose =
-                path->pose_at_fraction(path->frame_fraction(static_cast<std::size_t>(k), frames));
-            return make_camera(CameraSpec{pose.eye, pose.target, pose.up, path->desc().fovy_degrees}, aspect,
-                               bounds);
-          };
-        }
+        const FrameCamera frame_camera =
+            scene_frame_camera(choice, given_path, source, scene, bounds, settings.frames, aspect);
         for (CullStructure structure : structures) {
           try {
             runs.push_back(fly(scene, label, si, structure, frame_camera, settings, progress));

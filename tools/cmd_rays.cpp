@@ -21,6 +21,10 @@
 
 #include <tbb/global_control.h>
 
+#include <sys/resource.h>
+
+#include <algorithm>
+
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -114,16 +118,26 @@ Traced run_index(Build&& build, const TriangleMeshView& mesh, const std::vector<
 // Embree's single and stream hits.
 constexpr std::size_t kBytesPerRay = sizeof(Ray) + 2 * sizeof(RayHit) + 2 * sizeof(OracleHit);
 
-// Memory the kernel reports as available (MemAvailable), or 0 when unknown.
+// Memory this process can use: the kernel's MemAvailable, capped by the address-space limit
+// (ulimit -v); 0 when neither is known.
 std::uint64_t available_memory_bytes() {
+  std::uint64_t have = 0;
   std::ifstream in("/proc/meminfo");
   std::string key;
   std::uint64_t kib = 0;
   std::string unit;
   while (in >> key >> kib >> unit) {
-    if (key == "MemAvailable:") return kib * 1024;
+    if (key == "MemAvailable:") {
+      have = kib * 1024;
+      break;
+    }
   }
-  return 0;
+  struct rlimit limit {};
+  if (::getrlimit(RLIMIT_AS, &limit) == 0 && limit.rlim_cur != RLIM_INFINITY) {
+    const auto as = static_cast<std::uint64_t>(limit.rlim_cur);
+    have = have == 0 ? as : std::min(have, as);
+  }
+  return have;
 }
 
 int run_rays(const RaysOptions& o) {
@@ -134,7 +148,7 @@ int run_rays(const RaysOptions& o) {
     std::fprintf(
         stderr,
         "error: --count: %zu rays need %.2f GiB for rays and hits (%zu bytes each), more than half of "
-        "the %.2f GiB available; at most %llu rays here\n",
+        "the %.2f GiB available (MemAvailable, ulimit -v); at most %llu rays here\n",
         o.count, static_cast<double>(need) / 1073741824.0, kBytesPerRay,
         static_cast<double>(have) / 1073741824.0, static_cast<unsigned long long>(have / 2 / kBytesPerRay));
     return 2;

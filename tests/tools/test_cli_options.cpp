@@ -104,6 +104,29 @@ TEST(CliOptions, WholeNumbersAreStrict) {
             nlohmann::json::parse(b.out)["per_view"][0]["camera"]["eye"]);
 }
 
+// `rays --count` is refused before anything is loaded when its rays and hits cannot fit: here
+// under a 1 GiB address-space limit, where 100M rays (about 10 GB) cannot.
+TEST(CliOptions, RaysCountMustFitInMemory) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer reserves more address space than the limit allows";
+#else
+  TempDir dir("options");
+  const std::string out = dir.file("o.txt");
+  const std::string err = dir.file("e.txt");
+  const std::string cmd = "ulimit -v 1048576 && '" + std::string(CULLKIT_CLI_PATH) +
+                          "' rays gen:city:n=20 --structure bvh --count 100000000 >'" + out + "' 2>'" + err +
+                          "'";
+  const int status = std::system(("sh -c \"" + cmd + "\"").c_str());
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 2) << slurp(err);
+  const std::string e = slurp(err);
+  EXPECT_TRUE(one_line_error(e)) << e;
+  EXPECT_NE(e.find("error: --count: 100000000 rays need"), std::string::npos) << e;
+  EXPECT_NE(e.find("at most "), std::string::npos) << "states the limit: " << e;
+  EXPECT_EQ(slurp(out), "") << "refused before casting anything";
+#endif
+}
+
 TEST(CliOptions, CamerasOutsideFloatAreUsageErrors) {
   TempDir dir("options");
   const std::string cmd = "render gen:city:n=50 --size 64x48 --out '" + dir.file("x.png") + "' --camera ";
