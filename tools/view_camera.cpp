@@ -7,6 +7,7 @@
 #include <array>
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 namespace cullkit::cli {
 namespace {
@@ -29,7 +30,7 @@ std::string camera_list(const Scene& scene, const GltfNodeMap& nodes) {
 // Throws when the frustum's corners (what the culler's planes and the pictures' outlines come
 // from) do not come out finite and distinct in float: a camera too far from the scene for its
 // near/far ratio, or a field of view too narrow.
-void check_representable(const Camera& cam, const Aabb& bounds) {
+void check_representable(const Camera& cam, const Aabb& bounds, bool given, const std::string& source) {
   const glm::mat4 vp = cam.view_projection();
   bool ok = std::isfinite(cam.near_distance()) && cam.near_distance() > 0.0f;
   for (int c = 0; c < 4 && ok; ++c) {
@@ -53,7 +54,8 @@ void check_representable(const Camera& cam, const Aabb& bounds) {
                 "eye closer or widen fovy",
                 static_cast<double>(distance), static_cast<double>(cam.near_distance()),
                 static_cast<double>(cam.far_distance()));
-  throw CLI::ValidationError("--camera", buf);
+  if (given) throw CLI::ValidationError("--camera", buf);
+  throw std::runtime_error(source + ": default camera: " + buf);  // the scene itself is beyond float
 }
 
 }  // namespace
@@ -93,11 +95,15 @@ CameraSpec inside_camera(const Scene& scene, const Aabb& bounds) {
 Camera make_camera(const CameraSpec& spec, float aspect, const Aabb& bounds) {
   Camera cam = Camera::look_at(spec.eye, spec.target, spec.up);
   float far = 1000.0f;
+  float outside = 0.0f;  // distance from the eye to the scene's box (0 inside)
   if (!bounds.empty()) {
-    far = std::sqrt(distance_squared(bounds, spec.eye)) + 2.0f * glm::length(bounds.half_extents());
-    far = std::max(far * 1.02f, 1.0f);
+    outside = std::sqrt(distance_squared(bounds, spec.eye));
+    far = std::max((outside + 2.0f * glm::length(bounds.half_extents())) * 1.02f, 1.0f);
   }
-  const float near = std::clamp(far * 2e-5f, 0.02f, 0.5f);
+  // Near at 2e-5 of far within [0.02, 0.5] m, or half the way to the scene when the eye is
+  // outside it (nothing is nearer): far/near stays small, so the near and far planes the culler
+  // extracts from P * V keep their precision for distant and huge scenes.
+  const float near = std::max(std::clamp(far * 2e-5f, 0.02f, 0.5f), 0.5f * outside);
   cam.set_perspective(spec.fovy_degrees / kDegrees, aspect, near, far);
   return cam;
 }
@@ -124,7 +130,7 @@ ViewCamera resolve_camera(const CameraChoice& choice, const CameraSpec& fallback
     out.pose = choice.kind == CameraChoice::Kind::spec ? choice.spec : fallback;
     out.label = choice.kind == CameraChoice::Kind::spec ? "spec" : "default";
     out.camera = make_camera(out.pose, aspect, bounds);
-    check_representable(out.camera, bounds);
+    check_representable(out.camera, bounds, choice.kind == CameraChoice::Kind::spec, source);
     return out;
   }
   const GltfNodeMap nodes(source, scene);
@@ -137,7 +143,7 @@ ViewCamera resolve_camera(const CameraChoice& choice, const CameraSpec& fallback
   out.pose.fovy_degrees = desc.kind == CameraDesc::Kind::perspective ? desc.yfov * kDegrees : 0.0f;
   const std::int64_t g = nodes.camera_index(desc.node);
   out.label = (g >= 0 ? "gltf:" + std::to_string(g) + " " : std::string()) + desc.name;
-  check_representable(out.camera, bounds);
+  check_representable(out.camera, bounds, true, source);
   return out;
 }
 

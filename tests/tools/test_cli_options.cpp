@@ -132,7 +132,7 @@ TEST(CliOptions, CamerasOutsideFloatAreUsageErrors) {
   const std::string cmd = "render gen:city:n=50 --size 64x48 --out '" + dir.file("x.png") + "' --camera ";
   expect_usage(cmd + "eye=1e30,0,0:target=0,0,0", "too far for float", dir);
   expect_usage(cmd + "eye=1e39,0,0:target=0,0,0", "out of float's range", dir);
-  expect_usage(cmd + "eye=1e12,5,0:target=0,0,0", "not representable in float", dir);
+  expect_usage(cmd + "eye=1e16,5,0:target=0,0,0", "too far for float (|x| <= 1e15)", dir);
   expect_usage(cmd + "eye=1e7,1,1:target=1e7,1,1.00001", "too close for float", dir);
   expect_usage(cmd + "eye=100,50,100:target=0,0,0:fovy=1e-30", "too small for float", dir);
   expect_usage(cmd + "eye=100,50,100:target=0,0,0:fovy=0.001", "too small for float", dir);
@@ -143,9 +143,19 @@ TEST(CliOptions, CamerasOutsideFloatAreUsageErrors) {
   // The same checks in every command that takes --camera.
   expect_usage("validate gen:city:n=50 --camera eye=1e30,0,0:target=0,0,0", "too far for float", dir);
   expect_usage("bench gen:city:n=50 --frames 1 --camera eye=0,0,0:target=1,0,0:fovy=1e-9", "too small", dir);
-  expect_usage("demo --scene gen:city:n=50 --camera eye=1e12,5,0:target=0,0,0", "not representable", dir);
-  // A far but representable camera still works.
+  expect_usage("demo --scene gen:city:n=50 --camera eye=-2e15,5,0:target=0,0,0", "too far for float", dir);
+  // Far but representable cameras work: the fitted near plane sits halfway to the scene, so the
+  // culler's near and far planes keep their precision and it keeps the whole (tiny) city.
   EXPECT_EQ(run_cli(cmd + "eye=1e5,300,1e5:target=0,0,0:fovy=0.5", dir).code, 0);
+  for (const char* eye : {"1e6,1e6,1e6", "1e12,1e12,1e12"}) {
+    const auto r =
+        run_cli(std::string("validate gen:city:n=200 --size 96x64 --cull frustum --json --camera eye=") +
+                    eye + ":target=0,0,0",
+                dir);
+    ASSERT_EQ(r.code, 0) << eye << ": " << r.err;
+    const auto j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["total"]["kept"], j["total"]["objects"]) << eye << ": the whole city is in view";
+  }
 }
 
 }  // namespace
