@@ -107,7 +107,12 @@ TEST(CliOptions, WholeNumbersAreStrict) {
 // `rays --count` is refused before anything is loaded when its rays and hits cannot fit: here
 // under a 1 GiB address-space limit, where 100M rays (about 10 GB) cannot.
 TEST(CliOptions, RaysCountMustFitInMemory) {
-#if defined(__SANITIZE_ADDRESS__)
+#if defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define CULLKIT_TEST_ASAN 1
+#endif
+#endif
+#if defined(__SANITIZE_ADDRESS__) || defined(CULLKIT_TEST_ASAN)
   GTEST_SKIP() << "AddressSanitizer reserves more address space than the limit allows";
 #else
   TempDir dir("options");
