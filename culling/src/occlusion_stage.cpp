@@ -2,8 +2,10 @@
 // OcclusionBuffer (raster/occlusion_buffer.hpp: whole-pixel coverage, watertight across shared
 // edges, near-crossing triangles drawn beyond the near plane), and occludees (objects, or the
 // clusters of clustered objects) tested front to back with the screen rectangle of their box and
-// its nearest depth. Units found visible are drawn as occluders for what lies behind them,
-// batch by batch.
+// its nearest depth. Units found visible are drawn as occluders for what lies behind them. Two
+// paths: hierarchical (the BVH nodes the frustum fast path stamped, walked nearer child first,
+// each node box tested before its subtree; units drawn as they are met) and per unit (every
+// survivor projected, the largest drawn first, then batches front to back).
 //
 // Conservativeness: the buffer only ever holds depths behind which drawn geometry covers the
 // whole pixel; an occludee is culled only when its nearest possible depth lies behind every
