@@ -47,7 +47,16 @@ struct OcclusionFrame {
   const CullerImpl& c;
   ContextImpl& ctx;
   StageFrame& f;
-  std::uint64_t budget;
+  std::uint64_t budget;      // triangles left under max_occluder_triangles
+  std::uint64_t drawn{0};    // occluder triangles drawn this frame
+  std::uint64_t hidden{0};   // units proven hidden so far (objects, clusters, nodes' objects)
+
+  // Whether drawing more occluders still pays (see OcclusionConfig::occluder_free_triangles).
+  [[nodiscard]] bool paying() const noexcept {
+    const OcclusionConfig& cfg = c.config.occlusion;
+    if (cfg.occluder_triangles_per_hidden == 0 || drawn <= cfg.occluder_free_triangles) return true;
+    return drawn - cfg.occluder_free_triangles <= hidden * cfg.occluder_triangles_per_hidden;
+  }
 };
 
 void draw_object(OcclusionFrame& of, std::uint32_t o) {
@@ -62,6 +71,7 @@ void draw_object(OcclusionFrame& of, std::uint32_t o) {
     const Primitive& p = mesh.primitives[pi];
     if (p.triangle_count() > of.budget) return;
     of.budget -= p.triangle_count();
+    of.drawn += p.triangle_count();
     const std::uint32_t at = u.prim_opposite_begin[prim0 + pi];
     const std::span<const std::uint32_t> opposite =
         at == no_index ? std::span<const std::uint32_t>()
@@ -78,6 +88,7 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   const ClusterInfo& ci = u.clusters[k];
   if (ci.triangle_count > of.budget) return;
   of.budget -= ci.triangle_count;
+  of.drawn += ci.triangle_count;
   const Scene& scene = *of.c.scene;
   const NodeId node = u.node[ci.object];
   const Mesh& mesh = scene.meshes[static_cast<std::size_t>(scene.graph.mesh(node))];
@@ -123,7 +134,7 @@ std::uint32_t unit_triangles(const CullUnits& u, std::uint32_t unit) noexcept {
 // occluder: large enough on screen, and not made of triangles much smaller than a pixel.
 bool worth_drawing(const OcclusionFrame& of, std::uint32_t unit, float area) noexcept {
   const OcclusionConfig& cfg = of.c.config.occlusion;
-  if (!cfg.visible_become_occluders || area < cfg.min_occluder_area) return false;
+  if (!cfg.visible_become_occluders || area < cfg.min_occluder_area || !of.paying()) return false;
   const float pixels = area * static_cast<float>(cfg.width) * static_cast<float>(cfg.height);
   return pixels >= cfg.min_occluder_pixels_per_triangle * static_cast<float>(unit_triangles(of.c.units, unit));
 }
@@ -144,6 +155,7 @@ void draw_initial_occluders(OcclusionFrame& of) {
 
 // Culls cluster k for occlusion (it was visible so far).
 void cull_cluster(OcclusionFrame& of, std::uint32_t k) {
+  ++of.hidden;
   StageCounters& sc = of.f.stats->occlusion;
   of.f.scratch->cluster_reason[k] = CullReason::occlusion;
   ++sc.clusters_culled;
@@ -170,7 +182,10 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
   // Off screen after rounding: kept, not tested (as in the flat path).
   if (r.offscreen) return true;
   const bool visible = r.crosses_near || of.ctx.occlusion.rect_visible(r.rect, r.nearest);
-  if (!visible) return false;  // its clusters are culled with it
+  if (!visible) {
+    ++of.hidden;
+    return false;  // its clusters are culled with it
+  }
   if (k0 == k1) {
     if (r.crosses_near || worth_drawing(of, o, r.area)) draw_unit(of, o);
     return true;
@@ -241,7 +256,10 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
       }
       continue;
     }
-    if (!pb.crosses_near && !ctx.occlusion.rect_visible(pb.rect, pb.nearest)) continue;  // hidden subtree
+    if (!pb.crosses_near && !ctx.occlusion.rect_visible(pb.rect, pb.nearest)) {
+      of.hidden += t.range_end[it.node] - t.range_begin[it.node];  // hidden subtree
+      continue;
+    }
     if (nd.count > 0) {
       for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
         const std::uint32_t o = t.ids[i];
@@ -382,6 +400,7 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
                                       cfg.fragment_threshold
                                 : !ctx.occlusion.rect_visible(rect, r.key);
       if (occluded) {
+        ++of.hidden;
         if (is_cluster) {
           vs.cluster_reason[id] = CullReason::occlusion;
           ++sc.clusters_culled;

@@ -135,6 +135,33 @@ TEST(Culler, MultiViewEqualsSingleViews) {
   }
 }
 
+TEST(Culler, OccludersMustPayForThemselves) {
+  // Looking straight down on a city little is hidden, so with no free allowance and one hidden
+  // unit required per occluder triangle the stage draws far fewer occluder triangles than
+  // without the limit.
+  const Scene scene = open_scene("gen:city:n=3000,seed=4");
+  const glm::vec3 centre = compute_stats(scene).bounds.center();
+  const View view = view_at(centre + glm::vec3(0, 150, 0), glm::vec3(0.01f, -1, 0), 320, 180);
+  const auto run = [&](std::uint32_t free_triangles, std::uint32_t per_hidden, CullStats& st) {
+    CullerConfig cfg;
+    cfg.stages = CullStage::frustum | CullStage::occlusion;
+    cfg.occlusion.occluder_free_triangles = free_triangles;
+    cfg.occlusion.occluder_triangles_per_hidden = per_hidden;
+    const Culler c = Culler::build(scene, cfg);
+    CullContext ctx = c.make_context();
+    std::vector<CullReason> out(c.object_count());
+    EXPECT_EQ(c.cull(view, ctx, {out, {}}, &st), CullStatus::ok);
+    return out;
+  };
+  CullStats limited, unlimited;
+  const std::vector<CullReason> a = run(0, 1, limited);
+  const std::vector<CullReason> b = run(0, 0, unlimited);
+  EXPECT_GT(unlimited.occluder_triangles, 0u);
+  EXPECT_LT(limited.occluder_triangles, unlimited.occluder_triangles);
+  EXPECT_LT(2 * limited.occluder_triangles, unlimited.occluder_triangles);
+  EXPECT_EQ(a.size(), b.size());
+}
+
 TEST(Culler, NoScratchGrowthAfterFirstFrame) {
   const Scene scene = open_scene("gen:rooms:n=400,seed=3");
   CullerConfig cfg;

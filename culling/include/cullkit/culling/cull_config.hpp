@@ -74,6 +74,12 @@ struct OcclusionConfig {
   /// drawn).
   float min_occluder_pixels_per_triangle{1.0f};
   std::uint32_t max_occluder_triangles{65536};  ///< Triangle budget per frame for occluder drawing.
+  /// Occluders must pay for themselves: past the first occluder_free_triangles of a frame, more
+  /// are drawn only while the stage has proven at least one unit hidden per
+  /// occluder_triangles_per_hidden triangles drawn beyond them (0 = no such limit). Keeps the
+  /// stage cheap on scenes where drawing hides nothing.
+  std::uint32_t occluder_free_triangles{4096};
+  std::uint32_t occluder_triangles_per_hidden{256};  ///< See occluder_free_triangles.
   std::uint32_t batch_size{64};                 ///< Occludees tested per batch before the found-visible
                                                 ///< ones are drawn as occluders (front-to-back).
   bool visible_become_occluders{true};          ///< Draw visible units as occluders for what lies behind.
