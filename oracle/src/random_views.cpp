@@ -3,6 +3,8 @@
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/raster/camera.hpp>
 
+#include "splitmix64.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -11,24 +13,14 @@
 namespace cullkit {
 namespace {
 
-// splitmix64: portable, seedable, no std::distribution (same numbers everywhere).
-struct Rng {
-  std::uint64_t s;
-  std::uint64_t next() noexcept {
-    std::uint64_t z = (s += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
+// A unit direction drawn uniformly (rejection in the unit ball, away from the centre).
+glm::vec3 random_direction(detail::SplitMix64& rng) noexcept {
+  for (;;) {
+    const glm::vec3 d(rng.uniform() * 2 - 1, rng.uniform() * 2 - 1, rng.uniform() * 2 - 1);
+    const float l = glm::length(d);
+    if (l > 0.05f && l <= 1.0f) return d / l;
   }
-  float uniform() noexcept { return static_cast<float>(next() >> 40) * (1.0f / 16777216.0f); }
-  glm::vec3 direction() noexcept {
-    for (;;) {
-      const glm::vec3 d(uniform() * 2 - 1, uniform() * 2 - 1, uniform() * 2 - 1);
-      const float l = glm::length(d);
-      if (l > 0.05f && l <= 1.0f) return d / l;
-    }
-  }
-};
+}
 
 glm::vec3 up_for(const glm::vec3& dir) noexcept {
   return std::fabs(dir.y) > 0.95f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
@@ -148,7 +140,7 @@ std::vector<RandomView> generate(ViewWorld& w, const RandomViewParams& p) {
   const float radius = n * std::sqrt(1.0f + t * t * (1.0f + aspect * aspect));
   const float height = bounds.size().y;
   const float eye_h = height > 0.0f ? std::min(p.eye_height, 0.75f * height) : p.eye_height;
-  Rng rng{p.seed * 0x2545f4914f6cdd1dull + 12345u};
+  detail::SplitMix64 rng{p.seed * 0x2545f4914f6cdd1dull + 12345u};
   std::vector<RandomView> views;
   views.reserve(p.count);
   auto point = [&]() {
@@ -163,12 +155,12 @@ std::vector<RandomView> generate(ViewWorld& w, const RandomViewParams& p) {
     for (std::uint32_t attempt = 0;; ++attempt) {
       if (r.kind == RandomViewKind::point) {
         eye = point();
-        dir = rng.direction();
+        dir = random_direction(rng);
       } else if (r.kind == RandomViewKind::path) {
         const glm::vec3 a = point(), b = point();
         const float s = rng.uniform();
         eye = a + (b - a) * s;
-        dir = glm::length(b - a) > 1e-6f * diag ? glm::normalize(b - a) : rng.direction();
+        dir = glm::length(b - a) > 1e-6f * diag ? glm::normalize(b - a) : random_direction(rng);
       } else {
         const float x = bounds.min.x + rng.uniform() * bounds.size().x;
         const float z = bounds.min.z + rng.uniform() * bounds.size().z;

@@ -1,6 +1,8 @@
 // Ray mix and agreement rule of the Embree comparisons (see ray_check.hpp).
 #include <cullkit/oracle/ray_check.hpp>
 
+#include "splitmix64.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -10,31 +12,20 @@ namespace cullkit {
 
 namespace {
 
-// SplitMix64: small, seedable, identical on every platform (no std::distribution).
-struct Rng {
-  std::uint64_t state;
-  std::uint64_t next() noexcept {
-    std::uint64_t z = (state += 0x9e3779b97f4a7c15ull);
-    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
-    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
-    return z ^ (z >> 31);
+// A direction drawn uniformly in the unit ball (not normalised), away from the centre.
+glm::vec3 random_direction(detail::SplitMix64& rng) noexcept {
+  for (;;) {
+    const glm::vec3 d(2.0f * rng.uniform() - 1.0f, 2.0f * rng.uniform() - 1.0f, 2.0f * rng.uniform() - 1.0f);
+    const float l = glm::dot(d, d);
+    if (l > 1e-4f && l <= 1.0f) return d;
   }
-  float uniform() noexcept { return static_cast<float>(next() >> 40) * (1.0f / 16777216.0f); }
-  std::size_t below(std::size_t n) noexcept { return n == 0 ? 0 : static_cast<std::size_t>(next() % n); }
-  glm::vec3 direction() noexcept {
-    for (;;) {
-      const glm::vec3 d(2.0f * uniform() - 1.0f, 2.0f * uniform() - 1.0f, 2.0f * uniform() - 1.0f);
-      const float l = glm::dot(d, d);
-      if (l > 1e-4f && l <= 1.0f) return d;
-    }
-  }
-};
+}
 
 }  // namespace
 
 std::vector<Ray> make_ray_mix(std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices,
                               std::size_t count, std::uint64_t seed) {
-  Rng rng{seed * 0x2545f4914f6cdd1dull + 1};
+  detail::SplitMix64 rng{seed * 0x2545f4914f6cdd1dull + 1};
   Aabb box;
   for (std::uint32_t i : indices) {
     if (i < positions.size()) box.expand(positions[i]);
@@ -54,10 +45,10 @@ std::vector<Ray> make_ray_mix(std::span<const glm::vec3> positions, std::span<co
     switch (i % 4) {
       case 0:  // inside, any direction
         r.origin = random_in_box();
-        r.direction = rng.direction();
+        r.direction = random_direction(rng);
         break;
       case 1: {  // outside, aimed into the box
-        const glm::vec3 d = rng.direction();
+        const glm::vec3 d = random_direction(rng);
         r.origin = box.center() + glm::normalize(d) * (diag * (0.75f + rng.uniform()) + 1e-3f);
         r.direction = random_in_box() - r.origin;
         break;
@@ -70,7 +61,7 @@ std::vector<Ray> make_ray_mix(std::span<const glm::vec3> positions, std::span<co
           const float s = (rng.next() & 3u) == 0 ? 0.0f : rng.uniform();
           target = vertex(t, k) + s * (vertex(t, (k + 1) % 3) - vertex(t, k));
         }
-        r.origin = target + glm::normalize(rng.direction()) * (diag * (0.05f + rng.uniform()) + 1e-3f);
+        r.origin = target + glm::normalize(random_direction(rng)) * (diag * (0.05f + rng.uniform()) + 1e-3f);
         r.direction = target - r.origin;
         break;
       }

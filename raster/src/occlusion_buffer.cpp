@@ -3,8 +3,8 @@
 // rectangle tests.
 #include "occlusion_setup.hpp"
 
+#include <cullkit/raster/depth_rasterizer.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
-#include <cullkit/scene/cpu_features.hpp>
 
 #include <algorithm>
 #include <array>
@@ -185,18 +185,6 @@ detail::OcclusionTileKernel pick_kernel(SimdLevel level) noexcept {
   }
 }
 
-SimdLevel resolve(SimdLevel requested) noexcept {
-  const bool avx2 = cpu_has_avx2(), sse = cpu_has_sse41();
-  switch (requested) {
-    case SimdLevel::scalar:
-      return SimdLevel::scalar;
-    case SimdLevel::sse41:
-      return sse ? SimdLevel::sse41 : SimdLevel::scalar;
-    default:
-      return avx2 ? SimdLevel::avx2 : sse ? SimdLevel::sse41 : SimdLevel::scalar;
-  }
-}
-
 }  // namespace
 
 OcclusionProjection occlusion_projection(const glm::mat4& m, DepthConvention depth) noexcept {
@@ -273,7 +261,7 @@ RasterStatus OcclusionBuffer::resize(int width, int height, SimdLevel simd) {
   width_ = width, height_ = height;
   tiles_x_ = (width + tile_size - 1) / tile_size;
   tiles_y_ = (height + tile_size - 1) / tile_size;
-  simd_ = resolve(simd);
+  simd_ = resolve_simd_level(simd);
   const std::size_t tiles = static_cast<std::size_t>(tiles_x_) * static_cast<std::size_t>(tiles_y_);
   inverse_depth_.assign(tiles * tile_pixels, 0.0f);
   tile_min_.assign(tiles, 0.0f);
