@@ -1,4 +1,5 @@
-// Camera matrices (notes 3.4) and the viewport map.
+// Camera matrices (gluLookAt-style look-at, OpenGL-style perspective and orthographic
+// projections) and the viewport map.
 #include <cullkit/raster/camera.hpp>
 
 #include <cmath>

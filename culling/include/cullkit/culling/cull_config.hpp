@@ -90,7 +90,7 @@ struct OcclusionConfig {
   bool hierarchical{true};
   std::vector<std::uint32_t> designated_occluders;  ///< Object indices always drawn as occluders.
   /// NON-CONSERVATIVE when > 0: cull a unit when fewer than n of its occlusion-buffer pixels
-  /// would be visible (the notes' LOD threshold). Default 0 = conservative.
+  /// would be visible (a screen-size LOD threshold). Default 0 = conservative.
   std::uint32_t fragment_threshold{0};
 };
 

@@ -60,11 +60,13 @@ inline constexpr int frustum_near_plane = 4;
                                            DepthConvention depth = DepthConvention::standard,
                                            bool* ok = nullptr) noexcept;
 
-/// Classification state for plane coherency: the plane that last rejected this volume is tried
-/// first next time. Caller-owned, one byte per object or node.
+/// Classification state for plane coherency (Assarsson and Moller, "Optimized view frustum
+/// culling algorithms for bounding boxes", 2000): the plane that last rejected this volume is
+/// tried first next time. Caller-owned, one byte per object or node.
 using CoherencyHint = std::uint8_t;
 
-/// Classifies a sphere. `mask` in: planes to test (a parent fully inside plane i cleared bit i);
+/// Classifies a sphere. `mask` in: planes to test (plane masking, Assarsson-Moller: a parent fully
+/// inside plane i cleared bit i);
 /// out: planes the sphere still straddles (pass it to the children). `hint` (may be null) is
 /// read and, on rejection, updated with the rejecting plane.
 [[nodiscard]] Containment classify(const PlaneSet& planes, const Sphere& sphere, PlaneMask& mask,

@@ -7,7 +7,7 @@
 namespace cullkit {
 
 /// One camera for culling. The matrix maps world space to clip space (P * V, right-handed,
-/// looking down -z as in the notes); `eye` is the camera position in world space (for
+/// looking down -z as in OpenGL); `eye` is the camera position in world space (for
 /// orthographic views, any point on the camera plane behind the near plane).
 struct View {
   glm::mat4 view_projection{1.0f};                   ///< World -> clip (P * V).

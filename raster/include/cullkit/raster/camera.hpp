@@ -17,7 +17,7 @@
 
 namespace cullkit {
 
-/// World-to-view look-at matrix (notes 3.4): r = normalize(d x up), u = r x d, the eye goes to the
+/// World-to-view look-at matrix (as gluLookAt): r = normalize(d x up), u = r x d, the eye goes to the
 /// origin and d = normalize(target - eye) to -z. Requires eye != target and up not parallel to d.
 [[nodiscard]] glm::mat4 look_at_matrix(const glm::vec3& eye, const glm::vec3& target,
                                        const glm::vec3& up) noexcept;
@@ -66,7 +66,7 @@ class Camera {
 
   /// Sets the symmetric perspective (fovy radians, aspect = w / h, 0 < near < far, far may be inf).
   Camera& set_perspective(float fovy, float aspect, float near, float far) noexcept;
-  /// Sets a general perspective frustum from near-plane extents (notes' M_Frustum).
+  /// Sets a general perspective frustum from near-plane extents (the glFrustum matrix).
   Camera& set_frustum(float l, float r, float b, float t, float near, float far) noexcept;
   /// Sets an orthographic box (view space x in [l, r], y in [b, t], z in [-far, -near]).
   Camera& set_orthographic(float l, float r, float b, float t, float near, float far) noexcept;

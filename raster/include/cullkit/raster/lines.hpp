@@ -1,5 +1,6 @@
 #pragma once
-// Line clipping (notes 4.1) and Bresenham midpoint rasterisation (notes 5.1).
+// Line clipping (Cohen-Sutherland outcodes, Liang-Barsky parametric clipping) and Bresenham
+// midpoint rasterisation (Bresenham 1965).
 #include <glm/glm.hpp>
 
 #include <cstdint>
@@ -9,7 +10,7 @@
 namespace cullkit {
 
 /// Cohen-Sutherland outcode bits of a point against the box [xmin, xmax] x [ymin, ymax]
-/// (notes' TBRL order: top = 8, bottom = 4, right = 2, left = 1).
+/// (Cohen-Sutherland's TBRL order: top = 8, bottom = 4, right = 2, left = 1).
 enum OutcodeBits : std::uint8_t { outcode_left = 1, outcode_right = 2, outcode_bottom = 4, outcode_top = 8 };
 
 /// Outcode of p against [lo, hi] (inside or on the border = 0).
@@ -46,7 +47,7 @@ void bresenham_line(int x0, int y0, int x1, int y1, Plot&& plot) {
   const std::int64_t dx = std::int64_t(x1) - x0;
   const std::int64_t dy = y1 >= y0 ? std::int64_t(y1) - y0 : std::int64_t(y0) - y1;
   const int ystep = y1 >= y0 ? 1 : -1;
-  // Midpoint decision d = 2 F(M) with F(x, y) = dy (x - x0) - dx |y - y0| (notes 5.1, all octants by
+  // Midpoint decision d = 2 F(M) with F(x, y) = dy (x - x0) - dx |y - y0| (Bresenham's midpoint form, all octants by
   // mirroring); a tie (the line passes through the midpoint) keeps the minor coordinate. Walking
   // from the canonical endpoint makes the reversed segment produce the same pixels.
   std::int64_t d = 2 * dy - dx;

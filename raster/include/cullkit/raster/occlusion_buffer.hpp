@@ -24,8 +24,8 @@
 //   is drawn exactly up to the margins above (a triangle with |x|, |y| = 3e38 covering the
 //   viewport fills it).
 // * Tests: a rectangle is hidden when every pixel in it holds a depth < nearest_w / (1 + 1e-5);
-//   tiles of 8 x 8 pixels keep their maximum (a two-level hierarchy) so a hidden tile costs one
-//   compare. A box reaching in front of the near plane is never hidden.
+//   tiles of 8 x 8 pixels keep their farthest depth (a two-level hierarchy in the spirit of
+//   Greene, Kass and Miller's hierarchical Z-buffer, 1993) so a hidden tile costs one compare. A box reaching in front of the near plane is never hidden.
 // Kernels: scalar reference, SSE4.1 and AVX2 (chosen at run time), identical bits.
 #include <cullkit/raster/camera.hpp>
 #include <cullkit/raster/framebuffer.hpp>

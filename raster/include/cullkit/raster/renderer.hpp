@@ -1,6 +1,6 @@
 #pragma once
 // Shaded rasteriser for visualisation images: triangle meshes with a model matrix, flat / Gouraud /
-// Phong shading with the Phong or Blinn-Phong lighting model of the notes (6.1), per-object colour
+// Phong shading with the Phong (1975) or Blinn-Phong (Blinn 1977) lighting model, per-object colour
 // override, x-ray (translucent) mode, optional 4x rotated-grid multisampling, and 3D lines.
 //
 // Frame model: begin(framebuffer, camera, lighting), any number of draw()/draw_line() calls (these
@@ -13,7 +13,7 @@
 //   C = ambient_light * ka + sum_lights spot * att * C_light * (kd * max(n.L, 0) + ks * spec)
 //   spec = max(n.h, 0)^s with h = normalize(L + v) (Blinn-Phong) or max(r.v, 0)^s with
 //          r = 2 n (n.L) - L (Phong), only where n.L > 0
-//   att  = 1 / (c0 + c1 dist + c2 dist^2) (the notes omit the constant term; c0 = 1 by default)
+//   att  = 1 / (c0 + c1 dist + c2 dist^2) (OpenGL's attenuation; c0 = 1 by default)
 //   spot = max(dot(spot_dir, -L), 0)^f inside the cut-off cone, 0 outside (point lights: 1)
 //   depth cueing: C_final = b C + (1 - b) C_dc with b = clamp((far - d) / (far - near), b_min, 1)
 //          over the view depth d (1 at `near` and closer).
@@ -39,7 +39,7 @@ enum class ShadingModel : std::uint8_t {
   phong,    ///< Position and normal interpolated perspective-correctly, lighting per sample.
 };
 
-/// Surface material (the notes' alpha matrices as RGB vectors, values in [0, 1]).
+/// Surface material (ambient, diffuse and specular reflectances as RGB vectors, values in [0, 1]).
 struct Material {
   glm::vec3 ambient{0.2f};   ///< k_a.
   glm::vec3 diffuse{0.8f};   ///< k_d (also the unlit colour).
@@ -62,7 +62,7 @@ struct Light {
   float spot_cutoff_cos{0.8f};             ///< cos of the cone half-angle; outside the cone spot = 0.
 };
 
-/// Depth cueing (notes 6.1): blends towards `color` with view depth between near and far.
+/// Depth cueing (OpenGL linear fog): blends towards `color` with view depth between near and far.
 struct DepthCue {
   bool enabled{false};                 ///< Off by default.
   glm::vec3 color{0.55f, 0.6f, 0.7f};  ///< C_dc (blue-grey).

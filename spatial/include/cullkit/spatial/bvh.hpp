@@ -114,7 +114,8 @@ class BasicBvh {
   [[nodiscard]] double built_sah_cost() const noexcept { return built_sah_; }
   /// Nodes in preorder.
   [[nodiscard]] std::span<const BvhNode> nodes() const noexcept { return nodes_; }
-  /// Node volumes (same indexing as nodes(); for Aabb these are the node boxes).
+  /// Node volumes (same indexing as nodes()); empty for Aabb, whose volumes are the nodes' own
+  /// boxes (BvhNode::box).
   [[nodiscard]] std::span<const Volume> volumes() const noexcept {
     if constexpr (std::is_same_v<Volume, Aabb>) {
       return std::span<const Volume>();
