@@ -221,7 +221,6 @@ CullContext Culler::make_context() const {
     c.occluder_objects.reserve(n);
     c.occluder_clusters.reserve(k);
   }
-  c.cluster_alive.resize(n);
   // Size the KD-tree/BSP mailbox now so that no frame allocates (one stamp per object).
   c.query_scratch.begin(n);
   return ctx;

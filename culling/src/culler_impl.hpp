@@ -250,7 +250,6 @@ struct ContextImpl {
   ViewScratch views[Culler::max_views];
   std::vector<Containment> containment;      // flat path scratch (objects or clusters)
   std::vector<std::uint32_t> ids;            // scratch ids
-  std::vector<std::uint32_t> cluster_alive;  // per object: clusters left visible during a frame
   // portal stage
   std::vector<PortalFrustum> portal_frusta;
   std::vector<std::uint32_t> cell_head;  // first frustum per cell
@@ -291,7 +290,7 @@ struct ContextImpl {
   template <class F>
   void for_each_buffer(F&& f) const {
     for (const ViewScratch& v : views) v.for_each_buffer(f);
-    apply_to_each(f, containment, ids, cluster_alive, level_mask, query_scratch);
+    apply_to_each(f, containment, ids, level_mask, query_scratch);
     apply_to_each(f, portal_frusta, cell_head, on_path, portal_stack, poly_a, poly_b);
     // occlusion stage
     apply_to_each(f, occlusion, depth_readback, occludees, occludee_sort_buffer, occludee_buckets, candidates);

@@ -130,13 +130,18 @@ std::uint32_t unit_triangles(const CullUnits& u, std::uint32_t unit) noexcept {
   return (unit & cluster_flag) != 0 ? u.clusters[unit & ~cluster_flag].triangle_count : u.triangles[unit];
 }
 
-// Whether a visible unit with this projected area (fraction of the screen) is worth drawing as an
-// occluder: large enough on screen, and not made of triangles much smaller than a pixel.
+// Whether a unit found visible is drawn as an occluder: large enough, and drawing still pays.
+// Whether a unit with this projected area (fraction of the screen) is large enough to occlude:
+// at least min_occluder_area, and not made of triangles much smaller than a buffer pixel.
+bool large_enough(const OcclusionConfig& cfg, const CullUnits& u, std::uint32_t unit, float area) noexcept {
+  if (area < cfg.min_occluder_area) return false;
+  const float pixels = area * static_cast<float>(cfg.width) * static_cast<float>(cfg.height);
+  return pixels >= cfg.min_occluder_pixels_per_triangle * static_cast<float>(unit_triangles(u, unit));
+}
+
 bool worth_drawing(const OcclusionFrame& of, std::uint32_t unit, float area) noexcept {
   const OcclusionConfig& cfg = of.c.config.occlusion;
-  if (!cfg.visible_become_occluders || area < cfg.min_occluder_area || !of.paying()) return false;
-  const float pixels = area * static_cast<float>(cfg.width) * static_cast<float>(cfg.height);
-  return pixels >= cfg.min_occluder_pixels_per_triangle * static_cast<float>(unit_triangles(of.c.units, unit));
+  return cfg.visible_become_occluders && of.paying() && large_enough(cfg, of.c.units, unit, area);
 }
 
 // Designated occluders and, optionally, last frame's visible set.
@@ -346,9 +351,7 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   const auto add_candidate = [&](std::uint32_t unit, const ProjectedBox& r) {
     if (r.crosses_near) {
       ctx.candidates.push_back(occludee(near_candidate_key, unit, r));
-    } else if (!r.offscreen && r.area >= cfg.min_occluder_area &&
-               r.area * static_cast<float>(w) * static_cast<float>(h) >=
-                   cfg.min_occluder_pixels_per_triangle * static_cast<float>(unit_triangles(u, unit))) {
+    } else if (!r.offscreen && large_enough(cfg, u, unit, r.area)) {
       ctx.candidates.push_back(occludee(-r.area, unit, r));
     }
   };
@@ -383,7 +386,6 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
 
   // Front-to-back tests in batches; visible units become occluders after each batch.
   StageCounters& sc = f.stats->occlusion;
-  std::fill(ctx.cluster_alive.begin(), ctx.cluster_alive.end(), 0u);
   ctx.occluders.clear();
   const std::size_t total = ctx.occludees.size();
   for (std::size_t b0 = 0; b0 < total; b0 += cfg.batch_size) {
@@ -400,17 +402,14 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
                                       cfg.fragment_threshold
                                 : !ctx.occlusion.rect_visible(rect, r.key);
       if (occluded) {
-        ++of.hidden;
         if (is_cluster) {
-          vs.cluster_reason[id] = CullReason::occlusion;
-          ++sc.clusters_culled;
-          sc.triangles_culled += u.clusters[id].triangle_count;
+          cull_cluster(of, id);
         } else {
+          ++of.hidden;
           f.objects[id] = CullReason::occlusion;
         }
         continue;
       }
-      if (is_cluster) ++ctx.cluster_alive[u.clusters[id].object];
       if (worth_drawing(of, unit, r.area) && !already_drawn(of, unit)) {
         ctx.occluders.push_back(unit);
       }

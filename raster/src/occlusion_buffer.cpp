@@ -5,6 +5,7 @@
 
 #include <cullkit/raster/depth_rasterizer.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
+#include <cullkit/scene/clip_polygon.hpp>
 
 #include <algorithm>
 #include <array>
@@ -136,36 +137,27 @@ OcclusionPlane to_float_plane(const PlaneSetup& ps, double floor, double max_val
 // screen rectangle: the rectangle clipped by each half-plane (small, well-scaled coordinates).
 bool region_bounds(const PixelLine* lines, int count, double W, double H, int& px0, int& py0, int& px1,
                    int& py1) noexcept {
-  double poly[2][16][2];
-  int n = 4;
-  const double rect[4][2] = {{0, 0}, {W, 0}, {W, H}, {0, H}};
-  for (int i = 0; i < 4; ++i) poly[0][i][0] = rect[i][0], poly[0][i][1] = rect[i][1];
+  // Each clip at most doubles the vertex count (clip_output_bound): 4 lines from 4 corners fit.
+  std::array<glm::vec2, 64> poly[2];
+  const float fw = static_cast<float>(W), fh = static_cast<float>(H);
+  poly[0][0] = {0.0f, 0.0f}, poly[0][1] = {fw, 0.0f}, poly[0][2] = {fw, fh}, poly[0][3] = {0.0f, fh};
+  std::size_t n = 4;
   int cur = 0;
   for (int k = 0; k < count && n > 0; ++k) {
     const PixelLine& l = lines[k];
     // A small outward tolerance: the box only limits which tiles are visited.
     const double slack = 1e-3 * (std::fabs(l.a) + std::fabs(l.b));
-    int m = 0;
-    for (int i = 0; i < n && m < 15; ++i) {
-      const double* a = poly[cur][i];
-      const double* b = poly[cur][(i + 1) % n];
-      const double da = l.a * a[0] + l.b * a[1] + l.c + slack, db = l.a * b[0] + l.b * b[1] + l.c + slack;
-      if (da >= 0.0) poly[1 - cur][m][0] = a[0], poly[1 - cur][m][1] = a[1], ++m;
-      if ((da >= 0.0) != (db >= 0.0) && m < 15) {
-        const double t = da / (da - db);
-        poly[1 - cur][m][0] = a[0] + t * (b[0] - a[0]);
-        poly[1 - cur][m][1] = a[1] + t * (b[1] - a[1]);
-        ++m;
-      }
-    }
-    n = m;
+    n = clip_convex_polygon(std::span<const glm::vec2>(poly[cur].data(), n),
+                            std::span<glm::vec2>(poly[1 - cur].data(), std::min(poly[1 - cur].size(), clip_output_bound(n))),
+                            [&](const glm::vec2& v) { return static_cast<float>(l.a * v.x + l.b * v.y + l.c + slack); });
+    if (n == clip_overflow) return false;
     cur = 1 - cur;
   }
   if (n < 3) return false;
   double xmin = W, xmax = 0, ymin = H, ymax = 0;
-  for (int i = 0; i < n; ++i) {
-    xmin = std::min(xmin, poly[cur][i][0]), xmax = std::max(xmax, poly[cur][i][0]);
-    ymin = std::min(ymin, poly[cur][i][1]), ymax = std::max(ymax, poly[cur][i][1]);
+  for (std::size_t i = 0; i < n; ++i) {
+    xmin = std::min(xmin, static_cast<double>(poly[cur][i].x)), xmax = std::max(xmax, static_cast<double>(poly[cur][i].x));
+    ymin = std::min(ymin, static_cast<double>(poly[cur][i].y)), ymax = std::max(ymax, static_cast<double>(poly[cur][i].y));
   }
   px0 = std::max(0, static_cast<int>(std::floor(xmin)));
   py0 = std::max(0, static_cast<int>(std::floor(ymin)));
