@@ -150,6 +150,7 @@ std::vector<Out> AccessorReader::read(int index, const std::string& path, Conver
   if (a.count > (1ull << 32) || values > budget) {
     ctx_.fail(path, apath + " count " + std::to_string(a.count) + " exceeds the loader's limit");
   }
+  ctx_.charge(values * sizeof(Out), path, "reading " + apath + " (count " + std::to_string(a.count) + ")");
   std::vector<Out> out(static_cast<std::size_t>(values), Out{});
 
   const auto buffer_bytes = [&](int view_index, const std::string& where) -> std::span<const unsigned char> {

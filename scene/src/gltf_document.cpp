@@ -20,9 +20,7 @@ bool accept_image_without_decoding(tinygltf::Image* image, const int image_index
                                    std::string* /*warn*/, int /*req_width*/, int /*req_height*/,
                                    const unsigned char* bytes, int size, void* user) {
   auto* state = static_cast<CallbackState*>(user);
-  const bool png = size >= 8 && std::memcmp(bytes, "\x89PNG\r\n\x1a\n", 8) == 0;
-  const bool jpeg = size >= 3 && bytes[0] == 0xFF && bytes[1] == 0xD8 && bytes[2] == 0xFF;
-  if (!png && !jpeg) {
+  if (!is_png_or_jpeg(bytes, size > 0 ? static_cast<std::size_t>(size) : 0)) {
     state->ctx->warn(json_path("images", static_cast<std::size_t>(image_index)),
                      "not a PNG or JPEG image; texture ignored (geometry unaffected)");
   }
@@ -33,9 +31,17 @@ bool accept_image_without_decoding(tinygltf::Image* image, const int image_index
   return true;
 }
 
-bool file_exists(const std::string& path, void* /*user*/) {
+/// Whether tinygltf may open `path`: inside the scene's folder unless allow_outside_uris.
+/// check_uris() refused every URI that leaves the folder already; this also covers tinygltf's
+/// fallback of looking for a missing file in the current directory.
+bool may_open(const std::string& path, const LoadContext& ctx) {
+  return ctx.options.allow_outside_uris || inside_folder(path, ctx.base_dir);
+}
+
+bool file_exists(const std::string& path, void* user) {
+  auto* state = static_cast<CallbackState*>(user);
   std::error_code ec;
-  return std::filesystem::is_regular_file(path, ec);
+  return may_open(path, *state->ctx) && std::filesystem::is_regular_file(path, ec);
 }
 
 std::string expand_file_path(const std::string& path, void* /*user*/) {
@@ -44,6 +50,10 @@ std::string expand_file_path(const std::string& path, void* /*user*/) {
 
 bool read_whole_file(std::vector<unsigned char>* out, std::string* err, const std::string& path, void* user) {
   auto* state = static_cast<CallbackState*>(user);
+  if (!may_open(path, *state->ctx)) {
+    if (err != nullptr) *err += "outside the scene's folder\n";
+    return false;
+  }
   try {
     *out = read_file_bounded(path, state->ctx->options.max_file_bytes, *state->ctx);
     return true;
@@ -118,6 +128,8 @@ tinygltf::Model parse_with_tinygltf(const PreparedDocument& doc, const std::file
   const std::string base = base_dir.string();
   bool ok = false;
   if (doc.binary) {
+    // The rebuilt container, and tinygltf's copy of the BIN chunk into buffer 0.
+    ctx.charge(doc.json_text.size() + 2 * doc.bin.size() + 64, "", "rebuilding the GLB container");
     const std::vector<unsigned char> glb = rebuild_glb(doc);
     ok = loader.LoadBinaryFromMemory(&model, &err, &warn, glb.data(), static_cast<unsigned int>(glb.size()),
                                      base, tinygltf::REQUIRE_VERSION);

@@ -18,11 +18,13 @@
 #include <cullkit/scene/load_error.hpp>
 
 #include <tiny_gltf.h>
+#include <nlohmann/json.hpp>
 
 #include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -31,11 +33,33 @@
 
 namespace cullkit::gltf_detail {
 
+/// The memory budget of one load (docs/gltf.md, "Safe loading"): every allocation whose size
+/// the file decides is charged here before it is made.
+struct MemoryBudget {
+  std::uint64_t input_bytes{0};  ///< The file plus its external buffers, as far as known.
+  std::uint64_t charged{0};      ///< Bytes charged so far.
+  /// The budget for the current input_bytes under `options` (UINT64_MAX when unlimited).
+  [[nodiscard]] std::uint64_t limit(const GltfLoadOptions& options) const noexcept;
+};
+
 /// Where errors and warnings of one load go.
 struct LoadContext {
   std::string name;                   ///< File name used in every message.
   GltfLoadOptions options;            ///< Limits.
   std::vector<std::string> warnings;  ///< Collected warnings (moved into Scene::warnings).
+  std::filesystem::path base_dir;     ///< Folder relative URIs resolve in (the scene's folder).
+  MemoryBudget budget;                ///< Memory charged so far.
+
+  /// Charges `bytes` for `what` before it is allocated; throws LoadError at `json_path` naming
+  /// the budget when it would be exceeded. Reports the total to options.charged_bytes.
+  void charge(std::uint64_t bytes, const std::string& json_path, const std::string& what);
+  /// True when `bytes` more would stay within the budget (for optional work such as checks).
+  [[nodiscard]] bool affordable(std::uint64_t bytes) const noexcept {
+    const std::uint64_t limit = budget.limit(options);
+    return bytes <= limit && budget.charged <= limit - bytes;
+  }
+  /// Counts `bytes` more input (an external buffer): the budget grows with it.
+  void add_input(std::uint64_t bytes) noexcept { budget.input_bytes += bytes; }
 
   /// Throws LoadError(name, json_path, reason).
   [[noreturn]] void fail(std::string json_path, std::string reason) const {
@@ -91,6 +115,31 @@ struct PreparedDocument {
   /// restored from here.
   std::map<std::pair<int, int>, int> detached_indices;
 };
+
+/// Bytes charged per byte of JSON text for parsing it (our nlohmann DOM and tinygltf's).
+inline constexpr std::uint64_t kJsonParseBytesPerByte = 2;
+/// Bytes charged per graph node the file creates (the SceneGraph's per-node arrays).
+inline constexpr std::uint64_t kNodeBytes = 256;
+/// Bytes charged per instanced triangle (each mesh node times its mesh's triangles): an index
+/// triple, the least any consumer of the flattened scene (culler, oracle) holds per triangle.
+inline constexpr std::uint64_t kInstancedTriangleBytes = 12;
+
+/// Resolves a (not data:) URI of the file: percent-decoded as tinygltf does, then inside
+/// ctx.base_dir unless ctx.options.allow_outside_uris. Returns the resolved path, or nullopt
+/// with `why` set when the URI leaves the folder (absolute, `..`, or a symlink leading out).
+[[nodiscard]] std::optional<std::filesystem::path> resolve_uri(const std::string& uri, const LoadContext& ctx,
+                                                               std::string& why);
+/// True when the bytes start with the PNG or JPEG signature.
+[[nodiscard]] bool is_png_or_jpeg(const unsigned char* bytes, std::size_t size) noexcept;
+/// True when `file` (resolved: symlinks followed as far as they exist) lies inside `folder`.
+[[nodiscard]] bool inside_folder(const std::filesystem::path& file, const std::filesystem::path& folder);
+/// Checks every buffer and image URI against the folder rule and charges data: URIs' decoded
+/// sizes and external buffers against the budget, before tinygltf opens or decodes anything.
+/// A buffer outside is a LoadError. External images are never handed to tinygltf: one inside
+/// has its first bytes checked (PNG/JPEG, else a warning), one outside is not opened (a warning
+/// that does not depend on the file's existence); both become an 8-byte stand-in. Returns true
+/// when the JSON changed.
+[[nodiscard]] bool check_uris(nlohmann::json& root, LoadContext& ctx);
 
 /// JSON nesting deeper than this is refused (tinygltf converts extras recursively).
 inline constexpr int kMaxJsonDepth = 64;

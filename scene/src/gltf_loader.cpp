@@ -11,6 +11,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <system_error>
 
 namespace cullkit {
 
@@ -55,6 +56,7 @@ class SceneBuilder {
     build_meshes(scene);
     build_nodes(scene);
     scene.graph.update_all();
+    check_world_finite(scene);
     parse_cells_and_portals(m_, node_ids_, scene, ctx_);
     if (skipped_primitives_ > 0) {
       ctx_.warn("",
@@ -86,6 +88,9 @@ class SceneBuilder {
           mesh.primitives.push_back(std::move(prim));
         }
       }
+      std::uint64_t vertices = 0;
+      for (const Primitive& p : mesh.primitives) vertices += p.positions.size();
+      ctx_.charge(vertices * sizeof(glm::vec3), json_path("meshes", mi), "the mesh's bounding volumes");
       const std::int32_t index = scene.add_mesh(std::move(mesh));
       if (index != static_cast<std::int32_t>(mi)) ctx_.fail("", "internal: mesh index mismatch");
     }
@@ -108,6 +113,7 @@ class SceneBuilder {
     charge(pos_acc.count * 3, pos_path);
     const std::vector<float> xyz = reader_.read_floats(pos_it->second, 3, pos_path);
     const std::size_t vertex_count = xyz.size() / 3;
+    ctx_.charge(vertex_count * sizeof(glm::vec3), pos_path, "the primitive's positions");
     out.positions.resize(vertex_count);
     for (std::size_t v = 0; v < vertex_count; ++v) {
       out.positions[v] = glm::vec3(xyz[3 * v], xyz[3 * v + 1], xyz[3 * v + 2]);
@@ -141,6 +147,7 @@ class SceneBuilder {
       }
     } else {
       charge(vertex_count, index_path);
+      ctx_.charge(vertex_count * sizeof(std::uint32_t), index_path, "the implicit indices 0..n-1");
       indices.resize(vertex_count);
       for (std::size_t k = 0; k < vertex_count; ++k) indices[k] = static_cast<std::uint32_t>(k);
     }
@@ -152,10 +159,13 @@ class SceneBuilder {
         indices.resize(indices.size() / 3 * 3);
       }
       out.indices = std::move(indices);
-    } else if (prim.mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
-      out.indices = strip_to_list(indices);
     } else {
-      out.indices = fan_to_list(indices);
+      // A strip or fan of n indices becomes a list of up to 3 (n - 2).
+      const std::uint64_t listed =
+          indices.size() < 3 ? 0 : 3 * (static_cast<std::uint64_t>(indices.size()) - 2);
+      ctx_.charge(listed * sizeof(std::uint32_t), index_path,
+                  "expanding the strip or fan into a triangle list");
+      out.indices = prim.mode == TINYGLTF_MODE_TRIANGLE_STRIP ? strip_to_list(indices) : fan_to_list(indices);
     }
     triangles_ += out.indices.size() / 3;
     if (triangles_ > ctx_.options.max_triangles) {
@@ -198,6 +208,7 @@ class SceneBuilder {
     }
     charge(a.count * 3, path);
     const std::vector<float> n = reader_.read_floats(accessor, 3, path);
+    ctx_.charge(vertex_count * sizeof(glm::vec3), path, "the primitive's normals");
     out.normals.resize(vertex_count);
     for (std::size_t v = 0; v < vertex_count; ++v) {
       out.normals[v] = glm::vec3(n[3 * v], n[3 * v + 1], n[3 * v + 2]);
@@ -207,6 +218,59 @@ class SceneBuilder {
         return;
       }
     }
+  }
+
+  /// Charges `nodes` graph nodes that each instance `mesh` (no_mesh: none) before they are added.
+  void charge_nodes(const Scene& scene, std::uint64_t nodes, std::int32_t mesh, const std::string& path) {
+    const std::uint64_t triangles =
+        mesh >= 0 ? scene.meshes[static_cast<std::size_t>(mesh)].triangle_count() : std::uint64_t{0};
+    const std::uint64_t per_node = kNodeBytes + triangles * kInstancedTriangleBytes;
+    if (nodes > 0 && per_node > std::numeric_limits<std::uint64_t>::max() / nodes) {
+      ctx_.fail(path, "the instanced scene's size overflows");
+    }
+    ctx_.charge(
+        nodes * per_node, path,
+        std::to_string(nodes) + " node(s) instancing " + std::to_string(triangles) + " triangles each");
+  }
+
+  /// Where graph node `id` came from, as a JSON path (instances name their node and number).
+  std::string origin_path(NodeId id) const {
+    if (id >= origin_.size() || origin_[id].first < 0) return "";
+    std::string p = json_path("nodes", static_cast<std::size_t>(origin_[id].first));
+    if (origin_[id].second >= 0) {
+      p += std::string(".extensions.") + kInstancing + " (instance " + std::to_string(origin_[id].second) +
+           ")";
+    }
+    return p;
+  }
+
+  /// After the graph update: every world matrix finite, every mesh node's world box finite
+  /// (scales that multiply past float's range along a chain of nodes are refused here).
+  void check_world_finite(const Scene& scene) const {
+    const SceneGraph& g = scene.graph;
+    for (NodeId n = 0; n < g.size(); ++n) {
+      const glm::mat4& w = g.world(n);
+      for (int c = 0; c < 4; ++c) {
+        for (int r = 0; r < 4; ++r) {
+          if (!std::isfinite(w[c][r])) {
+            ctx_.fail(origin_path(n),
+                      "the world transform is not finite (the scales and translations along "
+                      "its chain of nodes exceed float's range)");
+          }
+        }
+      }
+      const Aabb& box = g.subtree_bounds(n).aabb;
+      if (box.empty()) continue;
+      if (!finite(box.min) || !finite(box.max)) {
+        ctx_.fail(origin_path(n), "the world bounds are not finite (coordinates exceed float's range)");
+      }
+    }
+  }
+
+  /// Records where graph node `id` came from (glTF node `g`, instance number or -1).
+  void record_origin(NodeId id, int g, std::int64_t instance) {
+    if (origin_.size() <= id) origin_.resize(static_cast<std::size_t>(id) + 1, {-1, -1});
+    origin_[id] = {g, instance};
   }
 
   LocalTransform node_transform(const tinygltf::Node& node, const std::string& path) {
@@ -282,7 +346,8 @@ class SceneBuilder {
 
   /// EXT_mesh_gpu_instancing: one child node per instance, carrying the mesh. The spec applies
   /// the instance transform before the node's, which is exactly a child's local transform.
-  bool add_instances(Scene& scene, const tinygltf::Node& node, NodeId parent, const std::string& path) {
+  bool add_instances(Scene& scene, const tinygltf::Node& node, int g, NodeId parent,
+                     const std::string& path) {
     const auto ext = node.extensions.find(kInstancing);
     if (ext == node.extensions.end() || node.mesh < 0) return false;
     const std::string epath = path + ".extensions." + kInstancing;
@@ -293,6 +358,19 @@ class SceneBuilder {
     const std::uint32_t comps[3] = {3, 4, 3};
     std::size_t count = 0;
     bool any = false;
+    // The declared instance count, charged before any accessor is read or node added.
+    for (int k = 0; k < 3; ++k) {
+      const tinygltf::Value& v = attrs.Get(names[k]);
+      if (!attrs.Has(names[k]) || !v.IsInt() || v.Get<int>() < 0 ||
+          static_cast<std::size_t>(v.Get<int>()) >= m_.accessors.size()) {
+        continue;
+      }
+      const std::uint64_t declared = m_.accessors[static_cast<std::size_t>(v.Get<int>())].count;
+      if (declared > ctx_.options.max_nodes)
+        ctx_.fail(epath + ".attributes." + names[k], "more instances than max_nodes");
+      charge_nodes(scene, declared, node.mesh, epath);
+      break;
+    }
     for (int k = 0; k < 3; ++k) {
       if (!attrs.Has(names[k])) continue;
       const std::string apath = epath + ".attributes." + names[k];
@@ -325,7 +403,8 @@ class SceneBuilder {
         const float* q = &columns[1][4 * i];
         r = sanitized_rotation(q[0], q[1], q[2], q[3], epath + ".attributes.ROTATION", ctx_);
       }
-      scene.graph.add_node(parent, {}, LocalTransform::from_trs(t, r, s), node.mesh);
+      record_origin(scene.graph.add_node(parent, {}, LocalTransform::from_trs(t, r, s), node.mesh), g,
+                    static_cast<std::int64_t>(i));
     }
     return true;
   }
@@ -361,10 +440,12 @@ class SceneBuilder {
       const bool instanced = node.extensions.count(kInstancing) != 0 && node.mesh >= 0;
       const bool portal = is_portal_node(node);
       const std::int32_t mesh = (instanced || portal) ? no_mesh : node.mesh;
+      charge_nodes(scene, 1, mesh, path);
       const NodeId id = scene.graph.add_node(parent, node.name, local, mesh);
+      record_origin(id, g, -1);
       node_ids_[static_cast<std::size_t>(g)] = id;
       if (node.camera >= 0) add_camera(scene, node, id);
-      if (instanced && !portal) add_instances(scene, node, id, path);
+      if (instanced && !portal) add_instances(scene, node, g, id, path);
       for (const int child : node.children) queue.emplace_back(child, id);
     }
   }
@@ -374,6 +455,7 @@ class SceneBuilder {
   LoadContext& ctx_;
   AccessorReader reader_;
   std::vector<NodeId> node_ids_;
+  std::vector<std::pair<int, std::int64_t>> origin_;  // per graph node: glTF node, instance or -1
   std::uint64_t read_values_{0};
   std::uint64_t triangles_{0};
   std::uint64_t nodes_{0};
@@ -399,14 +481,20 @@ Scene load_bytes(std::span<const unsigned char> bytes, const std::filesystem::pa
 }  // namespace gltf_detail
 
 Scene load_gltf(const std::filesystem::path& file, const GltfLoadOptions& options) {
-  gltf_detail::LoadContext ctx{file.string(), options, {}};
+  gltf_detail::LoadContext ctx{file.string(), options, {}, file.parent_path(), {}};
+  std::error_code ec;
+  if (const std::uintmax_t size = std::filesystem::file_size(file, ec); !ec) {
+    ctx.add_input(size);
+    ctx.charge(size, "", "reading the file");
+  }
   const std::vector<unsigned char> bytes = gltf_detail::read_file_bounded(file, options.max_file_bytes, ctx);
   return gltf_detail::load_bytes(bytes, file.parent_path(), ctx);
 }
 
 Scene load_gltf_from_memory(const void* data, std::size_t size, const std::filesystem::path& base_dir,
                             const std::string& name, const GltfLoadOptions& options) {
-  gltf_detail::LoadContext ctx{name, options, {}};
+  gltf_detail::LoadContext ctx{name, options, {}, base_dir, {}};
+  ctx.add_input(size);  // the caller holds the bytes: nothing to charge for them
   if (size > options.max_file_bytes) {
     ctx.fail("", std::to_string(size) + " bytes, more than the limit of " +
                      std::to_string(options.max_file_bytes));

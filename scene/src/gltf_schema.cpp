@@ -453,6 +453,7 @@ PreparedDocument prepare_document(std::string_view json_text, bool binary, const
     ctx.fail("", "JSON starts with a UTF-8 byte order mark (glTF forbids it)");
   }
   check_depth(json_text, ctx);
+  ctx.charge(kJsonParseBytesPerByte * json_text.size(), "", "parsing the JSON");
   json root;
   try {
     root = json::parse(json_text.begin(), json_text.end());
@@ -467,7 +468,9 @@ PreparedDocument prepare_document(std::string_view json_text, bool binary, const
     doc.bin = glb->bin;
     doc.has_bin = glb->has_bin;
   }
-  if (apply_rewrites(root, doc, ctx)) {
+  const bool uris_changed = check_uris(root, ctx);
+  if (apply_rewrites(root, doc, ctx) || uris_changed) {
+    ctx.charge(json_text.size(), "", "rewriting the JSON for tinygltf");
     doc.json_text = root.dump();
   } else {
     doc.json_text.assign(json_text);

@@ -388,8 +388,10 @@ class ModelValidator {
         if (b < doc_.buffer_missing.size() && doc_.buffer_missing[b]) continue;
       }
       const std::uint64_t values = a.count * component_count(a.type);
-      if (values > (1u << 26) || values > ctx_.options.max_triangles * 12ull)
-        continue;  // only checked where read
+      if (values > (1u << 26) || values > ctx_.options.max_triangles * 12ull ||
+          !ctx_.affordable(values * sizeof(double))) {
+        continue;  // only checked where read (the read then charges the memory budget)
+      }
       const std::string p = json_path("accessors", i);
       const std::vector<double> raw = reader.read_raw(static_cast<int>(i), p);
       const std::size_t comps = component_count(a.type);
