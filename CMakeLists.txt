@@ -39,7 +39,7 @@ endif()
 # Umbrella target: everything an engine links with one name.
 add_library(cullkit_all INTERFACE)
 set_target_properties(cullkit_all PROPERTIES EXPORT_NAME cullkit)
-target_link_libraries(cullkit_all INTERFACE cullkit_scene cullkit_spatial cullkit_raster cullkit_culling)
+target_link_libraries(cullkit_all INTERFACE cullkit_scene cullkit_gltf cullkit_spatial cullkit_raster cullkit_culling)
 if(CULLKIT_WITH_EMBREE)
   target_link_libraries(cullkit_all INTERFACE cullkit_oracle)
 endif()

@@ -8,7 +8,7 @@ endif()
 
 enable_testing()
 add_executable(fuzz_gltf_loader fuzz_gltf_loader.cpp)
-target_link_libraries(fuzz_gltf_loader PRIVATE cullkit::scene cullkit_build_flags)
+target_link_libraries(fuzz_gltf_loader PRIVATE cullkit::gltf cullkit_build_flags)
 target_compile_options(fuzz_gltf_loader PRIVATE -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=all)
 target_link_options(fuzz_gltf_loader PRIVATE -fsanitize=fuzzer,address,undefined)
 set_target_properties(fuzz_gltf_loader PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

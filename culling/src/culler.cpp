@@ -7,6 +7,7 @@
 #include "spatial_structures.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <span>
@@ -23,7 +24,10 @@ bool is_perspective(const glm::mat4& m) noexcept {
 // The status of a call whose arguments the culler cannot use (views, buffers, context), or ok.
 CullStatus check_call(const CullerImpl& c, const ContextImpl& ctx, std::span<const View> views,
                       std::span<const CullOutputs> outputs, std::span<const CullStats> stats) noexcept {
-  if (ctx.owner != &c) return CullStatus::context_mismatch;
+  if (ctx.generation != c.generation) return CullStatus::context_mismatch;
+  if (c.revision && c.revision->load(std::memory_order_relaxed) != c.built_revision) {
+    return CullStatus::scene_changed;
+  }
   if (views.size() > static_cast<std::size_t>(Culler::max_views)) return CullStatus::too_many_views;
   if (outputs.size() != views.size() || (!stats.empty() && stats.size() != views.size())) {
     return CullStatus::output_too_small;
@@ -31,7 +35,8 @@ CullStatus check_call(const CullerImpl& c, const ContextImpl& ctx, std::span<con
   const std::size_t n = c.units.node.size(), nk = c.units.clusters.size();
   for (std::size_t v = 0; v < views.size(); ++v) {
     if (!is_valid(views[v])) return CullStatus::invalid_view;
-    if (outputs[v].objects.size() < n || (!outputs[v].clusters.empty() && outputs[v].clusters.size() < nk)) {
+    if (outputs[v].objects.size() < n || (!outputs[v].clusters.empty() && outputs[v].clusters.size() < nk) ||
+        (!outputs[v].visible_ids.empty() && outputs[v].visible_ids.size() < n)) {
       return CullStatus::output_too_small;
     }
   }
@@ -145,9 +150,11 @@ const char* to_string(CullStatus s) noexcept {
     case CullStatus::output_too_small:
       return "output buffer shorter than the object or cluster count";
     case CullStatus::context_mismatch:
-      return "context was made by another culler";
+      return "context was made by another culler or an older build";
     case CullStatus::too_many_views:
       return "more views than Culler::max_views";
+    case CullStatus::scene_changed:
+      return "the scene graph gained nodes or mesh bounds after the culler was built";
   }
   return "unknown";
 }
@@ -276,6 +283,11 @@ CullStatus Culler::cull_views(std::span<const View> views, CullContext& context,
       std::copy(f.scratch->cluster_reason.begin(), f.scratch->cluster_reason.end(),
                 outputs[v].clusters.begin());
     }
+    // The survivors are exactly the visible objects (every stage compacts what it culls).
+    if (!outputs[v].visible_ids.empty()) {
+      std::copy(f.scratch->survivors.begin(), f.scratch->survivors.end(), outputs[v].visible_ids.begin());
+    }
+    if (outputs[v].visible_count != nullptr) *outputs[v].visible_count = f.scratch->survivors.size();
     if (s.config.occlusion.use_previous_visible) detail::remember_visible(*f.scratch);
   }
   const double total = detail::ms_since(t_start);
@@ -314,16 +326,14 @@ std::uint32_t Culler::cluster_of_triangle(std::uint32_t object, std::uint32_t pr
                                           std::uint32_t local_triangle) const noexcept {
   const detail::CullUnits& u = impl_->units;
   if (object >= u.node.size()) return detail::no_index;
-  const std::int32_t mesh = impl_->scene->graph.mesh(u.node[object]);
+  const std::int32_t mesh = u.object_mesh[object];
   if (mesh < 0) return detail::no_index;
   const std::uint32_t p0 = u.mesh_prim_begin[static_cast<std::size_t>(mesh)];
   const std::uint32_t p1 = u.mesh_prim_begin[static_cast<std::size_t>(mesh) + 1];
   if (p0 + primitive >= p1) return detail::no_index;
   const std::uint32_t off = u.prim_tri_begin[p0 + primitive];
   if (off == detail::no_index) return detail::no_index;
-  const std::size_t tris =
-      impl_->scene->meshes[static_cast<std::size_t>(mesh)].primitives[primitive].triangle_count();
-  if (local_triangle >= tris) return detail::no_index;
+  if (local_triangle >= u.prim_triangles[p0 + primitive]) return detail::no_index;
   return u.cluster_begin[object] + u.tri_cluster[off + local_triangle];
 }
 std::uint32_t Culler::object_cell(std::uint32_t o) const noexcept {

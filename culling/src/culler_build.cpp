@@ -6,6 +6,7 @@
 #include <cullkit/culling/depth_sort.hpp>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <span>
 #include <stdexcept>
@@ -117,6 +118,18 @@ void validate_config(const Scene& scene, const CullerConfig& config) {
   }
   if (scene.graph.size() > 0xfffffff0u)
     throw std::invalid_argument("scene has too many nodes for 32-bit ids");
+  if (config.clusters.enabled && !config.clusters.per_mesh.empty() &&
+      config.clusters.per_mesh.size() != scene.meshes.size()) {
+    throw std::invalid_argument("ClusterConfig::per_mesh has " +
+                                std::to_string(config.clusters.per_mesh.size()) + " entries for " +
+                                std::to_string(scene.meshes.size()) + " meshes (empty, or one per mesh)");
+  }
+}
+
+// A number no other build of this process has had (contexts carry it; 0 is never handed out).
+std::uint64_t next_generation() noexcept {
+  static std::atomic<std::uint64_t> counter{0};
+  return counter.fetch_add(1, std::memory_order_relaxed) + 1;
 }
 
 }  // namespace
@@ -125,9 +138,16 @@ void validate_config(const Scene& scene, const CullerConfig& config) {
 Culler Culler::build(const Scene& scene, const CullerConfig& config) {
   const auto t0 = detail::Clock::now();
   auto impl = std::make_unique<Impl>();
-  impl->scene = &scene;
   impl->config = config;
   detail::validate_config(scene, config);
+  detail::check_scene(scene);
+  impl->generation = detail::next_generation();
+  impl->revision = scene.graph.structure_revision().observe();
+  impl->built_revision = scene.graph.structure_revision().value();
+  // cull() reads only what the build copies: units, structures and, for the occlusion stage, the
+  // snapshot; never the caller's scene.
+  detail::take_snapshot(scene, has_stage(config.stages, CullStage::occlusion), impl->snapshot);
+  impl->scene = &impl->snapshot.scene;
   detail::build_units(scene, config.clusters, impl->units);
   for (std::uint32_t id : config.occlusion.designated_occluders) {
     if (id >= impl->units.node.size()) {
@@ -167,7 +187,7 @@ CullContext Culler::make_context() const {
   CullContext ctx;
   detail::ContextImpl& c = *ctx.impl_;
   const detail::CullerImpl& s = *impl_;
-  c.owner = &s;
+  c.generation = s.generation;
   const std::size_t n = s.units.node.size(), k = s.units.clusters.size();
   std::size_t max_clusters_per_object = 0;
   for (std::size_t o = 0; o < n; ++o) {
@@ -212,7 +232,7 @@ CullContext Culler::make_context() const {
     // The occlusion buffer's vertex scratch is sized for the largest primitive now, so no frame
     // grows it.
     std::size_t max_vertices = 0;
-    for (const Mesh& m : s.scene->meshes) {
+    for (const Mesh& m : s.snapshot.scene.meshes) {
       for (const Primitive& p : m.primitives) max_vertices = std::max(max_vertices, p.positions.size());
     }
     (void)c.occlusion.resize(s.config.occlusion.width, s.config.occlusion.height,

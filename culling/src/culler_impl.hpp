@@ -47,6 +47,7 @@ template <class ForEach>
 struct CullUnits {
   // objects
   std::vector<NodeId> node;                   // object -> scene node
+  std::vector<std::int32_t> object_mesh;      // object -> mesh index
   std::vector<std::uint32_t> object_of_node;  // node -> object or no_index
   std::vector<Aabb> aabb;
   std::vector<Sphere> sphere;
@@ -66,14 +67,27 @@ struct CullUnits {
   // triangle -> mesh-local cluster: per mesh, per primitive offsets into tri_cluster
   std::vector<std::uint32_t> mesh_prim_begin;  // meshes + 1, into prim_tri_begin
   std::vector<std::uint32_t> prim_tri_begin;   // per (mesh, primitive): offset into tri_cluster, or no_index
+  std::vector<std::uint32_t> prim_triangles;   // per (mesh, primitive): triangle count
   std::vector<std::uint32_t> tri_cluster;      // mesh-local cluster id per triangle
   std::vector<std::uint32_t> mesh_cluster_first;  // meshes + 1: first local cluster of each mesh
   std::vector<std::uint32_t> local_primitive;     // primitive of each local cluster
   // Occluder adjacency (OcclusionBuffer's watertight coverage): opposite vertices of every edge,
   // 3 per triangle, for unclustered primitives and parallel to local_indices for clusters.
-  std::vector<std::uint32_t> prim_opposite_begin;  // per (mesh, primitive) like prim_tri_begin; no_index = clustered
+  std::vector<std::uint32_t>
+      prim_opposite_begin;  // per (mesh, primitive) like prim_tri_begin; no_index = clustered
   std::vector<std::uint32_t> prim_opposite;
   std::vector<std::uint32_t> local_opposite;
+  // Per mesh-local cluster, built once per mesh and shared by its instances: the distinct vertices
+  // its triangles use (world bounds of an instance transform only these) and the local-space
+  // normal cone (transformed for instances whose matrix is a similarity).
+  std::vector<std::uint32_t> local_vertex_begin;  // local clusters + 1; into local_vertices
+  std::vector<std::uint32_t> local_vertices;
+  struct LocalCone {
+    glm::vec3 apex;
+    glm::vec3 axis;
+    float cutoff;
+  };
+  std::vector<LocalCone> local_cone;
 
   [[nodiscard]] AabbSoaView object_soa() const noexcept { return {cx, cy, cz, ex, ey, ez}; }
   [[nodiscard]] AabbSoaView cluster_soa() const noexcept { return {kcx, kcy, kcz, kex, key, kez}; }
@@ -81,11 +95,13 @@ struct CullUnits {
   /// Calls f on every array, the object SoA included.
   template <class F>
   void for_each_buffer(F&& f) const {
-    apply_to_each(f, node, object_of_node, aabb, sphere, obb, triangles, cluster_begin, cell);
+    apply_to_each(f, node, object_mesh, prim_triangles);
+    apply_to_each(f, object_of_node, aabb, sphere, obb, triangles, cluster_begin, cell);
     apply_to_each(f, touch_begin, touch_cells, clusters, cluster_local, local_index_begin, local_indices);
     apply_to_each(f, kcx, kcy, kcz, kex, key, kez);
     apply_to_each(f, mesh_prim_begin, prim_tri_begin, tri_cluster, mesh_cluster_first, local_primitive);
     apply_to_each(f, prim_opposite_begin, prim_opposite, local_opposite);
+    apply_to_each(f, local_vertex_begin, local_vertices, local_cone);
     for_each_object_soa_buffer(f);
   }
   /// Calls f on the object SoA arrays (the flat structure's whole traversal data).
@@ -94,6 +110,24 @@ struct CullUnits {
     apply_to_each(f, cx, cy, cz, ex, ey, ez);
   }
 };
+
+/// Throws std::invalid_argument, naming the node or mesh, when the scene cannot be culled as it
+/// is: the graph needs update(), a node's mesh index has no Scene::meshes entry, a mesh node's
+/// world matrix is not finite, a used primitive has non-finite positions, indices out of range
+/// or an index count that is not a multiple of 3 (scene_checks.cpp; runs before meshoptimizer).
+void check_scene(const Scene& scene);
+
+/// The copy of the scene a Culler reads after build: what the occlusion stage draws occluders
+/// with (the graph as it was, for its world matrices, and the meshes' positions, indices and
+/// material flags; normals and names left out). Empty when occlusion is not configured: no other
+/// stage reads the scene after build.
+struct SceneSnapshot {
+  Scene scene;
+  /// Heap bytes of the copy.
+  [[nodiscard]] std::size_t capacity_bytes() const noexcept;
+};
+/// Copies what cull() reads from `scene` into `out` (nothing unless `occlusion`).
+void take_snapshot(const Scene& scene, bool occlusion, SceneSnapshot& out);
 
 /// Builds objects and clusters from a scene (throws std::invalid_argument on bad input).
 void build_units(const Scene& scene, const ClusterConfig& config, CullUnits& units);
@@ -178,7 +212,11 @@ FlatBvhResult frustum_flat_bvh(const FlatBvh& tree, const PlaneSet& planes, Cohe
                                SimdLevel simd, ViewScratch& vs, CullReason* out, Containment* scratch);
 
 struct CullerImpl {
-  const Scene* scene{nullptr};
+  SceneSnapshot snapshot;       // everything read from the scene after build
+  const Scene* scene{nullptr};  // &snapshot.scene (never the caller's scene)
+  std::uint64_t generation{0};  // unique per build (process-wide counter); contexts carry it
+  std::shared_ptr<const SharedRevision::Counter> revision;  // the built graph's structure revision
+  std::uint64_t built_revision{0};                          // its value at build
   CullerConfig config;
   CullUnits units;
   GraphHierarchy graph;
@@ -192,6 +230,7 @@ struct CullerImpl {
   /// arrays and spatial structures that the configured structure does not use are empty.
   template <class F>
   void for_each_buffer(F&& f) const {
+    f(snapshot);
     units.for_each_buffer(f);
     graph.for_each_buffer(f);
     portals.for_each_buffer(f);
@@ -246,10 +285,10 @@ struct ViewScratch {
 };
 
 struct ContextImpl {
-  const CullerImpl* owner{nullptr};
+  std::uint64_t generation{0};  // of the Culler build that made it (0 = none)
   ViewScratch views[Culler::max_views];
-  std::vector<Containment> containment;      // flat path scratch (objects or clusters)
-  std::vector<std::uint32_t> ids;            // scratch ids
+  std::vector<Containment> containment;  // flat path scratch (objects or clusters)
+  std::vector<std::uint32_t> ids;        // scratch ids
   // portal stage
   std::vector<PortalFrustum> portal_frusta;
   std::vector<std::uint32_t> cell_head;  // first frustum per cell
@@ -273,13 +312,14 @@ struct ContextImpl {
     float area;                    // projected area, fraction of the screen
   };
   std::vector<Occludee> occludees;
-  std::vector<Occludee> occludee_sort_buffer;    // bucket pass of the front-to-back sort
-  std::vector<std::uint32_t> occludee_buckets;   // bucket starts of that pass
-  std::vector<Occludee> candidates;              // occluder candidates, key = -projected area
-  std::vector<std::uint32_t> occluders;          // units drawn this frame
-  std::vector<std::uint8_t> drawn;               // per object: drawn as occluder this frame
-  std::vector<std::uint8_t> cluster_drawn;       // per cluster: drawn as occluder this frame
-  std::vector<std::uint8_t> unit_state;          // hierarchical pass, per object: 0 not a survivor, 1 survivor, 2 kept
+  std::vector<Occludee> occludee_sort_buffer;   // bucket pass of the front-to-back sort
+  std::vector<std::uint32_t> occludee_buckets;  // bucket starts of that pass
+  std::vector<Occludee> candidates;             // occluder candidates, key = -projected area
+  std::vector<std::uint32_t> occluders;         // units drawn this frame
+  std::vector<std::uint8_t> drawn;              // per object: drawn as occluder this frame
+  std::vector<std::uint8_t> cluster_drawn;      // per cluster: drawn as occluder this frame
+  std::vector<std::uint8_t>
+      unit_state;  // hierarchical pass, per object: 0 not a survivor, 1 survivor, 2 kept
   std::vector<std::uint32_t> occluder_objects;   // objects drawn whole this frame (accessor)
   std::vector<std::uint32_t> occluder_clusters;  // clusters drawn this frame (accessor)
   std::vector<std::uint32_t> level_mask;         // graph traversal: child mask per depth
@@ -293,7 +333,8 @@ struct ContextImpl {
     apply_to_each(f, containment, ids, level_mask, query_scratch);
     apply_to_each(f, portal_frusta, cell_head, on_path, portal_stack, poly_a, poly_b);
     // occlusion stage
-    apply_to_each(f, occlusion, depth_readback, occludees, occludee_sort_buffer, occludee_buckets, candidates);
+    apply_to_each(f, occlusion, depth_readback, occludees, occludee_sort_buffer, occludee_buckets,
+                  candidates);
     apply_to_each(f, occluders, drawn, cluster_drawn, unit_state, occluder_objects, occluder_clusters);
   }
 };

@@ -131,7 +131,8 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
       const std::size_t at = u.prim_opposite.size();
       u.prim_opposite_begin.push_back(static_cast<std::uint32_t>(at));
       u.prim_opposite.resize(at + prim.indices.size());
-      (void)build_opposite_vertices(prim.indices, std::span<std::uint32_t>(u.prim_opposite.data() + at, prim.indices.size()));
+      (void)build_opposite_vertices(
+          prim.indices, std::span<std::uint32_t>(u.prim_opposite.data() + at, prim.indices.size()));
     }
     const std::uint32_t lc0 = u.mesh_cluster_first[m], lc1 = u.mesh_cluster_first[m + 1];
     for (std::uint32_t lc = lc0; lc < lc1;) {
@@ -143,6 +144,69 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
       lc = end;
     }
   }
+}
+
+// The distinct vertices and the local-space normal cone of every mesh-local cluster, once per
+// mesh: instances transform these instead of recomputing meshlet bounds from their triangles.
+void build_local_cluster_data(const Scene& scene, CullUnits& u) {
+  u.local_vertex_begin.assign(1, 0);
+  u.local_vertices.clear();
+  u.local_cone.clear();
+  std::vector<std::uint32_t> distinct;
+  for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
+    const Mesh& mesh = scene.meshes[m];
+    for (std::uint32_t lc = u.mesh_cluster_first[m]; lc < u.mesh_cluster_first[m + 1]; ++lc) {
+      const Primitive& prim = mesh.primitives[u.local_primitive[lc]];
+      const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
+      distinct.assign(u.local_indices.begin() + i0, u.local_indices.begin() + i1);
+      std::sort(distinct.begin(), distinct.end());
+      distinct.erase(std::unique(distinct.begin(), distinct.end()), distinct.end());
+      u.local_vertices.insert(u.local_vertices.end(), distinct.begin(), distinct.end());
+      u.local_vertex_begin.push_back(static_cast<std::uint32_t>(u.local_vertices.size()));
+      const meshopt_Bounds mb =
+          meshopt_computeClusterBounds(u.local_indices.data() + i0, i1 - i0, &prim.positions[0].x,
+                                       prim.positions.size(), sizeof(glm::vec3));
+      u.local_cone.push_back({glm::vec3(mb.cone_apex[0], mb.cone_apex[1], mb.cone_apex[2]),
+                              glm::vec3(mb.cone_axis[0], mb.cone_axis[1], mb.cone_axis[2]), mb.cone_cutoff});
+    }
+  }
+}
+
+// Relative tolerance of is_similarity() and the cutoff slack that covers it and the rounding of
+// a transformed cone (the backface test adds its own margin on top).
+constexpr float similarity_tolerance = 1e-5f;
+constexpr float transformed_cone_slack = 4e-5f;
+
+// True when the linear part is a rotation (mirrored or not) times a uniform scale: A^T A = s^2 I
+// to similarity_tolerance. Such a map preserves angles, so a valid normal cone maps to a valid
+// normal cone (apex by the matrix, axis by A: with a mirroring A the renderer flips the winding,
+// and the flipped world normal of a triangle is A n / s).
+bool is_similarity(const glm::mat3& a) noexcept {
+  const glm::mat3 g = glm::transpose(a) * a;
+  const float s2 = (g[0][0] + g[1][1] + g[2][2]) / 3.0f;
+  if (!(s2 > 0.0f) || !std::isfinite(s2)) return false;
+  const float tol = similarity_tolerance * s2;
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) {
+      if (std::fabs(g[c][r] - (c == r ? s2 : 0.0f)) > tol) return false;
+    }
+  }
+  return true;
+}
+
+// The world cone of a local cone under a similarity (cutoff widened by the slack; a cone that
+// cannot cull stays so).
+void transform_cone(const CullUnits::LocalCone& cone, const glm::mat4& w, ClusterInfo& ci) noexcept {
+  const glm::vec3 axis = glm::mat3(w) * cone.axis;
+  const float len = glm::length(axis);
+  ci.cone_apex = glm::vec3(w * glm::vec4(cone.apex, 1.0f));
+  if (!(cone.cutoff < 1.0f) || !(len > 0.0f) || !std::isfinite(len)) {
+    ci.cone_axis = glm::vec3(0.0f);
+    ci.cone_cutoff = 1.0f;
+    return;
+  }
+  ci.cone_axis = axis / len;
+  ci.cone_cutoff = std::min(1.0f, cone.cutoff + transformed_cone_slack);
 }
 
 }  // namespace
@@ -172,12 +236,16 @@ void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
     // A clustered object is culled when all of its clusters are, so once one primitive of a mesh
     // is clustered every primitive with triangles must be too: a small primitive left out of the
     // clusters would be culled with the others while it is still in view.
+    const MeshClustering choice = cfg.per_mesh.empty() ? MeshClustering::automatic : cfg.per_mesh[m];
+    const std::size_t min_triangles = choice == MeshClustering::always ? 1 : cfg.min_triangles;
     const bool cluster_mesh =
-        cfg.enabled && std::any_of(mesh.primitives.begin(), mesh.primitives.end(), [&](const Primitive& q) {
-          return q.triangle_count() >= cfg.min_triangles && !q.positions.empty();
+        cfg.enabled && choice != MeshClustering::never &&
+        std::any_of(mesh.primitives.begin(), mesh.primitives.end(), [&](const Primitive& q) {
+          return q.triangle_count() >= std::max<std::size_t>(1, min_triangles) && !q.positions.empty();
         });
     for (std::size_t p = 0; p < mesh.primitives.size(); ++p) {
       const Primitive& prim = mesh.primitives[p];
+      u.prim_triangles.push_back(static_cast<std::uint32_t>(prim.triangle_count()));
       if (cluster_mesh && prim.triangle_count() > 0 && !prim.positions.empty()) {
         u.prim_tri_begin.push_back(static_cast<std::uint32_t>(u.tri_cluster.size()));
         cluster_primitive(prim, static_cast<std::uint32_t>(p), cfg, u, first_local);
@@ -190,10 +258,11 @@ void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
   }
   u.local_index_begin.push_back(static_cast<std::uint32_t>(u.local_indices.size()));
   build_occluder_adjacency(scene, u);
+  build_local_cluster_data(scene, u);
 
   // Objects and their clusters in world space.
   u.object_of_node.assign(g.size(), no_index);
-  std::vector<glm::vec3> world;
+  std::vector<glm::vec3> world, cluster_world;
   std::vector<std::uint32_t> flipped;
   u.cluster_begin.push_back(0);
   for (NodeId n = 0; n < g.size(); ++n) {
@@ -202,6 +271,7 @@ void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
     const auto obj = static_cast<std::uint32_t>(u.node.size());
     u.object_of_node[n] = obj;
     u.node.push_back(n);
+    u.object_mesh.push_back(mi);
     const BoundingVolumes& b = g.own_bounds(n);
     for (float v : {b.aabb.min.x, b.aabb.min.y, b.aabb.min.z, b.aabb.max.x, b.aabb.max.y, b.aabb.max.z}) {
       if (!b.aabb.empty() && !std::isfinite(v)) {
@@ -218,42 +288,63 @@ void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
     u.cell.push_back(no_index);
     const glm::mat4& w = g.world(n);
     const bool mirror = glm::determinant(glm::mat3(w)) < 0.0f;
+    // A similarity (rotation, uniform scale, mirroring) transforms the mesh's shared local cones;
+    // any other matrix recomputes each cluster's cone from its world-space triangles.
+    const bool similar = is_similarity(glm::mat3(w));
     const std::uint32_t lc0 = u.mesh_cluster_first[static_cast<std::size_t>(mi)];
     const std::uint32_t lc1 = u.mesh_cluster_first[static_cast<std::size_t>(mi) + 1];
     std::uint32_t world_prim = no_index;
     for (std::uint32_t lc = lc0; lc < lc1; ++lc) {
       const std::uint32_t p = u.local_primitive[lc];
       const Primitive& prim = mesh.primitives[p];
-      if (world_prim != p) {
+      const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
+      const std::uint32_t v0 = u.local_vertex_begin[lc], v1 = u.local_vertex_begin[lc + 1];
+      if (!similar && world_prim != p) {
         world.resize(prim.positions.size());
         for (std::size_t i = 0; i < prim.positions.size(); ++i)
           world[i] = glm::vec3(w * glm::vec4(prim.positions[i], 1.0f));
         world_prim = p;
       }
-      const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
+      // World positions of the cluster's distinct vertices (the same points as its triangles').
+      cluster_world.resize(v1 - v0);
+      for (std::uint32_t v = v0; v < v1; ++v) {
+        const std::uint32_t vi = u.local_vertices[v];
+        cluster_world[v - v0] = similar ? glm::vec3(w * glm::vec4(prim.positions[vi], 1.0f)) : world[vi];
+      }
       ClusterInfo ci;
       ci.object = obj;
       ci.primitive = p;
       ci.triangle_count = (i1 - i0) / 3;
-      for (std::uint32_t i = i0; i < i1; ++i) ci.aabb.expand(world[u.local_indices[i]]);
+      for (const glm::vec3& q : cluster_world) ci.aabb.expand(q);
       float r2 = 0.0f;
       const glm::vec3 c = ci.aabb.center();
-      for (std::uint32_t i = i0; i < i1; ++i) {
-        const glm::vec3 d = world[u.local_indices[i]] - c;
+      for (const glm::vec3& q : cluster_world) {
+        const glm::vec3 d = q - c;
         r2 = std::max(r2, glm::dot(d, d));
       }
       ci.sphere = Sphere{c, std::sqrt(r2) * (1.0f + 1e-6f) + 1e-6f * glm::length(c)};
-      // Normal cone from the world-space triangles with the winding the renderer treats as
-      // front-facing (a mirroring instance flips it, as in glTF).
-      flipped.assign(u.local_indices.begin() + i0, u.local_indices.begin() + i1);
-      if (mirror) {
-        for (std::size_t t = 0; t + 2 < flipped.size(); t += 3) std::swap(flipped[t + 1], flipped[t + 2]);
+      if (!ci.aabb.empty() &&
+          !(std::isfinite(ci.aabb.min.x) && std::isfinite(ci.aabb.min.y) && std::isfinite(ci.aabb.min.z) &&
+            std::isfinite(ci.aabb.max.x) && std::isfinite(ci.aabb.max.y) && std::isfinite(ci.aabb.max.z) &&
+            std::isfinite(ci.sphere.radius))) {
+        throw std::invalid_argument("node " + std::to_string(n) + " ('" + g.name(n) +
+                                    "'): cluster bounds are not finite (the world matrix overflows float)");
       }
-      const meshopt_Bounds mb = meshopt_computeClusterBounds(flipped.data(), flipped.size(), &world[0].x,
-                                                             world.size(), sizeof(glm::vec3));
-      ci.cone_apex = glm::vec3(mb.cone_apex[0], mb.cone_apex[1], mb.cone_apex[2]);
-      ci.cone_axis = glm::vec3(mb.cone_axis[0], mb.cone_axis[1], mb.cone_axis[2]);
-      ci.cone_cutoff = mb.cone_cutoff;
+      if (similar) {
+        transform_cone(u.local_cone[lc], w, ci);
+      } else {
+        // Normal cone from the world-space triangles with the winding the renderer treats as
+        // front-facing (a mirroring instance flips it, as in glTF).
+        flipped.assign(u.local_indices.begin() + i0, u.local_indices.begin() + i1);
+        if (mirror) {
+          for (std::size_t t = 0; t + 2 < flipped.size(); t += 3) std::swap(flipped[t + 1], flipped[t + 2]);
+        }
+        const meshopt_Bounds mb = meshopt_computeClusterBounds(flipped.data(), flipped.size(), &world[0].x,
+                                                               world.size(), sizeof(glm::vec3));
+        ci.cone_apex = glm::vec3(mb.cone_apex[0], mb.cone_apex[1], mb.cone_apex[2]);
+        ci.cone_axis = glm::vec3(mb.cone_axis[0], mb.cone_axis[1], mb.cone_axis[2]);
+        ci.cone_cutoff = mb.cone_cutoff;
+      }
       ci.backface_safe = prim.backface_safe && !prim.double_sided;
       u.cluster_local.push_back(lc);
       push_soa(u.kcx, u.kcy, u.kcz, u.kex, u.key, u.kez, ci.aabb);

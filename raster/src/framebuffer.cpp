@@ -1,6 +1,9 @@
-// Framebuffer storage and PNG output (stb_image_write).
+// Framebuffer storage and PNG output (stb_image_write, compiled into this file with internal
+// linkage: the installed library needs neither libstb nor its headers).
 #include <cullkit/raster/framebuffer.hpp>
 
+#define STB_IMAGE_WRITE_STATIC
+#define STB_IMAGE_WRITE_IMPLEMENTATION
 #include <stb_image_write.h>
 
 #include <algorithm>

@@ -1,12 +1,10 @@
 // Generator specifications "NAME:key=value,...": strict parsing (unknown names and keys, missing
 // or trailing characters, out-of-range values are all errors naming the offending key).
-#include <cullkit/scene/gltf_loader.hpp>
 #include <cullkit/scene/load_error.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 
 #include <charconv>
 #include <cmath>
-#include <filesystem>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -166,13 +164,6 @@ Scene generate_scene(std::string_view spec) {
     parser.fail("", e.what());
   }
   parser.fail("", "unknown generator '" + std::string(name) + "' (known: city, rooms, scatter)");
-}
-
-Scene open_scene(std::string_view source) {
-  if (source.starts_with(kPrefix)) return generate_scene(source);
-  Scene scene = load_gltf(std::filesystem::path(std::string(source)));
-  scene.graph.update();
-  return scene;
 }
 
 }  // namespace cullkit

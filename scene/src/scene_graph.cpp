@@ -75,6 +75,7 @@ void SceneGraph::set_mesh_bounds(std::int32_t mesh, const BoundingVolumes& local
     throw std::out_of_range("SceneGraph::set_mesh_bounds: mesh " + std::to_string(mesh) + " does not exist");
   }
   mesh_bounds_[static_cast<std::size_t>(mesh)] = local_bounds;
+  structure_revision_.bump();
   for (NodeId n = 0; n < size(); ++n) {
     if (mesh_[n] == mesh) mark_dirty(n);
   }
@@ -117,6 +118,7 @@ NodeId SceneGraph::add_node(NodeId parent, std::string_view name, const LocalTra
   subtree_bounds_.emplace_back();
   dirty_.push_back(kClean);
   mark_dirty(id);
+  structure_revision_.bump();
   // The parent's subtree grows: it is an ancestor of the new node, refitted by update().
   return id;
 }
@@ -294,6 +296,20 @@ void SceneGraph::update_all() {
   dirty_list_.clear();
   last_update_count_ = n;
   last_refit_count_ = n;
+}
+
+NodeId SceneGraph::first_dirty_node() const noexcept {
+  return dirty_list_.empty() ? invalid_node : dirty_list_.front();
+}
+
+std::size_t SceneGraph::capacity_bytes() const noexcept {
+  std::size_t bytes = 0;
+  const auto add = [&](const auto& v) { bytes += v.capacity() * sizeof(v[0]); };
+  add(parent_), add(first_child_), add(last_child_), add(next_sibling_), add(name_index_), add(names_);
+  add(mesh_), add(local_), add(world_), add(own_bounds_), add(subtree_bounds_), add(mesh_bounds_);
+  add(dirty_), add(dirty_list_), add(refit_list_);
+  for (const std::string& n : names_) bytes += n.capacity() > 15 ? n.capacity() : 0;
+  return bytes;
 }
 
 std::size_t SceneGraph::depth() const noexcept {

@@ -185,8 +185,14 @@ StageInput expect_no_frame_allocations(const Scene& scene, const Aabb& bounds, C
   CullContext ctx = culler.make_context();
   std::vector<std::vector<CullReason>> objects(view_count, std::vector<CullReason>(culler.object_count()));
   std::vector<std::vector<CullReason>> clusters(view_count, std::vector<CullReason>(culler.cluster_count()));
+  // The optional visible-id span and count are filled too (caller-owned: no allocation).
+  std::vector<std::vector<std::uint32_t>> visible_ids(view_count,
+                                                      std::vector<std::uint32_t>(culler.object_count()));
+  std::vector<std::size_t> visible_counts(view_count, 0);
   std::vector<CullOutputs> outputs;
-  for (int v = 0; v < view_count; ++v) outputs.push_back({objects[v], clusters[v]});
+  for (int v = 0; v < view_count; ++v) {
+    outputs.push_back({objects[v], clusters[v], visible_ids[v], &visible_counts[v]});
+  }
   std::vector<View> views(view_count);
   std::vector<CullStats> stats(view_count);
   // Frame f's views, written in place (no allocation inside the counted window).
@@ -206,6 +212,7 @@ StageInput expect_no_frame_allocations(const Scene& scene, const Aabb& bounds, C
     const std::size_t n = allocations_during([&] { status = cull_frame(); });
     EXPECT_EQ(status, CullStatus::ok) << "frame " << frame;
     EXPECT_EQ(n, 0u) << "frame " << frame << " allocated " << n << " times";
+    for (int v = 0; v < view_count; ++v) EXPECT_EQ(visible_counts[v], stats[v].objects_visible);
     for (const CullStats& s : stats) input.add(s);
   }
   return input;

@@ -1,4 +1,5 @@
-# Script mode: install BUILD_DIR into WORK_DIR/prefix, then configure, build and run the consumer.
+# Script mode: install BUILD_DIR into WORK_DIR/prefix, then configure, build and run the consumer
+# in SOURCE_DIR; optionally check its dynamic dependencies against FORBIDDEN_LIBS.
 file(REMOVE_RECURSE ${WORK_DIR})
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${WORK_DIR}/prefix
   RESULT_VARIABLE rc OUTPUT_QUIET)
@@ -19,4 +20,16 @@ execute_process(COMMAND ${WORK_DIR}/build/consumer RESULT_VARIABLE rc OUTPUT_VAR
 message(STATUS "consumer: ${out}")
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "consumer failed (${rc})")
+endif()
+# FORBIDDEN_LIBS: a regex no dynamic dependency of the consumer may match (ldd).
+if(FORBIDDEN_LIBS)
+  execute_process(COMMAND ldd ${WORK_DIR}/build/consumer RESULT_VARIABLE rc OUTPUT_VARIABLE deps)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "ldd failed (${rc})")
+  endif()
+  string(REGEX MATCH "[^\n]*(${FORBIDDEN_LIBS})[^\n]*" bad "${deps}")
+  if(bad)
+    message(FATAL_ERROR "the consumer depends on a library it must not need: ${bad}")
+  endif()
+  message(STATUS "consumer dynamic dependencies:\n${deps}")
 endif()

@@ -1,5 +1,11 @@
+# The whole package: every component and the umbrella target.
 cmake_minimum_required(VERSION 3.25)
 project(cullkit_consumer LANGUAGES CXX)
 find_package(cullkit CONFIG REQUIRED)
+foreach(target cullkit::cullkit cullkit::scene cullkit::gltf cullkit::spatial cullkit::raster cullkit::culling)
+  if(NOT TARGET ${target})
+    message(FATAL_ERROR "find_package(cullkit) did not define ${target}")
+  endif()
+endforeach()
 add_executable(consumer main.cpp)
 target_link_libraries(consumer PRIVATE cullkit::cullkit)

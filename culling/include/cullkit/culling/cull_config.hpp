@@ -53,21 +53,34 @@ enum class GraphVolume : std::uint8_t {
   obb,     ///< Subtree OBBs (tightest, dearest).
 };
 
-/// How large meshes are split into clusters (meshoptimizer meshlets).
+/// Whether one mesh is split into clusters (ClusterConfig::per_mesh).
+enum class MeshClustering : std::uint8_t {
+  automatic,  ///< Clustered when a primitive has at least ClusterConfig::min_triangles triangles.
+  never,      ///< One unit per instance, whatever its size.
+  always,     ///< Clustered whenever it has triangles.
+};
+
+/// How large meshes are split into clusters (meshoptimizer meshlets). Meshlets and their
+/// local-space bounds are built once per mesh and shared by every instance of it.
 struct ClusterConfig {
   bool enabled{true};                ///< Split large primitives into clusters.
-  std::uint32_t min_triangles{256};  ///< A mesh with a primitive this large is clustered (all its primitives, so every triangle of a clustered object is in a cluster).
+  std::uint32_t min_triangles{256};  ///< A mesh with a primitive this large is clustered (all its primitives,
+                                     ///< so every triangle of a clustered object is in a cluster).
   std::uint32_t max_triangles{124};  ///< Triangles per cluster (64..128 recommended, <= 512).
   std::uint32_t max_vertices{64};    ///< Vertices per cluster (<= 255).
   float cone_weight{0.25f};          ///< meshopt cone weight: 0 = compact, 1 = narrow cones.
+  /// Per-mesh choice, indexed like Scene::meshes: empty = automatic for every mesh, otherwise
+  /// exactly one entry per mesh (Culler::build throws std::invalid_argument on another size).
+  /// Ignored when `enabled` is false.
+  std::vector<MeshClustering> per_mesh;
 };
 
 /// Occlusion-culling parameters.
 struct OcclusionConfig {
-  int width{256};                               ///< Occlusion buffer width, pixels (256..1024 typical).
-  int height{128};                              ///< Occlusion buffer height, pixels (128..512 typical).
-  std::uint32_t max_occluders{64};              ///< Occluders drawn before occludees are tested.
-  float min_occluder_area{0.002f};              ///< Minimum projected area (fraction of screen) to occlude.
+  int width{256};                   ///< Occlusion buffer width, pixels (256..1024 typical).
+  int height{128};                  ///< Occlusion buffer height, pixels (128..512 typical).
+  std::uint32_t max_occluders{64};  ///< Occluders drawn before occludees are tested.
+  float min_occluder_area{0.002f};  ///< Minimum projected area (fraction of screen) to occlude.
   /// Minimum projected rectangle area per triangle, in occlusion-buffer pixels, for a unit to be
   /// drawn as an occluder: whole-pixel coverage gains nothing from triangles much smaller than a
   /// pixel, and drawing them costs the same (units reaching in front of the near plane are always
@@ -80,10 +93,10 @@ struct OcclusionConfig {
   /// stage cheap on scenes where drawing hides nothing.
   std::uint32_t occluder_free_triangles{4096};
   std::uint32_t occluder_triangles_per_hidden{256};  ///< See occluder_free_triangles.
-  std::uint32_t batch_size{64};                 ///< Occludees tested per batch before the found-visible
-                                                ///< ones are drawn as occluders (front-to-back).
-  bool visible_become_occluders{true};          ///< Draw visible units as occluders for what lies behind.
-  bool use_previous_visible{false};             ///< Also draw last frame's visible set (kept in context).
+  std::uint32_t batch_size{64};                      ///< Occludees tested per batch before the found-visible
+                                                     ///< ones are drawn as occluders (front-to-back).
+  bool visible_become_occluders{true};  ///< Draw visible units as occluders for what lies behind.
+  bool use_previous_visible{false};     ///< Also draw last frame's visible set (kept in context).
   /// Hierarchical occludee tests (BVH structure, single-view cull()): the frustum stage's BVH
   /// nodes walked front to back, each node box tested before its subtree, visible units drawn as
   /// occluders as they are met. Off: every survivor tested on its own, largest occluders first.

@@ -11,6 +11,25 @@
 // closed consistently oriented single-sided primitives whose bounds lie in front of the near
 // plane, occlusion against inner-conservative occluder depth with outer-conservative occludee
 // rectangles. Only OcclusionConfig::fragment_threshold > 0 breaks this (opt-in).
+//
+// Ownership and lifetime: Culler::build copies everything cull() reads (object and cluster
+// bounds, the world matrices and the occluder triangles it draws, cells and portals), so the
+// Scene may be moved, changed or destroyed after build without affecting a cull: the results
+// always describe the scene as it was at build, never a mix. Changes to the scene after build
+// are not seen; rebuild to see them. A graph that gained nodes (or whose mesh bounds changed)
+// after build makes cull() return CullStatus::scene_changed instead of silently leaving the new
+// nodes out (the Culler observes SceneGraph::structure_revision(), not the graph itself).
+//
+// Generations: every build takes a new number from one process-wide atomic counter (the only
+// global state); make_context() copies it into the context, and cull() refuses a context whose
+// number differs (CullStatus::context_mismatch): a context of another Culler, or of an older
+// build that happened to live at the same address, is always refused. Moving a Culler keeps
+// its generation, so its contexts stay valid.
+//
+// Input checks at build (std::invalid_argument naming the node, mesh or setting): a graph that
+// needs SceneGraph::update(), a node whose mesh index has no Scene::meshes entry, non-finite
+// world matrices, bounds or vertex positions, indices out of range. They run before any mesh
+// reaches meshoptimizer.
 #include <cullkit/culling/cull_config.hpp>
 #include <cullkit/culling/cull_stats.hpp>
 #include <cullkit/culling/view.hpp>
@@ -27,6 +46,11 @@ namespace cullkit {
 struct CullOutputs {
   std::span<CullReason> objects;   ///< One per object (size >= Culler::object_count()).
   std::span<CullReason> clusters;  ///< One per cluster, or empty to skip cluster results.
+  /// Optional: the visible objects' indices (exactly those with objects[i] == visible, in no
+  /// particular order), or empty to skip. Size >= Culler::object_count() when given.
+  std::span<std::uint32_t> visible_ids{};
+  /// Optional: receives how many entries of visible_ids were written (null to skip).
+  std::size_t* visible_count{nullptr};
 };
 
 /// Status of a cull() call (hot path: no exceptions).
@@ -34,8 +58,9 @@ enum class CullStatus : std::uint8_t {
   ok = 0,            ///< Results written.
   invalid_view,      ///< Non-finite matrix or eye, or non-positive viewport.
   output_too_small,  ///< An output span is shorter than the unit count.
-  context_mismatch,  ///< The context was made by another Culler.
+  context_mismatch,  ///< The context was made by another Culler or an older build (generation).
   too_many_views,    ///< More than max_views views in one cull_views() call.
+  scene_changed,     ///< The scene graph gained nodes (or mesh bounds) after build: rebuild.
 };
 
 /// Human-readable name of a status.
@@ -99,17 +124,20 @@ class Culler {
  public:
   static constexpr int max_views = 4;  ///< Views per cull_views() call (8 mask bits each).
 
-  /// Builds objects, clusters and the configured structure. The scene must outlive the culler
-  /// (occluder drawing reads its meshes). Throws std::invalid_argument on a bad configuration
-  /// (e.g. cluster sizes outside meshoptimizer's limits, occlusion size outside [16, 4096]) or
-  /// non-finite scene bounds, naming the problem.
+  /// Builds objects, clusters and the configured structure from a snapshot of `scene` (copied:
+  /// the scene need not outlive the culler; see "Ownership and lifetime" above). Throws
+  /// std::invalid_argument on a bad configuration (e.g. cluster sizes outside meshoptimizer's
+  /// limits, occlusion size outside [16, 4096]) or bad input (a graph needing update(), a missing
+  /// mesh, non-finite matrices, bounds or positions, indices out of range), naming the node or
+  /// mesh and the problem.
   [[nodiscard]] static Culler build(const Scene& scene, const CullerConfig& config);
 
   Culler(Culler&&) noexcept;
   Culler& operator=(Culler&&) noexcept;
   ~Culler();
 
-  /// A context sized for this culler (allocations happen here and on the first frame only).
+  /// A context sized for this culler, carrying its generation (allocations happen here and on
+  /// the first frame only).
   [[nodiscard]] CullContext make_context() const;
   /// Culls one view. Writes every object's (and cluster's, if requested) reason; `stats` may be
   /// null. Thread-safe with distinct contexts.

@@ -18,11 +18,11 @@ struct CityParams {
 };
 /// An indoor maze of rooms joined by doorways; every room is a Cell and every doorway a Portal.
 struct RoomsParams {
-  std::size_t objects{1000};   ///< Objects (furniture and walls) in total, spread over the rooms.
-  std::uint64_t seed{1};       ///< PRNG seed.
-  std::size_t rooms{0};        ///< Rooms; 0 = about objects / 20.
-  float room_size{10.0f};      ///< Room edge length in metres.
-  float wall_height{3.0f};     ///< Wall height in metres.
+  std::size_t objects{1000};  ///< Objects (furniture and walls) in total, spread over the rooms.
+  std::uint64_t seed{1};      ///< PRNG seed.
+  std::size_t rooms{0};       ///< Rooms; 0 = about objects / 20.
+  float room_size{10.0f};     ///< Room edge length in metres.
+  float wall_height{3.0f};    ///< Wall height in metres.
 };
 /// Instances of a few meshes, uniform or clustered in a cube.
 struct ScatterParams {
@@ -42,7 +42,8 @@ struct ScatterParams {
 /// `n` = objects, `seed`, `clustered=1`, ...). Throws LoadError on a bad spec or a count outside
 /// [1, 1,000,000].
 [[nodiscard]] Scene generate_scene(std::string_view spec);
-/// Opens "gen:NAME:..." through generate_scene() and anything else as a glTF file.
+/// Opens "gen:NAME:..." through generate_scene() and anything else as a glTF file (defined in
+/// cullkit::gltf, the glTF component: link it, or cullkit::cullkit, to call this).
 [[nodiscard]] Scene open_scene(std::string_view source);
 
 }  // namespace cullkit

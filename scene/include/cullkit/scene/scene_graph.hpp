@@ -9,6 +9,7 @@
 //  3. refits subtree bounds of those nodes and their ancestors only.
 // Between set_local() and update(), world data is stale. Queries are const and thread-safe.
 #include <cullkit/scene/bounds.hpp>
+#include <cullkit/scene/shared_revision.hpp>
 #include <cullkit/scene/transform.hpp>
 
 #include <glm/glm.hpp>
@@ -88,6 +89,15 @@ class SceneGraph {
   [[nodiscard]] std::size_t last_refit_count() const noexcept { return last_refit_count_; }
   /// True when set_local()/add_node() happened since the last update().
   [[nodiscard]] bool needs_update() const noexcept { return !dirty_list_.empty(); }
+  /// The first node passed to set_local()/add_node() (or whose mesh bounds changed) since the
+  /// last update(), or invalid_node when none is waiting.
+  [[nodiscard]] NodeId first_dirty_node() const noexcept;
+  /// Structural revision: advanced by add_node() and set_mesh_bounds() (not by set_local() or
+  /// update()), and when the graph is assigned over. A Culler observes it to refuse culling a
+  /// graph that gained nodes after its build (CullStatus::scene_changed).
+  [[nodiscard]] const SharedRevision& structure_revision() const noexcept { return structure_revision_; }
+  /// Heap bytes the graph holds (capacities of its arrays and long names).
+  [[nodiscard]] std::size_t capacity_bytes() const noexcept;
 
  private:
   std::vector<NodeId> parent_, first_child_, last_child_, next_sibling_;
@@ -107,6 +117,7 @@ class SceneGraph {
   std::vector<NodeId> refit_list_;   // scratch: nodes whose subtree bounds need refitting
   std::size_t last_update_count_{0};
   std::size_t last_refit_count_{0};
+  SharedRevision structure_revision_;  // see structure_revision()
 };
 
 }  // namespace cullkit

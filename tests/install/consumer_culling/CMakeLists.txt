@@ -1,0 +1,22 @@
+# An engine that only culls: find_package(cullkit COMPONENTS culling) must work on a machine
+# without Embree, tinygltf or stb. Their packages are disabled here, so the configure fails if
+# the package config looks for them, and none of their targets may appear.
+cmake_minimum_required(VERSION 3.25)
+project(cullkit_consumer_culling LANGUAGES CXX)
+set(CMAKE_DISABLE_FIND_PACKAGE_embree ON)
+set(CMAKE_DISABLE_FIND_PACKAGE_TinyGLTF ON)
+set(CMAKE_DISABLE_FIND_PACKAGE_nlohmann_json ON)
+set(CMAKE_DISABLE_FIND_PACKAGE_PkgConfig ON)
+find_package(cullkit CONFIG REQUIRED COMPONENTS culling)
+foreach(target cullkit::scene cullkit::spatial cullkit::raster cullkit::culling)
+  if(NOT TARGET ${target})
+    message(FATAL_ERROR "COMPONENTS culling did not define ${target}")
+  endif()
+endforeach()
+foreach(target cullkit::gltf cullkit::oracle cullkit::cullkit embree TinyGLTF::TinyGLTF PkgConfig::STB)
+  if(TARGET ${target})
+    message(FATAL_ERROR "COMPONENTS culling brought in ${target}")
+  endif()
+endforeach()
+add_executable(consumer main.cpp)
+target_link_libraries(consumer PRIVATE cullkit::culling)
