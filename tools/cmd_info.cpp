@@ -4,6 +4,7 @@
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "gltf_node_map.hpp"
+#include "scene_source.hpp"
 
 #include <cullkit/scene/scene_generators.hpp>
 
@@ -27,7 +28,7 @@ nlohmann::json vec3_json(const glm::vec3& v) {
 }
 
 int run_info(const InfoArgs& args) {
-  const Scene scene = open_scene(args.scene);
+  const Scene scene = open_scene_source(args.scene);
   const SceneStats s = compute_stats(scene);
   if (args.json) {
     nlohmann::json bounds = nullptr;  // no instanced vertex: no box

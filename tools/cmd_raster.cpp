@@ -3,6 +3,7 @@
 #include <cullkit/oracle/raster_check.hpp>
 #include "cli_common.hpp"
 #include "commands.hpp"
+#include "scene_source.hpp"
 
 #include <cullkit/raster/depth_rasterizer.hpp>
 #include <cullkit/scene/scene_generators.hpp>
@@ -105,7 +106,7 @@ int run_compare(const RasterArgs& a) {
     std::fprintf(stderr, "error: --views must be in 1..1000\n");
     return 2;
   }
-  const Scene scene = open_scene(a.input);
+  const Scene scene = open_scene_source(a.input);
   if (scene.mesh_instances().empty()) {
     std::fprintf(stderr, "error: %s: scene has no mesh instances\n", a.input.c_str());
     return 1;

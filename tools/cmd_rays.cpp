@@ -13,6 +13,7 @@
 #include "scene_source.hpp"
 
 #include <cullkit/oracle/embree_scene.hpp>
+#include <cullkit/oracle/oracle_range.hpp>
 #include <cullkit/oracle/ray_check.hpp>
 #include <cullkit/spatial/bsp.hpp>
 #include <cullkit/spatial/bvh.hpp>
@@ -164,6 +165,7 @@ int run_rays(const RaysOptions& o) {
   }();
   const TriangleMeshView mesh{oracle.positions(), oracle.indices()};
   const std::vector<Ray> rays = make_ray_mix(mesh.positions, mesh.indices, o.count, o.seed);
+  require_oracle_rays(rays, "cullkit rays");  // an untraceable ray would miss in Embree: no vacuous pass
   Traced ours;
   const RayBatchMode mode = batch_mode(o.batch);
   if (o.structure == "bvh") {

@@ -1,6 +1,8 @@
 // cullkit: command-line front end. Exit codes: 0 success, 1 bad input or failed check, 2 usage.
 #include "commands.hpp"
+#include "scene_source.hpp"
 
+#include <cullkit/scene/gltf_loader.hpp>
 #include <cullkit/scene/load_error.hpp>
 
 #include <CLI/CLI.hpp>
@@ -13,6 +15,15 @@
 int main(int argc, char** argv) {
   CLI::App app{"cullkit: scene-graph culling and spatial indexing"};
   app.require_subcommand(1);
+  // Program-wide loader opt-ins for trusted files (docs/cli.md); accepted before or after the
+  // subcommand's own arguments.
+  app.fallthrough();
+  cullkit::GltfLoadOptions load_options;
+  app.add_flag("--allow-outside-uris", load_options.allow_outside_uris,
+               "Trusted files only: let glTF buffer/image URIs resolve outside the scene's folder");
+  app.add_flag("--no-memory-budget", load_options.unlimited_memory,
+               "Trusted files only: lift the loader's memory budget (10x the input bytes + 64 MiB, "
+               "at most 2 GiB)");
   using namespace cullkit::cli;
   std::vector<std::pair<CLI::App*, CommandRunner>> commands;
   auto add = [&](CommandRunner (*adder)(CLI::App&)) {
@@ -40,6 +51,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
   }
+  set_scene_load_options(load_options);
   try {
     for (auto& [sub, run] : commands) {
       if (sub->parsed()) return run();

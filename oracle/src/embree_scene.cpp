@@ -2,12 +2,14 @@
 // world-space triangles. Errors raised by Embree while building become exceptions; queries never
 // throw (a NaN or empty ray simply misses).
 #include <cullkit/oracle/embree_scene.hpp>
+#include <cullkit/oracle/oracle_range.hpp>
 
 #include <embree3/rtcore.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -37,11 +39,25 @@ bool finite(const glm::vec3& p) noexcept {
   return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
 }
 
-// A ray Embree can trace: finite origin and direction, non-zero direction, tmin <= tmax.
+// A ray Embree can trace (oracle_range.hpp): never handed to Embree otherwise, where it would
+// fail Embree's ray.valid() assertion or trace NaN.
 bool traceable(const Ray& r) noexcept {
-  return finite(r.origin) && finite(r.direction) &&
-         (r.direction.x != 0.0f || r.direction.y != 0.0f || r.direction.z != 0.0f) && r.tmin >= 0.0f &&
-         r.tmin <= r.tmax && !std::isnan(r.tmax);
+  return oracle_ray_in_range(r);
+}
+
+std::string point_text(const glm::vec3& p) {
+  char buf[96];
+  std::snprintf(buf, sizeof buf, "(%g, %g, %g)", static_cast<double>(p.x), static_cast<double>(p.y),
+                static_cast<double>(p.z));
+  return buf;
+}
+
+// Throws std::out_of_range for a vertex beyond kOracleMaxCoordinate; `where` names it.
+void require_in_range(const glm::vec3& p, const std::string& where) {
+  if (oracle_point_in_range(p) || !finite(p)) return;  // non-finite: reported as such by build()
+  throw std::out_of_range("EmbreeScene: " + where + " " + point_text(p) +
+                          " is outside the range the Embree oracle traces (|coordinate| <= 1e12; "
+                          "docs/oracle.md)");
 }
 
 }  // namespace
@@ -97,6 +113,7 @@ struct EmbreeScene::Impl {
         throw std::invalid_argument("EmbreeScene: vertex " + std::to_string(i) +
                                     " has a NaN or infinite coordinate");
       }
+      require_in_range(positions[i], "vertex " + std::to_string(i));
     }
     device = rtcNewDevice(nullptr);
     if (device == nullptr) {
@@ -200,7 +217,11 @@ EmbreeScene EmbreeScene::from_scene(const Scene& scene) {
                                     " indices (not a multiple of 3)");
       }
       const auto base = static_cast<std::uint32_t>(impl->positions.size());
-      for (const glm::vec3& v : p.positions) impl->positions.push_back(glm::vec3(world * glm::vec4(v, 1.0f)));
+      for (const glm::vec3& v : p.positions) {
+        impl->positions.push_back(glm::vec3(world * glm::vec4(v, 1.0f)));
+        require_in_range(impl->positions.back(),
+                         "node " + std::to_string(n) + " (mesh " + std::to_string(mesh) + "): world vertex");
+      }
       for (std::size_t i = 0; i < p.indices.size(); ++i) {
         if (p.indices[i] >= p.positions.size()) {
           throw std::out_of_range("EmbreeScene: mesh " + std::to_string(mesh) + " primitive " +

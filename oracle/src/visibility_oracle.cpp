@@ -1,4 +1,5 @@
 // Embree per-pixel visibility oracle (the seeded random views are in random_views.cpp).
+#include <cullkit/oracle/oracle_range.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/raster/camera.hpp>
 
@@ -52,6 +53,10 @@ bool VisibilityOracle::render(const View& view, VisibilityImage& image) const {
         const float t = glm::dot(far - r.origin, r.direction);
         if (std::isfinite(t) && t > 0.0f) r.tmax = t;
       }
+    }
+    // A pixel ray outside the oracle's range would silently miss: refuse the view instead.
+    for (const Ray& r : rays) {
+      if (!oracle_ray_in_range(r)) return false;
     }
     embree_.intersect8(rays, hits);
     for (int i = 0; i < w; ++i) {

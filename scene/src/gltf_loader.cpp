@@ -248,6 +248,7 @@ class SceneBuilder {
   /// (scales that multiply past float's range along a chain of nodes are refused here).
   void check_world_finite(const Scene& scene) const {
     const SceneGraph& g = scene.graph;
+    // Transforms first: a non-finite world matrix is the cause of any non-finite box above it.
     for (NodeId n = 0; n < g.size(); ++n) {
       const glm::mat4& w = g.world(n);
       for (int c = 0; c < 4; ++c) {
@@ -259,9 +260,11 @@ class SceneBuilder {
           }
         }
       }
+    }
+    // Bounds from the leaves up (children follow their parents): the node named is the deepest.
+    for (auto n = static_cast<NodeId>(g.size()); n-- > 0;) {
       const Aabb& box = g.subtree_bounds(n).aabb;
-      if (box.empty()) continue;
-      if (!finite(box.min) || !finite(box.max)) {
+      if (!box.empty() && (!finite(box.min) || !finite(box.max))) {
         ctx_.fail(origin_path(n), "the world bounds are not finite (coordinates exceed float's range)");
       }
     }

@@ -37,10 +37,13 @@ struct TriangleRef {
 
 /// An Embree scene (flattened world-space triangles), built once, queried many times.
 /// Building throws (std::invalid_argument / std::out_of_range / std::length_error /
-/// std::runtime_error with a message naming the problem) on NaN/Inf vertices, out-of-range
-/// indices, more than 2^32-2 triangles or an Embree error. Queries never throw: a ray with a
-/// NaN/Inf component, a zero direction, tmin < 0 or tmin > tmax misses. Degenerate triangles are
-/// kept (ids stay 1:1) but never hit. Both faces are hit (no backface culling).
+/// std::runtime_error with a message naming the problem) on NaN/Inf vertices, vertices outside
+/// the traceable range (|coordinate| > kOracleMaxCoordinate = 1e12, oracle_range.hpp),
+/// out-of-range indices, more than 2^32-2 triangles or an Embree error. Queries never throw: a
+/// ray outside the oracle's range (oracle_ray_in_range(): a NaN/Inf or too large component, a
+/// zero direction, tmin < 0 or tmin > tmax) misses without reaching Embree; checks that compare
+/// against the oracle call require_oracle_rays() first so such rays cannot pass vacuously. Degenerate
+/// triangles are kept (ids stay 1:1) but never hit. Both faces are hit (no backface culling).
 class EmbreeScene {
  public:
   /// Builds from a raw world-space triangle list; global triangle id = index / 3. Empty input

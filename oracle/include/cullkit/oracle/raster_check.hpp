@@ -12,6 +12,7 @@
 //    differing by more than 2 % of the nearer, or a neighbour's depth being far off the plane
 //    predicted by the opposite neighbour, i.e. a crease).
 #include <cullkit/oracle/embree_scene.hpp>
+#include <cullkit/oracle/oracle_range.hpp>
 #include <cullkit/raster/camera.hpp>
 #include <cullkit/raster/depth_rasterizer.hpp>
 #include <cullkit/scene/scene.hpp>
@@ -68,7 +69,8 @@ inline Camera seeded_view(const Aabb& box, int k, float aspect, std::uint32_t se
   return cam;
 }
 
-/// Renders `views` seeded views at width x height and compares every pixel with Embree.
+/// Renders `views` seeded views at width x height and compares every pixel with Embree. Throws
+/// std::out_of_range when a view's rays leave the oracle's range (oracle_range.hpp).
 inline RasterOracleComparison compare_with_embree(const Scene& scene, const EmbreeScene& oracle, int views,
                                                   int width, int height, std::uint32_t seed = 1234) {
   RasterOracleComparison out;
@@ -93,6 +95,7 @@ inline RasterOracleComparison compare_with_embree(const Scene& scene, const Embr
     for (int y = 0; y < height; ++y)
       for (int x = 0; x < width; ++x)
         rays[std::size_t(y) * width + x] = cam.ray_through_ndc(vp.pixel_centre_ndc(x, y));
+    require_oracle_rays(rays, "compare_with_embree");  // never a vacuous pass on untraceable rays
     oracle.intersect16(rays, hits);
     for (std::size_t i = 0; i < n; ++i) {
       oracle_depth[i] = hits[i].hit() ? hits[i].t : -1.0f;

@@ -103,10 +103,12 @@ struct RandomView {
 class VisibilityOracle {
  public:
   /// Builds the Embree scene from every mesh instance; scene and culler must outlive the oracle.
+  /// Throws as EmbreeScene::from_scene() (std::out_of_range beyond the oracle's range).
   VisibilityOracle(const Scene& scene, const Culler& culler);
 
   /// Casts width x height primary rays (packets of 8) and fills `image` (resized as needed).
-  /// Returns false for an invalid view.
+  /// Returns false for an invalid view, or one with a pixel ray outside the oracle's range
+  /// (oracle_range.hpp), which Embree could not trace.
   bool render(const View& view, VisibilityImage& image) const;
   /// Marks the objects (and clusters, when the span is non-empty) seen in `image` (0/1 bytes).
   void visible_sets(const VisibilityImage& image, std::span<std::uint8_t> objects,
