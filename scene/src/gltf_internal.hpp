@@ -49,6 +49,7 @@ struct LoadContext {
   std::vector<std::string> warnings;  ///< Collected warnings (moved into Scene::warnings).
   std::filesystem::path base_dir;     ///< Folder relative URIs resolve in (the scene's folder).
   MemoryBudget budget;                ///< Memory charged so far.
+  bool json_parse_charged{false};     ///< The JSON parse was charged before the file was read.
 
   /// Charges `bytes` for `what` before it is allocated; throws LoadError at `json_path` naming
   /// the budget when it would be exceeded. Reports the total to options.charged_bytes.

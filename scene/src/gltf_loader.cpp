@@ -9,7 +9,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <deque>
+#include <fstream>
 #include <limits>
 #include <system_error>
 
@@ -484,11 +486,19 @@ Scene load_bytes(std::span<const unsigned char> bytes, const std::filesystem::pa
 }  // namespace gltf_detail
 
 Scene load_gltf(const std::filesystem::path& file, const GltfLoadOptions& options) {
-  gltf_detail::LoadContext ctx{file.string(), options, {}, file.parent_path(), {}};
+  gltf_detail::LoadContext ctx{file.string(), options, {}, file.parent_path(), {}, false};
   std::error_code ec;
   if (const std::uintmax_t size = std::filesystem::file_size(file, ec); !ec) {
     ctx.add_input(size);
     ctx.charge(size, "", "reading the file");
+    // A .gltf is all JSON: charge its parse before reading a byte (a 1 GiB data: URI is refused
+    // here, without touching memory); a GLB's JSON chunk is charged once it is found.
+    char magic[4] = {};
+    std::ifstream(file, std::ios::binary).read(magic, sizeof magic);
+    if (std::memcmp(magic, "glTF", 4) != 0) {
+      ctx.charge(gltf_detail::kJsonParseBytesPerByte * size, "", "parsing the JSON");
+      ctx.json_parse_charged = true;
+    }
   }
   const std::vector<unsigned char> bytes = gltf_detail::read_file_bounded(file, options.max_file_bytes, ctx);
   return gltf_detail::load_bytes(bytes, file.parent_path(), ctx);
@@ -496,7 +506,7 @@ Scene load_gltf(const std::filesystem::path& file, const GltfLoadOptions& option
 
 Scene load_gltf_from_memory(const void* data, std::size_t size, const std::filesystem::path& base_dir,
                             const std::string& name, const GltfLoadOptions& options) {
-  gltf_detail::LoadContext ctx{name, options, {}, base_dir, {}};
+  gltf_detail::LoadContext ctx{name, options, {}, base_dir, {}, false};
   ctx.add_input(size);  // the caller holds the bytes: nothing to charge for them
   if (size > options.max_file_bytes) {
     ctx.fail("", std::to_string(size) + " bytes, more than the limit of " +

@@ -453,7 +453,7 @@ PreparedDocument prepare_document(std::string_view json_text, bool binary, const
     ctx.fail("", "JSON starts with a UTF-8 byte order mark (glTF forbids it)");
   }
   check_depth(json_text, ctx);
-  ctx.charge(kJsonParseBytesPerByte * json_text.size(), "", "parsing the JSON");
+  if (!ctx.json_parse_charged) ctx.charge(kJsonParseBytesPerByte * json_text.size(), "", "parsing the JSON");
   json root;
   try {
     root = json::parse(json_text.begin(), json_text.end());

@@ -163,17 +163,24 @@ TEST(CliSafeLoading, HostileCountsFailFastInBoundedMemory) {
   inst["nodes"][0]["extensions"] = {{"EXT_mesh_gpu_instancing", {{"attributes", {{"TRANSLATION", 2}}}}}};
   inst["extensionsUsed"] = {"EXT_mesh_gpu_instancing"};
   write(dir.file("instances.gltf"), inst.dump());
+  // A 1 GiB data: URI (1.43 GB of base64; peaked at 6 GB before): written sparse, since the
+  // loader refuses it from the file's size before reading any of it.
+  write(
+      dir.file("data_uri.gltf"),
+      R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":1073741824,"uri":"data:application/octet-stream;base64,)");
+  std::filesystem::resize_file(dir.file("data_uri.gltf"), 1431655879);
   const struct {
     const char* file;
     const char* path;
   } cases[] = {{"positions.gltf", "meshes[0].primitives[0].attributes.POSITION"},
-               {"instances.gltf", "nodes[0].extensions.EXT_mesh_gpu_instancing"}};
+               {"instances.gltf", "nodes[0].extensions.EXT_mesh_gpu_instancing"},
+               {"data_uri.gltf", "data_uri.gltf: parsing the JSON"}};
   for (const auto& c : cases) {
     const Measured m = run_measured("info '" + dir.file(c.file) + "'", dir);
     expect_one_line_error(m.result, {c.path, "memory budget", "--no-memory-budget"});
     EXPECT_LT(m.seconds, 2.0) << c.file;
     // The program's own footprint (tens of MB, more under the sanitizers) and nothing the file
-    // asked for: the refused requests were 3.2 GB and 4.3 GB.
+    // asked for: the refused requests were 3.2 GB, 4.3 GB and 2.9 GB.
     EXPECT_LT(m.max_rss_kib, 400 * 1024) << c.file;
     EXPECT_GT(m.max_rss_kib, 0) << c.file;
   }
