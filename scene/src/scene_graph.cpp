@@ -15,6 +15,13 @@ namespace cullkit {
 
 namespace {
 
+// Advances a graph's structure revision; a graph refilled after being moved from (no counter)
+// gets a counter of its own again, so it stays observable.
+void structure_changed(SharedRevision& revision) {
+  if (!revision.observe()) revision = SharedRevision();
+  revision.bump();
+}
+
 constexpr std::uint8_t kClean = 0, kPending = 1, kRecomputed = 2, kAncestor = 3;
 
 /// Relative padding for merged volumes so that rounding never leaves a child poking out.
@@ -75,7 +82,7 @@ void SceneGraph::set_mesh_bounds(std::int32_t mesh, const BoundingVolumes& local
     throw std::out_of_range("SceneGraph::set_mesh_bounds: mesh " + std::to_string(mesh) + " does not exist");
   }
   mesh_bounds_[static_cast<std::size_t>(mesh)] = local_bounds;
-  structure_revision_.bump();
+  structure_changed(structure_revision_);
   for (NodeId n = 0; n < size(); ++n) {
     if (mesh_[n] == mesh) mark_dirty(n);
   }
@@ -118,7 +125,7 @@ NodeId SceneGraph::add_node(NodeId parent, std::string_view name, const LocalTra
   subtree_bounds_.emplace_back();
   dirty_.push_back(kClean);
   mark_dirty(id);
-  structure_revision_.bump();
+  structure_changed(structure_revision_);
   // The parent's subtree grows: it is an ancestor of the new node, refitted by update().
   return id;
 }

@@ -26,7 +26,7 @@ SharedRevision& SharedRevision::operator=(const SharedRevision& other) {
 
 SharedRevision& SharedRevision::operator=(SharedRevision&& other) noexcept {
   if (this == &other) return *this;
-  bump();
+  if (counter_) counter_->fetch_add(1, std::memory_order_relaxed);  // observers of the old content
   counter_ = std::move(other.counter_);
   return *this;
 }

@@ -13,10 +13,11 @@
 // rectangles. Only OcclusionConfig::fragment_threshold > 0 breaks this (opt-in).
 //
 // Ownership and lifetime: Culler::build copies everything cull() reads (object and cluster
-// bounds, the world matrices and the occluder triangles it draws, cells and portals), so the
-// Scene may be moved, changed or destroyed after build without affecting a cull: the results
-// always describe the scene as it was at build, never a mix. Changes to the scene after build
-// are not seen; rebuild to see them. A graph that gained nodes (or whose mesh bounds changed)
+// bounds, the structures, the portal graph and, when the occlusion stage is configured, the
+// graph's world matrices and the mesh triangles it draws occluders with), so the Scene may be
+// moved, changed or destroyed after build without affecting a cull: the results always describe
+// the scene as it was at build, never a mix. Changes to the scene after build are not seen;
+// rebuild to see them. A graph that gained nodes (or whose mesh bounds changed)
 // after build makes cull() return CullStatus::scene_changed instead of silently leaving the new
 // nodes out (the Culler observes SceneGraph::structure_revision(), not the graph itself).
 //
