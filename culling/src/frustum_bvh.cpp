@@ -42,10 +42,15 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
   }
 }
 
-FlatBvhResult frustum_flat_bvh(const FlatBvh& t, const PlaneSet& planes, CoherencyHint* node_hints,
-                               SimdLevel simd, ViewScratch& vs, CullReason* out, Containment* scratch) {
+namespace {
+
+// The traversal; Stamping = the hierarchical occlusion pass reads this frame's node stamps (a
+// template parameter so that the frustum-only path carries no per-node stamp branch).
+template <bool Stamping>
+FlatBvhResult traverse(const FlatBvh& t, const PlaneSet& planes, CoherencyHint* node_hints, SimdLevel simd,
+                       ViewScratch& vs, CullReason* out, Containment* scratch,
+                       [[maybe_unused]] std::uint32_t* stamp, [[maybe_unused]] std::uint32_t visited) {
   FlatBvhResult res;
-  if (t.nodes.empty()) return res;
   struct Item {
     std::uint32_t node;
     PlaneMask mask;
@@ -54,18 +59,6 @@ FlatBvhResult frustum_flat_bvh(const FlatBvh& t, const PlaneSet& planes, Coheren
   // Bvh::stack_capacity entries suffice (static_assert in bvh.hpp).
   Item stack[Bvh::stack_capacity];
   std::size_t top = 0;
-  // Stamps for the hierarchical occlusion pass (two values per frame; cleared on wrap-around).
-  const bool stamping = vs.node_stamp.size() == t.nodes.size();
-  if (stamping) {
-    if (vs.bvh_stamp >= 0xfffffffcu) {
-      std::fill(vs.node_stamp.begin(), vs.node_stamp.end(), 0u);
-      vs.bvh_stamp = 0;
-    }
-    vs.bvh_stamp += 2;
-    vs.bvh_stamp_valid = true;
-  }
-  std::uint32_t* const stamp = stamping ? vs.node_stamp.data() : nullptr;
-  const std::uint32_t visited = vs.bvh_stamp;
   stack[top++] = {0u, planes.full_mask()};
   const AabbSoaView leaf_soa{t.cx, t.cy, t.cz, t.ex, t.ey, t.ez};
   while (top > 0) {
@@ -77,7 +70,7 @@ FlatBvhResult frustum_flat_bvh(const FlatBvh& t, const PlaneSet& planes, Coheren
         mask == 0 ? Containment::inside
                   : classify(planes, nd.box, mask, node_hints != nullptr ? node_hints + it.node : nullptr);
     if (c == Containment::outside) continue;
-    if (stamp != nullptr) stamp[it.node] = c == Containment::inside ? visited + 1 : visited;
+    if constexpr (Stamping) stamp[it.node] = c == Containment::inside ? visited + 1 : visited;
     if (c == Containment::inside) {
       ++res.nodes_inside;
       const std::uint32_t b = t.range_begin[it.node], e = t.range_end[it.node];
@@ -91,7 +84,7 @@ FlatBvhResult frustum_flat_bvh(const FlatBvh& t, const PlaneSet& planes, Coheren
       if (top + 2 > Bvh::stack_capacity) {
         // Cannot happen for a tree within max_depth; stay conservative anyway (the whole subtree
         // is kept, and stamped as such).
-        if (stamp != nullptr) stamp[it.node] = visited + 1;
+        if constexpr (Stamping) stamp[it.node] = visited + 1;
         const std::uint32_t b = t.range_begin[it.node], e = t.range_end[it.node];
         for (std::uint32_t i = b; i < e; ++i) {
           out[t.ids[i]] = CullReason::visible;
@@ -129,6 +122,24 @@ FlatBvhResult frustum_flat_bvh(const FlatBvh& t, const PlaneSet& planes, Coheren
     }
   }
   return res;
+}
+
+}  // namespace
+
+FlatBvhResult frustum_flat_bvh(const FlatBvh& t, const PlaneSet& planes, CoherencyHint* node_hints,
+                               SimdLevel simd, ViewScratch& vs, CullReason* out, Containment* scratch) {
+  if (t.nodes.empty()) return {};
+  // Stamps for the hierarchical occlusion pass (two values per frame; cleared on wrap-around).
+  if (vs.node_stamp.size() != t.nodes.size()) {
+    return traverse<false>(t, planes, node_hints, simd, vs, out, scratch, nullptr, 0);
+  }
+  if (vs.bvh_stamp >= 0xfffffffcu) {
+    std::fill(vs.node_stamp.begin(), vs.node_stamp.end(), 0u);
+    vs.bvh_stamp = 0;
+  }
+  vs.bvh_stamp += 2;
+  vs.bvh_stamp_valid = true;
+  return traverse<true>(t, planes, node_hints, simd, vs, out, scratch, vs.node_stamp.data(), vs.bvh_stamp);
 }
 
 }  // namespace cullkit::detail

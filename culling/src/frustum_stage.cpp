@@ -42,7 +42,8 @@ void frustum_graph(const CullerImpl& c, MultiViewVisitor& vis, std::uint32_t* le
       continue;
     }
     if (nc.containment == Containment::inside) {
-      for (std::uint32_t i = h.object_begin[pos]; i < h.object_begin[h.skip[pos]]; ++i) {
+      const std::uint32_t end = h.object_begin[h.skip[pos]];  // read once: emit stores bytes
+      for (std::uint32_t i = h.object_begin[pos]; i < end; ++i) {
         vis.emit(h.preorder_objects[i], Containment::inside);
       }
       pos = h.skip[pos];

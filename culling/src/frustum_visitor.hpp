@@ -72,14 +72,18 @@ struct MultiViewVisitor {
   NodeClassification classify_primitive(PrimitiveId id, const B& bounds, PlaneMask mask) noexcept {
     return classify(bounds, mask, object_hints, id);
   }
+  // Members are read into locals first: the stores go through byte pointers (CullReason,
+  // uint8_t), which may alias the visitor, so the compiler would reload them after every store
+  // once the visitor is passed to an out-of-line traversal.
   void emit(PrimitiveId id, Containment) noexcept {
-    std::uint32_t a = last_alive;
-    while (a != 0) {
+    const std::uint32_t inside = last_inside;
+    for (std::uint32_t a = last_alive; a != 0; a &= a - 1u) {
       const int v = __builtin_ctz(a);
-      a &= a - 1u;
-      out[v][id] = CullReason::visible;
-      scratch[v]->survivors.push_back(id);  // capacity reserved: never reallocates
-      scratch[v]->survivor_inside.push_back(static_cast<std::uint8_t>((last_inside >> v) & 1u));
+      CullReason* const o = out[v];
+      ViewScratch& vs = *scratch[v];
+      o[id] = CullReason::visible;
+      vs.survivors.push_back(id);  // capacity reserved: never reallocates
+      vs.survivor_inside.push_back(static_cast<std::uint8_t>((inside >> v) & 1u));
     }
   }
 };
