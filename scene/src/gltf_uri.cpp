@@ -1,9 +1,9 @@
 // URIs of buffers and images (docs/gltf.md, "Safe loading"): they resolve inside the scene's
 // folder only, after percent-decoding exactly as tinygltf decodes them, with symlinks followed
 // (std::filesystem::weakly_canonical) and compared component by component against the folder's
-// canonical path. data: URIs are charged against the memory budget at their decoded size before
-// tinygltf decodes them (tinygltf::IsDataURI decides what is one, as tinygltf does); external buffers are
-// stat'ed and counted as input (the budget grows with them) before tinygltf reads them.
+// canonical path. data: URIs (what tinygltf::IsDataURI calls one, as tinygltf does) are charged
+// against the memory budget at their decoded size before tinygltf decodes them; external buffers
+// are stat'ed and counted as input (the budget grows with them) before tinygltf reads them.
 #include "gltf_internal.hpp"
 
 #include <algorithm>

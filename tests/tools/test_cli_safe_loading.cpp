@@ -165,9 +165,8 @@ TEST(CliSafeLoading, HostileCountsFailFastInBoundedMemory) {
   write(dir.file("instances.gltf"), inst.dump());
   // A 1 GiB data: URI (1.43 GB of base64; peaked at 6 GB before): written sparse, since the
   // loader refuses it from the file's size before reading any of it.
-  write(
-      dir.file("data_uri.gltf"),
-      R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":1073741824,"uri":"data:application/octet-stream;base64,)");
+  write(dir.file("data_uri.gltf"), R"({"asset":{"version":"2.0"},"buffers":[{"byteLength":1073741824,)"
+                                   R"("uri":"data:application/octet-stream;base64,)");
   std::filesystem::resize_file(dir.file("data_uri.gltf"), 1431655879);
   const struct {
     const char* file;
