@@ -47,15 +47,18 @@ struct OcclusionFrame {
   const CullerImpl& c;
   ContextImpl& ctx;
   StageFrame& f;
-  std::uint64_t budget;      // triangles left under max_occluder_triangles
-  std::uint64_t drawn{0};    // occluder triangles drawn this frame
-  std::uint64_t hidden{0};   // units proven hidden so far (objects, clusters, nodes' objects)
+  std::uint64_t budget;     // triangles left under max_occluder_triangles
+  std::uint64_t drawn{0};   // occluder triangles drawn this frame
+  std::uint64_t hidden{0};  // units proven hidden so far (objects, clusters, nodes' objects)
 
-  // Whether drawing more occluders still pays (see OcclusionConfig::occluder_free_triangles).
-  [[nodiscard]] bool paying() const noexcept {
+  // Whether drawing `triangles` more occluder triangles still pays (see
+  // OcclusionConfig::occluder_free_triangles): the unit about to be drawn counts too, so one
+  // large mesh cannot overrun the free allowance on a frame that has hidden nothing yet.
+  [[nodiscard]] bool paying(std::uint64_t triangles) const noexcept {
     const OcclusionConfig& cfg = c.config.occlusion;
-    if (cfg.occluder_triangles_per_hidden == 0 || drawn <= cfg.occluder_free_triangles) return true;
-    return drawn - cfg.occluder_free_triangles <= hidden * cfg.occluder_triangles_per_hidden;
+    const std::uint64_t after = drawn + triangles;
+    if (cfg.occluder_triangles_per_hidden == 0 || after <= cfg.occluder_free_triangles) return true;
+    return after - cfg.occluder_free_triangles <= hidden * cfg.occluder_triangles_per_hidden;
   }
 };
 
@@ -96,7 +99,8 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   const std::uint32_t lc = u.cluster_local[k];
   const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
   const glm::mat4 m = of.f.view->view_projection * scene.graph.world(node);
-  (void)of.ctx.occlusion.draw(m, p.positions, std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0),
+  (void)of.ctx.occlusion.draw(m, p.positions,
+                              std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0),
                               std::span<const std::uint32_t>(u.local_opposite.data() + i0, i1 - i0));
   of.f.stats->occluder_triangles += ci.triangle_count;
   ++of.f.stats->occluders_drawn;
@@ -141,7 +145,8 @@ bool large_enough(const OcclusionConfig& cfg, const CullUnits& u, std::uint32_t 
 
 bool worth_drawing(const OcclusionFrame& of, std::uint32_t unit, float area) noexcept {
   const OcclusionConfig& cfg = of.c.config.occlusion;
-  return cfg.visible_become_occluders && of.paying() && large_enough(cfg, of.c.units, unit, area);
+  return cfg.visible_become_occluders && of.paying(unit_triangles(of.c.units, unit)) &&
+         large_enough(cfg, of.c.units, unit, area);
 }
 
 // Designated occluders and, optionally, last frame's visible set.
@@ -192,7 +197,7 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
     return false;  // its clusters are culled with it
   }
   if (k0 == k1) {
-    if (r.crosses_near || worth_drawing(of, o, r.area)) draw_unit(of, o);
+    if (r.crosses_near ? of.paying(u.triangles[o]) : worth_drawing(of, o, r.area)) draw_unit(of, o);
     return true;
   }
   // Clusters front to back (a clustered object is often a whole level): those reaching in front
@@ -205,7 +210,7 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
     const ProjectedBox rk = proj(u.clusters[k].aabb);
     if (rk.crosses_near || rk.offscreen) {
       any = true;
-      if (rk.crosses_near) draw_unit(of, k | cluster_flag);
+      if (rk.crosses_near && of.paying(u.clusters[k].triangle_count)) draw_unit(of, k | cluster_flag);
       continue;
     }
     ctx.occludees.push_back(occludee(rk.nearest, k | cluster_flag, rk));
@@ -367,7 +372,8 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
       if (vs.cluster_reason[k] != CullReason::visible) continue;
       const ProjectedBox rk = project_box(vp, u.clusters[k].aabb, near_depth, w, h, mode);
       add_candidate(k | cluster_flag, rk);
-      if (!rk.crosses_near && !rk.offscreen) ctx.occludees.push_back(occludee(rk.nearest, k | cluster_flag, rk));
+      if (!rk.crosses_near && !rk.offscreen)
+        ctx.occludees.push_back(occludee(rk.nearest, k | cluster_flag, rk));
     }
   }
   sort_front_to_back(ctx);

@@ -46,7 +46,9 @@ struct H3 {
 inline H3 cross(const H3& p, const H3& q) noexcept {
   return {p.y * q.w - p.w * q.y, p.w * q.x - p.x * q.w, p.x * q.y - p.y * q.x};
 }
-inline double dot(const H3& l, const H3& p) noexcept { return l.x * p.x + l.y * p.y + l.w * p.w; }
+inline double dot(const H3& l, const H3& p) noexcept {
+  return l.x * p.x + l.y * p.y + l.w * p.w;
+}
 inline double abs_dot(const H3& l, const H3& p) noexcept {
   return std::fabs(l.x * p.x) + std::fabs(l.y * p.y) + std::fabs(l.w * p.w);
 }
@@ -69,8 +71,8 @@ PixelLine to_pixels(const H3& l, double W, double H) noexcept {
 EdgeSetup make_edge(PixelLine e, double extent_x, double extent_y) noexcept {
   const double s = std::fabs(e.a) + std::fabs(e.b);
   e.a /= s, e.b /= s, e.c /= s;
-  const double margin =
-      error_factor * float_eps * (std::fabs(e.a) * extent_x + std::fabs(e.b) * extent_y + std::fabs(e.c) + 2.0);
+  const double margin = error_factor * float_eps *
+                        (std::fabs(e.a) * extent_x + std::fabs(e.b) * extent_y + std::fabs(e.c) + 2.0);
   return {e.a, e.b, e.c + std::min(e.a, 0.0) + std::min(e.b, 0.0) - margin,
           e.c + std::max(e.a, 0.0) + std::max(e.b, 0.0) + margin};
 }
@@ -86,16 +88,17 @@ OcclusionEdge to_float(const EdgeSetup& e) noexcept {
 // homogeneous coordinates", 1997). The products of float inputs are exact in double; the error
 // bound below covers the remaining roundings, including those of det.
 struct PlaneSetup {
-  PixelLine f;         // inverse depth = f(px, py)
-  double error;        // bound of |computed - exact| of f over the buffer, before float margins
-  double det;          // det[p0 p1 p2]
+  PixelLine f;   // inverse depth = f(px, py)
+  double error;  // bound of |computed - exact| of f over the buffer, before float margins
+  double det;    // det[p0 p1 p2]
 };
-bool make_plane(const H3& p0, const H3& p1, const H3& p2, double W, double H, double extent_x, double extent_y,
-                PlaneSetup& out) noexcept {
+bool make_plane(const H3& p0, const H3& p1, const H3& p2, double W, double H, double extent_x,
+                double extent_y, PlaneSetup& out) noexcept {
   const H3 l0 = cross(p1, p2), l1 = cross(p2, p0), l2 = cross(p0, p1);
   const double det = dot(l0, p0);
   // |rounding of det| <= a few eps times the magnitudes of its terms.
-  const double det_terms = abs_dot(l0, p0) + std::fabs(p0.x) * (std::fabs(p1.y * p2.w) + std::fabs(p1.w * p2.y)) +
+  const double det_terms = abs_dot(l0, p0) +
+                           std::fabs(p0.x) * (std::fabs(p1.y * p2.w) + std::fabs(p1.w * p2.y)) +
                            std::fabs(p0.y) * (std::fabs(p1.w * p2.x) + std::fabs(p1.x * p2.w)) +
                            std::fabs(p0.w) * (std::fabs(p1.x * p2.y) + std::fabs(p1.y * p2.x));
   const double det_error = 4.0 * std::numeric_limits<double>::epsilon() * det_terms;
@@ -108,7 +111,8 @@ bool make_plane(const H3& p0, const H3& p1, const H3& p2, double W, double H, do
   // bound of the coefficients (cancellation in the sums is then covered).
   const auto terms = [&](const H3& l) {
     const PixelLine t = to_pixels({std::fabs(l.x), std::fabs(l.y), std::fabs(l.w)}, W, H);
-    return std::fabs(t.a) * extent_x + std::fabs(t.b) * extent_y + std::fabs(l.w) + std::fabs(l.x) + std::fabs(l.y);
+    return std::fabs(t.a) * extent_x + std::fabs(t.b) * extent_y + std::fabs(l.w) + std::fabs(l.x) +
+           std::fabs(l.y);
   };
   const double magnitude = (terms(l0) + terms(l1) + terms(l2)) / std::fabs(det);
   out.f = f;
@@ -147,17 +151,20 @@ bool region_bounds(const PixelLine* lines, int count, double W, double H, int& p
     const PixelLine& l = lines[k];
     // A small outward tolerance: the box only limits which tiles are visited.
     const double slack = 1e-3 * (std::fabs(l.a) + std::fabs(l.b));
-    n = clip_convex_polygon(std::span<const glm::vec2>(poly[cur].data(), n),
-                            std::span<glm::vec2>(poly[1 - cur].data(), std::min(poly[1 - cur].size(), clip_output_bound(n))),
-                            [&](const glm::vec2& v) { return static_cast<float>(l.a * v.x + l.b * v.y + l.c + slack); });
+    n = clip_convex_polygon(
+        std::span<const glm::vec2>(poly[cur].data(), n),
+        std::span<glm::vec2>(poly[1 - cur].data(), std::min(poly[1 - cur].size(), clip_output_bound(n))),
+        [&](const glm::vec2& v) { return static_cast<float>(l.a * v.x + l.b * v.y + l.c + slack); });
     if (n == clip_overflow) return false;
     cur = 1 - cur;
   }
   if (n < 3) return false;
   double xmin = W, xmax = 0, ymin = H, ymax = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    xmin = std::min(xmin, static_cast<double>(poly[cur][i].x)), xmax = std::max(xmax, static_cast<double>(poly[cur][i].x));
-    ymin = std::min(ymin, static_cast<double>(poly[cur][i].y)), ymax = std::max(ymax, static_cast<double>(poly[cur][i].y));
+    xmin = std::min(xmin, static_cast<double>(poly[cur][i].x)),
+    xmax = std::max(xmax, static_cast<double>(poly[cur][i].x));
+    ymin = std::min(ymin, static_cast<double>(poly[cur][i].y)),
+    ymax = std::max(ymax, static_cast<double>(poly[cur][i].y));
   }
   px0 = std::max(0, static_cast<int>(std::floor(xmin)));
   py0 = std::max(0, static_cast<int>(std::floor(ymin)));
@@ -237,7 +244,8 @@ ProjectedBox project_box(const glm::mat4& vp, const Aabb& b, float near, int w, 
     r.offscreen = true;
     return r;
   }
-  r.area = (std::min(xmax, fw) - std::max(xmin, 0.0f)) * (std::min(ymax, fh) - std::max(ymin, 0.0f)) / (fw * fh);
+  r.area =
+      (std::min(xmax, fw) - std::max(xmin, 0.0f)) * (std::min(ymax, fh) - std::max(ymin, 0.0f)) / (fw * fh);
   // One pixel of margin absorbs the rounding of the projected corners.
   r.rect.x0 = std::clamp(static_cast<int>(std::floor(xmin)) - 1, 0, w - 1);
   r.rect.x1 = std::clamp(static_cast<int>(std::floor(xmax)) + 1, 0, w - 1);
@@ -275,7 +283,8 @@ RasterStatus OcclusionBuffer::begin(float near, OcclusionProjection mode) {
   // they never lower a tile's minimum (queries never read them directly).
   for (int ty = 0; ty < tiles_y_; ++ty) {
     for (int tx = 0; tx < tiles_x_; ++tx) {
-      const std::size_t t = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+      const std::size_t t =
+          static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
       float* p = inverse_depth_.data() + t * tile_pixels;
       const bool interior = (tx + 1) * tile_size <= width_ && (ty + 1) * tile_size <= height_;
       if (interior) {
@@ -295,7 +304,8 @@ RasterStatus OcclusionBuffer::begin(float near, OcclusionProjection mode) {
 }
 
 RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3> positions,
-                                   std::span<const std::uint32_t> indices, std::span<const std::uint32_t> opposite) {
+                                   std::span<const std::uint32_t> indices,
+                                   std::span<const std::uint32_t> opposite) {
   if (indices.size() % 3 != 0 || (!opposite.empty() && opposite.size() != indices.size())) {
     return RasterStatus::bad_index;
   }
@@ -373,21 +383,65 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
     ++stats_.rejected;
     return;
   }
+  // Pixel bounding box of the triangle's screen projection (only when it lies wholly beyond the
+  // near plane, where the projection is finite and the triangle is its own clipped region).
+  int bx0 = 0, by0 = 0, bx1 = -1, by1 = -1;
   if (in_front == 0) {
     // A pixel square can only count as covered when it fits inside this triangle and its
-    // neighbours: when their union is narrower than a pixel on screen the setup would find
-    // nothing (each neighbour's own draw still sees this one), so skip it.
-    double xmin = W, xmax = 0.0, ymin = H, ymax = 0.0;
-    const auto extend = [&](const glm::vec4& c) {
-      const double x = (static_cast<double>(c.x) / c.w + 1.0) * 0.5 * W;
-      const double y = (1.0 - static_cast<double>(c.y) / c.w) * 0.5 * H;
-      xmin = std::min(xmin, x), xmax = std::max(xmax, x), ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+    // neighbours (each neighbour's own draw still sees this one). Two necessary conditions,
+    // checked on the screen projection, skip triangles that could cover nothing:
+    //  * the union is at least a pixel wide in x and in y, and has an area of at least 1;
+    //  * without neighbours, the triangle alone encloses a unit square: its area is at least 2
+    //    (the smallest triangle around a unit square has area 2) and its smallest height at
+    //    least 1.
+    double sx[3], sy[3];
+    const auto project = [&](const glm::vec4& c, double& x, double& y) {
+      x = (static_cast<double>(c.x) / c.w + 1.0) * 0.5 * W;
+      y = (1.0 - static_cast<double>(c.y) / c.w) * 0.5 * H;
     };
-    for (int k = 0; k < 3; ++k) extend(v[k]);
+    for (int k = 0; k < 3; ++k) project(v[k], sx[k], sy[k]);
+    const auto twice_area = [](double ax, double ay, double bx, double by, double cx, double cy) {
+      return std::fabs((bx - ax) * (cy - ay) - (by - ay) * (cx - ax));
+    };
+    double xmin = std::min({sx[0], sx[1], sx[2]}), xmax = std::max({sx[0], sx[1], sx[2]});
+    double ymin = std::min({sy[0], sy[1], sy[2]}), ymax = std::max({sy[0], sy[1], sy[2]});
+    const double triangle_area2 = twice_area(sx[0], sy[0], sx[1], sy[1], sx[2], sy[2]);
+    double union_area2 = triangle_area2;
+    bool any_neighbour = false;
     for (int e = 0; e < 3; ++e) {
-      if (has_opp[e] && finite4(opp[e]) && opp[e].w >= near) extend(opp[e]);
+      if (!has_opp[e] || !finite4(opp[e]) || !(opp[e].w >= near)) continue;
+      double ox, oy;
+      project(opp[e], ox, oy);
+      xmin = std::min(xmin, ox), xmax = std::max(xmax, ox), ymin = std::min(ymin, oy),
+      ymax = std::max(ymax, oy);
+      const int b = (e + 1) % 3;
+      union_area2 += twice_area(sx[e], sy[e], sx[b], sy[b], ox, oy);
+      any_neighbour = true;
     }
-    if (xmax - xmin < 1.0 || ymax - ymin < 1.0) {
+    bool covers_nothing = xmax - xmin < 1.0 || ymax - ymin < 1.0 || union_area2 < 2.0;
+    if (!any_neighbour && !covers_nothing) {
+      double longest2 = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        const double dx = sx[(k + 1) % 3] - sx[k], dy = sy[(k + 1) % 3] - sy[k];
+        longest2 = std::max(longest2, dx * dx + dy * dy);
+      }
+      // Smallest height = twice the area / longest side.
+      covers_nothing = triangle_area2 < 4.0 || triangle_area2 * triangle_area2 < longest2;
+    }
+    if (covers_nothing) {
+      ++stats_.rejected;
+      return;
+    }
+    // The pixels the triangle's own projection touches, one pixel of margin for rounding.
+    const double txmin = std::min({sx[0], sx[1], sx[2]}), txmax = std::max({sx[0], sx[1], sx[2]});
+    const double tymin = std::min({sy[0], sy[1], sy[2]}), tymax = std::max({sy[0], sy[1], sy[2]});
+    bx0 = static_cast<int>(std::floor(std::clamp(txmin, -2.0, W + 2.0))) - 1;
+    by0 = static_cast<int>(std::floor(std::clamp(tymin, -2.0, H + 2.0))) - 1;
+    bx1 = static_cast<int>(std::ceil(std::clamp(txmax, -2.0, W + 2.0)));
+    by1 = static_cast<int>(std::ceil(std::clamp(tymax, -2.0, H + 2.0)));
+    bx0 = std::max(bx0, 0), by0 = std::max(by0, 0);
+    bx1 = std::min(bx1, width_ - 1), by1 = std::min(by1, height_ - 1);
+    if (bx0 > bx1 || by0 > by1) {
       ++stats_.rejected;
       return;
     }
@@ -424,8 +478,8 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
     ++stats_.clipped;
     lines[n++] = {-plane.f.a, -plane.f.b, 1.0 / near - plane.f.c};
   }
-  int px0, py0, px1, py1;
-  if (!region_bounds(lines, n, W, H, px0, py0, px1, py1)) {
+  int px0 = bx0, py0 = by0, px1 = bx1, py1 = by1;
+  if (in_front > 0 && !region_bounds(lines, n, W, H, px0, py0, px1, py1)) {
     ++stats_.rejected;
     return;
   }
@@ -477,25 +531,61 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
     }
   }
   const detail::OcclusionTileKernel kernel = pick_kernel(simd_);
+  // An upper bound of what the kernels compute from the float plane over a tile (their float
+  // evaluation error included; neighbours' planes only lower it): a tile whose farthest pixel is
+  // already at least that near cannot change, so it is skipped (the result is the same).
+  const double plane_p = tri.plane.p, plane_q = tri.plane.q, plane_r = tri.plane.r;
+  const double plane_slack =
+      error_factor * float_eps *
+      (std::fabs(plane_p) * extent_x + std::fabs(plane_q) * extent_y + std::fabs(plane_r));
   const int tx0 = px0 / tile_size, tx1 = px1 / tile_size, ty0 = py0 / tile_size, ty1 = py1 / tile_size;
+  // Per edge, its best and worst value over a tile as an offset from its value at the tile's
+  // top-left pixel: the corners that maximise and minimise a px + b py.
+  constexpr double last = tile_size - 1;
+  double best_offset[4], worst_offset[4];
+  for (int i = 0; i < n; ++i) {
+    const EdgeSetup& e = edges[i];
+    best_offset[i] = std::max(e.a, 0.0) * last + std::max(e.b, 0.0) * last + e.c_out;
+    worst_offset[i] = std::min(e.a, 0.0) * last + std::min(e.b, 0.0) * last + e.c_in;
+  }
+  const double plane_offset =
+      std::max(plane_p, 0.0) * last + std::max(plane_q, 0.0) * last + plane_r + plane_slack;
   for (int ty = ty0; ty <= ty1; ++ty) {
-    const double y_lo = ty * tile_size, y_hi = y_lo + (tile_size - 1);
-    for (int tx = tx0; tx <= tx1; ++tx) {
-      const double x_lo = tx * tile_size, x_hi = x_lo + (tile_size - 1);
-      std::uint32_t active = 0;
-      bool reject = false;
-      for (int i = 0; i < n && !reject; ++i) {
-        const EdgeSetup& e = edges[i];
-        const double best = e.a * (e.a > 0.0 ? x_hi : x_lo) + e.b * (e.b > 0.0 ? y_hi : y_lo) + e.c_out;
+    const double y_lo = ty * tile_size;
+    // The span of tiles of this row that some edge does not reject outright, from each edge's
+    // best value a (8 tx) + (b y + offset) >= 0 solved for tx, widened by a tile for rounding;
+    // the tiles of the span are then classified one by one.
+    int span0 = tx0, span1 = tx1;
+    for (int i = 0; i < n; ++i) {
+      const double slope = edges[i].a * tile_size, at_zero = edges[i].b * y_lo + best_offset[i];
+      if (slope > 0.0) {
+        span0 = std::max(
+            span0, static_cast<int>(std::floor(std::clamp(-at_zero / slope, -1.0, tiles_x_ + 1.0))) - 1);
+      } else if (slope < 0.0) {
+        span1 = std::min(span1,
+                         static_cast<int>(std::ceil(std::clamp(-at_zero / slope, -1.0, tiles_x_ + 1.0))) + 1);
+      } else if (at_zero < 0.0) {
+        span1 = span0 - 1;
+      }
+    }
+    for (int tx = span0; tx <= span1; ++tx) {
+      const double x_lo = tx * tile_size;
+      std::uint32_t active = 0, rejected = 0;
+      for (int i = 0; i < n; ++i) {
+        const double at = edges[i].a * x_lo + edges[i].b * y_lo;
         // Every pixel square of the tile lies outside this edge: the triangle touches none of
         // them (a neighbour that covers them draws them itself).
-        if (best < 0.0) reject = true;
-        const double worst = e.a * (e.a > 0.0 ? x_lo : x_hi) + e.b * (e.b > 0.0 ? y_lo : y_hi) + e.c_in;
-        if (!(worst >= 0.0)) active |= 1u << i;
+        rejected |= static_cast<std::uint32_t>(at + best_offset[i] < 0.0);
+        active |= static_cast<std::uint32_t>(!(at + worst_offset[i] >= 0.0)) << i;
       }
-      if (reject) continue;
-      const std::size_t t = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
-      tile_min_[t] = kernel(tri, active, tx * tile_size, ty * tile_size, inverse_depth_.data() + t * tile_pixels);
+      if (rejected != 0) continue;
+      const std::size_t t =
+          static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+      const double nearest_inv =
+          std::max(plane_p * x_lo + plane_q * y_lo + plane_offset, static_cast<double>(tri.plane.floor));
+      if (nearest_inv <= static_cast<double>(tile_min_[t])) continue;
+      tile_min_[t] =
+          kernel(tri, active, tx * tile_size, ty * tile_size, inverse_depth_.data() + t * tile_pixels);
       ++stats_.tiles_touched;
     }
   }
@@ -517,7 +607,8 @@ std::uint32_t OcclusionBuffer::count_visible_pixels(const OcclusionRect& rect, f
   std::uint32_t open = 0;
   for (int ty = y0 / tile_size; ty <= y1 / tile_size; ++ty) {
     for (int tx = x0 / tile_size; tx <= x1 / tile_size; ++tx) {
-      const std::size_t t = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+      const std::size_t t =
+          static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
       if (tile_min_[t] > threshold) continue;
       const float* p = inverse_depth_.data() + t * tile_pixels;
       const int ya = std::max(y0 - ty * tile_size, 0), yb = std::min(y1 - ty * tile_size, tile_size - 1);
@@ -543,7 +634,8 @@ float OcclusionBuffer::depth_at(int x, int y) const noexcept {
   if (x < 0 || y < 0 || x >= width_ || y >= height_) return inf;
   const std::size_t t = static_cast<std::size_t>(y / tile_size) * static_cast<std::size_t>(tiles_x_) +
                         static_cast<std::size_t>(x / tile_size);
-  const float iw = inverse_depth_[t * tile_pixels + static_cast<std::size_t>((y % tile_size) * tile_size + x % tile_size)];
+  const float iw =
+      inverse_depth_[t * tile_pixels + static_cast<std::size_t>((y % tile_size) * tile_size + x % tile_size)];
   return iw > 0.0f ? 1.0f / iw : inf;
 }
 
@@ -551,7 +643,8 @@ bool OcclusionBuffer::read_depth(std::span<float> out) const noexcept {
   if (out.size() != static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_)) return false;
   for (int y = 0; y < height_; ++y) {
     for (int x = 0; x < width_; ++x) {
-      out[static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x)] = depth_at(x, y);
+      out[static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x)] =
+          depth_at(x, y);
     }
   }
   return true;

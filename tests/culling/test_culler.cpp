@@ -162,6 +162,38 @@ TEST(Culler, OccludersMustPayForThemselves) {
   EXPECT_EQ(a.size(), b.size());
 }
 
+TEST(Culler, OneLargeOccluderCannotOverrunTheFreeAllowance) {
+  // A single unclustered sphere of 2048 triangles, seen from outside and from right at its
+  // surface (its box crossing the near plane): with nothing hidden yet, a unit larger than the
+  // free allowance is not drawn (the allowance bounds a frame's unpaid drawing), near plane or
+  // not; with a larger allowance it is.
+  Scene scene;
+  Mesh m;
+  m.primitives.push_back(make_uv_sphere(1.0f, 64, 16));
+  const std::uint32_t sphere_triangles = m.primitives[0].triangle_count();
+  const std::int32_t mi = scene.add_mesh(std::move(m));
+  (void)scene.graph.add_node(invalid_node, "sphere", LocalTransform{}, mi);
+  scene.graph.update_all();
+  for (const glm::vec3 eye : {glm::vec3(0, 0, 4), glm::vec3(0, 0, 1.05f)}) {
+    for (const std::uint32_t allowance : {sphere_triangles / 2, 2 * sphere_triangles}) {
+      CullerConfig cfg;
+      cfg.stages = CullStage::frustum | CullStage::occlusion;
+      cfg.clusters.enabled = false;
+      cfg.occlusion.min_occluder_area = 0.0f;
+      cfg.occlusion.min_occluder_pixels_per_triangle = 0.0f;
+      cfg.occlusion.occluder_free_triangles = allowance;
+      const Culler c = Culler::build(scene, cfg);
+      CullContext ctx = c.make_context();
+      std::vector<CullReason> out(c.object_count());
+      CullStats st;
+      ASSERT_EQ(c.cull(view_at(eye, glm::vec3(0, 0, -1), 256, 128), ctx, {out, {}}, &st), CullStatus::ok);
+      EXPECT_EQ(out[0], CullReason::visible);
+      EXPECT_EQ(st.occluder_triangles, allowance < sphere_triangles ? 0u : sphere_triangles)
+          << "eye z " << eye.z << ", allowance " << allowance;
+    }
+  }
+}
+
 TEST(Culler, NoScratchGrowthAfterFirstFrame) {
   const Scene scene = open_scene("gen:rooms:n=400,seed=3");
   CullerConfig cfg;

@@ -83,14 +83,16 @@ struct OcclusionConfig {
   float min_occluder_area{0.002f};  ///< Minimum projected area (fraction of screen) to occlude.
   /// Minimum projected rectangle area per triangle, in occlusion-buffer pixels, for a unit to be
   /// drawn as an occluder: whole-pixel coverage gains nothing from triangles much smaller than a
-  /// pixel, and drawing them costs the same (units reaching in front of the near plane are always
-  /// drawn).
+  /// pixel, and drawing them costs the same (units reaching in front of the near plane are drawn
+  /// whatever their size).
   float min_occluder_pixels_per_triangle{1.0f};
   std::uint32_t max_occluder_triangles{65536};  ///< Triangle budget per frame for occluder drawing.
   /// Occluders must pay for themselves: past the first occluder_free_triangles of a frame, more
   /// are drawn only while the stage has proven at least one unit hidden per
-  /// occluder_triangles_per_hidden triangles drawn beyond them (0 = no such limit). Keeps the
-  /// stage cheap on scenes where drawing hides nothing.
+  /// occluder_triangles_per_hidden triangles drawn beyond them (0 = no such limit). The unit
+  /// about to be drawn counts, and units reaching in front of the near plane obey the rule too,
+  /// so a frame that hides nothing draws at most this many triangles. Keeps the stage cheap on
+  /// scenes where drawing hides nothing.
   std::uint32_t occluder_free_triangles{4096};
   std::uint32_t occluder_triangles_per_hidden{256};  ///< See occluder_free_triangles.
   std::uint32_t batch_size{64};                      ///< Occludees tested per batch before the found-visible
