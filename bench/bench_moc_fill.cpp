@@ -89,7 +89,8 @@ void fill_occlusion_buffer(benchmark::State& state, const std::vector<glm::vec4>
     }
     benchmark::ClobberMemory();
   }
-  state.SetLabel(std::string("simd=") + (ob.simd() == SimdLevel::avx2    ? "avx2"
+  state.SetLabel(std::string("simd=") + (ob.simd() == SimdLevel::avx512  ? "avx512"
+                                         : ob.simd() == SimdLevel::avx2  ? "avx2"
                                          : ob.simd() == SimdLevel::sse41 ? "sse41"
                                                                          : "scalar"));
 #else

@@ -38,6 +38,12 @@ function(cullkit_enable_avx2)
   set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma;-mbmi;-mbmi2;-mlzcnt")
 endfunction()
 
+# cullkit_enable_avx512(file.cpp ...): AVX-512F kernels (dispatched at run time with
+# cullkit::cpu_has_avx512(), like AVX2).
+function(cullkit_enable_avx512)
+  set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "-mavx512f;-mavx2;-mfma")
+endfunction()
+
 # cullkit_enable_sse41(file.cpp ...): SSE4.1 baseline kernels (dispatched like AVX2).
 function(cullkit_enable_sse41)
   set_source_files_properties(${ARGN} PROPERTIES COMPILE_OPTIONS "-msse4.1")

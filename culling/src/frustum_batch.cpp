@@ -114,7 +114,7 @@ void sse_spheres(const PlaneSet& ps, const SphereSoaView& s, std::size_t begin, 
 }
 
 bool use_avx2(SimdLevel simd) noexcept {
-  return (simd == SimdLevel::best || simd == SimdLevel::avx2) && cpu_has_avx2();
+  return (simd == SimdLevel::best || simd == SimdLevel::avx2 || simd == SimdLevel::avx512) && cpu_has_avx2();
 }
 
 }  // namespace

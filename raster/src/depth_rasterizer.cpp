@@ -19,16 +19,20 @@
 namespace cullkit {
 
 SimdLevel resolve_simd_level(SimdLevel requested) noexcept {
+  const bool avx512 = cpu_has_avx512();
   const bool avx2 = cpu_has_avx2();
   const bool sse41 = cpu_has_sse41();
+  const SimdLevel below_avx2 = sse41 ? SimdLevel::sse41 : SimdLevel::scalar;
   switch (requested) {
     case SimdLevel::scalar:
       return SimdLevel::scalar;
     case SimdLevel::sse41:
-      return sse41 ? SimdLevel::sse41 : SimdLevel::scalar;
+      return below_avx2;
     case SimdLevel::avx2:
+      return avx2 ? SimdLevel::avx2 : below_avx2;
+    case SimdLevel::avx512:
     case SimdLevel::best:
-      return avx2 ? SimdLevel::avx2 : (sse41 ? SimdLevel::sse41 : SimdLevel::scalar);
+      return avx512 ? SimdLevel::avx512 : (avx2 ? SimdLevel::avx2 : below_avx2);
   }
   return SimdLevel::scalar;
 }
@@ -230,6 +234,7 @@ struct DepthRasterizer::Impl {
     tiles_y = detail::tile_count(h);
     planes = detail::make_viewport_clip_planes(ndc_z_min(o.depth), w, h);
     switch (resolve_simd_level(o.simd)) {
+      case SimdLevel::avx512:  // no 16-lane depth kernel: the 8-lane one
       case SimdLevel::avx2:
         kernel = &detail::depth_tile_avx2;
         break;

@@ -175,6 +175,8 @@ bool region_bounds(const PixelLine* lines, int count, double W, double H, int& p
 
 detail::OcclusionTileKernel pick_kernel(SimdLevel level) noexcept {
   switch (level) {
+    case SimdLevel::avx512:
+      return detail::occlusion_tile_avx512;
     case SimdLevel::avx2:
       return detail::occlusion_tile_avx2;
     case SimdLevel::sse41:

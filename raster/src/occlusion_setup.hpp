@@ -9,7 +9,7 @@
 //    (worst corner minus an error bound; floor = the smallest vertex 1/depth, a lower bound over
 //    the whole triangle).
 // Kernels evaluate e = (a * x + b * y) + c and i = max((p * x + q * y) + r, floor) in exactly
-// this order (no FMA), so the scalar, SSE4.1 and AVX2 kernels give the same bits.
+// this order (no FMA), so the scalar, SSE4.1, AVX2 and AVX-512 kernels give the same bits.
 #include <cstdint>
 
 namespace cullkit::detail {
@@ -48,14 +48,20 @@ struct OcclusionTriangle {
 /// only the edges whose bit is set in `active_edges` (the others contain the whole tile), and
 /// combining with max into `tile` (64 inverse depths, row-major). Returns the tile's new
 /// minimum inverse depth.
-using OcclusionTileKernel = float (*)(const OcclusionTriangle& tri, std::uint32_t active_edges, int x0, int y0,
-                                      float* tile);
+using OcclusionTileKernel = float (*)(const OcclusionTriangle& tri, std::uint32_t active_edges, int x0,
+                                      int y0, float* tile);
 
 /// Scalar reference kernel.
-float occlusion_tile_scalar(const OcclusionTriangle& tri, std::uint32_t active_edges, int x0, int y0, float* tile);
+float occlusion_tile_scalar(const OcclusionTriangle& tri, std::uint32_t active_edges, int x0, int y0,
+                            float* tile);
 /// SSE4.1 kernel (compiled with -msse4.1; only call when cpu_has_sse41()).
-float occlusion_tile_sse41(const OcclusionTriangle& tri, std::uint32_t active_edges, int x0, int y0, float* tile);
+float occlusion_tile_sse41(const OcclusionTriangle& tri, std::uint32_t active_edges, int x0, int y0,
+                           float* tile);
 /// AVX2 kernel (compiled with -mavx2; only call when cpu_has_avx2()).
-float occlusion_tile_avx2(const OcclusionTriangle& tri, std::uint32_t active_edges, int x0, int y0, float* tile);
+float occlusion_tile_avx2(const OcclusionTriangle& tri, std::uint32_t active_edges, int x0, int y0,
+                          float* tile);
+/// AVX-512 kernel (compiled with -mavx512f; only call when cpu_has_avx512()).
+float occlusion_tile_avx512(const OcclusionTriangle& tri, std::uint32_t active_edges, int x0, int y0,
+                            float* tile);
 
 }  // namespace cullkit::detail

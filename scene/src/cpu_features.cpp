@@ -19,4 +19,13 @@ bool cpu_has_avx2() noexcept {
 #endif
 }
 
+bool cpu_has_avx512() noexcept {
+#if defined(__x86_64__) || defined(__i386__)
+  // As for AVX2, the check includes the OS saving the AVX-512 state (XCR0 opmask and ZMM bits).
+  return cpu_has_avx2() && __builtin_cpu_supports("avx512f");
+#else
+  return false;
+#endif
+}
+
 }  // namespace cullkit

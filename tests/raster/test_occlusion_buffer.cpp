@@ -5,8 +5,8 @@
 #include <cullkit/raster/occlusion_buffer.hpp>
 #include <cullkit/scene/cpu_features.hpp>
 
-#include <glm/gtc/matrix_transform.hpp>
 #include <gtest/gtest.h>
+#include <glm/gtc/matrix_transform.hpp>
 
 #include <cmath>
 #include <cstring>
@@ -38,7 +38,8 @@ double ray_hit_w(const glm::vec4* t, double xn, double yn, double near) {
     double a[3][3];
     std::memcpy(a, m, sizeof(a));
     for (int r = 0; r < 3; ++r) a[r][c] = rhs[r];
-    l[c] = (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+    l[c] = (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+            a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
             a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])) /
            det;
   }
@@ -62,7 +63,8 @@ int expect_conservative(const OcclusionBuffer& buf, const std::vector<glm::vec4>
           const double px = x + sx / 4.0, py = y + sy / 4.0;
           const double xn = px / W * 2.0 - 1.0, yn = 1.0 - py / H * 2.0;
           double best = std::numeric_limits<double>::infinity();
-          for (std::size_t t = 0; t < tris.size(); t += 3) best = std::min(best, ray_hit_w(&tris[t], xn, yn, near));
+          for (std::size_t t = 0; t < tris.size(); t += 3)
+            best = std::min(best, ray_hit_w(&tris[t], xn, yn, near));
           if (!(best <= static_cast<double>(d) * (1.0 + 1e-7))) {
             ADD_FAILURE() << "pixel " << x << "," << y << " sample " << sx << "," << sy << " stored " << d
                           << " nearest hit " << best;
@@ -81,7 +83,8 @@ glm::mat4 test_view_projection() {
 }
 
 // A box's 12 triangles (outward, counter-clockwise) and its 8 corners.
-void box_mesh(const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::vec3>& p, std::vector<std::uint32_t>& idx) {
+void box_mesh(const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::vec3>& p,
+              std::vector<std::uint32_t>& idx) {
   const auto base = static_cast<std::uint32_t>(p.size());
   for (int i = 0; i < 8; ++i) p.emplace_back(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z);
   const std::uint32_t f[12][3] = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
@@ -91,7 +94,8 @@ void box_mesh(const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::vec3>& 
   }
 }
 
-std::vector<glm::vec4> to_clip(const glm::mat4& m, const std::vector<glm::vec3>& p, const std::vector<std::uint32_t>& idx) {
+std::vector<glm::vec4> to_clip(const glm::mat4& m, const std::vector<glm::vec3>& p,
+                               const std::vector<std::uint32_t>& idx) {
   std::vector<glm::vec4> out;
   for (std::uint32_t i : idx) out.push_back(m * glm::vec4(p[i], 1.0f));
   return out;
@@ -106,7 +110,8 @@ TEST(OcclusionBuffer, RandomSoupsAreConservativeAgainstExactRays) {
     std::vector<std::uint32_t> idx;
     for (int b = 0; b < 4; ++b) {
       const glm::vec3 c(u(rng) * 4.0f, u(rng) * 3.0f, -6.0f + u(rng) * 4.0f);
-      const glm::vec3 e(0.5f + std::fabs(u(rng)) * 2.0f, 0.5f + std::fabs(u(rng)) * 2.0f, 0.3f + std::fabs(u(rng)));
+      const glm::vec3 e(0.5f + std::fabs(u(rng)) * 2.0f, 0.5f + std::fabs(u(rng)) * 2.0f,
+                        0.3f + std::fabs(u(rng)));
       box_mesh(c - e, c + e, p, idx);
     }
     for (int t = 0; t < 8; ++t) {  // loose triangles, some crossing the near plane
@@ -138,7 +143,8 @@ TEST(OcclusionBuffer, SharedEdgesAreWatertight) {
     OcclusionBuffer buf;
     EXPECT_EQ(buf.resize(96, 64), RasterStatus::ok);
     EXPECT_EQ(buf.begin(0.5f), RasterStatus::ok);
-    EXPECT_EQ(buf.draw(vp, p, idx, adjacency ? std::span<const std::uint32_t>(opp) : std::span<const std::uint32_t>()),
+    EXPECT_EQ(buf.draw(vp, p, idx,
+                       adjacency ? std::span<const std::uint32_t>(opp) : std::span<const std::uint32_t>()),
               RasterStatus::ok);
     expect_conservative(buf, to_clip(vp, p, idx), 0.5);
     // Pixels whose square lies inside the wall's projection by more than a pixel.
@@ -161,7 +167,8 @@ TEST(OcclusionBuffer, SharedEdgesAreWatertight) {
 }
 
 TEST(OcclusionBuffer, ClosedBoxCoversItsSilhouetteInterior) {
-  const glm::mat4 vp = test_view_projection() * glm::rotate(glm::mat4(1.0f), 0.4f, glm::vec3(0.3f, 1.0f, 0.1f));
+  const glm::mat4 vp =
+      test_view_projection() * glm::rotate(glm::mat4(1.0f), 0.4f, glm::vec3(0.3f, 1.0f, 0.1f));
   std::vector<glm::vec3> p;
   std::vector<std::uint32_t> idx;
   box_mesh({-1, -1, -7}, {1, 1, -5}, p, idx);
@@ -183,7 +190,8 @@ TEST(OcclusionBuffer, ClosedBoxCoversItsSilhouetteInterior) {
         for (int sx = -1; sx <= 2 && inside; ++sx) {
           const double xn = (x + sx) / 32.0 - 1.0, yn = 1.0 - (y + sy) / 32.0;
           double best = std::numeric_limits<double>::infinity();
-          for (std::size_t t = 0; t < clip.size(); t += 3) best = std::min(best, ray_hit_w(&clip[t], xn, yn, 0.5));
+          for (std::size_t t = 0; t < clip.size(); t += 3)
+            best = std::min(best, ray_hit_w(&clip[t], xn, yn, 0.5));
           inside = best < 1e30;
         }
       }
@@ -216,8 +224,8 @@ TEST(OcclusionBuffer, HugeClipCoordinatesFillTheViewport) {
 TEST(OcclusionBuffer, NearCrossingOccludersAreClippedNotSkipped) {
   // A floor from behind the camera to far ahead, and a wall crossing the near plane at the left.
   const glm::mat4 vp = test_view_projection();
-  const std::vector<glm::vec3> p = {{-20, -1, 5}, {20, -1, 5}, {20, -1, -60}, {-20, -1, -60},
-                                    {-1, -5, 2},  {-1, -5, -30}, {-1, 5, -30}, {-1, 5, 2}};
+  const std::vector<glm::vec3> p = {{-20, -1, 5}, {20, -1, 5},   {20, -1, -60}, {-20, -1, -60},
+                                    {-1, -5, 2},  {-1, -5, -30}, {-1, 5, -30},  {-1, 5, 2}};
   const std::vector<std::uint32_t> idx = {0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7};
   std::vector<std::uint32_t> opp(idx.size());
   ASSERT_TRUE(build_opposite_vertices(idx, opp));
@@ -246,9 +254,16 @@ TEST(OcclusionBuffer, KernelsGiveIdenticalBits) {
   std::vector<std::uint32_t> opp(idx.size());
   ASSERT_TRUE(build_opposite_vertices(idx, opp));
   std::vector<std::vector<float>> results;
-  for (SimdLevel level : {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2}) {
+  for (SimdLevel level : {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2, SimdLevel::avx512}) {
     OcclusionBuffer buf;
     ASSERT_EQ(buf.resize(203, 117, level), RasterStatus::ok);
+    // Each level runs its own kernel where the CPU has it (else the next narrower one).
+    if (level == SimdLevel::avx512 && cpu_has_avx512()) {
+      EXPECT_EQ(buf.simd(), SimdLevel::avx512);
+    }
+    if (level == SimdLevel::avx2 && cpu_has_avx2()) {
+      EXPECT_EQ(buf.simd(), SimdLevel::avx2);
+    }
     ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
     ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
     std::vector<float> d(203 * 117);

@@ -7,5 +7,7 @@ namespace cullkit {
 [[nodiscard]] bool cpu_has_sse41() noexcept;
 /// True when the CPU supports AVX2 and FMA (and the OS saves YMM state).
 [[nodiscard]] bool cpu_has_avx2() noexcept;
+/// True when the CPU and OS support AVX-512F (and AVX2 with FMA, which every such CPU has).
+[[nodiscard]] bool cpu_has_avx512() noexcept;
 
 }  // namespace cullkit

@@ -9,10 +9,13 @@ namespace cullkit {
 
 /// Kernel choice. Levels the CPU lacks (cpu_features.hpp) fall back to the next narrower one.
 enum class SimdLevel : std::uint8_t {
-  best,    ///< The widest the CPU supports: AVX2 when cpu_has_avx2(), else the 4-lane kernels.
+  best,    ///< The widest the CPU supports: AVX-512, AVX2, then the 4-lane kernels.
   scalar,  ///< Portable reference loops.
   sse41,   ///< 4 lanes: SSE4.1 where a kernel needs it (raster; scalar without it), SSE2 otherwise.
   avx2,    ///< 8 lanes (falls back to the 4-lane kernels, then scalar, when unsupported).
+  /// 16 lanes (AVX-512F) where a kernel has them (the occlusion buffer); the AVX2 kernels
+  /// elsewhere. Falls back to avx2 when unsupported.
+  avx512,
 };
 
 }  // namespace cullkit
