@@ -1,11 +1,13 @@
-// `cullkit raster`: depth-only fill rate of a clip-space triangle set, or per-pixel depth of a
-// scene compared with Embree rays through the pixel centres.
+// `cullkit raster`: depth-only fill rate of a clip-space triangle set (the exact DepthRasterizer,
+// or with --occlusion the conservative OcclusionBuffer of occlusion culling), or per-pixel depth
+// of a scene compared with Embree rays through the pixel centres.
 #include <cullkit/oracle/raster_check.hpp>
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "scene_source.hpp"
 
 #include <cullkit/raster/depth_rasterizer.hpp>
+#include <cullkit/raster/occlusion_buffer.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 
 #include <tbb/task_arena.h>
@@ -27,8 +29,26 @@ struct RasterArgs {
   int threads{0};
   bool json{false};
   bool compare_embree{false};
+  bool occlusion{false};
   int views{4};
 };
+
+// Near plane of the --occlusion fill: the shared sets keep every w in [1, 10], so w = 0.5 clips
+// nothing (the value the MOC comparison in bench/bench_moc_fill.cpp uses too).
+constexpr float occlusion_fill_near = 0.5f;
+
+const char* simd_name(SimdLevel s) {
+  switch (s) {
+    case SimdLevel::avx512:
+      return "avx512";
+    case SimdLevel::avx2:
+      return "avx2";
+    case SimdLevel::sse41:
+      return "sse41";
+    default:
+      return "scalar";
+  }
+}
 
 // Reads N x 3 x (x, y, z, w) little-endian float32 (../shared/bench layout).
 bool read_f32_triangles(const std::string& path, std::vector<glm::vec4>& out, std::string& error) {
@@ -65,17 +85,25 @@ int run_fill(const RasterArgs& a) {
     std::fprintf(stderr, "error: %s: %s\n", a.input.c_str(), error.c_str());
     return 1;
   }
-  const int threads = a.threads > 0 ? a.threads : tbb::this_task_arena::max_concurrency();
+  // The occlusion buffer draws on the calling thread only.
+  const int threads = a.occlusion ? 1 : a.threads > 0 ? a.threads : tbb::this_task_arena::max_concurrency();
   std::vector<float> depth(std::size_t(size.width) * std::size_t(size.height));
   DepthRasterizer r;
   DepthRasterOptions o;
   o.cull = CullMode::none;
   o.threads = threads;
+  OcclusionBuffer ob;
+  if (a.occlusion && ob.resize(size.width, size.height) != RasterStatus::ok) {
+    std::fprintf(stderr, "error: --size: the occlusion buffer takes 1..4096 pixels per side\n");
+    return 2;
+  }
   std::vector<double> ms;
   for (int rep = 0; rep < 12; ++rep) {
     std::fill(depth.begin(), depth.end(), 1.0f);
+    RasterStatus s = a.occlusion ? ob.begin(occlusion_fill_near) : RasterStatus::ok;
     const auto t0 = std::chrono::steady_clock::now();
-    const RasterStatus s = r.render(clip, depth, size.width, size.height, o);
+    if (s == RasterStatus::ok)
+      s = a.occlusion ? ob.draw_clip(clip) : r.render(clip, depth, size.width, size.height, o);
     const auto t1 = std::chrono::steady_clock::now();
     if (s != RasterStatus::ok) {
       std::fprintf(stderr, "error: %s: %s\n", a.input.c_str(), to_string(s));
@@ -87,15 +115,19 @@ int run_fill(const RasterArgs& a) {
   const double median = 0.5 * (ms[ms.size() / 2] + ms[(ms.size() - 1) / 2]);
   const std::size_t tris = clip.size() / 3;
   const double mtris = double(tris) / (median * 1e-3) / 1e6;
+  const char* rasterizer = a.occlusion ? "occlusion_buffer" : "depth_rasterizer";
+  const char* simd = simd_name(a.occlusion ? ob.simd() : resolve_simd_level(o.simd));
   if (a.json) {
     print_json({{"triangles", tris},
                 {"size", std::to_string(size.width) + "x" + std::to_string(size.height)},
+                {"rasterizer", rasterizer},
+                {"simd", simd},
                 {"threads", threads},
                 {"median_ms", median},
                 {"mtris_per_s", mtris}});
   } else {
-    std::printf("%zu triangles at %dx%d, %d thread(s): median %.3f ms over %zu runs, %.2f Mtris/s\n", tris,
-                size.width, size.height, threads, median, ms.size(), mtris);
+    std::printf("%zu triangles at %dx%d, %s (%s), %d thread(s): median %.3f ms over %zu runs, %.2f Mtris/s\n",
+                tris, size.width, size.height, rasterizer, simd, threads, median, ms.size(), mtris);
   }
   return 0;
 }
@@ -142,6 +174,9 @@ CommandRunner add_raster_command(CLI::App& root) {
       ->check(CLI::Range(1, 1024));
   cmd->add_flag("--json", args->json, "Print JSON");
   cmd->add_flag("--compare-embree", args->compare_embree, "Compare every pixel's depth with an Embree ray");
+  cmd->add_flag(
+      "--occlusion", args->occlusion,
+      "Fill the conservative occlusion buffer (occlusion culling's rasterizer, one thread) instead");
   cmd->add_option("--views", args->views, "Seeded views for --compare-embree (default 4)");
   return [args, cmd] {
     try {

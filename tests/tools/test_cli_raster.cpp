@@ -36,9 +36,26 @@ TEST(CliRaster, FillRateJson) {
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["triangles"], 10000);
   EXPECT_EQ(j["size"], "256x128");
+  EXPECT_EQ(j["rasterizer"], "depth_rasterizer");
   EXPECT_EQ(j["threads"], 1);
   EXPECT_GT(j["median_ms"].get<double>(), 0.0);
   EXPECT_GT(j["mtris_per_s"].get<double>(), 0.0);
+}
+
+TEST(CliRaster, OcclusionFillRateJson) {
+  CULLKIT_REQUIRE_SHARED_DATA(data);
+  const auto r =
+      run("raster " + (data / "bench" / "tri-large-10k.f32").string() + " --size 256x128 --occlusion --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["triangles"], 10000);
+  EXPECT_EQ(j["rasterizer"], "occlusion_buffer");
+  EXPECT_EQ(j["threads"], 1);
+  EXPECT_GT(j["mtris_per_s"].get<double>(), 0.0);
+  // The occlusion buffer's side limit is a usage error.
+  EXPECT_EQ(
+      run("raster " + (data / "bench" / "tri-large-10k.f32").string() + " --size 5000x64 --occlusion").code,
+      2);
 }
 
 TEST(CliRaster, FillRateWorksWithoutSharedData) {
