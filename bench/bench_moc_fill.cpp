@@ -11,9 +11,7 @@
 // Names: BM_MocFill/SET/WxH/RASTERIZER; counter Mtri (a rate: Mtri/s).
 // Run: bin/cullkit_bench --benchmark_filter=MocFill (or Fill, with BM_DepthFill).
 #include <cullkit/raster/depth_rasterizer.hpp>
-#if defined(CULLKIT_HAVE_OCCLUSION_BUFFER)
 #include <cullkit/raster/occlusion_buffer.hpp>
-#endif
 
 #include <benchmark/benchmark.h>
 
@@ -73,7 +71,6 @@ void fill_depth_rasterizer(benchmark::State& state, const std::vector<glm::vec4>
 }
 
 void fill_occlusion_buffer(benchmark::State& state, const std::vector<glm::vec4>& tris, int w, int h) {
-#if defined(CULLKIT_HAVE_OCCLUSION_BUFFER)
   OcclusionBuffer ob;
   if (ob.resize(w, h) != RasterStatus::ok) {
     state.SkipWithError("OcclusionBuffer::resize failed");
@@ -93,10 +90,6 @@ void fill_occlusion_buffer(benchmark::State& state, const std::vector<glm::vec4>
                                          : ob.simd() == SimdLevel::avx2  ? "avx2"
                                          : ob.simd() == SimdLevel::sse41 ? "sse41"
                                                                          : "scalar"));
-#else
-  (void)tris, (void)w, (void)h;
-  state.SkipWithError(bench::occlusion_buffer_absent_message);
-#endif
 }
 
 void fill_moc(benchmark::State& state, const std::vector<glm::vec4>& tris, int w, int h) {

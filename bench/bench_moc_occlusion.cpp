@@ -26,9 +26,7 @@
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/raster/framebuffer.hpp>  // RasterStatus
 #include <cullkit/scene/scene_generators.hpp>
-#if defined(CULLKIT_HAVE_OCCLUSION_BUFFER)
 #include <cullkit/raster/occlusion_buffer.hpp>
-#endif
 
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
@@ -145,17 +143,13 @@ void build_units(OcclusionScene& s) {
     }
   }
   s.unit_draw_begin[s.objects + clusters] = std::uint32_t(ranges.size());
-#if defined(CULLKIT_HAVE_OCCLUSION_BUFFER)
   s.opposite_tables.resize(ranges.size());
-#endif
   for (std::size_t i = 0; i < ranges.size(); ++i) {
     DrawRange d{ranges[i].first, ranges[i].second, {}};
-#if defined(CULLKIT_HAVE_OCCLUSION_BUFFER)
     // Adjacency makes the OcclusionBuffer's coverage watertight across shared edges.
     auto& opp = s.opposite_tables[i];
     opp.resize(d.indices.size());
     if (build_opposite_vertices(d.indices, opp)) d.opposite = opp;
-#endif
     s.draws.push_back(d);
   }
 }
@@ -425,7 +419,6 @@ void moc_view(MaskedOcclusionCulling& moc, const OcclusionScene& s, const ViewRe
 }
 #endif
 
-#if defined(CULLKIT_HAVE_OCCLUSION_BUFFER)
 void ob_view(OcclusionBuffer& ob, const OcclusionScene& s, const ViewRecord& v, MethodScratch& m) {
   const glm::mat4& vp = v.view.view_projection;
   const std::size_t n = v.survivors.size();
@@ -442,7 +435,6 @@ void ob_view(OcclusionBuffer& ob, const OcclusionScene& s, const ViewRecord& v, 
   }
   for (std::size_t i = 0; i < n; ++i) m.culled[i] = !ob.box_visible(vp, s.unit_box[v.survivors[i]]);
 }
-#endif
 
 void run_method(benchmark::State& state, const OcclusionScene& s, Method method) {
 #if defined(CULLKIT_HAVE_MOC)
@@ -457,18 +449,11 @@ void run_method(benchmark::State& state, const OcclusionScene& s, Method method)
     return;
   }
 #endif
-#if defined(CULLKIT_HAVE_OCCLUSION_BUFFER)
   OcclusionBuffer ob;
   if (method == Method::ob_same && ob.resize(s.buffer_width, s.buffer_height) != RasterStatus::ok) {
     state.SkipWithError("OcclusionBuffer::resize failed");
     return;
   }
-#else
-  if (method == Method::ob_same) {
-    state.SkipWithError(bench::occlusion_buffer_absent_message);
-    return;
-  }
-#endif
   MethodScratch m;
   auto run_view = [&](const ViewRecord& v) {
     (void)v;  // unused when neither MOC nor the OcclusionBuffer is built
@@ -476,9 +461,7 @@ void run_method(benchmark::State& state, const OcclusionScene& s, Method method)
 #if defined(CULLKIT_HAVE_MOC)
     if (method != Method::ob_same) moc_view(*moc, s, v, method, m);
 #endif
-#if defined(CULLKIT_HAVE_OCCLUSION_BUFFER)
     if (method == Method::ob_same) ob_view(ob, s, v, m);
-#endif
   };
   // Results are the same every pass: tally one untimed pass, which also sizes the scratch.
   Tally t;

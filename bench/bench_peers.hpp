@@ -1,7 +1,7 @@
 #pragma once
 // The peers the Moc benchmarks compare against (docs/peers.md): Intel's Masked Occlusion
 // Culling, built from the shared data folder by cmake/CullkitPeers.cmake when it is present
-// (CULLKIT_HAVE_MOC), and cullkit's OcclusionBuffer once it links (CULLKIT_HAVE_OCCLUSION_BUFFER).
+// (CULLKIT_HAVE_MOC).
 #include <memory>
 
 #if defined(CULLKIT_HAVE_MOC)
@@ -14,10 +14,6 @@ namespace cullkit::bench {
 inline constexpr const char* moc_absent_message =
     "Masked Occlusion Culling peer absent at configure time (set CULLKIT_DATA or place it at "
     "../shared/peers/MaskedOcclusionCulling, then re-run cmake)";
-/// SkipWithError text while cullkit's OcclusionBuffer has no implementation to link.
-inline constexpr const char* occlusion_buffer_absent_message =
-    "cullkit::OcclusionBuffer not built (raster/src/occlusion_buffer.cpp absent or "
-    "CULLKIT_BENCH_OCCLUSION_BUFFER=OFF)";
 
 #if defined(CULLKIT_HAVE_MOC)
 /// MOC objects are made by Create() and must be freed by Destroy(), never delete.
