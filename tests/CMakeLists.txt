@@ -27,6 +27,10 @@ foreach(dir scene spatial raster culling oracle tools)
       endif()
     endif()
     cullkit_add_test(${dir}_${stem} SOURCES ${src} LIBS cullkit::cullkit)
+    if(dir STREQUAL "tools")
+      # The CLI tests decode the PNGs the program writes (stb_image, Debian's libstb).
+      target_link_libraries(${dir}_${stem} PRIVATE PkgConfig::STB)
+    endif()
   endforeach()
 endforeach()
 
