@@ -48,8 +48,16 @@ struct OcclusionFrame {
   ContextImpl& ctx;
   StageFrame& f;
   std::uint64_t budget;     // triangles left under max_occluder_triangles
-  std::uint64_t drawn{0};   // occluder triangles drawn this frame
+  std::uint64_t drawn{0};   // occluder work this frame, in triangles (see charge())
   std::uint64_t hidden{0};  // units proven hidden so far (objects, clusters, nodes' objects)
+
+  // Counts a draw's work against the free allowance: its triangles, plus one per
+  // tiles_per_triangle 8 x 8 tiles it rasterised, so that screen-filling triangles pay for their
+  // fill as well as their setup (setting up one triangle costs about as much as that many tiles).
+  static constexpr std::uint64_t tiles_per_triangle = 8;
+  void charge(std::uint64_t triangles, std::uint64_t tiles_before) noexcept {
+    drawn += triangles + (ctx.occlusion.stats().tiles_touched - tiles_before) / tiles_per_triangle;
+  }
 
   // Whether drawing `triangles` more occluder triangles still pays (see
   // OcclusionConfig::occluder_free_triangles): the unit about to be drawn counts too, so one
@@ -74,12 +82,13 @@ void draw_object(OcclusionFrame& of, std::uint32_t o) {
     const Primitive& p = mesh.primitives[pi];
     if (p.triangle_count() > of.budget) return;
     of.budget -= p.triangle_count();
-    of.drawn += p.triangle_count();
     const std::uint32_t at = u.prim_opposite_begin[prim0 + pi];
     const std::span<const std::uint32_t> opposite =
         at == no_index ? std::span<const std::uint32_t>()
                        : std::span<const std::uint32_t>(u.prim_opposite.data() + at, p.indices.size());
+    const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
     (void)of.ctx.occlusion.draw(m, p.positions, p.indices, opposite);
+    of.charge(p.triangle_count(), tiles);
     of.f.stats->occluder_triangles += p.triangle_count();
   }
   ++of.f.stats->occluders_drawn;
@@ -91,7 +100,6 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   const ClusterInfo& ci = u.clusters[k];
   if (ci.triangle_count > of.budget) return;
   of.budget -= ci.triangle_count;
-  of.drawn += ci.triangle_count;
   const Scene& scene = *of.c.scene;
   const NodeId node = u.node[ci.object];
   const Mesh& mesh = scene.meshes[static_cast<std::size_t>(scene.graph.mesh(node))];
@@ -99,9 +107,11 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   const std::uint32_t lc = u.cluster_local[k];
   const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
   const glm::mat4 m = of.f.view->view_projection * scene.graph.world(node);
+  const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
   (void)of.ctx.occlusion.draw(m, p.positions,
                               std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0),
                               std::span<const std::uint32_t>(u.local_opposite.data() + i0, i1 - i0));
+  of.charge(ci.triangle_count, tiles);
   of.f.stats->occluder_triangles += ci.triangle_count;
   ++of.f.stats->occluders_drawn;
   of.ctx.occluder_clusters.push_back(k);  // reserved for every cluster

@@ -77,10 +77,10 @@ struct ClusterConfig {
 
 /// Occlusion-culling parameters.
 struct OcclusionConfig {
-  int width{256};                   ///< Occlusion buffer width, pixels (256..1024 typical).
-  int height{128};                  ///< Occlusion buffer height, pixels (128..512 typical).
+  int width{512};                   ///< Occlusion buffer width, pixels (256..1024 typical).
+  int height{256};                  ///< Occlusion buffer height, pixels (128..512 typical).
   std::uint32_t max_occluders{64};  ///< Occluders drawn before occludees are tested.
-  float min_occluder_area{0.002f};  ///< Minimum projected area (fraction of screen) to occlude.
+  float min_occluder_area{0.0f};    ///< Minimum projected area (fraction of screen) to occlude.
   /// Minimum projected rectangle area per triangle, in occlusion-buffer pixels, for a unit to be
   /// drawn as an occluder: whole-pixel coverage gains nothing from triangles much smaller than a
   /// pixel, and drawing them costs the same (units reaching in front of the near plane are drawn
