@@ -86,10 +86,7 @@ void fill_occlusion_buffer(benchmark::State& state, const std::vector<glm::vec4>
     }
     benchmark::ClobberMemory();
   }
-  state.SetLabel(std::string("simd=") + (ob.simd() == SimdLevel::avx512  ? "avx512"
-                                         : ob.simd() == SimdLevel::avx2  ? "avx2"
-                                         : ob.simd() == SimdLevel::sse41 ? "sse41"
-                                                                         : "scalar"));
+  state.SetLabel(std::string("simd=") + to_string(ob.simd()));
 }
 
 void fill_moc(benchmark::State& state, const std::vector<glm::vec4>& tris, int w, int h) {

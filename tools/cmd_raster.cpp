@@ -37,19 +37,6 @@ struct RasterArgs {
 // nothing (the value the MOC comparison in bench/bench_moc_fill.cpp uses too).
 constexpr float occlusion_fill_near = 0.5f;
 
-const char* simd_name(SimdLevel s) {
-  switch (s) {
-    case SimdLevel::avx512:
-      return "avx512";
-    case SimdLevel::avx2:
-      return "avx2";
-    case SimdLevel::sse41:
-      return "sse41";
-    default:
-      return "scalar";
-  }
-}
-
 // Reads N x 3 x (x, y, z, w) little-endian float32 (../shared/bench layout).
 bool read_f32_triangles(const std::string& path, std::vector<glm::vec4>& out, std::string& error) {
   std::ifstream f(path, std::ios::binary | std::ios::ate);
@@ -116,7 +103,7 @@ int run_fill(const RasterArgs& a) {
   const std::size_t tris = clip.size() / 3;
   const double mtris = double(tris) / (median * 1e-3) / 1e6;
   const char* rasterizer = a.occlusion ? "occlusion_buffer" : "depth_rasterizer";
-  const char* simd = simd_name(a.occlusion ? ob.simd() : resolve_simd_level(o.simd));
+  const char* simd = to_string(a.occlusion ? ob.simd() : resolve_simd_level(o.simd));
   if (a.json) {
     print_json({{"triangles", tris},
                 {"size", std::to_string(size.width) + "x" + std::to_string(size.height)},

@@ -18,4 +18,21 @@ enum class SimdLevel : std::uint8_t {
   avx512,
 };
 
+/// Lower-case name of a level ("best", "scalar", "sse41", "avx2", "avx512"), for reports.
+[[nodiscard]] constexpr const char* to_string(SimdLevel level) noexcept {
+  switch (level) {
+    case SimdLevel::best:
+      return "best";
+    case SimdLevel::scalar:
+      return "scalar";
+    case SimdLevel::sse41:
+      return "sse41";
+    case SimdLevel::avx2:
+      return "avx2";
+    case SimdLevel::avx512:
+      return "avx512";
+  }
+  return "?";
+}
+
 }  // namespace cullkit
