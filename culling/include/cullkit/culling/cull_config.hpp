@@ -89,10 +89,11 @@ struct OcclusionConfig {
   std::uint32_t max_occluder_triangles{65536};  ///< Triangle budget per frame for occluder drawing.
   /// Occluders must pay for themselves: past the first occluder_free_triangles of a frame, more
   /// are drawn only while the stage has proven at least one unit hidden per
-  /// occluder_triangles_per_hidden triangles drawn beyond them (0 = no such limit). The unit
-  /// about to be drawn counts, and units reaching in front of the near plane obey the rule too,
-  /// so a frame that hides nothing draws at most this many triangles. Keeps the stage cheap on
-  /// scenes where drawing hides nothing.
+  /// occluder_triangles_per_hidden triangles drawn beyond them (0 = no such limit); a draw also
+  /// counts one triangle per 8 tiles it rasterised. The unit about to be drawn counts, and in the
+  /// hierarchical walk units reaching in front of the near plane obey the rule too, so a frame
+  /// that hides nothing draws at most this many triangles (the per-unit path draws its first
+  /// max_occluders candidates regardless). Keeps the stage cheap where drawing hides nothing.
   std::uint32_t occluder_free_triangles{4096};
   std::uint32_t occluder_triangles_per_hidden{256};  ///< See occluder_free_triangles.
   std::uint32_t batch_size{64};                      ///< Occludees tested per batch before the found-visible
