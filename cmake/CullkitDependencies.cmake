@@ -4,6 +4,8 @@ find_package(TinyGLTF CONFIG REQUIRED)
 find_package(TBB CONFIG REQUIRED)
 find_package(meshoptimizer CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
+# KHR_draco_mesh_compression in the glTF loader (Debian's libdraco-dev).
+find_package(draco CONFIG REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET GLOBAL stb)
 if(CULLKIT_WITH_EMBREE)

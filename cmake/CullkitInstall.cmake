@@ -1,7 +1,7 @@
 # Installs libraries, headers (<cullkit/...>) and a CMake package split into components:
 #   find_package(cullkit COMPONENTS culling)  cullkit::scene, ::spatial, ::raster, ::culling
 #                                             (needs GLM, TBB, meshoptimizer only)
-#   ... COMPONENTS gltf                       + cullkit::gltf (tinygltf, nlohmann-json)
+#   ... COMPONENTS gltf                       + cullkit::gltf (tinygltf, nlohmann-json, draco)
 #   ... COMPONENTS oracle                     + cullkit::oracle (Embree 3)
 #   find_package(cullkit)                     every component and the umbrella cullkit::cullkit
 # Each component is its own export set, so a component's dependencies are looked for only when

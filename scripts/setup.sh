@@ -3,7 +3,9 @@
 set -euo pipefail
 packages=(cmake g++ make pkg-config libembree-dev libglm-dev libtinygltf-dev nlohmann-json3-dev
   libstb-dev libtbb-dev libgtest-dev googletest libbenchmark-dev libcli11-dev libmeshoptimizer-dev
-  libnanoflann-dev clang-14 libclang-rt-14-dev)
+  libnanoflann-dev clang-14 libclang-rt-14-dev libdraco-dev
+  # Test-time tools: compressed copies of the shared scenes (tests skip without them).
+  gltfpack draco)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -5,6 +5,8 @@
 //                          BOM, nesting depth), plus the rewrites that let tinygltf accept valid
 //                          files it would refuse (see PreparedDocument).
 //   3. gltf_document.cpp:  tinygltf parses the prepared document (images accepted, not decoded).
+//   3b. gltf_meshopt.cpp, gltf_draco.cpp: compressed bufferViews and primitives decoded into
+//                          plain buffers (EXT_meshopt_compression, KHR_draco_mesh_compression).
 //   4. gltf_validate.cpp:  references, byte ranges, strides, formats and the node forest.
 //   5. gltf_accessor.cpp:  typed, bounds-checked reads of accessor data.
 //   6. gltf_loader.cpp:    meshes, nodes, cameras, instancing into a Scene;
@@ -156,6 +158,18 @@ inline constexpr int kMaxJsonDepth = 64;
 /// The byte length of buffer `i` as the file declares it (data may be missing).
 [[nodiscard]] std::uint64_t buffer_length(const tinygltf::Model& model, const PreparedDocument& doc,
                                           std::size_t i) noexcept;
+
+/// A non-negative integer property `key` of an extension object (`fallback` when absent and not
+/// `required`); throws LoadError at `path`.key when missing, negative or not an integer.
+[[nodiscard]] std::uint64_t extension_uint(const tinygltf::Value& object, const char* key, bool required,
+                                           std::uint64_t fallback, const std::string& path,
+                                           const LoadContext& ctx);
+/// EXT_meshopt_compression: decodes every compressed bufferView into a buffer of its own and
+/// points the view at it (gltf_meshopt.cpp). Runs before validate_model(); throws LoadError.
+void decode_meshopt(tinygltf::Model& model, PreparedDocument& doc, LoadContext& ctx);
+/// KHR_draco_mesh_compression: decodes every compressed primitive and fills its accessors from
+/// the decoded mesh (gltf_draco.cpp). Runs before validate_model(); throws LoadError.
+void decode_draco(tinygltf::Model& model, PreparedDocument& doc, LoadContext& ctx);
 
 /// Checks every reference, byte range, stride, format and the node forest; throws LoadError.
 /// Sanitisable value problems become warnings (see docs/gltf.md).

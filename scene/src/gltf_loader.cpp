@@ -477,7 +477,9 @@ Scene load_bytes(std::span<const unsigned char> bytes, const std::filesystem::pa
     doc = prepare_document(std::string_view(reinterpret_cast<const char*>(bytes.data()), bytes.size()), false,
                            nullptr, ctx);
   }
-  const tinygltf::Model model = parse_with_tinygltf(doc, base_dir, ctx);
+  tinygltf::Model model = parse_with_tinygltf(doc, base_dir, ctx);
+  decode_meshopt(model, doc, ctx);
+  decode_draco(model, doc, ctx);
   validate_model(model, doc, ctx);
   return SceneBuilder(model, doc, ctx).build();
 }

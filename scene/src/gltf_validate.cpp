@@ -47,9 +47,10 @@ class ModelValidator {
   }
 
   void check_extensions() const {
-    static constexpr std::string_view kGeometryChanging[] = {
-        "EXT_meshopt_compression", "KHR_meshopt_compression", "KHR_draco_mesh_compression"};
-    static constexpr std::string_view kSupported[] = {"KHR_mesh_quantization", "EXT_mesh_gpu_instancing"};
+    static constexpr std::string_view kGeometryChanging[] = {"KHR_meshopt_compression"};
+    static constexpr std::string_view kSupported[] = {"KHR_mesh_quantization", "EXT_mesh_gpu_instancing",
+                                                      "EXT_meshopt_compression",
+                                                      "KHR_draco_mesh_compression"};
     const auto listed = [](const std::vector<std::string>& list, std::string_view name) {
       return std::find(list.begin(), list.end(), name) != list.end();
     };
