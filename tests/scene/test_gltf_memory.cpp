@@ -334,11 +334,16 @@ TEST(GltfMemory, SpecAllowancesTinygltfRefuses) {
 
 TEST(GltfMemory, RequiredExtensions) {
   GltfBuilder b = triangle_scene();
-  b.doc["extensionsUsed"] = {"KHR_draco_mesh_compression"};
-  b.doc["extensionsRequired"] = {"KHR_draco_mesh_compression"};
-  expect_error(b.gltf(), "extensionsRequired[0]");
-  b.doc["extensionsUsed"] = {"EXT_meshopt_compression"};
-  b.doc["extensionsRequired"] = {"EXT_meshopt_compression"};
+  // The compression extensions are decoded (test_gltf_compressed*.cpp): required, they load.
+  for (const char* supported :
+       {"KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_mesh_quantization"}) {
+    b.doc["extensionsUsed"] = {supported};
+    b.doc["extensionsRequired"] = {supported};
+    EXPECT_FALSE(has_warning(load_text(b.gltf()), supported)) << supported;
+  }
+  // KHR_meshopt_compression (a different bitstream revision) changes geometry and is refused.
+  b.doc["extensionsUsed"] = {"KHR_meshopt_compression"};
+  b.doc["extensionsRequired"] = {"KHR_meshopt_compression"};
   expect_error(b.gltf(), "extensionsRequired[0]");
   b.doc["extensionsUsed"] = {"KHR_texture_basisu"};
   b.doc["extensionsRequired"] = {"KHR_texture_basisu"};
