@@ -10,4 +10,4 @@ cullkit_add_module(NAME scene SOURCES ${CULLKIT_SCENE_SOURCES}
 cullkit_add_module(NAME gltf SOURCES ${CULLKIT_GLTF_SOURCES}
   PUBLIC_DEPS cullkit::scene
   PRIVATE_DEPS TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json TBB::tbb meshoptimizer::meshoptimizer
-    draco::draco)
+    draco::draco stb)

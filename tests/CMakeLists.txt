@@ -34,6 +34,9 @@ foreach(dir scene spatial raster culling oracle tools)
   endforeach()
 endforeach()
 
+# The compressed-stream tests encode their own streams (meshoptimizer's and Draco's encoders).
+target_link_libraries(scene_test_gltf_compressed_streams PRIVATE meshoptimizer::meshoptimizer draco::draco)
+
 if(CULLKIT_WITH_EMBREE AND CULLKIT_BUILD_TOOLS)
   add_subdirectory(install)
 endif()

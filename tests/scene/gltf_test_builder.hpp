@@ -93,9 +93,13 @@ struct GltfBuilder {
   }
   /// The document as a GLB with the buffer in the BIN chunk.
   std::vector<unsigned char> glb() const {
-    nlohmann::json j = doc;
-    if (!bin.empty()) j["buffers"] = nlohmann::json::array({{{"byteLength", bin.size()}}});
-    std::string text = j.dump();
+    GltfBuilder c = *this;
+    if (!bin.empty()) c.doc["buffers"] = nlohmann::json::array({{{"byteLength", bin.size()}}});
+    return c.glb_as_is();
+  }
+  /// The document as a GLB with `bin` as the BIN chunk and `doc`'s buffers as they are.
+  std::vector<unsigned char> glb_as_is() const {
+    std::string text = doc.dump();
     while (text.size() % 4 != 0) text += ' ';
     std::vector<unsigned char> b = bin;
     while (b.size() % 4 != 0) b.push_back(0);
