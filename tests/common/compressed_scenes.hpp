@@ -46,9 +46,10 @@ inline bool have_tool(const char* program) {
   return std::system(cmd.c_str()) == 0;
 }
 
-/// Folder in the build tree for generated files.
-inline std::filesystem::path compressed_dir() {
-  std::filesystem::path p = std::filesystem::path(CULLKIT_BINARY_DIR) / "test_data" / "compressed";
+/// Folder in the build tree for the files test `owner` generates (one per test executable, so
+/// tests running in parallel never write the same file).
+inline std::filesystem::path compressed_dir(const std::string& owner) {
+  std::filesystem::path p = std::filesystem::path(CULLKIT_BINARY_DIR) / "test_data" / "compressed" / owner;
   std::filesystem::create_directories(p);
   return p;
 }
@@ -75,16 +76,17 @@ inline bool uses_extension(const std::filesystem::path& file, const std::string&
   return false;
 }
 
-/// Writes `variant` of `input` as `<stem>-<variant>.glb`; returns the file, or nullopt with
+/// Writes `variant` of `input` as `<owner>/<stem>-<variant>.glb`; returns the file, or nullopt with
 /// `why` set (tool missing or failing).
 inline std::optional<std::filesystem::path> make_compressed(const std::filesystem::path& input,
                                                             const CompressedVariant& variant,
-                                                            std::string& why) {
+                                                            const std::string& owner, std::string& why) {
   if (!have_tool(variant.tool)) {
     why = std::string(variant.tool) + " not found (Debian packages gltfpack and draco; scripts/setup.sh)";
     return std::nullopt;
   }
-  const std::filesystem::path out = compressed_dir() / (input.stem().string() + "-" + variant.name + ".glb");
+  const std::filesystem::path out =
+      compressed_dir(owner) / (input.stem().string() + "-" + variant.name + ".glb");
   std::error_code ec;
   std::filesystem::remove(out, ec);
   const std::string cmd = std::string(variant.tool) + " -i '" + input.string() + "' -o '" + out.string() +

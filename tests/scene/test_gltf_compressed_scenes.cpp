@@ -71,7 +71,7 @@ TEST(GltfCompressedScenes, EverySharedSceneDecodesToTheSameTrianglesAndBounds) {
       const auto file = data / "scenes" / name / entry.at("main").get<std::string>();
       SCOPED_TRACE(name + " " + variant.name);
       std::string why;
-      const auto packed = test::make_compressed(file, variant, why);
+      const auto packed = test::make_compressed(file, variant, "scenes", why);
       if (!packed) {
         skipped.push_back(std::string(variant.name) + ": " + why);
         break;  // the tool is missing: every scene would skip the same way
