@@ -6,7 +6,8 @@ endif()
 cullkit_add_executable(cullkit_bench SOURCES ${CULLKIT_BENCH_SOURCES}
   LIBS cullkit::cullkit benchmark::benchmark_main nanoflann::nanoflann TBB::tbb)
 target_include_directories(cullkit_bench PRIVATE ${CMAKE_SOURCE_DIR}/tests/common)
-target_compile_definitions(cullkit_bench PRIVATE CULLKIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(cullkit_bench PRIVATE CULLKIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+  CULLKIT_BINARY_DIR="${CMAKE_BINARY_DIR}")
 set_target_properties(cullkit_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 # Peers measured side by side (bench_moc.cpp, docs/peers.md); absent peers skip their benchmarks.

@@ -1,6 +1,9 @@
 // Load time of the largest shared glTF scene (by bytes on disk), parse to finished Scene:
 // container and JSON checks, tinygltf, validation, mesh conversion, Scene::add_mesh (bounds and
-// topology) and the graph update.
+// topology) and the graph update. Also the 1M-triangle scene compressed at run time with
+// gltfpack and draco_transcoder (tests/common/compressed_scenes.hpp), against the same scene
+// rewritten uncompressed by gltfpack (-noq: the same node and mesh structure as -cc).
+#include "compressed_scenes.hpp"
 #include "test_data.hpp"
 
 #include <cullkit/scene/gltf_loader.hpp>
@@ -61,6 +64,44 @@ void BM_LoadLargestSharedSceneBytes(benchmark::State& state) {
 void BM_LoadLargestSharedSceneTriangles(benchmark::State& state) {
   load_largest(state, "triangles_unique");
 }
+/// MetalRoughSpheresNoTextures as shipped (variant -1) or as compressed_variants()[variant].
+void BM_LoadMetalRoughSpheres(benchmark::State& state) {
+  const auto dir = cullkit::test::shared_data_dir();
+  const auto original =
+      dir ? std::optional<std::filesystem::path>(*dir / "scenes" / "MetalRoughSpheresNoTextures" /
+                                                 "MetalRoughSpheresNoTextures.gltf")
+          : std::nullopt;
+  if (!original || !std::filesystem::exists(*original)) {
+    state.SkipWithError("shared scenes not found (set CULLKIT_DATA or place them at ../shared/scenes)");
+    return;
+  }
+  std::filesystem::path file = *original;
+  std::string label = "original";
+  if (state.range(0) >= 0) {
+    const auto& variant = cullkit::test::compressed_variants()[static_cast<std::size_t>(state.range(0))];
+    std::string why;
+    const auto packed = cullkit::test::make_compressed(*original, variant, "bench", why);
+    if (!packed) {
+      state.SkipWithError(why.c_str());
+      return;
+    }
+    file = *packed;
+    label = variant.name;
+  }
+  std::size_t triangles = 0;
+  for (auto _ : state) {
+    const cullkit::Scene scene = cullkit::load_gltf(file);
+    triangles = 0;
+    for (const auto& m : scene.meshes) triangles += m.triangle_count();
+    benchmark::DoNotOptimize(triangles);
+  }
+  state.SetLabel(label);
+  state.counters["triangles"] = static_cast<double>(triangles);
+  state.counters["file_MB"] = static_cast<double>(std::filesystem::file_size(file)) / 1e6;
+}
+// -1 original, 0 gltfpack -cc, 1 -c, 2 quantized, 3 -noq (float), 4 draco_transcoder.
+BENCHMARK(BM_LoadMetalRoughSpheres)->DenseRange(-1, 4)->Unit(benchmark::kMillisecond)->MinTime(0.5);
+
 BENCHMARK(BM_LoadLargestSharedSceneBytes)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_LoadLargestSharedSceneTriangles)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 
