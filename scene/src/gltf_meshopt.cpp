@@ -5,10 +5,13 @@
 // needed. Every size is checked against the file and charged to the memory budget before the
 // decoded bytes are allocated, and every mode, stride and filter meshoptimizer asserts on is
 // refused here first, so a hostile stream can only produce a LoadError naming its JSON path.
+// When the compressed buffer has no data and the extension is not required, the view's own
+// buffer (the uncompressed fallback) is read, as the extension allows.
 #include "gltf_internal.hpp"
 
 #include <meshoptimizer.h>
 
+#include <algorithm>
 #include <limits>
 
 namespace cullkit::gltf_detail {
@@ -139,6 +142,16 @@ void decode_meshopt(tinygltf::Model& model, PreparedDocument& doc, LoadContext& 
     const std::string path = json_path("bufferViews", i) + ".extensions." + kMeshopt;
     const MeshoptView v = parse_view(model, found->second, path, ctx);
     if (v.buffer < doc.buffer_missing.size() && doc.buffer_missing[v.buffer]) {
+      // The compressed data is absent: an optional extension falls back to the view's own
+      // (uncompressed) buffer when that one has data.
+      const auto own = static_cast<std::size_t>(view.buffer);
+      const bool required = std::find(model.extensionsRequired.begin(), model.extensionsRequired.end(),
+                                      kMeshopt) != model.extensionsRequired.end();
+      if (!required && view.buffer >= 0 && own < model.buffers.size() &&
+          !(own < doc.buffer_missing.size() && doc.buffer_missing[own])) {
+        ctx.warn(path, "the compressed buffer has no data; the uncompressed fallback is read");
+        continue;
+      }
       ctx.fail(path + ".buffer",
                "reads " + json_path("buffers", v.buffer) + ", which has no uri and hence no data");
     }

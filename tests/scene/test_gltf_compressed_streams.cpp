@@ -285,6 +285,26 @@ TEST(GltfMeshopt, BrokenStreamsAreRefused) {
   }
 }
 
+TEST(GltfMeshopt, OptionalExtensionFallsBackToUncompressedData) {
+  // Buffer 0 (the BIN chunk) holds the uncompressed cube, buffer 1 the compressed streams, absent.
+  MeshoptCube c;
+  c.b.bin.clear();
+  c.b.bin.resize(168);
+  std::memcpy(c.b.bin.data(), kCube.data(), 96);
+  std::memcpy(c.b.bin.data() + 96, kCubeIndices.data(), 72);
+  for (int v = 0; v < 2; ++v) {
+    c.b.doc["bufferViews"][static_cast<std::size_t>(v)]["buffer"] = 0;
+    c.ext(v)["buffer"] = 1;
+  }
+  c.b.doc["buffers"] = {{{"byteLength", 168}}, {{"byteLength", c.vertices.size() + c.indices.size() + 4}}};
+  expect_refused(c.b.glb_as_is(), "bufferViews[0].extensions.EXT_meshopt_compression.buffer", "no uri");
+  c.b.doc["extensionsRequired"] = nlohmann::json::array();
+  const Scene s = load(c.b.glb_as_is());
+  expect_cube(s, 0.0f);
+  ASSERT_FALSE(s.warnings.empty());
+  EXPECT_NE(s.warnings.front().find("uncompressed fallback"), std::string::npos) << s.warnings.front();
+}
+
 TEST(GltfMeshopt, EverySingleByteCorruptionLoadsOrIsRefused) {
   const MeshoptCube clean;
   std::size_t refused = 0, loaded = 0;
