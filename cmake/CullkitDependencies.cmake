@@ -13,6 +13,9 @@ if(CULLKIT_WITH_EMBREE)
 endif()
 if(CULLKIT_BUILD_TOOLS)
   find_package(CLI11 CONFIG REQUIRED)
+  # Animated WebP for `--video` and the HTML report (WebPAnimEncoder lives in libwebpmux; the
+  # CLI tests decode it with libwebpdemux).
+  pkg_check_modules(WEBP REQUIRED IMPORTED_TARGET GLOBAL libwebp libwebpmux libwebpdemux)
 endif()
 if(CULLKIT_BUILD_TESTS)
   find_package(GTest CONFIG REQUIRED)

@@ -30,6 +30,10 @@ foreach(dir scene spatial raster culling oracle tools)
     if(dir STREQUAL "tools")
       # The CLI tests decode the PNGs the program writes (stb_image, Debian's libstb).
       target_link_libraries(${dir}_${stem} PRIVATE PkgConfig::STB)
+      # ... and the animated WebPs (libwebpdemux).
+      if(TARGET PkgConfig::WEBP)
+        target_link_libraries(${dir}_${stem} PRIVATE PkgConfig::WEBP)
+      endif()
     endif()
   endforeach()
 endforeach()

@@ -4,14 +4,13 @@
 #include "cull_run.hpp"
 #include "output_file.hpp"
 #include "path_io.hpp"
+#include "render_cost.hpp"
 #include "viz.hpp"
 
 #include <cullkit/culling/view.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/raster/renderer.hpp>
 
-#include <array>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -20,41 +19,6 @@
 
 namespace cullkit::cli {
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-// Draws the kept set shaded (1 sample) and returns the wall time: the raster cost culling buys.
-double raster_kept(Renderer& r, Framebuffer& fb, const Scene& scene, const CullRun& run, const Camera& cam) {
-  const auto t0 = Clock::now();
-  fb.clear_color(glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
-  fb.clear_depth(far_depth(cam.depth_convention()));
-  std::array<Light, 1> light{};
-  light[0].kind = Light::Kind::directional;
-  light[0].direction = glm::normalize(glm::vec3(-0.4f, -1.0f, -0.3f));
-  Lighting lighting;
-  lighting.lights = light;
-  if (r.begin(fb, cam, lighting) != RasterStatus::ok) return NAN;
-  for (std::uint32_t i = 0; i < run.culler.object_count(); ++i) {
-    if (run.objects[i] != CullReason::visible) continue;
-    const NodeId node = run.culler.object_node(i);
-    const std::int32_t m = scene.graph.mesh(node);
-    if (m < 0) continue;
-    DrawOptions d;
-    d.model = scene.graph.world(node);
-    d.shading = ShadingModel::flat;
-    for (const Primitive& p : scene.meshes[static_cast<std::size_t>(m)].primitives) {
-      d.material.diffuse = glm::vec3(p.base_color);
-      d.cull = p.double_sided ? CullMode::none : CullMode::back;
-      (void)r.draw(MeshView{p.positions, p.normals, p.indices}, d);
-    }
-  }
-  (void)r.end();
-  return ms_since(t0);
-}
 
 // Triangles over every culling object (instances counted each time).
 std::uint64_t object_triangles(const Scene& scene, const Culler& culler) {
@@ -122,7 +86,10 @@ RunRecord fly(const Scene& scene, const std::string& label, std::size_t scene_in
       throw fail(k, std::string("cull failed: ") + to_string(st));
     }
     FrameRecord f = record_stats(run.stats);
-    f.raster_ms = settings.raster ? raster_kept(renderer, fb, scene, run, cam) : NAN;
+    // The kept set and the whole scene drawn the same way: what culling saved the renderer.
+    f.raster_ms =
+        settings.raster ? timed_shaded_draw(renderer, fb, scene, run.culler, run.objects, cam) : NAN;
+    f.raster_all_ms = settings.raster ? timed_shaded_draw(renderer, fb, scene, run.culler, {}, cam) : NAN;
     if (oracle) {
       const View view =
           make_view(cam.view(), cam.projection(), size.width, size.height, cam.depth_convention());
@@ -135,17 +102,27 @@ RunRecord fly(const Scene& scene, const std::string& label, std::size_t scene_in
       f.share = meter->measure(view, *oracle, image, outputs);
     }
     if (k == 0) rec.bytes = run.culler.structure_bytes();
-    if (!settings.frames_out.empty() && k % settings.every == 0) {
-      const VizFrame vf =
+    const bool picture = !settings.frames_out.empty() && k % settings.every == 0;
+    if (picture || settings.on_frame) {
+      VizFrame vf =
           run.viz_frame(scene, cam, bounds, label + "  " + rec.structure + "  frame " + std::to_string(k));
-      VizOptions vo;
-      vo.width = size.width;
-      vo.height = size.height;
-      vo.samples = 1;
-      char name[64];
-      std::snprintf(name, sizeof name, "scene%02zu_%s_%05d.png", scene_index, rec.structure.c_str(), k);
-      write_png_file(render_visualisation(vf, vo),
-                     (std::filesystem::path(settings.frames_out) / name).string());
+      if (settings.raster) {
+        char line[160];
+        std::snprintf(line, sizeof line, "render ms: kept %.2f  whole scene %.2f  (culling saved %.0f%%)",
+                      f.raster_ms, f.raster_all_ms, 100.0 * RenderCost{f.raster_ms, f.raster_all_ms}.saved());
+        vf.extra_lines.emplace_back(line);
+      }
+      if (settings.on_frame) settings.on_frame(vf, k);
+      if (picture) {
+        VizOptions vo;
+        vo.width = size.width;
+        vo.height = size.height;
+        vo.samples = 1;
+        char name[64];
+        std::snprintf(name, sizeof name, "scene%02zu_%s_%05d.png", scene_index, rec.structure.c_str(), k);
+        write_png_file(render_visualisation(vf, vo),
+                       (std::filesystem::path(settings.frames_out) / name).string());
+      }
     }
     rec.frames.push_back(f);
     progress.step(label + " " + rec.structure + " frame " + std::to_string(k + 1));

@@ -5,6 +5,7 @@
 // plot writers (bench_report.hpp).
 #include "cli_parse.hpp"
 #include "progress.hpp"
+#include "viz.hpp"
 
 #include <cullkit/oracle/occlusion_meter.hpp>
 #include <cullkit/raster/camera.hpp>
@@ -24,7 +25,8 @@ struct FrameRecord {
   double frustum_ms{0}, portal_ms{0}, backface_ms{0}, occlusion_ms{0};  ///< Stage times.
   double total_ms{0};                                                   ///< Whole cull.
   double raster_ms{0};                                                  ///< Kept set drawn (NaN: skipped).
-  std::uint64_t kept{0}, clusters_kept{0}, triangles_kept{0};           ///< What survived every stage.
+  double raster_all_ms{0};  ///< Whole scene drawn the same way, no culling (NaN: skipped).
+  std::uint64_t kept{0}, clusters_kept{0}, triangles_kept{0};  ///< What survived every stage.
   std::uint64_t culled[4]{};            ///< Objects culled per stage: frustum, portal, backface, occlusion.
   std::uint64_t clusters_culled[4]{};   ///< Clusters culled per stage (same order).
   std::uint64_t triangles_culled[4]{};  ///< Triangles culled per stage (same order).
@@ -55,6 +57,8 @@ struct FlightSettings {
   bool raster{true};                  ///< Draw and time the kept set.
   std::string frames_out;             ///< Directory for every `every`-th frame's picture ("" none).
   int every{10};                      ///< Picture interval.
+  /// Called with every frame's picture input after its timings (--video, --html); empty: none.
+  std::function<void(const VizFrame& frame, int index)> on_frame;
 };
 
 /// The camera of frame k (k in [0, frames)).

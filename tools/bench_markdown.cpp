@@ -53,6 +53,31 @@ std::string share_cell(const std::vector<FrameRecord>& frames, bool clusters, bo
   return buf;
 }
 
+// Median (p95) of a draw time, or "n/a" when the frames were not drawn (--no-raster).
+template <class Get>
+std::string draw_cell(const RunRecord& r, Get get) {
+  for (const FrameRecord& f : r.frames) {
+    if (!std::isfinite(get(f))) return "n/a";
+  }
+  return median_p95(r, get);
+}
+
+// What culling saved the renderer: 1 - (kept set draw time / whole scene draw time), both
+// summed over the frames; "n/a" without draws.
+std::string saved_cell(const RunRecord& r) {
+  double kept = 0.0;
+  double all = 0.0;
+  for (const FrameRecord& f : r.frames) {
+    if (!std::isfinite(f.raster_ms) || !std::isfinite(f.raster_all_ms)) return "n/a";
+    kept += f.raster_ms;
+    all += f.raster_all_ms;
+  }
+  if (all <= 0.0) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.1f%% (%.2fx)", 100.0 * (1.0 - kept / all), kept > 0.0 ? all / kept : 0.0);
+  return buf;
+}
+
 }  // namespace
 
 std::uint64_t bench_false_culls(const std::vector<RunRecord>& runs) {
@@ -70,9 +95,10 @@ std::string bench_markdown(const std::vector<RunRecord>& runs, bool validate) {
       "occlusion ms | culled: frustum | portal | backface | occlusion | kept | false culls | "
       "occlusion share (culled/hidden) | cluster occlusion share | triangles culled: frustum | portal | "
       "backface | occlusion | triangles kept | clusters culled: frustum | portal | backface | occlusion | "
-      "clusters kept |\n";
+      "clusters kept | render ms kept median (p95) | render ms whole scene median (p95) | render time "
+      "saved (speed-up) |\n";
   md += "|---|---|";
-  for (int k = 0; k < 25; ++k) md += "---:|";
+  for (int k = 0; k < 28; ++k) md += "---:|";
   md += "\n";
   for (const RunRecord& r : runs) {
     std::uint64_t false_culls = 0;
@@ -98,7 +124,10 @@ std::string bench_markdown(const std::vector<RunRecord>& runs, bool validate) {
     for (int q = 0; q < 4; ++q) {
       row += fraction(r, r.clusters, [q](const FrameRecord& f) { return f.clusters_culled[q]; }) + " | ";
     }
-    row += fraction(r, r.clusters, [](const FrameRecord& f) { return f.clusters_kept; }) + " |\n";
+    row += fraction(r, r.clusters, [](const FrameRecord& f) { return f.clusters_kept; }) + " | ";
+    row += draw_cell(r, [](const FrameRecord& f) { return f.raster_ms; }) + " | ";
+    row += draw_cell(r, [](const FrameRecord& f) { return f.raster_all_ms; }) + " | ";
+    row += saved_cell(r) + " |\n";
     md += row;
   }
   return md;

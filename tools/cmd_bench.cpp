@@ -1,12 +1,14 @@
-// `cullkit bench SCENE... --csv F --md F --plot F.png`: flies each scene along its camera path
-// (or holds one --camera) with each structure and records per-frame culling (and raster) cost
-// and effect. The flight is bench_flight.cpp; the CSV, Markdown and plot writers are
-// bench_csv.cpp, bench_markdown.cpp and bench_plot.cpp.
+// `cullkit bench SCENE... --csv F --md F --plot F.png --video F.webp --html F.html`: flies each
+// scene along its camera path (or holds one --camera) with each structure and records per-frame
+// culling (and raster) cost and effect. The flight is bench_flight.cpp; the CSV, Markdown, plot
+// and HTML writers are bench_csv.cpp, bench_markdown.cpp, bench_plot.cpp and bench_html.cpp, the
+// animation flight_video.cpp.
 #include "bench_flight.hpp"
 #include "bench_report.hpp"
 #include "cli_common.hpp"
 #include "cli_tool_util.hpp"
 #include "commands.hpp"
+#include "flight_video.hpp"
 #include "output_file.hpp"
 #include "path_io.hpp"
 #include "progress.hpp"
@@ -60,6 +62,8 @@ CommandRunner add_bench_command(CLI::App& root) {
     std::string plot;
     std::string frames_out;
     std::string every{"10"};
+    std::string video;
+    std::string html;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd =
@@ -84,6 +88,9 @@ CommandRunner add_bench_command(CLI::App& root) {
   cmd->add_option("--plot", o->plot, "PNG plot of per-frame cull time and culled fraction");
   cmd->add_option("--frames-out", o->frames_out, "Directory for every K-th frame's visualisation PNG");
   cmd->add_option("--every", o->every, "K for --frames-out (1..1000000)")->capture_default_str();
+  cmd->add_option("--video", o->video,
+                  "Animated WebP of the first structure's flights: camera and bird's-eye views, counters");
+  cmd->add_option("--html", o->html, "Self-contained HTML report: table, plots, frames and the animation");
   return [o] {
     return run_with_usage_errors([&] {
       FlightSettings settings;
@@ -120,6 +127,14 @@ CommandRunner add_bench_command(CLI::App& root) {
       const ImageSize size = settings.size;
       const float aspect = static_cast<float>(size.width) / static_cast<float>(size.height);
       std::vector<RunRecord> runs;
+      // The animation (--video, and for --html) follows the first structure through every scene;
+      // its camera panel is the flight's viewport, the bird's-eye view beside it.
+      std::unique_ptr<FlightVideo> video;
+      if (!o->video.empty() || !o->html.empty()) {
+        video = std::make_unique<FlightVideo>(video_viz_options(size.width, size.height),
+                                              WebpAnimationOptions{}, o->video.empty() ? o->html : o->video,
+                                              static_cast<int>(o->scenes.size()) * settings.frames, 4);
+      }
       Progress progress(o->scenes.size() * structures.size() * static_cast<std::size_t>(settings.frames));
       for (std::size_t si = 0; si < o->scenes.size(); ++si) {
         const std::string& source = o->scenes[si];
@@ -128,9 +143,15 @@ CommandRunner add_bench_command(CLI::App& root) {
         const std::string label = scene_label(source);
         const FrameCamera frame_camera =
             scene_frame_camera(choice, given_path, source, scene, bounds, settings.frames, aspect);
+        bool video_done = false;
         for (CullStructure structure : structures) {
+          FlightSettings run_settings = settings;
+          if (video && !video_done) {
+            run_settings.on_frame = [&video](const VizFrame& f, int) { video->add(f); };
+          }
           try {
-            runs.push_back(fly(scene, label, si, structure, frame_camera, settings, progress));
+            runs.push_back(fly(scene, label, si, structure, frame_camera, run_settings, progress));
+            video_done = video_done || static_cast<bool>(run_settings.on_frame);
           } catch (const std::invalid_argument& e) {
             if (o->structure != "all") {
               progress.line(std::string("error: ") + source + ": " + to_string(structure) + ": " + e.what());
@@ -155,20 +176,42 @@ CommandRunner add_bench_command(CLI::App& root) {
       if (!o->csv.empty()) write_output_file(o->csv, bench_csv(runs, o->validate));
       const std::string md = bench_markdown(runs, o->validate);
       std::printf("%s", md.c_str());
-      if (!o->md.empty()) {
-        std::ostringstream doc;
-        doc << "Culling per frame (ms) along each scene's camera path: " << settings.frames << " frames at "
-            << size.width << "x" << size.height << ", stages " << stages_to_string(settings.stages)
-            << ". Culled fractions are per object, triangle and cluster over all frames; occlusion shares"
-            << " (with --validate) are occlusion-culled / hidden frustum survivors (frustum survivors the"
-            << " Embree oracle does not see), pooled over all frames.\n\n"
-            << md;
-        write_output_file(o->md, doc.str());
+      std::string video_bytes;
+      if (video && video->frames() > 0) {
+        video_bytes = video->finish();
+        if (!o->video.empty()) write_output_file(o->video, video_bytes);
+        char line[256];
+        std::snprintf(line, sizeof line,
+                      "bench: animation %dx%d, %d frames, %zu KiB (draw %.1f s, encode %.1f s)",
+                      video->width(), video->height(), video->frames(), video_bytes.size() / 1024,
+                      video->draw_ms() / 1000.0, video->encode_ms() / 1000.0);
+        progress.line(line);
       }
+      std::ostringstream preface;
+      preface << "Culling per frame (ms) along each scene's camera path: " << settings.frames << " frames at "
+              << size.width << "x" << size.height << ", stages " << stages_to_string(settings.stages)
+              << ". Culled fractions are per object, triangle and cluster over all frames; occlusion shares"
+              << " (with --validate) are occlusion-culled / hidden frustum survivors (frustum survivors the"
+              << " Embree oracle does not see), pooled over all frames. Render ms: the kept set and the"
+              << " whole scene drawn the same way (flat-shaded, 1 sample).";
+      if (!o->md.empty()) write_output_file(o->md, preface.str() + "\n\n" + md);
+      const std::string plot_title = "cullkit bench: " + stages_to_string(settings.stages);
       if (!o->plot.empty()) {
-        write_png_file(bench_plot(runs, o->scenes.size() > 1, o->validate,
-                                  "cullkit bench: " + stages_to_string(settings.stages)),
-                       o->plot);
+        write_png_file(bench_plot(runs, o->scenes.size() > 1, o->validate, plot_title), o->plot);
+      }
+      if (!o->html.empty()) {
+        BenchHtmlMedia media;
+        media.plot_png = encode_png(bench_plot(runs, o->scenes.size() > 1, o->validate, plot_title), o->html);
+        media.video_webp = video_bytes;
+        if (video) {
+          media.video_width = video->width();
+          media.video_height = video->height();
+          media.stills = video->stills();
+          media.video_caption = (runs.empty() ? std::string() : runs.front().structure) + ", " +
+                                std::to_string(video->frames()) + " frames over " +
+                                std::to_string(o->scenes.size()) + " scene(s), 25 frames per second";
+        }
+        write_output_file(o->html, bench_html("cullkit bench report", preface.str(), md, media));
       }
       const std::uint64_t false_culls = bench_false_culls(runs);
       if (o->validate && false_culls > 0) {

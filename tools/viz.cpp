@@ -144,13 +144,22 @@ void draw_structure_cells(Renderer& r, const VizFrame& f, std::uint32_t max_dept
   }
 }
 
-Framebuffer camera_view(const VizFrame& f, const VizOptions& o, int w, int h, RenderStats& stats,
-                        double& ms) {
+// The renderer and panel buffer of one view: the scratch's (grown once, reused frame after
+// frame) or fresh ones.
+void prepare_view(std::unique_ptr<Renderer>& r, Framebuffer& fb, int w, int h, int samples,
+                  int& have_samples) {
+  if (r == nullptr || have_samples != samples) {
+    r = std::make_unique<Renderer>(RendererOptions{samples, 0});
+    have_samples = samples;
+  }
+  if (fb.width() != w || fb.height() != h || !fb.has_color()) fb = Framebuffer(w, h, true, true);
+}
+
+void camera_view(const VizFrame& f, const VizOptions& o, Framebuffer& fb, Renderer& r, RenderStats& stats,
+                 double& ms) {
   const auto t0 = std::chrono::steady_clock::now();
-  Framebuffer fb(w, h, true, true);
   fb.clear_color(kSky);
   fb.clear_depth(far_depth(f.camera.depth_convention()));
-  Renderer r(RendererOptions{o.samples, 0});
   Lights lights;
   Camera cam = f.camera;
   check(r.begin(fb, cam, lights.lighting), "begin");
@@ -166,6 +175,9 @@ Framebuffer camera_view(const VizFrame& f, const VizOptions& o, int w, int h, Re
       return d;
     }
     if (!o.overlays.ghosts) return std::nullopt;
+    // Frustum-culled pieces lie wholly outside this very frustum: as ghosts they would be
+    // transformed and clipped to nothing. Skipping them keeps a 10k-object flight's frames fast.
+    if (reason == CullReason::frustum) return std::nullopt;
     d.shading = ShadingModel::unlit;
     d.color_override = reason_color(reason);
     d.xray = true;
@@ -187,12 +199,13 @@ Framebuffer camera_view(const VizFrame& f, const VizOptions& o, int w, int h, Re
   check(r.end(), "end");
   stats = r.stats();
   ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  return fb;
 }
 
-Framebuffer top_view(const VizFrame& f, const VizOptions& o, int w, int h, RenderStats& stats, double& ms) {
+void top_view(const VizFrame& f, const VizOptions& o, Framebuffer& fb, Renderer& r, RenderStats& stats,
+              double& ms) {
   const auto t0 = std::chrono::steady_clock::now();
-  Framebuffer fb(w, h, true, true);
+  const int w = fb.width();
+  const int h = fb.height();
   fb.clear_color(glm::vec4(0.16f, 0.17f, 0.2f, 1.0f));
   fb.clear_depth(far_depth(DepthConvention::standard));
   Aabb box = f.bounds;
@@ -221,7 +234,6 @@ Framebuffer top_view(const VizFrame& f, const VizOptions& o, int w, int h, Rende
   Camera cam;
   cam.set_view(view);
   cam.set_orthographic(-hx, hx, -hz, hz, 0.01f * margin, depth);
-  Renderer r(RendererOptions{o.samples, 0});
   Lights lights;
   check(r.begin(fb, cam, lights.lighting), "begin");
   draw_objects(r, f, [&](CullReason reason, const glm::vec4& base) -> std::optional<DrawOptions> {
@@ -272,7 +284,6 @@ Framebuffer top_view(const VizFrame& f, const VizOptions& o, int w, int h, Rende
   check(r.end(), "end");
   stats = r.stats();
   ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  return fb;
 }
 
 // One level of a max (farthest-depth) pyramid over `src` (+inf = empty counts as farthest).
@@ -410,8 +421,11 @@ glm::ivec2 camera_panel_size(const VizOptions& o) {
   return {cw, o.height};
 }
 
-Framebuffer render_visualisation(const VizFrame& f, const VizOptions& o, VizReport* report) {
+Framebuffer render_visualisation(const VizFrame& f, const VizOptions& o, VizReport* report,
+                                 VizScratch* scratch) {
   const auto t0 = std::chrono::steady_clock::now();
+  VizScratch local_scratch;
+  VizScratch& sc = scratch != nullptr ? *scratch : local_scratch;
   VizReport local;
   VizReport& rep = report != nullptr ? *report : local;
   rep = VizReport{};
@@ -423,13 +437,17 @@ Framebuffer render_visualisation(const VizFrame& f, const VizOptions& o, VizRepo
   const int scale = std::clamp(std::min(o.width, o.height) / 360, 1, 3);
   int top_x = 0;
   if (has_camera) {
-    blit(out, camera_view(f, o, cam_size.x, cam_size.y, rep.camera, rep.camera_ms), 0, 0);
+    prepare_view(sc.camera_renderer, sc.camera_panel, cam_size.x, cam_size.y, o.samples, sc.camera_samples);
+    camera_view(f, o, sc.camera_panel, *sc.camera_renderer, rep.camera, rep.camera_ms);
+    blit(out, sc.camera_panel, 0, 0);
     rep.has_camera = true;
     top_x = cam_size.x;
   }
   if (has_top) {
     const int tw = o.width - top_x;
-    blit(out, top_view(f, o, tw, o.height, rep.top, rep.top_ms), top_x, 0);
+    prepare_view(sc.top_renderer, sc.top_panel, tw, o.height, o.samples, sc.top_samples);
+    top_view(f, o, sc.top_panel, *sc.top_renderer, rep.top, rep.top_ms);
+    blit(out, sc.top_panel, top_x, 0);
     rep.has_top = true;
     if (top_x > 0) fill_rect(out, top_x, 0, top_x + 1, o.height, glm::vec4(0.0f, 0.0f, 0.0f, 1.0f));
     draw_text(out, top_x + 6 * scale, 6 * scale, "bird's-eye view", kText, scale);

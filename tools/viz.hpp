@@ -10,6 +10,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -71,12 +72,24 @@ struct VizReport {
   bool has_top{false};     ///< The bird's-eye view was drawn.
 };
 
+/// Renderers and panel buffers kept from one picture to the next (a flight's frames): after the
+/// first frame nothing is allocated and the renderers' bins are already grown.
+struct VizScratch {
+  std::unique_ptr<Renderer> camera_renderer;  ///< Camera view's renderer.
+  std::unique_ptr<Renderer> top_renderer;     ///< Bird's-eye view's renderer.
+  Framebuffer camera_panel;                   ///< Camera view's colour and depth.
+  Framebuffer top_panel;                      ///< Bird's-eye view's colour and depth.
+  int camera_samples{0};                      ///< Samples camera_renderer was made for.
+  int top_samples{0};                         ///< Samples top_renderer was made for.
+};
+
 /// Colour of a cull reason (visible: neutral grey-green).
 [[nodiscard]] glm::vec4 reason_color(CullReason reason);
 /// Renders the composed picture into a new framebuffer of options.width x options.height.
 /// Throws std::runtime_error when the rasterizer refuses a draw (message names the status).
+/// `scratch` (optional) carries renderers and buffers over to the next call.
 [[nodiscard]] Framebuffer render_visualisation(const VizFrame& frame, const VizOptions& options,
-                                               VizReport* report = nullptr);
+                                               VizReport* report = nullptr, VizScratch* scratch = nullptr);
 /// The panel size the culled camera should use for a picture (aspect of the camera panel).
 [[nodiscard]] glm::ivec2 camera_panel_size(const VizOptions& options);
 

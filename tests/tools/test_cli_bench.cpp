@@ -115,7 +115,8 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
                                              "frustum_triangles_culled",
                                              "portal_triangles_culled",
                                              "backface_triangles_culled",
-                                             "occlusion_triangles_culled"};
+                                             "occlusion_triangles_culled",
+                                             "raster_all_ms"};
   ASSERT_EQ(header, expected);
   std::map<std::string, double> bytes;                         // scene/structure -> bytes column
   std::map<std::string, double> pooled_hidden, pooled_culled;  // scene/structure -> sums
@@ -129,6 +130,7 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
     EXPECT_LE(kept, objects);
     EXPECT_GE(std::stod(f[10]), 0.0);
     EXPECT_GE(std::stod(f[18]), 0.0) << "raster_ms";
+    EXPECT_GE(std::stod(f[39]), 0.0) << "raster_all_ms";
     EXPECT_EQ(f[20], "0") << "false culls in " << lines[i];
     const double tight = std::stod(f[21]);
     EXPECT_GE(tight, 0.0);
@@ -240,7 +242,7 @@ TEST(CliBench, ClusterAndTriangleColumnsOnAClusteredScene) {
   EXPECT_GT(clusters_culled, 0.0) << "the stages cull clusters of the one big mesh";
   // The table's cluster and triangle columns are filled (not n/a).
   const std::string row = r.out.substr(r.out.find("| zdm2 | bvh |"));
-  EXPECT_EQ(std::count(row.begin(), row.begin() + static_cast<long>(row.find('\n')), '|'), 28) << row;
+  EXPECT_EQ(std::count(row.begin(), row.begin() + static_cast<long>(row.find('\n')), '|'), 31) << row;
   EXPECT_EQ(row.substr(0, row.find('\n')).find("| n/a | n/a | n/a | n/a | n/a |"), std::string::npos) << row;
 }
 
@@ -280,8 +282,9 @@ TEST(CliBench, PathFileIsUsed) {
   const auto lines = split(slurp(csv), '\n');
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const auto f = csv_fields(lines[i]);
-    ASSERT_EQ(f.size(), 39u) << lines[i];
+    ASSERT_EQ(f.size(), 40u) << lines[i];
     for (std::size_t k = 19; k < 29; ++k) EXPECT_EQ(f[k], "") << k << ": " << lines[i];
+    EXPECT_EQ(f[39], "") << "--no-raster leaves raster_all_ms empty: " << lines[i];
   }
   EXPECT_NE(r.out.find("| n/a | n/a | n/a |"), std::string::npos) << r.out;
 }
