@@ -89,35 +89,52 @@ figure{margin:.8em 0}img.media{max-width:100%;height:auto;display:block;border:1
 figcaption{font-size:13px;color:#566}.stills{display:grid;grid-template-columns:repeat(auto-fill,minmax(360px,1fr));gap:12px}
 )";
 
-// Checks, once the page has loaded, that every embedded picture decoded and (where the browser
-// has ImageDecoder) counts the animation's frames; the results land on <body> as data-media-*
-// attributes and failures on the console, so a headless browser can verify the page.
-constexpr const char* kScript = R"((async function () {
-  const imgs = Array.from(document.querySelectorAll('img.media'));
-  const failed = [];
-  await Promise.all(imgs.map(function (img) {
-    return img.decode().then(function () { if (!img.naturalWidth) failed.push(img.id); },
-                             function () { failed.push(img.id); });
-  }));
+// Checks, once the page has loaded, that every embedded picture decodes to something (drawn
+// into a canvas, which decodes it at once: not one flat colour) and, where the browser has
+// ImageDecoder, counts the animation's frames. Results land on <body> as data-media-*
+// attributes and failures on the console, so a headless browser can verify the page; a timer
+// stays pending until the count is in, so `--dump-dom` (virtual time) waits for it.
+constexpr const char* kScript = R"(window.addEventListener('load', function () {
   const body = document.body.dataset;
+  const failed = [];
+  const canvas = document.createElement('canvas');
+  const imgs = Array.from(document.querySelectorAll('img.media'));
+  for (const img of imgs) {
+    let ok = img.complete && img.naturalWidth > 0;
+    if (ok) {
+      canvas.width = img.naturalWidth;
+      canvas.height = img.naturalHeight;
+      const ctx = canvas.getContext('2d', {willReadFrequently: true});
+      ctx.drawImage(img, 0, 0);
+      const px = ctx.getImageData(0, 0, canvas.width, canvas.height).data;
+      let lo = 255, hi = 0;
+      for (let k = 0; k < px.length; k += 4) { lo = Math.min(lo, px[k]); hi = Math.max(hi, px[k]); }
+      ok = hi > lo;
+    }
+    if (!ok) failed.push(img.id);
+  }
   body.mediaDecoded = String(imgs.length - failed.length);
   body.mediaFailed = String(failed.length);
   if (failed.length) console.error('cullkit report: pictures that did not decode: ' + failed.join(', '));
   const video = document.getElementById('video');
+  let pending = false;
   if (video && 'ImageDecoder' in window) {
-    try {
-      const b64 = video.src.slice(video.src.indexOf(',') + 1);
-      const bytes = Uint8Array.from(atob(b64), function (c) { return c.charCodeAt(0); });
-      const dec = new ImageDecoder({data: bytes, type: 'image/webp'});
-      await dec.completed;
+    pending = true;
+    const b64 = video.src.slice(video.src.indexOf(',') + 1);
+    const bytes = Uint8Array.from(atob(b64), function (c) { return c.charCodeAt(0); });
+    const dec = new ImageDecoder({data: bytes, type: 'image/webp'});
+    dec.tracks.ready.then(function () { return dec.completed; }).then(function () {
       video.dataset.frames = String(dec.tracks.selectedTrack.frameCount);
       dec.close();
-    } catch (e) {
+    }).catch(function (e) {
       console.error('cullkit report: the animation did not decode: ' + e);
-    }
+    }).finally(function () { pending = false; });
   }
-  body.mediaChecked = 'yes';
-})();
+  let polls = 0;
+  (function wait() {
+    if (pending && polls++ < 400) setTimeout(wait, 25); else body.mediaChecked = 'yes';
+  })();
+});
 )";
 
 std::string img_tag(const char* id, std::string_view mime, std::string_view bytes, int width, int height,

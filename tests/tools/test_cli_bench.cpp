@@ -228,7 +228,7 @@ TEST(CliBench, ClusterAndTriangleColumnsOnAClusteredScene) {
   double clusters_culled = 0.0;
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const auto f = csv_fields(lines[i]);
-    ASSERT_EQ(f.size(), 39u);
+    ASSERT_EQ(f.size(), 40u);
     const double clusters = std::stod(f[29]);
     EXPECT_GT(clusters, 0.0);
     double culled = 0.0;

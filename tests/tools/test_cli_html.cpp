@@ -174,7 +174,7 @@ TEST(CliHtml, HeadlessChromiumDecodesEverythingWithoutErrors) {
   EXPECT_EQ(count(d, "<tr>"), 5u);
   // No console output at all: errors (CSP violations, decode failures) are logged as CONSOLE.
   const std::string l = slurp(log);
-  EXPECT_EQ(l.find(":CONSOLE("), std::string::npos) << l;
+  EXPECT_EQ(l.find(":CONSOLE"), std::string::npos) << l;
 }
 
 }  // namespace
