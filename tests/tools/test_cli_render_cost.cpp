@@ -48,8 +48,8 @@ TEST(CliRenderCost, RenderStatsReportKeptAndWholeSceneDrawTimes) {
 TEST(CliRenderCost, BenchTableCellFollowsTheCsv) {
   TempDir dir("cost");
   const std::string csv = dir.file("b.csv");
-  const auto r = run_cli(
-      "bench gen:city:n=400 --frames 5 --structure bvh --size 160x96 --csv '" + csv + "'", dir);
+  const auto r =
+      run_cli("bench gen:city:n=400 --frames 5 --structure bvh --size 160x96 --csv '" + csv + "'", dir);
   ASSERT_EQ(r.code, 0) << r.err;
   const auto lines = split(slurp(csv), '\n');
   ASSERT_EQ(lines.size(), 6u);
