@@ -86,7 +86,7 @@ table{border-collapse:collapse;font-size:13px;white-space:nowrap}
 th,td{padding:3px 8px;border-bottom:1px solid #e6e9ef}th{background:#eef1f5;position:sticky;top:0;text-align:left}
 td.num{text-align:right;font-variant-numeric:tabular-nums}tbody tr:hover{background:#f3f6fb}
 figure{margin:.8em 0}img.media{max-width:100%;height:auto;display:block;border:1px solid #d0d5dd;image-rendering:auto}
-figcaption{font-size:13px;color:#566}.stills{display:grid;grid-template-columns:repeat(auto-fill,minmax(360px,1fr));gap:12px}
+figcaption{font-size:13px;color:#566}.stills{display:grid;grid-template-columns:repeat(auto-fill,minmax(440px,1fr));gap:12px}
 )";
 
 // Checks, once the page has loaded, that every embedded picture decodes to something (drawn

@@ -72,19 +72,20 @@ struct Report {
 // Two scenes x two structures, 6 frames each: the animation follows bvh (the first structure)
 // through both scenes (12 frames).
 const Report& report() {
-  static Report* r = [] {
-    auto* rep = new Report;
+  static Report rep;  // destroyed at exit: its TempDir removes the scratch files
+  static const bool made = [] {
     const auto res = run_cli(
-        "bench gen:city:n=300,seed=1 gen:rooms:n=60,seed=1 --frames 6 --structure bvh,flat"
-        " --size 192x108 --md '" +
-            rep->md_file + "' --html '" + rep->html_file + "'",
-        rep->dir);
+        "bench gen:city:n=300,seed=1 gen:rooms:n=60,seed=1 --frames 6 --structure bvh,flat --size 192x108 "
+        "--md '" +
+            rep.md_file + "' --html '" + rep.html_file + "'",
+        rep.dir);
     EXPECT_EQ(res.code, 0) << res.err;
-    rep->html = slurp(rep->html_file);
-    rep->md = slurp(rep->md_file);
-    return rep;
+    rep.html = slurp(rep.html_file);
+    rep.md = slurp(rep.md_file);
+    return true;
   }();
-  return *r;
+  (void)made;
+  return rep;
 }
 
 TEST(CliHtml, PageHoldsTheTableAndEmbeddedMedia) {
