@@ -87,9 +87,15 @@ RunRecord fly(const Scene& scene, const std::string& label, std::size_t scene_in
     }
     FrameRecord f = record_stats(run.stats);
     // The kept set and the whole scene drawn the same way: what culling saved the renderer.
-    f.raster_ms =
-        settings.raster ? timed_shaded_draw(renderer, fb, scene, run.culler, run.objects, cam) : NAN;
-    f.raster_all_ms = settings.raster ? timed_shaded_draw(renderer, fb, scene, run.culler, {}, cam) : NAN;
+    // The order alternates per frame so that neither draw always runs on the other's warm caches.
+    f.raster_ms = f.raster_all_ms = NAN;
+    if (settings.raster && k % 2 == 0) {
+      f.raster_ms = timed_shaded_draw(renderer, fb, scene, run.culler, run.objects, cam);
+      f.raster_all_ms = timed_shaded_draw(renderer, fb, scene, run.culler, {}, cam);
+    } else if (settings.raster) {
+      f.raster_all_ms = timed_shaded_draw(renderer, fb, scene, run.culler, {}, cam);
+      f.raster_ms = timed_shaded_draw(renderer, fb, scene, run.culler, run.objects, cam);
+    }
     if (oracle) {
       const View view =
           make_view(cam.view(), cam.projection(), size.width, size.height, cam.depth_convention());

@@ -62,19 +62,21 @@ std::string draw_cell(const RunRecord& r, Get get) {
   return median_p95(r, get);
 }
 
-// What culling saved the renderer: 1 - (kept set draw time / whole scene draw time), both
-// summed over the frames; "n/a" without draws.
+// What culling saved the renderer: 1 - the median over the frames of (kept set draw time /
+// whole scene draw time) and the median speed-up; per-frame ratios pair each frame's two draws,
+// so a stall on a loaded machine moves one frame's ratio, not the whole figure. "n/a" without
+// draws.
 std::string saved_cell(const RunRecord& r) {
-  double kept = 0.0;
-  double all = 0.0;
+  std::vector<double> ratio;
   for (const FrameRecord& f : r.frames) {
-    if (!std::isfinite(f.raster_ms) || !std::isfinite(f.raster_all_ms)) return "n/a";
-    kept += f.raster_ms;
-    all += f.raster_all_ms;
+    if (!std::isfinite(f.raster_ms) || !std::isfinite(f.raster_all_ms) || f.raster_all_ms <= 0.0)
+      return "n/a";
+    ratio.push_back(f.raster_ms / f.raster_all_ms);
   }
-  if (all <= 0.0) return "n/a";
+  if (ratio.empty()) return "n/a";
+  const double m = percentile(ratio, 0.5);
   char buf[64];
-  std::snprintf(buf, sizeof buf, "%.1f%% (%.2fx)", 100.0 * (1.0 - kept / all), kept > 0.0 ? all / kept : 0.0);
+  std::snprintf(buf, sizeof buf, "%.1f%% (%.2fx)", 100.0 * (1.0 - m), m > 0.0 ? 1.0 / m : 0.0);
   return buf;
 }
 

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -60,22 +61,22 @@ TEST(CliRenderCost, BenchTableCellFollowsTheCsv) {
   const std::size_t kept_col = col("raster_ms");
   const std::size_t all_col = col("raster_all_ms");
   ASSERT_LT(all_col, header.size());
-  double kept = 0.0;
-  double all = 0.0;
+  std::vector<double> ratio;
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const auto f = split(lines[i], ',');
     ASSERT_EQ(f.size(), header.size()) << lines[i];
     EXPECT_GT(std::stod(f[all_col]), 0.0) << lines[i];
-    kept += std::stod(f[kept_col]);
-    all += std::stod(f[all_col]);
+    ratio.push_back(std::stod(f[kept_col]) / std::stod(f[all_col]));
   }
-  // The Markdown row's last cell: "S% (X.XXx)" pooled over the frames.
+  // The Markdown row's last cell: "S% (X.XXx)" from the median per-frame ratio (5 frames: the
+  // middle one).
+  std::sort(ratio.begin(), ratio.end());
   const std::string row = r.out.substr(r.out.find("| city:n=400 | bvh |"));
   const std::string line = row.substr(0, row.find('\n'));
   const auto cells = split(line, '|');
   const std::string saved = cells[cells.size() - 1];
   ASSERT_NE(saved.find('%'), std::string::npos) << line;
-  EXPECT_NEAR(std::stod(saved), 100.0 * (1.0 - kept / all), 0.11) << line;
+  EXPECT_NEAR(std::stod(saved), 100.0 * (1.0 - ratio[2]), 0.11) << line;
   EXPECT_NE(r.out.find("render time saved (speed-up)"), std::string::npos);
 }
 
