@@ -70,6 +70,7 @@ RunRecord fly(const Scene& scene, const std::string& label, std::size_t scene_in
   }
   Renderer renderer(RendererOptions{1, 0});
   Framebuffer fb(size.width, size.height, true, true);
+  ClusterDrawList clusters(scene, run.culler);
   RunRecord rec;
   rec.scene = label;
   rec.structure = to_string(structure);
@@ -90,11 +91,13 @@ RunRecord fly(const Scene& scene, const std::string& label, std::size_t scene_in
     // The order alternates per frame so that neither draw always runs on the other's warm caches.
     f.raster_ms = f.raster_all_ms = NAN;
     if (settings.raster && k % 2 == 0) {
-      f.raster_ms = timed_shaded_draw(renderer, fb, scene, run.culler, run.objects, cam);
-      f.raster_all_ms = timed_shaded_draw(renderer, fb, scene, run.culler, {}, cam);
+      f.raster_ms =
+          timed_shaded_draw(renderer, fb, scene, run.culler, &clusters, run.objects, run.clusters, cam);
+      f.raster_all_ms = timed_shaded_draw(renderer, fb, scene, run.culler, nullptr, {}, {}, cam);
     } else if (settings.raster) {
-      f.raster_all_ms = timed_shaded_draw(renderer, fb, scene, run.culler, {}, cam);
-      f.raster_ms = timed_shaded_draw(renderer, fb, scene, run.culler, run.objects, cam);
+      f.raster_all_ms = timed_shaded_draw(renderer, fb, scene, run.culler, nullptr, {}, {}, cam);
+      f.raster_ms =
+          timed_shaded_draw(renderer, fb, scene, run.culler, &clusters, run.objects, run.clusters, cam);
     }
     if (oracle) {
       const View view =

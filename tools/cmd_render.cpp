@@ -188,8 +188,8 @@ CommandRunner add_render_command(CLI::App& root) {
       if (!o->stats.empty()) {
         // What culling saved: the kept set against every object, drawn the same way at the
         // camera panel's size and samples (medians of three).
-        const RenderCost cost =
-            measure_render_cost(scene, run->culler, run->objects, view.camera, panel.x, panel.y, o->samples);
+        const RenderCost cost = measure_render_cost(scene, run->culler, run->objects, run->clusters,
+                                                    view.camera, panel.x, panel.y, o->samples);
         char buf[160];
         std::snprintf(buf, sizeof buf,
                       "; shaded draw %.2f ms kept, %.2f ms whole scene (culling saved %.0f%%)", cost.kept_ms,

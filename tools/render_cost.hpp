@@ -8,17 +8,43 @@
 #include <cullkit/raster/renderer.hpp>
 #include <cullkit/scene/scene.hpp>
 
+#include <cstdint>
 #include <span>
+#include <vector>
 
 namespace cullkit::cli {
 
-/// Draws the culler's objects whose entry in `objects` is CullReason::visible (every object
-/// when `objects` is empty: the scene without culling) into `fb` through `camera`, flat-shaded,
-/// and returns the wall time in ms (clear, begin() to end()); NaN when the renderer refuses the
-/// frame.
+/// The clustered objects' index buffers regrouped by cluster, built once per culler, so that the
+/// kept set of a clustered mesh is drawn as an engine submits it: only its visible clusters
+/// (gathered into one index buffer per primitive and draw).
+struct ClusterDrawList {
+  /// Indices [first, first + count) of one cluster within Primitive::indices.
+  struct Range {
+    std::uint32_t cluster{0};  ///< Global cluster index.
+    std::uint32_t first{0};    ///< First index.
+    std::uint32_t count{0};    ///< Index count (3 per triangle).
+  };
+  /// One primitive's indices sorted by cluster and its ranges.
+  struct Prim {
+    std::vector<std::uint32_t> indices;  ///< The primitive's triangles, grouped by cluster.
+    std::vector<Range> ranges;           ///< In index order.
+  };
+  std::vector<std::vector<Prim>> objects;  ///< Per object; empty for objects that are one unit.
+  std::vector<std::uint32_t> scratch;      ///< The visible clusters' indices of the primitive being drawn.
+
+  /// Groups every clustered object's triangles (Culler::cluster_of_triangle()).
+  ClusterDrawList(const Scene& scene, const Culler& culler);
+};
+
+/// Draws the kept set into `fb` through `camera`, flat-shaded: the objects whose entry in
+/// `objects` is CullReason::visible, and of clustered ones (with `list`) only the clusters whose
+/// entry in `clusters` is visible. With `objects` empty it draws every object whole (the scene
+/// without culling). Returns the wall time in ms (clear, begin() to end()); NaN when the
+/// renderer refuses the frame.
 [[nodiscard]] double timed_shaded_draw(Renderer& renderer, Framebuffer& fb, const Scene& scene,
-                                       const Culler& culler, std::span<const CullReason> objects,
-                                       const Camera& camera);
+                                       const Culler& culler, ClusterDrawList* list,
+                                       std::span<const CullReason> objects,
+                                       std::span<const CullReason> clusters, const Camera& camera);
 
 /// The kept set against the whole scene, ms.
 struct RenderCost {
@@ -31,7 +57,8 @@ struct RenderCost {
 /// Medians of three timed draws each (after one untimed warm-up of each), width x height,
 /// `samples` per pixel (1 or 4).
 [[nodiscard]] RenderCost measure_render_cost(const Scene& scene, const Culler& culler,
-                                             std::span<const CullReason> objects, const Camera& camera,
+                                             std::span<const CullReason> objects,
+                                             std::span<const CullReason> clusters, const Camera& camera,
                                              int width, int height, int samples);
 
 }  // namespace cullkit::cli
