@@ -110,3 +110,31 @@ TEST(CliVideo, UsageAndOutputErrors) {
 }
 
 }  // namespace
+
+namespace {
+
+// `render --path --video` draws the progress bar on a terminal (`script` provides one) and
+// keeps a logged stderr free of redraws.
+TEST(CliVideo, RenderProgressBarOnATerminal) {
+  TempDir dir("video");
+  const std::string path = dir.file("p.json");
+  ASSERT_EQ(run_cli("path gen:city:n=60 --out '" + path + "'", dir).code, 0);
+  const std::string args = "render gen:city:n=60 --path '" + path +
+                           "' --frames 6 --size 160x90 --samples 1 --video '" + dir.file("v.webp") + "'";
+  const auto logged = run_cli(args, dir);
+  ASSERT_EQ(logged.code, 0) << logged.err;
+  EXPECT_EQ(logged.err.find('\r'), std::string::npos) << logged.err;
+  if (std::system("command -v script >/dev/null 2>&1") != 0) GTEST_SKIP() << "no script(1) for a terminal";
+  const std::string log = dir.file("tty.log");
+  std::string quoted;  // args inside script's double-quoted command
+  for (char c : args) quoted += c == '"' ? std::string("\\\"") : std::string(1, c);
+  const std::string cmd = "script -qec \"'" + std::string(CULLKIT_CLI_PATH) + "' " + quoted +
+                          " >/dev/null\" '" + log + "' >/dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0);
+  const std::string tty = slurp(log);
+  EXPECT_NE(tty.find('\r'), std::string::npos) << "a terminal gets the redrawn bar: " << tty;
+  EXPECT_NE(tty.find("100%"), std::string::npos) << tty;
+  EXPECT_NE(tty.find("frame 6"), std::string::npos) << tty;
+}
+
+}  // namespace
