@@ -28,6 +28,7 @@ CullStatus check_call(const CullerImpl& c, const ContextImpl& ctx, std::span<con
   if (c.revision && c.revision->load(std::memory_order_relaxed) != c.built_revision) {
     return CullStatus::scene_changed;
   }
+  if (c.dyn.pending) return CullStatus::update_pending;
   if (views.size() > static_cast<std::size_t>(Culler::max_views)) return CullStatus::too_many_views;
   if (outputs.size() != views.size() || (!stats.empty() && stats.size() != views.size())) {
     return CullStatus::output_too_small;
@@ -155,6 +156,8 @@ const char* to_string(CullStatus s) noexcept {
       return "more views than Culler::max_views";
     case CullStatus::scene_changed:
       return "the scene graph gained nodes or mesh bounds after the culler was built";
+    case CullStatus::update_pending:
+      return "objects were moved, added or removed since the last Culler::update()";
   }
   return "unknown";
 }
@@ -240,6 +243,8 @@ CullStatus Culler::cull_views(std::span<const View> views, CullContext& context,
   const auto t_start = detail::Clock::now();
   const CullerImpl& s = *impl_;
   ContextImpl& ctx = *context.impl_;
+  // A context of this culler made before adds or a rebuild grows now (allocates once).
+  if (ctx.generation == s.generation && ctx.layout != s.dyn.layout) detail::size_context(s, ctx);
   if (const CullStatus status = detail::check_call(s, ctx, views, outputs, stats); status != CullStatus::ok) {
     return status;
   }

@@ -73,18 +73,20 @@ void split_oversize_objects(std::vector<BoxPrimitive>& prims, std::vector<std::u
   prims = std::move(kept);
 }
 
-// Builds the spatial index of config.structure over the objects (and the BVH fast-path layout);
-// returns its node count.
-std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits& units,
+}  // namespace
+
+std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits& units, DynamicState& dyn,
                                      SpatialStructures& out) {
-  // Objects with empty bounds (no triangles) are never visible and stay out of the index.
+  // Objects with empty bounds (no triangles) are never visible and stay out of the index, as do
+  // removed ones.
   std::vector<BoxPrimitive> prims;
   prims.reserve(units.node.size());
   for (std::uint32_t o = 0; o < units.node.size(); ++o) {
-    if (!units.aabb[o].empty()) prims.push_back({o, units.aabb[o]});
+    if (!units.aabb[o].empty() && dyn.state[o] == DynamicState::live) prims.push_back({o, units.aabb[o]});
   }
   if (config.structure == CullStructure::kdtree || config.structure == CullStructure::bsp) {
     split_oversize_objects(prims, out.overflow);
+    for (const std::uint32_t o : out.overflow) dyn.tree_ref[o] = DynamicState::overflow;
   }
   if (prims.empty()) return 0;  // an empty scene keeps the empty variant: nothing to traverse
   const std::uint32_t leaf = std::max<std::uint32_t>(1, config.leaf_size);
@@ -94,11 +96,31 @@ std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits
     throw std::invalid_argument(std::string("building the ") + to_string(config.structure) +
                                 " for culling failed: " + e.what());
   }
-  if (const Bvh* bvh = std::get_if<Bvh>(&out.index)) out.flat_bvh.build(*bvh, units.triangles);
+  // Loose trees hand out handle i for input i; the KD-tree and BSP refer to their inputs.
+  for (std::size_t i = 0; i < prims.size(); ++i) {
+    dyn.tree_ref[prims[i].id] =
+        (config.structure == CullStructure::octree || config.structure == CullStructure::quadtree)
+            ? static_cast<std::uint32_t>(i)
+            : 0u;
+  }
+  if (const Bvh* bvh = std::get_if<Bvh>(&out.index)) {
+    out.flat_bvh.build(*bvh, units.triangles, units.node.size());
+    // The fast path's layout is all cull() reads: the index itself is not kept.
+    out.index = std::monostate{};
+    return out.flat_bvh.nodes.size();
+  }
   std::size_t nodes = 0;
-  visit_spatial_index(out, [&](const auto& index) { nodes = index.stats().nodes; });
+  visit_spatial_index(out, [&](const auto& index) {
+    if constexpr (requires { index.allocated_nodes(); }) {
+      nodes = index.allocated_nodes();
+    } else {
+      nodes = index.stats().nodes;
+    }
+  });
   return nodes;
 }
+
+namespace {
 
 // Throws std::invalid_argument naming the first setting Culler::build cannot accept.
 void validate_config(const Scene& scene, const CullerConfig& config) {
@@ -160,6 +182,7 @@ Culler Culler::build(const Scene& scene, const CullerConfig& config) {
   for (const std::uint32_t t : impl->units.triangles) impl->total_triangles += t;
   detail::build_portal_graph(scene, impl->portals);
   impl->spatial = std::make_unique<detail::SpatialStructures>();
+  detail::init_dynamic_state(*impl);
   switch (config.structure) {
     case CullStructure::flat:
       impl->structure_nodes = 0;
@@ -173,7 +196,7 @@ Culler Culler::build(const Scene& scene, const CullerConfig& config) {
     case CullStructure::kdtree:
     case CullStructure::bsp:
     case CullStructure::bvh:
-      impl->structure_nodes = detail::build_spatial_structures(config, impl->units, *impl->spatial);
+      detail::rebuild_structure(*impl);
       break;
     default:
       throw std::invalid_argument(std::string("structure '") + to_string(config.structure) +
@@ -185,9 +208,21 @@ Culler Culler::build(const Scene& scene, const CullerConfig& config) {
 
 CullContext Culler::make_context() const {
   CullContext ctx;
-  detail::ContextImpl& c = *ctx.impl_;
-  const detail::CullerImpl& s = *impl_;
+  detail::size_context(*impl_, *ctx.impl_);
+  return ctx;
+}
+
+namespace detail {
+
+void size_context(const CullerImpl& s, ContextImpl& c) {
+  // Every buffer is sized afresh: after adds or a rebuild a context starts over like a new one
+  // (coherency hints and last frame's visible set are only hints).
   c.generation = s.generation;
+  c.layout = s.dyn.layout;
+  for (auto& v : c.views) {
+    v.has_previous = false;
+    v.bvh_stamp_valid = false;
+  }
   const std::size_t n = s.units.node.size(), k = s.units.clusters.size();
   std::size_t max_clusters_per_object = 0;
   for (std::size_t o = 0; o < n; ++o) {
@@ -198,6 +233,8 @@ CullContext Culler::make_context() const {
   c.ids.resize(std::max(n, max_clusters_per_object));
   c.level_mask.resize(s.graph.max_depth + 2);
   for (auto& v : c.views) {
+    v.survivors.clear();
+    v.survivor_inside.clear();
     v.survivors.reserve(n);
     v.survivor_inside.reserve(n);
     v.node_hints.assign(s.structure_nodes, 0);
@@ -206,6 +243,7 @@ CullContext Culler::make_context() const {
     v.previous_visible.assign(n, 0);
     if (has_stage(s.config.stages, CullStage::occlusion) && s.spatial) {
       v.node_stamp.assign(s.spatial->flat_bvh.nodes.size(), 0u);
+      v.bvh_stamp = 0;
     }
   }
   const std::size_t cells = s.portals.cell_bounds.size();
@@ -237,13 +275,14 @@ CullContext Culler::make_context() const {
     }
     (void)c.occlusion.resize(s.config.occlusion.width, s.config.occlusion.height,
                              s.config.simd);  // size checked in build()
-    c.occlusion.reserve_vertices(max_vertices);
+    c.occlusion.reserve_vertices(std::max(max_vertices, s.dyn.max_occluder_vertices));
     c.occluder_objects.reserve(n);
     c.occluder_clusters.reserve(k);
   }
   // Size the KD-tree/BSP mailbox now so that no frame allocates (one stamp per object).
   c.query_scratch.begin(n);
-  return ctx;
 }
+
+}  // namespace detail
 
 }  // namespace cullkit

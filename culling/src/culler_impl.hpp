@@ -49,9 +49,9 @@ struct CullUnits {
   std::vector<NodeId> node;                   // object -> scene node
   std::vector<std::int32_t> object_mesh;      // object -> mesh index
   std::vector<std::uint32_t> object_of_node;  // node -> object or no_index
-  std::vector<Aabb> aabb;
-  std::vector<Sphere> sphere;
-  std::vector<Obb> obb;
+  std::vector<Aabb> aabb;                     // world box as of the last update()
+  std::vector<Aabb> local_aabb;               // local box (mesh bounds or ObjectDesc::local_bounds)
+  std::vector<glm::mat4> world;               // local-to-world matrix as of the last set_world()
   std::vector<float> cx, cy, cz, ex, ey, ez;  // SoA of aabb (centre / half extent)
   std::vector<std::uint32_t> triangles;       // per object
   std::vector<std::uint32_t> cluster_begin;   // objects + 1 entries
@@ -88,6 +88,8 @@ struct CullUnits {
     float cutoff;
   };
   std::vector<LocalCone> local_cone;
+  std::vector<Aabb> local_cluster_aabb;      // per local cluster: box of its vertices
+  std::vector<Sphere> local_cluster_sphere;  // per local cluster: sphere about that box's centre
 
   [[nodiscard]] AabbSoaView object_soa() const noexcept { return {cx, cy, cz, ex, ey, ez}; }
   [[nodiscard]] AabbSoaView cluster_soa() const noexcept { return {kcx, kcy, kcz, kex, key, kez}; }
@@ -96,12 +98,13 @@ struct CullUnits {
   template <class F>
   void for_each_buffer(F&& f) const {
     apply_to_each(f, node, object_mesh, prim_triangles);
-    apply_to_each(f, object_of_node, aabb, sphere, obb, triangles, cluster_begin, cell);
+    apply_to_each(f, object_of_node, aabb, local_aabb, world, triangles, cluster_begin, cell);
     apply_to_each(f, touch_begin, touch_cells, clusters, cluster_local, local_index_begin, local_indices);
     apply_to_each(f, kcx, kcy, kcz, kex, key, kez);
     apply_to_each(f, mesh_prim_begin, prim_tri_begin, tri_cluster, mesh_cluster_first, local_primitive);
     apply_to_each(f, prim_opposite_begin, prim_opposite, local_opposite);
-    apply_to_each(f, local_vertex_begin, local_vertices, local_cone);
+    apply_to_each(f, local_vertex_begin, local_vertices, local_cone, local_cluster_aabb,
+                  local_cluster_sphere);
     for_each_object_soa_buffer(f);
   }
   /// Calls f on the object SoA arrays (the flat structure's whole traversal data).
@@ -117,10 +120,10 @@ struct CullUnits {
 /// or an index count that is not a multiple of 3 (scene_checks.cpp; runs before meshoptimizer).
 void check_scene(const Scene& scene);
 
-/// The copy of the scene a Culler reads after build: what the occlusion stage draws occluders
-/// with (the graph as it was, for its world matrices, and the meshes' positions, indices and
-/// material flags; normals and names left out). Empty when occlusion is not configured: no other
-/// stage reads the scene after build.
+/// The copy of the scene a Culler reads after build: the meshes' positions, indices and material
+/// flags the occlusion stage draws occluders with (world matrices are CullUnits::world; normals,
+/// names and the graph left out). Empty when occlusion is not configured: no other stage reads
+/// the scene after build.
 struct SceneSnapshot {
   Scene scene;
   /// Heap bytes of the copy.
@@ -131,6 +134,14 @@ void take_snapshot(const Scene& scene, bool occlusion, SceneSnapshot& out);
 
 /// Builds objects and clusters from a scene (throws std::invalid_argument on bad input).
 void build_units(const Scene& scene, const ClusterConfig& config, CullUnits& units);
+/// True when the linear part is a rotation (mirrored or not) times a uniform scale (to a relative
+/// tolerance of 1e-5): such a matrix maps a valid normal cone to a valid normal cone.
+[[nodiscard]] bool is_similarity(const glm::mat3& a) noexcept;
+/// World bounds of mesh-local cluster `lc` of an instance with matrix `w`: box and sphere
+/// transformed from the cluster's local ones (conservative under any affine matrix); the cone
+/// transformed when `similar`, otherwise set to "cannot cull" (the build then recomputes it).
+void place_cluster(const CullUnits& u, std::uint32_t lc, const glm::mat4& w, bool similar,
+                   ClusterInfo& ci) noexcept;
 /// Assigns objects to cells (an object belongs to a cell only when its box lies inside it).
 void assign_cells(const Scene& scene, CullUnits& units);
 
@@ -191,12 +202,20 @@ struct FlatBvh {
   std::vector<std::uint32_t> range_begin, range_end;  // per node: subtree leaf slots
   std::vector<float> cx, cy, cz, ex, ey, ez;          // leaf-order boxes (centre / half extent)
   std::vector<std::uint64_t> triangle_prefix;         // slots + 1
-  void build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles);
+  std::vector<std::uint32_t> slot_of;                 // per object id: leaf slot or no_index
+  void build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles, std::size_t ids_total);
+  /// Writes object `id`'s box into its leaf slot (SoA) in place.
+  void set_box(std::uint32_t id, const Aabb& box) noexcept;
+  /// Empties the leaf slot of object `id` (a removed object: its box can be seen by nothing).
+  void clear_box(std::uint32_t id) noexcept;
+  /// Recomputes every node box bottom-up from the leaf SoA boxes; returns the SAH cost
+  /// (traversal and intersection cost 1, relative to the root's area), as Bvh::sah_cost().
+  double refit(std::span<const Aabb> object_boxes) noexcept;
   /// Calls f on every array.
   template <class F>
   void for_each_buffer(F&& f) const {
     apply_to_each(f, nodes, ids, range_begin, range_end, cx, cy, cz, ex, ey, ez);
-    apply_to_each(f, triangle_prefix);
+    apply_to_each(f, triangle_prefix, slot_of);
   }
 };
 /// What the fast path counted.
@@ -211,6 +230,42 @@ struct ViewScratch;
 FlatBvhResult frustum_flat_bvh(const FlatBvh& tree, const PlaneSet& planes, CoherencyHint* node_hints,
                                SimdLevel simd, ViewScratch& vs, CullReason* out, Containment* scratch);
 
+/// Changes recorded by the object API and what the configured structure needs to follow them
+/// (culler_objects.cpp; see "Engine objects and the update model" in culler.hpp).
+struct DynamicState {
+  static constexpr std::uint8_t live = 0, removed = 1, free_id = 2;
+  static constexpr std::uint32_t overflow = no_index - 1;  // tree_ref: tested directly, not in the tree
+  std::vector<std::uint8_t> state;         // per id: live, removed (still referenced) or free_id
+  std::vector<std::uint8_t> dirty;         // per id: in `moved`
+  std::vector<std::uint32_t> moved;        // ids given a matrix since the last update()
+  std::vector<std::uint32_t> added;        // ids added since the last update()
+  std::vector<std::uint32_t> removed_ids;  // ids removed since the last update()
+  std::vector<std::uint32_t> free_ids;     // reusable ids
+  std::vector<std::uint32_t> quarantine;   // removed ids the built structure still refers to
+  std::vector<std::uint8_t> detached;      // per id: ignore the built structure's entry
+  std::uint32_t detached_count{0};
+  std::vector<std::uint32_t> side;      // ids tested one by one beside the structure
+  std::vector<std::uint32_t> side_pos;  // per id: index in side, or no_index
+  std::vector<std::uint32_t> tree_ref;  // per id: loose-tree handle; KD/BSP/graph: 0 = in the tree,
+                                        // overflow, or no_index = not in it
+  std::vector<OccluderMesh> occluder;   // per id (objects added with add_object())
+  std::size_t max_occluder_vertices{0};
+  std::size_t removed_in_tree{0};  // BVH/KD/BSP: removed ids still in the built structure
+  std::size_t loose_overflow{0};   // loose trees: objects outside the root's loose box
+  std::uint64_t layout{1};         // advanced whenever contexts must grow (ids, nodes)
+  double bvh_built_sah{0.0};       // FlatBvh::refit() cost right after the last build
+  double bvh_sah{0.0};             // and after the last refit
+  bool pending{false};
+  bool clustered_any{false};
+
+  /// Calls f on every array.
+  template <class F>
+  void for_each_buffer(F&& f) const {
+    apply_to_each(f, state, dirty, moved, added, removed_ids, free_ids, quarantine);
+    apply_to_each(f, detached, side, side_pos, tree_ref, occluder);
+  }
+};
+
 struct CullerImpl {
   SceneSnapshot snapshot;       // everything read from the scene after build
   const Scene* scene{nullptr};  // &snapshot.scene (never the caller's scene)
@@ -222,6 +277,7 @@ struct CullerImpl {
   GraphHierarchy graph;
   PortalGraph portals;
   std::unique_ptr<SpatialStructures> spatial;
+  DynamicState dyn;
   std::size_t structure_nodes{0};
   std::uint64_t total_triangles{0};  // over all objects (frustum counters derive culled = total - kept)
   double build_ms{0.0};
@@ -234,6 +290,7 @@ struct CullerImpl {
     units.for_each_buffer(f);
     graph.for_each_buffer(f);
     portals.for_each_buffer(f);
+    dyn.for_each_buffer(f);
     if (spatial) for_each_spatial_buffer(std::as_const(*spatial), f);
   }
   /// Calls f on the buffers of the structure the frustum stage traverses (structure_bytes()).
@@ -252,6 +309,18 @@ struct CullerImpl {
     }
   }
 };
+
+/// Sets up the dynamic state for the objects a build made: every id live and in the structure
+/// (culler_objects.cpp).
+void init_dynamic_state(CullerImpl& c);
+/// (Re)builds the configured spatial index over every live object with bounds and resets the
+/// side list, detached marks and quarantine (culler_objects.cpp; not for flat or graph).
+void rebuild_structure(CullerImpl& c);
+/// Builds the spatial index of config.structure over the live objects (and the BVH fast-path
+/// layout), recording each object's entry in dyn.tree_ref; returns its node count
+/// (culler_build.cpp).
+std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits& units, DynamicState& dyn,
+                                     SpatialStructures& out);
 
 /// A narrowed frustum of the portal stage, linked per cell.
 struct PortalFrustum {
@@ -286,6 +355,7 @@ struct ViewScratch {
 
 struct ContextImpl {
   std::uint64_t generation{0};  // of the Culler build that made it (0 = none)
+  std::uint64_t layout{0};      // DynamicState::layout it was sized for
   ViewScratch views[Culler::max_views];
   std::vector<Containment> containment;  // flat path scratch (objects or clusters)
   std::vector<std::uint32_t> ids;        // scratch ids
@@ -365,6 +435,10 @@ std::size_t compact_survivors(ViewScratch& vs, Keep keep) {
   vs.survivor_inside.resize(w);
   return n - w;
 }
+
+/// Sizes every buffer of a context afresh for the culler's current ids, clusters and structure
+/// nodes (culler_build.cpp): make_context(), and a cull() after adds or a rebuild.
+void size_context(const CullerImpl& c, ContextImpl& ctx);
 
 /// Frustum stage (frustum_stage.cpp) for every view of one cull_views() call: one traversal of
 /// the configured structure shared by all views, then per view the cluster tests of the survivors

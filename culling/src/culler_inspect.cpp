@@ -50,6 +50,21 @@ void Culler::structure_nodes(std::uint32_t max_depth, std::vector<StructureNode>
     }
     return;
   }
+  if (s.config.structure == CullStructure::bvh) {
+    // The fast-path layout is the BVH (refit as objects move): preorder, depth from a stack.
+    const detail::FlatBvh& t = s.spatial->flat_bvh;
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;
+    if (!t.nodes.empty()) stack.push_back({0u, 0u});
+    while (!stack.empty()) {
+      const auto [n, depth] = stack.back();
+      stack.pop_back();
+      out.push_back({t.nodes[n].box, depth});
+      if (t.nodes[n].count > 0 || depth >= max_depth) continue;
+      stack.push_back({t.nodes[n].first, depth + 1});
+      stack.push_back({n + 1, depth + 1});
+    }
+    return;
+  }
   NodeRecorder rec{max_depth, &out};
   QueryScratch scratch;
   detail::visit_spatial_index(*s.spatial, [&](const auto& index) { index.frustum(rec, scratch); });

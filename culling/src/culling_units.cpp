@@ -152,6 +152,8 @@ void build_local_cluster_data(const Scene& scene, CullUnits& u) {
   u.local_vertex_begin.assign(1, 0);
   u.local_vertices.clear();
   u.local_cone.clear();
+  u.local_cluster_aabb.clear();
+  u.local_cluster_sphere.clear();
   std::vector<std::uint32_t> distinct;
   for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
     const Mesh& mesh = scene.meshes[m];
@@ -168,6 +170,18 @@ void build_local_cluster_data(const Scene& scene, CullUnits& u) {
                                        prim.positions.size(), sizeof(glm::vec3));
       u.local_cone.push_back({glm::vec3(mb.cone_apex[0], mb.cone_apex[1], mb.cone_apex[2]),
                               glm::vec3(mb.cone_axis[0], mb.cone_axis[1], mb.cone_axis[2]), mb.cone_cutoff});
+      // Local bounds of the cluster's vertices: an instance transforms these (conservative under
+      // any affine matrix), at build and whenever it moves, so both give the same boxes.
+      Aabb box;
+      for (const std::uint32_t vi : distinct) box.expand(prim.positions[vi]);
+      float r2 = 0.0f;
+      const glm::vec3 c = box.center();
+      for (const std::uint32_t vi : distinct) {
+        const glm::vec3 d = prim.positions[vi] - c;
+        r2 = std::max(r2, glm::dot(d, d));
+      }
+      u.local_cluster_aabb.push_back(box);
+      u.local_cluster_sphere.push_back(Sphere{c, std::sqrt(r2) * (1.0f + 1e-6f) + 1e-6f * glm::length(c)});
     }
   }
 }
@@ -181,18 +195,6 @@ constexpr float transformed_cone_slack = 4e-5f;
 // to similarity_tolerance. Such a map preserves angles, so a valid normal cone maps to a valid
 // normal cone (apex by the matrix, axis by A: with a mirroring A the renderer flips the winding,
 // and the flipped world normal of a triangle is A n / s).
-bool is_similarity(const glm::mat3& a) noexcept {
-  const glm::mat3 g = glm::transpose(a) * a;
-  const float s2 = (g[0][0] + g[1][1] + g[2][2]) / 3.0f;
-  if (!(s2 > 0.0f) || !std::isfinite(s2)) return false;
-  const float tol = similarity_tolerance * s2;
-  for (int c = 0; c < 3; ++c) {
-    for (int r = 0; r < 3; ++r) {
-      if (std::fabs(g[c][r] - (c == r ? s2 : 0.0f)) > tol) return false;
-    }
-  }
-  return true;
-}
 
 // The world cone of a local cone under a similarity (cutoff widened by the slack; a cone that
 // cannot cull stays so).
@@ -210,6 +212,32 @@ void transform_cone(const CullUnits::LocalCone& cone, const glm::mat4& w, Cluste
 }
 
 }  // namespace
+
+bool is_similarity(const glm::mat3& a) noexcept {
+  const glm::mat3 g = glm::transpose(a) * a;
+  const float s2 = (g[0][0] + g[1][1] + g[2][2]) / 3.0f;
+  if (!(s2 > 0.0f) || !std::isfinite(s2)) return false;
+  const float tol = similarity_tolerance * s2;
+  for (int c = 0; c < 3; ++c) {
+    for (int r = 0; r < 3; ++r) {
+      if (std::fabs(g[c][r] - (c == r ? s2 : 0.0f)) > tol) return false;
+    }
+  }
+  return true;
+}
+
+void place_cluster(const CullUnits& u, std::uint32_t lc, const glm::mat4& w, bool similar,
+                   ClusterInfo& ci) noexcept {
+  ci.aabb = transform(u.local_cluster_aabb[lc], w);
+  ci.sphere = transform(u.local_cluster_sphere[lc], w);
+  if (similar) {
+    transform_cone(u.local_cone[lc], w, ci);
+  } else {
+    ci.cone_apex = glm::vec3(0.0f);
+    ci.cone_axis = glm::vec3(0.0f);
+    ci.cone_cutoff = 1.0f;
+  }
+}
 
 void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
   if (cfg.enabled) {
@@ -262,7 +290,7 @@ void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
 
   // Objects and their clusters in world space.
   u.object_of_node.assign(g.size(), no_index);
-  std::vector<glm::vec3> world, cluster_world;
+  std::vector<glm::vec3> world;
   std::vector<std::uint32_t> flipped;
   u.cluster_begin.push_back(0);
   for (NodeId n = 0; n < g.size(); ++n) {
@@ -280,8 +308,8 @@ void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
       }
     }
     u.aabb.push_back(b.aabb);
-    u.sphere.push_back(b.sphere);
-    u.obb.push_back(b.obb);
+    u.local_aabb.push_back(g.mesh_bounds(mi).aabb);
+    u.world.push_back(g.world(n));
     push_soa(u.cx, u.cy, u.cz, u.ex, u.ey, u.ez, b.aabb);
     const Mesh& mesh = scene.meshes[static_cast<std::size_t>(mi)];
     u.triangles.push_back(static_cast<std::uint32_t>(mesh.triangle_count()));
@@ -298,31 +326,17 @@ void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
       const std::uint32_t p = u.local_primitive[lc];
       const Primitive& prim = mesh.primitives[p];
       const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
-      const std::uint32_t v0 = u.local_vertex_begin[lc], v1 = u.local_vertex_begin[lc + 1];
       if (!similar && world_prim != p) {
         world.resize(prim.positions.size());
         for (std::size_t i = 0; i < prim.positions.size(); ++i)
           world[i] = glm::vec3(w * glm::vec4(prim.positions[i], 1.0f));
         world_prim = p;
       }
-      // World positions of the cluster's distinct vertices (the same points as its triangles').
-      cluster_world.resize(v1 - v0);
-      for (std::uint32_t v = v0; v < v1; ++v) {
-        const std::uint32_t vi = u.local_vertices[v];
-        cluster_world[v - v0] = similar ? glm::vec3(w * glm::vec4(prim.positions[vi], 1.0f)) : world[vi];
-      }
       ClusterInfo ci;
       ci.object = obj;
       ci.primitive = p;
       ci.triangle_count = (i1 - i0) / 3;
-      for (const glm::vec3& q : cluster_world) ci.aabb.expand(q);
-      float r2 = 0.0f;
-      const glm::vec3 c = ci.aabb.center();
-      for (const glm::vec3& q : cluster_world) {
-        const glm::vec3 d = q - c;
-        r2 = std::max(r2, glm::dot(d, d));
-      }
-      ci.sphere = Sphere{c, std::sqrt(r2) * (1.0f + 1e-6f) + 1e-6f * glm::length(c)};
+      place_cluster(u, lc, w, similar, ci);
       if (!ci.aabb.empty() &&
           !(std::isfinite(ci.aabb.min.x) && std::isfinite(ci.aabb.min.y) && std::isfinite(ci.aabb.min.z) &&
             std::isfinite(ci.aabb.max.x) && std::isfinite(ci.aabb.max.y) && std::isfinite(ci.aabb.max.z) &&
@@ -330,9 +344,7 @@ void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
         throw std::invalid_argument("node " + std::to_string(n) + " ('" + g.name(n) +
                                     "'): cluster bounds are not finite (the world matrix overflows float)");
       }
-      if (similar) {
-        transform_cone(u.local_cone[lc], w, ci);
-      } else {
+      if (!similar) {
         // Normal cone from the world-space triangles with the winding the renderer treats as
         // front-facing (a mirroring instance flips it, as in glTF).
         flipped.assign(u.local_indices.begin() + i0, u.local_indices.begin() + i1);

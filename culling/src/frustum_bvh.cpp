@@ -12,7 +12,7 @@
 
 namespace cullkit::detail {
 
-void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles) {
+void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles, std::size_t ids_total) {
   const std::span<const BvhNode> ns = bvh.nodes();
   const std::span<const PrimitiveId> lid = bvh.leaf_ids();
   const std::span<const Aabb> lb = bvh.leaf_bounds();
@@ -26,6 +26,8 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
     cx[i] = c.x, cy[i] = c.y, cz[i] = c.z, ex[i] = e.x, ey[i] = e.y, ez[i] = e.z;
     triangle_prefix[i + 1] = triangle_prefix[i] + object_triangles[ids[i]];
   }
+  slot_of.assign(ids_total, no_index);
+  for (std::size_t i = 0; i < n; ++i) slot_of[ids[i]] = static_cast<std::uint32_t>(i);
   // Subtree slot ranges: preorder, so a node's range ends where its last descendant's ends.
   // Children follow their parent, so a reverse sweep sees both children before the parent.
   range_begin.assign(nodes.size(), 0);
@@ -40,6 +42,48 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
       range_end[k] = std::max(range_end[k + 1], range_end[nd.first]);
     }
   }
+}
+
+void FlatBvh::set_box(std::uint32_t id, const Aabb& box) noexcept {
+  const std::uint32_t i = slot_of[id];
+  const glm::vec3 c = box.center(), e = box.half_extents();
+  cx[i] = c.x, cy[i] = c.y, cz[i] = c.z, ex[i] = e.x, ey[i] = e.y, ez[i] = e.z;
+}
+
+void FlatBvh::clear_box(std::uint32_t id) noexcept {
+  // A negative extent marks an empty box: the batch kernel reports it outside every frustum.
+  const std::uint32_t i = slot_of[id];
+  cx[i] = cy[i] = cz[i] = 0.0f;
+  ex[i] = ey[i] = ez[i] = -1.0f;
+}
+
+double FlatBvh::refit(std::span<const Aabb> object_boxes) noexcept {
+  // Node boxes are unions of the objects' own min/max boxes, exactly as Bvh::build makes them
+  // (not of the SoA centre/extent copies), so a refit tree bounds what a fresh build bounds.
+  // Preorder: both children of node k have larger indices, so a reverse sweep refits bottom-up.
+  for (std::size_t k = nodes.size(); k-- > 0;) {
+    BvhNode& nd = nodes[k];
+    if (nd.count > 0) {
+      Aabb box;
+      for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) box.expand(object_boxes[ids[i]]);
+      nd.box = box;
+    } else {
+      nd.box = merge(nodes[k + 1].box, nodes[nd.first].box);
+    }
+  }
+  if (nodes.empty()) return 0.0;
+  const auto area = [](const Aabb& b) {
+    if (b.empty()) return 0.0;
+    const glm::dvec3 d = glm::dvec3(b.max) - glm::dvec3(b.min);
+    return 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x);
+  };
+  const double root = area(nodes[0].box);
+  double cost = 0.0;
+  for (const BvhNode& nd : nodes) {
+    const double rel = root > 0.0 ? area(nd.box) / root : 1.0;
+    cost += rel * (nd.count > 0 ? static_cast<double>(nd.count) : 1.0);
+  }
+  return cost;
 }
 
 namespace {

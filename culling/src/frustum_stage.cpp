@@ -94,6 +94,69 @@ void frustum_spatial(const CullerImpl& c, ContextImpl& ctx, MultiViewVisitor& vi
   visit_spatial_index(*c.spatial, [&](const auto& index) { index.frustum(vis, ctx.query_scratch); });
 }
 
+// The BVH's fast-path layout through the multi-view visitor (cull_views() with several views):
+// node boxes as refit, primitives tested with their current world boxes.
+void frustum_bvh_views(const CullerImpl& c, MultiViewVisitor& vis) {
+  const FlatBvh& t = c.spatial->flat_bvh;
+  if (t.nodes.empty()) return;
+  struct Item {
+    std::uint32_t node;
+    PlaneMask mask;
+  };
+  Item stack[Bvh::stack_capacity];  // depth <= Bvh::depth_limit: see frustum_bvh.cpp
+  std::size_t top = 0;
+  stack[top++] = {0u, all_planes};
+  while (top > 0) {
+    const Item it = stack[--top];
+    const BvhNode& nd = t.nodes[it.node];
+    const NodeClassification nc = vis.classify_node(it.node, nd.box, it.mask);
+    if (nc.containment == Containment::outside) continue;
+    if (nc.containment == Containment::inside) {
+      const std::uint32_t e = t.range_end[it.node];
+      for (std::uint32_t i = t.range_begin[it.node]; i < e; ++i) vis.emit(t.ids[i], Containment::inside);
+      continue;
+    }
+    if (nd.count > 0 || top + 2 > Bvh::stack_capacity) {
+      const std::uint32_t b = nd.count > 0 ? nd.first : t.range_begin[it.node];
+      const std::uint32_t e = nd.count > 0 ? nd.first + nd.count : t.range_end[it.node];
+      for (std::uint32_t i = b; i < e; ++i) {
+        const std::uint32_t id = t.ids[i];
+        const NodeClassification pc = vis.classify_primitive(id, c.units.aabb[id], nc.child_mask);
+        if (pc.containment != Containment::outside) vis.emit(id, pc.containment);
+      }
+      continue;
+    }
+    stack[top++] = {nd.first, nc.child_mask};
+    stack[top++] = {it.node + 1u, nc.child_mask};
+  }
+}
+
+// Objects whose entry in the built structure is stale (moved or removed after a KD-tree, BSP or
+// graph build, removed from a BVH) are taken out of every view's survivors again, then the side
+// list (objects moved or added since that build) is tested with the objects' current boxes.
+// Returns true when anything was done (the fast path's triangle count no longer applies).
+bool follow_motion(const CullerImpl& c, std::span<StageFrame> frames, MultiViewVisitor& vis) {
+  const DynamicState& d = c.dyn;
+  if (d.detached_count == 0 && d.side.empty()) return false;
+  if (d.detached_count > 0) {
+    for (StageFrame& f : frames) {
+      (void)compact_survivors(*f.scratch, [&](std::uint32_t o, bool) {
+        if (d.detached[o] == 0) return true;
+        f.objects[o] = CullReason::frustum;
+        return false;
+      });
+    }
+  }
+  for (const std::uint32_t o : d.side) {
+    const NodeClassification k = vis.classify_primitive(o, c.units.aabb[o], all_planes);
+    if (k.containment != Containment::outside) vis.emit(o, k.containment);
+  }
+  // The hierarchical occlusion pass walks the BVH's stamped nodes only, which the side list's
+  // objects are not under: it must not run this frame.
+  for (StageFrame& f : frames) f.scratch->bvh_stamp_valid = false;
+  return true;
+}
+
 // The multi-view visitor over the frames' planes, outputs, survivor lists and coherency hints.
 MultiViewVisitor make_visitor(const CullerImpl& c, std::span<StageFrame> frames) {
   MultiViewVisitor vis;
@@ -135,12 +198,13 @@ SharedTraversal traverse_all_views(const CullerImpl& c, ContextImpl& ctx, std::s
         result.fast_triangles_kept = r.triangles_kept;
         break;
       }
-      frustum_spatial(c, ctx, vis);
+      frustum_bvh_views(c, vis);
       break;
     default:
       frustum_spatial(c, ctx, vis);
       break;
   }
+  if (follow_motion(c, frames, vis)) result.fast_triangles_kept.reset();
   result.nodes_visited = vis.nodes_visited;
   result.nodes_inside = vis.nodes_inside;
   result.ms_per_view = ms_since(t0) / static_cast<double>(frames.size());

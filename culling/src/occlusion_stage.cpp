@@ -73,10 +73,24 @@ struct OcclusionFrame {
 void draw_object(OcclusionFrame& of, std::uint32_t o) {
   const Scene& scene = *of.c.scene;
   const CullUnits& u = of.c.units;
-  const NodeId node = u.node[o];
-  const std::int32_t mi = scene.graph.mesh(node);
+  if (of.c.dyn.state[o] != DynamicState::live) return;  // a removed designated occluder
+  const std::int32_t mi = u.object_mesh[o];
+  const glm::mat4 m = of.f.view->view_projection * u.world[o];
+  if (mi < 0) {
+    // An object added through the engine API: its occluder triangles are the engine's spans.
+    const OccluderMesh& om = of.c.dyn.occluder[o];
+    const auto tris = static_cast<std::uint32_t>(om.indices.size() / 3);
+    if (tris == 0 || tris > of.budget) return;
+    of.budget -= tris;
+    const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
+    (void)of.ctx.occlusion.draw(m, om.positions, om.indices, {});
+    of.charge(tris, tiles);
+    of.f.stats->occluder_triangles += tris;
+    ++of.f.stats->occluders_drawn;
+    of.ctx.occluder_objects.push_back(o);
+    return;
+  }
   const Mesh& mesh = scene.meshes[static_cast<std::size_t>(mi)];
-  const glm::mat4 m = of.f.view->view_projection * scene.graph.world(node);
   const std::uint32_t prim0 = u.mesh_prim_begin[static_cast<std::size_t>(mi)];
   for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
     const Primitive& p = mesh.primitives[pi];
@@ -101,12 +115,11 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   if (ci.triangle_count > of.budget) return;
   of.budget -= ci.triangle_count;
   const Scene& scene = *of.c.scene;
-  const NodeId node = u.node[ci.object];
-  const Mesh& mesh = scene.meshes[static_cast<std::size_t>(scene.graph.mesh(node))];
+  const Mesh& mesh = scene.meshes[static_cast<std::size_t>(u.object_mesh[ci.object])];
   const Primitive& p = mesh.primitives[ci.primitive];
   const std::uint32_t lc = u.cluster_local[k];
   const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
-  const glm::mat4 m = of.f.view->view_projection * scene.graph.world(node);
+  const glm::mat4 m = of.f.view->view_projection * u.world[ci.object];
   const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
   (void)of.ctx.occlusion.draw(m, p.positions,
                               std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0),

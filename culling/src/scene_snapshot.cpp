@@ -1,5 +1,5 @@
-// The Culler's copy of its scene: the occlusion stage draws occluders from these world matrices
-// and triangles, so a scene moved, changed or destroyed after build never reaches a cull.
+// The Culler's copy of its scene's meshes: the occlusion stage draws occluders from these
+// triangles, so a scene moved, changed or destroyed after build never reaches a cull.
 #include "culler_impl.hpp"
 
 namespace cullkit::detail {
@@ -15,7 +15,8 @@ std::size_t vector_bytes(const std::vector<T>& v) noexcept {
 void take_snapshot(const Scene& scene, bool occlusion, SceneSnapshot& out) {
   Scene& s = out.scene;
   if (!occlusion) return;
-  s.graph = scene.graph;
+  // World matrices are the culler's own (CullUnits::world, moved by set_world()): only the
+  // meshes are copied.
   s.meshes.clear();
   s.meshes.resize(scene.meshes.size());
   for (std::size_t m = 0; m < scene.meshes.size(); ++m) {

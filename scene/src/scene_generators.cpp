@@ -2,6 +2,7 @@
 // or trailing characters, out-of-range values are all errors naming the offending key).
 #include <cullkit/scene/load_error.hpp>
 #include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/scene_motion.hpp>
 
 #include <charconv>
 #include <cmath>
@@ -104,7 +105,13 @@ Scene generate_scene(std::string_view spec) {
   const std::size_t colon = body.find(':');
   const std::string_view name = body.substr(0, colon);
   const std::string_view list = colon == std::string_view::npos ? std::string_view{} : body.substr(colon + 1);
-  const std::vector<KeyValue> kvs = parser.pairs(list);
+  std::vector<KeyValue> kvs = parser.pairs(list);
+  // The motion keys belong to generate_motion() (scene_motion.hpp): checked here, not passed on.
+  std::erase_if(kvs, [&](const KeyValue& kv) {
+    if (kv.key == "moving") return parser.number(kv, 0.0, 1.0) >= 0.0f;
+    if (kv.key == "moving_seed") return parser.integer(kv, 0, UINT64_MAX) <= UINT64_MAX;
+    return false;
+  });
   try {
     if (name == "city") {
       CityParams p;
@@ -164,6 +171,25 @@ Scene generate_scene(std::string_view spec) {
     parser.fail("", e.what());
   }
   parser.fail("", "unknown generator '" + std::string(name) + "' (known: city, rooms, scatter)");
+}
+
+MotionParams motion_params(std::string_view spec) {
+  const SpecParser parser(spec);
+  std::string_view body = spec;
+  if (body.starts_with(kPrefix)) body.remove_prefix(kPrefix.size());
+  const std::size_t colon = body.find(':');
+  const std::string_view list = colon == std::string_view::npos ? std::string_view{} : body.substr(colon + 1);
+  MotionParams p;
+  bool own_seed = false;
+  for (const KeyValue& kv : parser.pairs(list)) {
+    if (kv.key == "moving") p.fraction = parser.number(kv, 0.0, 1.0);
+    if (kv.key == "moving_seed") {
+      p.seed = parser.integer(kv, 0, UINT64_MAX);
+      own_seed = true;
+    }
+    if (kv.key == "seed" && !own_seed) p.seed = parser.integer(kv, 0, UINT64_MAX);
+  }
+  return p;
 }
 
 }  // namespace cullkit

@@ -6,6 +6,7 @@
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/camera.hpp>
 #include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/scene_motion.hpp>
 
 #include <gtest/gtest.h>
 
@@ -285,6 +286,66 @@ TEST(CullerAllocations, RoomsEveryStructureAndStage) {
 TEST(CullerAllocations, ClusteredScatterEveryStructureAndStage) {
   check_scene("gen:scatter:n=400,seed=9,clustered=1",
               {frustum_only, frustum_backface, frustum_occlusion, every_stage, no_frustum});
+}
+
+}  // namespace
+}  // namespace cullkit
+
+namespace cullkit {
+namespace {
+
+// Moving objects: after a warm-up over the motion's whole cycle, frames of set_world() for 10% of
+// the objects + update() + cull() allocate nothing (a BVH rebuild would; the frames here stay
+// under the rebuild factor, checked), for every structure and with occlusion on the BVH.
+TEST(CullerAllocations, MovesAllocateNothingAfterWarmUp) {
+  const char* spec = "gen:city:n=3000,seed=21,moving=0.1";
+  Scene scene = generate_scene(spec);
+  const SceneMotion motion = generate_motion(scene, motion_params(spec));
+  ASSERT_FALSE(motion.nodes.empty());
+  // One cycle of poses computed up front: the counted frames only hand matrices over.
+  constexpr int poses = 16;
+  std::vector<std::vector<glm::mat4>> world(poses);
+  for (int p = 0; p < poses; ++p) {
+    motion.apply(scene.graph, 0.05 * p);
+    scene.graph.update();
+    for (const NodeId n : motion.nodes) world[p].push_back(scene.graph.world(n));
+  }
+  const Aabb bounds = compute_stats(scene).bounds;
+  for (const CullStructure st : every_structure) {
+    for (const CullStage stages : {CullStage::frustum, CullStage::frustum | CullStage::occlusion}) {
+      if (stages != CullStage::frustum && st != CullStructure::bvh && st != CullStructure::octree) continue;
+      SCOPED_TRACE(std::string(to_string(st)) + (stages == CullStage::frustum ? " frustum" : " +occlusion"));
+      CullerConfig cfg;
+      cfg.structure = st;
+      cfg.stages = stages;
+      Culler culler = Culler::build(scene, cfg);
+      std::vector<std::uint32_t> ids;
+      for (const NodeId n : motion.nodes) ids.push_back(culler.object_of_node(n));
+      CullContext ctx = culler.make_context();
+      std::vector<CullReason> out(culler.object_count());
+      const auto frame = [&](int f) {
+        const std::vector<glm::mat4>& w = world[static_cast<std::size_t>(f % poses)];
+        for (std::size_t k = 0; k < ids.size(); ++k) (void)culler.set_world(ids[k], w[k]);
+        const UpdateStats us = culler.update();
+        const CullStatus s = culler.cull(path_view(bounds, f), ctx, {out, {}});
+        return std::pair<UpdateStats, CullStatus>{us, s};
+      };
+      // Two cycles of warm-up: loose-tree cells split where objects pass, the BVH may rebuild.
+      for (int f = 0; f < 2 * poses; ++f) ASSERT_EQ(frame(f).second, CullStatus::ok);
+      bool rebuilt = false;
+      CullStatus status = CullStatus::ok;
+      const std::size_t n = allocations_during([&] {
+        for (int f = 2 * poses; f < 3 * poses; ++f) {
+          const auto [us, s] = frame(f);
+          rebuilt = rebuilt || us.rebuilt;
+          if (s != CullStatus::ok) status = s;
+        }
+      });
+      ASSERT_EQ(status, CullStatus::ok);
+      ASSERT_FALSE(rebuilt) << "the measured frames must stay under the rebuild thresholds";
+      EXPECT_EQ(n, 0u) << "moves allocated";
+    }
+  }
 }
 
 }  // namespace

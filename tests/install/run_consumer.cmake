@@ -1,5 +1,9 @@
 # Script mode: install BUILD_DIR into WORK_DIR/prefix, then configure, build and run the consumer
-# in SOURCE_DIR; optionally check its dynamic dependencies against FORBIDDEN_LIBS.
+# in SOURCE_DIR (its program: CONSUMER_EXE, default `consumer`); optionally check its dynamic
+# dependencies against FORBIDDEN_LIBS.
+if(NOT CONSUMER_EXE)
+  set(CONSUMER_EXE consumer)
+endif()
 file(REMOVE_RECURSE ${WORK_DIR})
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${WORK_DIR}/prefix
   RESULT_VARIABLE rc OUTPUT_QUIET)
@@ -16,14 +20,14 @@ execute_process(COMMAND ${CMAKE_COMMAND} --build ${WORK_DIR}/build RESULT_VARIAB
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "consumer build failed (${rc})")
 endif()
-execute_process(COMMAND ${WORK_DIR}/build/consumer RESULT_VARIABLE rc OUTPUT_VARIABLE out)
+execute_process(COMMAND ${WORK_DIR}/build/${CONSUMER_EXE} RESULT_VARIABLE rc OUTPUT_VARIABLE out)
 message(STATUS "consumer: ${out}")
 if(NOT rc EQUAL 0)
   message(FATAL_ERROR "consumer failed (${rc})")
 endif()
 # FORBIDDEN_LIBS: a regex no dynamic dependency of the consumer may match (ldd).
 if(FORBIDDEN_LIBS)
-  execute_process(COMMAND ldd ${WORK_DIR}/build/consumer RESULT_VARIABLE rc OUTPUT_VARIABLE deps)
+  execute_process(COMMAND ldd ${WORK_DIR}/build/${CONSUMER_EXE} RESULT_VARIABLE rc OUTPUT_VARIABLE deps)
   if(NOT rc EQUAL 0)
     message(FATAL_ERROR "ldd failed (${rc})")
   endif()

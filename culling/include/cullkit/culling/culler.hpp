@@ -15,11 +15,49 @@
 // Ownership and lifetime: Culler::build copies everything cull() reads (object and cluster
 // bounds, the structures, the portal graph and, when the occlusion stage is configured, the
 // graph's world matrices and the mesh triangles it draws occluders with), so the Scene may be
-// moved, changed or destroyed after build without affecting a cull: the results always describe
-// the scene as it was at build, never a mix. Changes to the scene after build are not seen;
-// rebuild to see them. A graph that gained nodes (or whose mesh bounds changed)
-// after build makes cull() return CullStatus::scene_changed instead of silently leaving the new
-// nodes out (the Culler observes SceneGraph::structure_revision(), not the graph itself).
+// moved, changed or destroyed after build without affecting a cull: the results describe the
+// scene as it was at build plus the changes made through the object API below, never a mix.
+// Later changes to the Scene itself are not seen: an engine moving scene nodes passes their new
+// world matrices to set_world() (one object per mesh node, object_of_node()). A graph that
+// gained nodes (or whose mesh bounds changed) after build makes cull() return
+// CullStatus::scene_changed instead of silently leaving the new nodes out (the Culler observes
+// SceneGraph::structure_revision(), not the graph itself).
+//
+// Engine objects and the update model. Objects come from Culler::build(scene) (one per mesh
+// node, ids in node order) or from add_object() on any Culler (Culler::create() makes an empty
+// one; no Scene needed). Each has a local box and a world matrix; its world box is
+// transform(local box, matrix), the rule SceneGraph uses, so a moved object is culled exactly as
+// a Culler freshly built over the same objects would cull it. Per frame, on the thread that owns
+// the Culler and while no cull() runs: set_world(), add_object() and remove_object() only record
+// the change (O(1)); update() applies every recorded change to the configured structure; then
+// cull() may run on any threads. While changes wait for update(), cull() returns
+// CullStatus::update_pending: never a stale answer. What update() does, on the calling thread:
+// - every moved object: its world box (and the flat SoA copy) rewritten; its clusters' boxes
+//   and spheres transformed from the mesh's shared local ones (conservative under any affine
+//   matrix, mirroring included); their normal cones transformed when the matrix is a
+//   similarity (rotation, uniform scale, mirroring), otherwise disabled (the cluster is not
+//   backface-culled until a similarity matrix is set again); an object that moves leaves its
+//   portal cell (tested by the frustum stage only: conservative).
+// - flat: nothing more.
+// - BVH: every node refit bottom-up in place (O(nodes), topology kept) and the single-view fast
+//   path's leaf-order SoA boxes rewritten in place. Added objects are tested one by one beside
+//   the tree (a side list) and removed ones stay in it as empty slots that are filtered out,
+//   until the next rebuild. Rebuilt from scratch (binned SAH, synchronously inside update())
+//   when the refit tree's SAH cost exceeds bvh_rebuild_factor (1.3) times its cost right after
+//   its last build, when the side list exceeds max(64, objects / 64) or the removed slots
+//   objects / 8.
+// - loose octree / quadtree: move, insert and remove per object, O(depth) each; never rebuilt.
+// - KD-tree, BSP: built once; an object moved or added after their build is detached: the
+//   tree's entry for it is ignored and the object is tested in the side list beside the tree.
+//   Rebuilt over every object once more than objects / 4 are detached (a scene whose same 10%
+//   move every frame never rebuilds).
+// - graph: like the KD-tree, but never rebuilt (its hierarchy is the scene's).
+// Allocation: set_world() and update() over moves allocate nothing, except a rebuild. add_object()
+// appends to per-object arrays, so it allocates when the id count passes their capacity
+// (reserve_objects() sets it up front) and a context grows on its first cull() after adds or a
+// rebuild. Ids: a removed id is handed out again by a later add_object() once no structure
+// refers to it (at once for flat and loose trees, after the next rebuild for BVH, KD-tree, BSP;
+// never for graph).
 //
 // Generations: every build takes a new number from one process-wide atomic counter (the only
 // global state); make_context() copies it into the context, and cull() refuses a context whose
@@ -33,6 +71,7 @@
 // reaches meshoptimizer.
 #include <cullkit/culling/cull_config.hpp>
 #include <cullkit/culling/cull_stats.hpp>
+#include <cullkit/culling/object_desc.hpp>
 #include <cullkit/culling/view.hpp>
 #include <cullkit/scene/scene.hpp>
 
@@ -62,6 +101,7 @@ enum class CullStatus : std::uint8_t {
   context_mismatch,  ///< The context was made by another Culler or an older build (generation).
   too_many_views,    ///< More than max_views views in one cull_views() call.
   scene_changed,     ///< The scene graph gained nodes (or mesh bounds) after build: rebuild.
+  update_pending,    ///< Objects were moved, added or removed since the last update().
 };
 
 /// Human-readable name of a status.
@@ -132,6 +172,28 @@ class Culler {
   /// mesh, non-finite matrices, bounds or positions, indices out of range), naming the node or
   /// mesh and the problem.
   [[nodiscard]] static Culler build(const Scene& scene, const CullerConfig& config);
+  /// An empty culler for objects added with add_object() (no Scene). Throws
+  /// std::invalid_argument on a bad configuration, as build() does.
+  [[nodiscard]] static Culler create(const CullerConfig& config);
+
+  /// SAH cost growth past which update() rebuilds the BVH (see the update model above).
+  static constexpr double bvh_rebuild_factor = 1.3;
+  /// Registers an object (see ObjectDesc); `id` receives its stable id. Takes effect at the next
+  /// update(). Objects added this way are one unit each (never clustered).
+  [[nodiscard]] ObjectStatus add_object(const ObjectDesc& desc, ObjectId& id);
+  /// Removes a live object (takes effect at the next update(); its result is then `frustum`).
+  [[nodiscard]] ObjectStatus remove_object(ObjectId id);
+  /// Gives a live object a new local-to-world matrix (takes effect at the next update()).
+  [[nodiscard]] ObjectStatus set_world(ObjectId id, const glm::mat4& world);
+  /// Applies every change recorded since the last update() to the structures: the per-frame
+  /// entry point between an engine's simulation and its cull() calls (see the update model).
+  UpdateStats update();
+  /// Makes room for `objects` ids in total, so that add_object() does not allocate below it.
+  void reserve_objects(std::size_t objects);
+  /// True when `id` is a live object (added or built, not removed).
+  [[nodiscard]] bool is_live(ObjectId id) const noexcept;
+  /// Current local-to-world matrix of object i (as last set; identity for a removed id).
+  [[nodiscard]] const glm::mat4& object_world(ObjectId object) const noexcept;
 
   Culler(Culler&&) noexcept;
   Culler& operator=(Culler&&) noexcept;
@@ -153,17 +215,18 @@ class Culler {
 
   /// Configuration it was built with.
   [[nodiscard]] const CullerConfig& config() const noexcept;
-  /// Number of objects (mesh instances, node order).
+  /// Number of object ids (mesh instances in node order, then added objects; removed ids count
+  /// until reused): output spans need this many entries.
   [[nodiscard]] std::size_t object_count() const noexcept;
   /// Number of clusters over all objects (0 when clustering is off or no mesh is large).
   [[nodiscard]] std::size_t cluster_count() const noexcept;
-  /// Scene node of object i.
+  /// Scene node of object i (invalid_node for objects added with add_object()).
   [[nodiscard]] NodeId object_node(std::uint32_t object) const noexcept;
   /// Object index of a node, or 0xffffffff when the node carries no mesh.
   [[nodiscard]] std::uint32_t object_of_node(NodeId node) const noexcept;
   /// Triangles of object i (over its primitives).
   [[nodiscard]] std::uint32_t object_triangles(std::uint32_t object) const noexcept;
-  /// World AABB of object i.
+  /// World AABB of object i as of the last update() (empty for a removed id).
   [[nodiscard]] const Aabb& object_bounds(std::uint32_t object) const noexcept;
   /// Clusters of object i: [first, first + count) (count 0 = the object is one unit).
   [[nodiscard]] std::pair<std::uint32_t, std::uint32_t> object_clusters(std::uint32_t object) const noexcept;

@@ -1,0 +1,144 @@
+// Moving scenes through the engine object API: per frame, 10% of a 100k-object city moves
+// (gen:city:n=100000,seed=1,moving=0.1; seeded circular paths at 60 frames per second), the
+// engine passes the new world matrices to Culler::set_world(), calls update() and culls one view
+// (frustum only, one thread). The time per iteration is update + cull; counters split it.
+// World matrices are computed before the timed loop (60 frames, played forwards and backwards so
+// that motion stays continuous), so only the culler's work is timed.
+// BM_MotionBvhSah: 1,000 frames of the same motion with update() only, the refit BVH's SAH cost
+// against a fresh build over the same boxes every 100 frames (counters sah_vs_fresh_fN).
+// Run: bin/cullkit_bench --benchmark_filter=Motion --benchmark_repetitions=5
+//   --benchmark_report_aggregates_only=true
+#include <cullkit/culling/culler.hpp>
+#include <cullkit/oracle/visibility_oracle.hpp>
+#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/scene_motion.hpp>
+#include <cullkit/spatial/bvh.hpp>
+
+#include <benchmark/benchmark.h>
+
+#include <string>
+#include <vector>
+
+namespace cullkit {
+namespace {
+
+constexpr const char* kMovingCity = "gen:city:n=100000,seed=1,moving=0.1";
+constexpr int kFrames = 60;
+
+// The moving city, its objects' ids and every moving object's world matrix per frame.
+struct MovingScene {
+  Scene scene;
+  SceneMotion motion;
+  std::vector<std::vector<glm::mat4>> world;  // [frame][moving node]
+  std::vector<View> views;
+
+  MovingScene() : scene(open_scene(kMovingCity)), motion(generate_motion(scene, motion_params(kMovingCity))) {
+    world.resize(kFrames);
+    for (int f = 0; f < kFrames; ++f) {
+      motion.apply(scene.graph, f / 60.0);
+      scene.graph.update();
+      for (const NodeId n : motion.nodes) world[f].push_back(scene.graph.world(n));
+    }
+    motion.apply(scene.graph, 0.0);
+    scene.graph.update();
+    RandomViewParams rp;
+    rp.count = 64;
+    rp.seed = 42;
+    rp.width = 1280;
+    rp.height = 720;
+    views = random_views(compute_stats(scene).bounds, rp);
+  }
+};
+
+const MovingScene& moving_scene() {
+  static const MovingScene s;
+  return s;
+}
+
+// Frame index of iteration i: 0..59 then back down, so no frame jumps.
+int frame_of(std::size_t i) {
+  const auto k = static_cast<int>(i % (2 * kFrames - 2));
+  return k < kFrames ? k : 2 * kFrames - 2 - k;
+}
+
+void run_motion(benchmark::State& state, CullStructure structure) {
+  const MovingScene& ms = moving_scene();
+  CullerConfig cfg;
+  cfg.structure = structure;
+  cfg.clusters.enabled = false;
+  Culler culler = Culler::build(ms.scene, cfg);
+  std::vector<std::uint32_t> ids;
+  for (const NodeId n : ms.motion.nodes) ids.push_back(culler.object_of_node(n));
+  CullContext ctx = culler.make_context();
+  std::vector<CullReason> out(culler.object_count());
+  std::size_t i = 0;
+  double update_ms = 0, cull_ms = 0, visible = 0, rebuilds = 0, frames = 0;
+  for (auto _ : state) {
+    const std::vector<glm::mat4>& w = ms.world[static_cast<std::size_t>(frame_of(i))];
+    for (std::size_t k = 0; k < ids.size(); ++k) (void)culler.set_world(ids[k], w[k]);
+    const UpdateStats us = culler.update();
+    CullStats st;
+    const CullStatus s = culler.cull(ms.views[i % ms.views.size()], ctx, {out, {}}, &st);
+    benchmark::DoNotOptimize(s);
+    benchmark::DoNotOptimize(out.data());
+    update_ms += us.ms;
+    cull_ms += st.total_ms;
+    visible += static_cast<double>(st.objects_visible);
+    rebuilds += us.rebuilt ? 1 : 0;
+    frames += 1;
+    ++i;
+  }
+  state.counters["moving"] = static_cast<double>(ids.size());
+  state.counters["update_ms"] = update_ms / frames;
+  state.counters["cull_ms"] = cull_ms / frames;
+  state.counters["visible"] = visible / frames;
+  state.counters["rebuilds"] = rebuilds;
+}
+
+#define CULLKIT_MOTION_BENCH(name, structure) \
+  void name(benchmark::State& state) {        \
+    run_motion(state, structure);             \
+  }                                           \
+  BENCHMARK(name)->Unit(benchmark::kMillisecond)
+
+CULLKIT_MOTION_BENCH(BM_MotionCity100k_Bvh, CullStructure::bvh);
+CULLKIT_MOTION_BENCH(BM_MotionCity100k_Octree, CullStructure::octree);
+CULLKIT_MOTION_BENCH(BM_MotionCity100k_Quadtree, CullStructure::quadtree);
+CULLKIT_MOTION_BENCH(BM_MotionCity100k_Kdtree, CullStructure::kdtree);
+CULLKIT_MOTION_BENCH(BM_MotionCity100k_Flat, CullStructure::flat);
+
+// SAH cost of the refit BVH over 1,000 frames against a fresh binned-SAH build of the same boxes.
+void BM_MotionBvhSah(benchmark::State& state) {
+  const MovingScene& ms = moving_scene();
+  for (auto _ : state) {
+    Scene scene = ms.scene;
+    CullerConfig cfg;
+    cfg.clusters.enabled = false;
+    Culler culler = Culler::build(scene, cfg);
+    std::vector<std::uint32_t> ids;
+    for (const NodeId n : ms.motion.nodes) ids.push_back(culler.object_of_node(n));
+    double rebuilds = 0;
+    for (int f = 1; f <= 1000; ++f) {
+      ms.motion.apply(scene.graph, f / 60.0);
+      scene.graph.update();
+      for (std::size_t k = 0; k < ids.size(); ++k)
+        (void)culler.set_world(ids[k], scene.graph.world(ms.motion.nodes[k]));
+      const UpdateStats us = culler.update();
+      rebuilds += us.rebuilt ? 1 : 0;
+      if (f % 100 != 0) continue;
+      std::vector<BoxPrimitive> prims;
+      for (std::uint32_t o = 0; o < culler.object_count(); ++o) {
+        if (!culler.object_bounds(o).empty()) prims.push_back({o, culler.object_bounds(o)});
+      }
+      BvhConfig bc;
+      bc.max_leaf_size = cfg.leaf_size;
+      const double fresh = Bvh::build(prims, bc).sah_cost();
+      state.counters["sah_vs_fresh_f" + std::to_string(f)] = us.sah_cost / fresh;
+    }
+    state.counters["rebuilds"] = rebuilds;
+  }
+}
+BENCHMARK(BM_MotionBvhSah)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+}  // namespace
+}  // namespace cullkit

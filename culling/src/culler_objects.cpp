@@ -1,0 +1,461 @@
+// The engine object API: add_object(), remove_object() and set_world() record changes; update()
+// applies them to the object arrays, the clusters and the configured structure (BVH refit and
+// rebuild, loose-tree moves, the side list beside KD-tree, BSP and graph). The update model is
+// documented in culler.hpp ("Engine objects and the update model").
+#include "culler_impl.hpp"
+#include "spatial_structures.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <variant>
+
+namespace cullkit {
+namespace detail {
+namespace {
+
+bool finite_matrix(const glm::mat4& m) noexcept {
+  for (int c = 0; c < 4; ++c) {
+    for (int r = 0; r < 4; ++r) {
+      if (!std::isfinite(m[c][r])) return false;
+    }
+  }
+  return true;
+}
+
+bool finite_box(const Aabb& b) noexcept {
+  return std::isfinite(b.min.x) && std::isfinite(b.min.y) && std::isfinite(b.min.z) &&
+         std::isfinite(b.max.x) && std::isfinite(b.max.y) && std::isfinite(b.max.z);
+}
+
+// Writes object o's world box into the flat SoA (negative extents mark an empty box).
+void write_object_soa(CullUnits& u, std::uint32_t o) noexcept {
+  const Aabb& b = u.aabb[o];
+  if (b.empty()) {
+    u.cx[o] = u.cy[o] = u.cz[o] = 0.0f;
+    u.ex[o] = u.ey[o] = u.ez[o] = -1.0f;
+    return;
+  }
+  const glm::vec3 c = b.center(), e = b.half_extents();
+  u.cx[o] = c.x, u.cy[o] = c.y, u.cz[o] = c.z, u.ex[o] = e.x, u.ey[o] = e.y, u.ez[o] = e.z;
+}
+
+// Re-derives object o's clusters from the mesh's shared local clusters under its new matrix.
+void move_clusters(CullUnits& u, std::uint32_t o) noexcept {
+  const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
+  if (k0 == k1) return;
+  const glm::mat4& w = u.world[o];
+  const bool similar = is_similarity(glm::mat3(w));
+  for (std::uint32_t k = k0; k < k1; ++k) {
+    ClusterInfo& ci = u.clusters[k];
+    place_cluster(u, u.cluster_local[k], w, similar, ci);
+    const glm::vec3 c = ci.aabb.center(), e = ci.aabb.half_extents();
+    u.kcx[k] = c.x, u.kcy[k] = c.y, u.kcz[k] = c.z, u.kex[k] = e.x, u.key[k] = e.y, u.kez[k] = e.z;
+  }
+}
+
+void side_add(DynamicState& d, std::uint32_t o) {
+  if (d.side_pos[o] != no_index) return;
+  d.side_pos[o] = static_cast<std::uint32_t>(d.side.size());
+  d.side.push_back(o);  // capacity: one per id (reserved with the id arrays)
+}
+
+void side_remove(DynamicState& d, std::uint32_t o) noexcept {
+  const std::uint32_t p = d.side_pos[o];
+  if (p == no_index) return;
+  const std::uint32_t last = d.side.back();
+  d.side[p] = last;
+  d.side_pos[last] = p;
+  d.side.pop_back();
+  d.side_pos[o] = no_index;
+}
+
+void detach(DynamicState& d, std::uint32_t o) noexcept {
+  if (d.detached[o] != 0) return;
+  d.detached[o] = 1;
+  ++d.detached_count;
+}
+
+// True for the structures whose built index is kept static (moved objects detach from it).
+bool static_index(CullStructure s) noexcept {
+  return s == CullStructure::kdtree || s == CullStructure::bsp || s == CullStructure::graph;
+}
+
+bool loose_index(CullStructure s) noexcept {
+  return s == CullStructure::octree || s == CullStructure::quadtree;
+}
+
+// Runs f(tree) on the loose octree or quadtree (nothing for other structures).
+template <class F>
+void with_loose_tree(SpatialStructures& s, F&& f) {
+  if (auto* t = std::get_if<LooseOctree>(&s.index)) f(*t);
+  if (auto* t = std::get_if<LooseQuadtree>(&s.index)) f(*t);
+}
+
+// Ids the structure no longer refers to become reusable (objects with clusters never are: their
+// cluster range is fixed by the id).
+void release_id(CullerImpl& c, std::uint32_t o) {
+  DynamicState& d = c.dyn;
+  d.state[o] = DynamicState::free_id;
+  if (c.units.cluster_begin[o] == c.units.cluster_begin[o + 1]) d.free_ids.push_back(o);
+}
+
+// Applies a removal to the structure.
+void apply_remove(CullerImpl& c, std::uint32_t o) {
+  DynamicState& d = c.dyn;
+  CullUnits& u = c.units;
+  const CullStructure st = c.config.structure;
+  bool referenced = false;
+  if (loose_index(st)) {
+    if (d.tree_ref[o] != no_index) {
+      with_loose_tree(*c.spatial, [&](auto& tree) {
+        if (tree.in_overflow(d.tree_ref[o])) --d.loose_overflow;
+        (void)tree.remove(d.tree_ref[o]);
+      });
+      d.tree_ref[o] = no_index;
+    }
+  } else if (st == CullStructure::bvh) {
+    FlatBvh& fb = c.spatial->flat_bvh;
+    if (o < fb.slot_of.size() && fb.slot_of[o] != no_index) {
+      fb.clear_box(o);
+      detach(d, o);
+      ++d.removed_in_tree;
+      referenced = true;
+    }
+  } else if (static_index(st)) {
+    if (d.tree_ref[o] != no_index) {
+      detach(d, o);
+      ++d.removed_in_tree;
+      referenced = true;
+    }
+  }
+  side_remove(d, o);
+  u.aabb[o] = Aabb{};
+  write_object_soa(u, o);
+  c.total_triangles -= u.triangles[o];
+  u.triangles[o] = 0;
+  u.cell[o] = no_index;
+  if (u.node[o] != invalid_node && u.node[o] < u.object_of_node.size())
+    u.object_of_node[u.node[o]] = no_index;
+  u.node[o] = invalid_node;
+  d.occluder[o] = OccluderMesh{};
+  if (referenced) {
+    d.quarantine.push_back(o);
+  } else {
+    release_id(c, o);
+  }
+}
+
+// Applies a new matrix (already in units.world) to object o and its structure entry.
+void apply_move(CullerImpl& c, std::uint32_t o) {
+  DynamicState& d = c.dyn;
+  CullUnits& u = c.units;
+  u.aabb[o] = transform(u.local_aabb[o], u.world[o]);
+  write_object_soa(u, o);
+  move_clusters(u, o);
+  // Its cell and the cells it touches were decided for the old box: left to the frustum stage.
+  u.cell[o] = no_index;
+  const CullStructure st = c.config.structure;
+  if (loose_index(st)) {
+    if (d.tree_ref[o] != no_index) {
+      with_loose_tree(*c.spatial, [&](auto& tree) {
+        const bool was = tree.in_overflow(d.tree_ref[o]);
+        (void)tree.move(d.tree_ref[o], u.aabb[o]);
+        const bool now = tree.in_overflow(d.tree_ref[o]);
+        d.loose_overflow = d.loose_overflow + (now ? 1u : 0u) - (was ? 1u : 0u);
+      });
+    }
+  } else if (st == CullStructure::bvh) {
+    FlatBvh& fb = c.spatial->flat_bvh;
+    if (o < fb.slot_of.size() && fb.slot_of[o] != no_index) fb.set_box(o, u.aabb[o]);
+  } else if (static_index(st)) {
+    if (d.tree_ref[o] == 0) {
+      detach(d, o);
+      side_add(d, o);
+    }
+  }
+}
+
+// Applies an addition: the object's world box, then its structure entry (false: the structure
+// must be built, there is none yet).
+bool apply_add(CullerImpl& c, std::uint32_t o) {
+  DynamicState& d = c.dyn;
+  CullUnits& u = c.units;
+  u.aabb[o] = transform(u.local_aabb[o], u.world[o]);
+  write_object_soa(u, o);
+  const CullStructure st = c.config.structure;
+  if (st == CullStructure::flat) return true;
+  if (loose_index(st)) {
+    bool built = false;
+    with_loose_tree(*c.spatial, [&](auto& tree) {
+      built = true;
+      ObjectHandle h;
+      if (tree.insert(o, u.aabb[o], h) == UpdateStatus::ok) {
+        d.tree_ref[o] = h;
+        if (tree.in_overflow(h)) ++d.loose_overflow;
+      }
+    });
+    return built;
+  }
+  const bool built = st == CullStructure::bvh ? !c.spatial->flat_bvh.nodes.empty()
+                                              : !std::holds_alternative<std::monostate>(c.spatial->index);
+  if (st != CullStructure::graph && !built) return false;
+  side_add(d, o);
+  return true;
+}
+
+}  // namespace
+
+// Rebuilds the configured structure over every live object (not the graph: its hierarchy is the
+// scene's, kept with its side list).
+void rebuild_structure(CullerImpl& c) {
+  DynamicState& d = c.dyn;
+  SpatialStructures& s = *c.spatial;
+  s.index = std::monostate{};
+  s.overflow.clear();
+  s.flat_bvh = FlatBvh{};
+  std::fill(d.tree_ref.begin(), d.tree_ref.end(), no_index);
+  c.structure_nodes = build_spatial_structures(c.config, c.units, d, s);
+  for (const std::uint32_t o : d.side) d.side_pos[o] = no_index;
+  d.side.clear();
+  std::fill(d.detached.begin(), d.detached.end(), std::uint8_t{0});
+  d.detached_count = 0;
+  d.removed_in_tree = 0;
+  d.loose_overflow = 0;
+  for (const std::uint32_t o : d.quarantine) release_id(c, o);
+  d.quarantine.clear();
+  if (!s.flat_bvh.nodes.empty()) d.bvh_built_sah = d.bvh_sah = s.flat_bvh.refit(c.units.aabb);
+  with_loose_tree(s, [&](const auto& tree) {
+    for (std::uint32_t o = 0; o < d.tree_ref.size(); ++o) {
+      if (d.tree_ref[o] != no_index && tree.in_overflow(d.tree_ref[o])) ++d.loose_overflow;
+    }
+  });
+  ++d.layout;
+}
+
+void init_dynamic_state(CullerImpl& c) {
+  DynamicState& d = c.dyn;
+  const std::size_t n = c.units.node.size();
+  d.state.assign(n, DynamicState::live);
+  d.dirty.assign(n, 0);
+  d.detached.assign(n, 0);
+  d.side_pos.assign(n, no_index);
+  d.occluder.assign(n, OccluderMesh{});
+  d.moved.reserve(n);
+  d.side.reserve(n);
+  // Every object of a scene is in the graph hierarchy; the spatial indices set their own.
+  d.tree_ref.assign(n, c.config.structure == CullStructure::graph ? 0u : no_index);
+}
+
+}  // namespace detail
+
+const char* to_string(ObjectStatus s) noexcept {
+  switch (s) {
+    case ObjectStatus::ok:
+      return "ok";
+    case ObjectStatus::invalid_id:
+      return "no live object has this id";
+    case ObjectStatus::non_finite:
+      return "a matrix entry, bound or occluder position is NaN or infinite";
+    case ObjectStatus::invalid_mesh:
+      return "occluder indices out of range or not a multiple of 3, or no bounds";
+    case ObjectStatus::full:
+      return "too many objects for 32-bit ids";
+  }
+  return "unknown";
+}
+
+Culler Culler::create(const CullerConfig& config) {
+  return build(Scene{}, config);
+}
+
+void Culler::reserve_objects(std::size_t objects) {
+  detail::CullerImpl& c = *impl_;
+  detail::CullUnits& u = c.units;
+  detail::DynamicState& d = c.dyn;
+  for (auto* v : {&u.cx, &u.cy, &u.cz, &u.ex, &u.ey, &u.ez}) v->reserve(objects);
+  u.node.reserve(objects), u.object_mesh.reserve(objects), u.aabb.reserve(objects);
+  u.local_aabb.reserve(objects), u.world.reserve(objects), u.triangles.reserve(objects);
+  u.cluster_begin.reserve(objects + 1), u.cell.reserve(objects), u.touch_begin.reserve(objects + 1);
+  d.state.reserve(objects), d.dirty.reserve(objects), d.detached.reserve(objects);
+  d.side_pos.reserve(objects), d.tree_ref.reserve(objects), d.occluder.reserve(objects);
+  d.moved.reserve(objects), d.added.reserve(objects), d.side.reserve(objects);
+  d.removed_ids.reserve(objects);
+  c.spatial->flat_bvh.slot_of.reserve(objects);
+}
+
+ObjectStatus Culler::add_object(const ObjectDesc& desc, ObjectId& id) {
+  detail::CullerImpl& c = *impl_;
+  detail::CullUnits& u = c.units;
+  detail::DynamicState& d = c.dyn;
+  if (!detail::finite_matrix(desc.world)) return ObjectStatus::non_finite;
+  const OccluderMesh& m = desc.occluder;
+  if (m.indices.size() % 3 != 0) return ObjectStatus::invalid_mesh;
+  for (const std::uint32_t i : m.indices) {
+    if (i >= m.positions.size()) return ObjectStatus::invalid_mesh;
+  }
+  Aabb local = desc.local_bounds;
+  if (!local.empty() && !detail::finite_box(local)) return ObjectStatus::non_finite;
+  for (const glm::vec3& p : m.positions) {
+    if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))) return ObjectStatus::non_finite;
+  }
+  if (local.empty()) local = aabb_from_points(m.positions);
+  if (local.empty()) return ObjectStatus::invalid_mesh;
+  if (!detail::finite_box(transform(local, desc.world))) return ObjectStatus::non_finite;
+  const std::uint32_t triangles =
+      desc.triangles != 0 ? desc.triangles : static_cast<std::uint32_t>(m.indices.size() / 3);
+  std::uint32_t o;
+  if (!d.free_ids.empty()) {
+    o = d.free_ids.back();
+    d.free_ids.pop_back();
+  } else {
+    if (u.node.size() >= detail::no_index - 2) return ObjectStatus::full;
+    o = static_cast<std::uint32_t>(u.node.size());
+    u.node.push_back(invalid_node);
+    u.object_mesh.push_back(-1);
+    u.aabb.emplace_back();
+    u.local_aabb.emplace_back();
+    u.world.emplace_back(1.0f);
+    for (auto* v : {&u.cx, &u.cy, &u.cz}) v->push_back(0.0f);
+    for (auto* v : {&u.ex, &u.ey, &u.ez}) v->push_back(-1.0f);
+    u.triangles.push_back(0);
+    u.cluster_begin.push_back(u.cluster_begin.back());
+    u.cell.push_back(detail::no_index);
+    u.touch_begin.push_back(u.touch_begin.empty() ? 0u : u.touch_begin.back());
+    if (u.touch_begin.size() == 1) u.touch_begin.push_back(0);
+    d.state.push_back(detail::DynamicState::free_id);
+    d.dirty.push_back(0);
+    d.detached.push_back(0);
+    d.side_pos.push_back(detail::no_index);
+    d.tree_ref.push_back(detail::no_index);
+    d.occluder.emplace_back();
+    if (!c.spatial->flat_bvh.nodes.empty()) c.spatial->flat_bvh.slot_of.push_back(detail::no_index);
+    ++d.layout;  // contexts hold per-id arrays
+  }
+  u.node[o] = invalid_node;
+  u.object_mesh[o] = -1;
+  u.local_aabb[o] = local;
+  u.world[o] = desc.world;
+  u.triangles[o] = triangles;
+  c.total_triangles += triangles;
+  u.cell[o] = detail::no_index;
+  d.state[o] = detail::DynamicState::live;
+  d.tree_ref[o] = detail::no_index;
+  d.occluder[o] = m;
+  if (m.positions.size() > d.max_occluder_vertices) {
+    d.max_occluder_vertices = m.positions.size();
+    ++d.layout;  // the occlusion buffer's vertex scratch must hold it
+  }
+  d.added.push_back(o);
+  d.pending = true;
+  id = o;
+  return ObjectStatus::ok;
+}
+
+ObjectStatus Culler::remove_object(ObjectId id) {
+  detail::CullerImpl& c = *impl_;
+  detail::DynamicState& d = c.dyn;
+  if (id >= d.state.size() || d.state[id] != detail::DynamicState::live) return ObjectStatus::invalid_id;
+  d.state[id] = detail::DynamicState::removed;
+  d.removed_ids.push_back(id);
+  d.pending = true;
+  return ObjectStatus::ok;
+}
+
+ObjectStatus Culler::set_world(ObjectId id, const glm::mat4& world) {
+  detail::CullerImpl& c = *impl_;
+  detail::DynamicState& d = c.dyn;
+  if (id >= d.state.size() || d.state[id] != detail::DynamicState::live) return ObjectStatus::invalid_id;
+  if (!detail::finite_matrix(world) || !detail::finite_box(transform(c.units.local_aabb[id], world))) {
+    return ObjectStatus::non_finite;
+  }
+  c.units.world[id] = world;
+  if (d.dirty[id] == 0) {
+    d.dirty[id] = 1;
+    d.moved.push_back(id);  // reserved: one per id
+  }
+  d.pending = true;
+  return ObjectStatus::ok;
+}
+
+UpdateStats Culler::update() {
+  const auto t0 = detail::Clock::now();
+  detail::CullerImpl& c = *impl_;
+  detail::DynamicState& d = c.dyn;
+  UpdateStats st;
+  st.sah_ratio = 1.0;
+  if (!d.pending) return st;
+  const CullStructure structure = c.config.structure;
+  bool refit = false;
+  for (const std::uint32_t o : d.removed_ids) {
+    if (d.state[o] != detail::DynamicState::removed) continue;
+    detail::apply_remove(c, o);
+    ++st.removed;
+    refit = true;
+  }
+  d.removed_ids.clear();
+  for (const std::uint32_t o : d.moved) {
+    d.dirty[o] = 0;
+    if (d.state[o] != detail::DynamicState::live) continue;
+    detail::apply_move(c, o);
+    ++st.moved;
+    refit = true;
+  }
+  d.moved.clear();
+  bool need_build = false;
+  for (const std::uint32_t o : d.added) {
+    if (d.state[o] != detail::DynamicState::live) continue;
+    if (!detail::apply_add(c, o)) need_build = true;
+    ++st.added;
+  }
+  d.added.clear();
+  d.pending = false;
+  if (structure == CullStructure::flat) {
+    // The SoA boxes are the whole structure.
+  } else if (need_build) {
+    detail::rebuild_structure(c);
+    st.rebuilt = true;
+  } else if (structure == CullStructure::bvh) {
+    detail::FlatBvh& fb = c.spatial->flat_bvh;
+    if (refit && !fb.nodes.empty()) {
+      d.bvh_sah = fb.refit(c.units.aabb);
+    }
+    st.sah_ratio = d.bvh_built_sah > 0.0 ? d.bvh_sah / d.bvh_built_sah : 1.0;
+    const std::size_t n = d.state.size();
+    if (st.sah_ratio > bvh_rebuild_factor || d.side.size() > std::max<std::size_t>(64, n / 64) ||
+        d.removed_in_tree > n / 8) {
+      detail::rebuild_structure(c);
+      st.rebuilt = true;
+    }
+    st.sah_cost = d.bvh_sah;
+  } else if (detail::loose_index(structure)) {
+    // Objects outside the root's loose box are tested one by one: rebuild over the objects'
+    // current bounds once many have wandered out.
+    if (d.loose_overflow > std::max<std::size_t>(64, d.state.size() / 16)) {
+      detail::rebuild_structure(c);
+      st.rebuilt = true;
+    }
+    std::size_t nodes = 0;
+    detail::with_loose_tree(*c.spatial, [&](const auto& tree) { nodes = tree.allocated_nodes(); });
+    if (nodes > c.structure_nodes) {
+      c.structure_nodes = nodes;
+      ++d.layout;  // per-node coherency hints
+    }
+  } else if (structure != CullStructure::graph) {
+    if (d.detached_count > std::max<std::size_t>(64, d.state.size() / 4)) {
+      detail::rebuild_structure(c);
+      st.rebuilt = true;
+    }
+  }
+  st.ms = detail::ms_since(t0);
+  return st;
+}
+
+bool Culler::is_live(ObjectId id) const noexcept {
+  return id < impl_->dyn.state.size() && impl_->dyn.state[id] == detail::DynamicState::live;
+}
+
+const glm::mat4& Culler::object_world(ObjectId id) const noexcept {
+  return impl_->units.world[id];
+}
+
+}  // namespace cullkit
