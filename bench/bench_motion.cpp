@@ -2,6 +2,7 @@
 // (gen:city:n=100000,seed=1,moving=0.1; seeded circular paths at 60 frames per second), the
 // engine passes the new world matrices to Culler::set_world(), calls update() and culls one view
 // (frustum only, one thread). The time per iteration is update + cull; counters split it.
+// 600 iterations (10 s of motion) per run, so that the first frames' page faults do not dominate.
 // World matrices are computed before the timed loop (60 frames, played forwards and backwards so
 // that motion stays continuous), so only the culler's work is timed.
 // BM_MotionBvhSah: 1,000 frames of the same motion with update() only, the refit BVH's SAH cost
@@ -99,7 +100,7 @@ void run_motion(benchmark::State& state, CullStructure structure) {
   void name(benchmark::State& state) {        \
     run_motion(state, structure);             \
   }                                           \
-  BENCHMARK(name)->Unit(benchmark::kMillisecond)
+  BENCHMARK(name)->Unit(benchmark::kMillisecond)->Iterations(600)
 
 CULLKIT_MOTION_BENCH(BM_MotionCity100k_Bvh, CullStructure::bvh);
 CULLKIT_MOTION_BENCH(BM_MotionCity100k_Octree, CullStructure::octree);

@@ -223,9 +223,11 @@ void size_context(const CullerImpl& s, ContextImpl& c) {
     v.has_previous = false;
     v.bvh_stamp_valid = false;
   }
-  const std::size_t n = s.units.node.size(), k = s.units.clusters.size();
+  // Per-id buffers hold context_ids entries, so that adds below it do not make contexts grow.
+  const std::size_t ids = s.units.node.size(), k = s.units.clusters.size();
+  const std::size_t n = std::max(ids, s.dyn.context_ids);
   std::size_t max_clusters_per_object = 0;
-  for (std::size_t o = 0; o < n; ++o) {
+  for (std::size_t o = 0; o < ids; ++o) {
     max_clusters_per_object = std::max<std::size_t>(max_clusters_per_object,
                                                     s.units.cluster_begin[o + 1] - s.units.cluster_begin[o]);
   }

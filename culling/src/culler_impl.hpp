@@ -139,7 +139,8 @@ void build_units(const Scene& scene, const ClusterConfig& config, CullUnits& uni
 [[nodiscard]] bool is_similarity(const glm::mat3& a) noexcept;
 /// World bounds of mesh-local cluster `lc` of an instance with matrix `w`: box and sphere
 /// transformed from the cluster's local ones (conservative under any affine matrix); the cone
-/// transformed when `similar`, otherwise set to "cannot cull" (the build then recomputes it).
+/// transformed exactly when `similar`, otherwise widened to a conservative bound under the
+/// affine matrix (culling_units.cpp; the build then recomputes it from world triangles).
 void place_cluster(const CullUnits& u, std::uint32_t lc, const glm::mat4& w, bool similar,
                    ClusterInfo& ci) noexcept;
 /// Assigns objects to cells (an object belongs to a cell only when its box lies inside it).
@@ -203,19 +204,23 @@ struct FlatBvh {
   std::vector<float> cx, cy, cz, ex, ey, ez;          // leaf-order boxes (centre / half extent)
   std::vector<std::uint64_t> triangle_prefix;         // slots + 1
   std::vector<std::uint32_t> slot_of;                 // per object id: leaf slot or no_index
+  std::vector<Aabb> leaf_box;                         // leaf-order min/max boxes (what refit reads)
+  std::vector<std::uint32_t> leaf_of_slot;            // leaf node holding each slot
+  std::vector<std::uint8_t> node_dirty;               // per node: a box below changed since refit()
   void build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles, std::size_t ids_total);
   /// Writes object `id`'s box into its leaf slot (SoA) in place.
   void set_box(std::uint32_t id, const Aabb& box) noexcept;
   /// Empties the leaf slot of object `id` (a removed object: its box can be seen by nothing).
   void clear_box(std::uint32_t id) noexcept;
-  /// Recomputes every node box bottom-up from the leaf SoA boxes; returns the SAH cost
-  /// (traversal and intersection cost 1, relative to the root's area), as Bvh::sah_cost().
-  double refit(std::span<const Aabb> object_boxes) noexcept;
+  /// Recomputes the boxes of the nodes above changed slots bottom-up (unions of the objects'
+  /// min/max boxes, as Bvh::build makes them); returns the SAH cost (traversal and intersection
+  /// cost 1, relative to the root's area), as Bvh::sah_cost().
+  double refit() noexcept;
   /// Calls f on every array.
   template <class F>
   void for_each_buffer(F&& f) const {
     apply_to_each(f, nodes, ids, range_begin, range_end, cx, cy, cz, ex, ey, ez);
-    apply_to_each(f, triangle_prefix, slot_of);
+    apply_to_each(f, triangle_prefix, slot_of, leaf_box, leaf_of_slot, node_dirty);
   }
 };
 /// What the fast path counted.
@@ -253,6 +258,7 @@ struct DynamicState {
   std::size_t removed_in_tree{0};  // BVH/KD/BSP: removed ids still in the built structure
   std::size_t loose_overflow{0};   // loose trees: objects outside the root's loose box
   std::uint64_t layout{1};         // advanced whenever contexts must grow (ids, nodes)
+  std::size_t context_ids{0};      // ids a context is sized for (>= the id count)
   double bvh_built_sah{0.0};       // FlatBvh::refit() cost right after the last build
   double bvh_sah{0.0};             // and after the last refit
   bool pending{false};

@@ -22,6 +22,21 @@ bool finite_matrix(const glm::mat4& m) noexcept {
   return true;
 }
 
+// True when `world` maps `local` to a finite box (so transform() cannot overflow float) and its
+// last row is finite: each row's |t| + reach * sum |m| stays below 1e38 (NaN fails the test).
+// Cheaper than transforming the box, which set_world() would otherwise do twice per move.
+bool maps_finite(const Aabb& local, const glm::mat4& world) noexcept {
+  const glm::vec3 l = glm::max(glm::abs(local.min), glm::abs(local.max));
+  const float reach = std::max({l.x, l.y, l.z, 1.0f});
+  for (int r = 0; r < 3; ++r) {
+    const float s = std::fabs(world[3][r]) +
+                    reach * (std::fabs(world[0][r]) + std::fabs(world[1][r]) + std::fabs(world[2][r]));
+    if (!(s < 1e38f)) return false;
+  }
+  return std::isfinite(world[0][3]) && std::isfinite(world[1][3]) && std::isfinite(world[2][3]) &&
+         std::isfinite(world[3][3]);
+}
+
 bool finite_box(const Aabb& b) noexcept {
   return std::isfinite(b.min.x) && std::isfinite(b.min.y) && std::isfinite(b.min.z) &&
          std::isfinite(b.max.x) && std::isfinite(b.max.y) && std::isfinite(b.max.z);
@@ -223,7 +238,7 @@ void rebuild_structure(CullerImpl& c) {
   d.loose_overflow = 0;
   for (const std::uint32_t o : d.quarantine) release_id(c, o);
   d.quarantine.clear();
-  if (!s.flat_bvh.nodes.empty()) d.bvh_built_sah = d.bvh_sah = s.flat_bvh.refit(c.units.aabb);
+  if (!s.flat_bvh.nodes.empty()) d.bvh_built_sah = d.bvh_sah = s.flat_bvh.refit();
   with_loose_tree(s, [&](const auto& tree) {
     for (std::uint32_t o = 0; o < d.tree_ref.size(); ++o) {
       if (d.tree_ref[o] != no_index && tree.in_overflow(d.tree_ref[o])) ++d.loose_overflow;
@@ -242,6 +257,7 @@ void init_dynamic_state(CullerImpl& c) {
   d.occluder.assign(n, OccluderMesh{});
   d.moved.reserve(n);
   d.side.reserve(n);
+  d.context_ids = n;
   // Every object of a scene is in the graph hierarchy; the spatial indices set their own.
   d.tree_ref.assign(n, c.config.structure == CullStructure::graph ? 0u : no_index);
 }
@@ -281,6 +297,10 @@ void Culler::reserve_objects(std::size_t objects) {
   d.moved.reserve(objects), d.added.reserve(objects), d.side.reserve(objects);
   d.removed_ids.reserve(objects);
   c.spatial->flat_bvh.slot_of.reserve(objects);
+  if (objects > d.context_ids) {
+    d.context_ids = objects;
+    ++d.layout;
+  }
 }
 
 ObjectStatus Culler::add_object(const ObjectDesc& desc, ObjectId& id) {
@@ -300,7 +320,7 @@ ObjectStatus Culler::add_object(const ObjectDesc& desc, ObjectId& id) {
   }
   if (local.empty()) local = aabb_from_points(m.positions);
   if (local.empty()) return ObjectStatus::invalid_mesh;
-  if (!detail::finite_box(transform(local, desc.world))) return ObjectStatus::non_finite;
+  if (!detail::maps_finite(local, desc.world)) return ObjectStatus::non_finite;
   const std::uint32_t triangles =
       desc.triangles != 0 ? desc.triangles : static_cast<std::uint32_t>(m.indices.size() / 3);
   std::uint32_t o;
@@ -329,7 +349,11 @@ ObjectStatus Culler::add_object(const ObjectDesc& desc, ObjectId& id) {
     d.tree_ref.push_back(detail::no_index);
     d.occluder.emplace_back();
     if (!c.spatial->flat_bvh.nodes.empty()) c.spatial->flat_bvh.slot_of.push_back(detail::no_index);
-    ++d.layout;  // contexts hold per-id arrays
+    if (u.node.size() > d.context_ids) {
+      // Contexts hold per-id arrays sized for context_ids: they grow at their next cull().
+      d.context_ids = std::max(u.node.capacity(), 2 * u.node.size());
+      ++d.layout;
+    }
   }
   u.node[o] = invalid_node;
   u.object_mesh[o] = -1;
@@ -365,9 +389,7 @@ ObjectStatus Culler::set_world(ObjectId id, const glm::mat4& world) {
   detail::CullerImpl& c = *impl_;
   detail::DynamicState& d = c.dyn;
   if (id >= d.state.size() || d.state[id] != detail::DynamicState::live) return ObjectStatus::invalid_id;
-  if (!detail::finite_matrix(world) || !detail::finite_box(transform(c.units.local_aabb[id], world))) {
-    return ObjectStatus::non_finite;
-  }
+  if (!detail::maps_finite(c.units.local_aabb[id], world)) return ObjectStatus::non_finite;
   c.units.world[id] = world;
   if (d.dirty[id] == 0) {
     d.dirty[id] = 1;
@@ -417,7 +439,7 @@ UpdateStats Culler::update() {
   } else if (structure == CullStructure::bvh) {
     detail::FlatBvh& fb = c.spatial->flat_bvh;
     if (refit && !fb.nodes.empty()) {
-      d.bvh_sah = fb.refit(c.units.aabb);
+      d.bvh_sah = fb.refit();
     }
     st.sah_ratio = d.bvh_built_sah > 0.0 ? d.bvh_sah / d.bvh_built_sah : 1.0;
     const std::size_t n = d.state.size();

@@ -211,6 +211,39 @@ void transform_cone(const CullUnits::LocalCone& cone, const glm::mat4& w, Cluste
   ci.cone_cutoff = std::min(1.0f, cone.cutoff + transformed_cone_slack);
 }
 
+// The world cone of a local cone under any invertible affine matrix (shear and non-uniform
+// scale too), conservative. A meshoptimizer cone says: every triangle's unit normal n is within
+// theta of the axis d (cutoff = sin theta) and the apex lies behind every triangle's plane; a
+// cluster is back-facing from any eye e with dot(normalize(apex - e), d) >= cutoff. Under
+// x -> A x + b the front normal maps to B n with B = A^-T (with mirroring the renderer flips the
+// winding, which this already accounts for), and "behind the plane" is kept: (A p - A a) . B n =
+// (p - a) . n, so the apex maps with the matrix. For n = cos(phi) d + sin(phi) t (t a unit vector
+// orthogonal to d, phi <= theta) the angle to B d obeys tan <= tan(phi) s / (|B d| - tan(phi) s)
+// with s >= the largest singular value of B (|B t| <= s): here s = the Frobenius norm of B, so
+// the world half-angle is atan(k / (1 - k)), k = tan(theta) s / |B d|, and the cone cannot cull
+// once k >= 1. Computed in double; the cutoff widened by the same slack as similarities.
+void transform_cone_affine(const CullUnits::LocalCone& cone, const glm::mat4& w, ClusterInfo& ci) noexcept {
+  const glm::dmat3 a(w);
+  ci.cone_apex = glm::vec3(w * glm::vec4(cone.apex, 1.0f));
+  ci.cone_axis = glm::vec3(0.0f);
+  ci.cone_cutoff = 1.0f;
+  const double det = glm::determinant(a);
+  if (!(cone.cutoff < 1.0f) || !(std::fabs(det) > 0.0) || !std::isfinite(det)) return;
+  const glm::dmat3 b = glm::transpose(glm::inverse(a));
+  const glm::dvec3 axis = b * glm::dvec3(cone.axis);
+  const double len = glm::length(axis);
+  double s2 = 0.0;
+  for (int c = 0; c < 3; ++c) s2 += glm::dot(b[c], b[c]);
+  const double cutoff = std::max(0.0, static_cast<double>(cone.cutoff));
+  const double tan_theta = cutoff / std::sqrt(std::max(1e-300, 1.0 - cutoff * cutoff));
+  const double k = tan_theta * std::sqrt(s2) / len;
+  if (!(len > 0.0) || !std::isfinite(k) || !(k < 1.0)) return;
+  const double tan_world = k / (1.0 - k);
+  const double sin_world = tan_world / std::sqrt(1.0 + tan_world * tan_world);
+  ci.cone_axis = glm::vec3(axis / len);
+  ci.cone_cutoff = static_cast<float>(std::min(1.0, sin_world + static_cast<double>(transformed_cone_slack)));
+}
+
 }  // namespace
 
 bool is_similarity(const glm::mat3& a) noexcept {
@@ -233,9 +266,7 @@ void place_cluster(const CullUnits& u, std::uint32_t lc, const glm::mat4& w, boo
   if (similar) {
     transform_cone(u.local_cone[lc], w, ci);
   } else {
-    ci.cone_apex = glm::vec3(0.0f);
-    ci.cone_axis = glm::vec3(0.0f);
-    ci.cone_cutoff = 1.0f;
+    transform_cone_affine(u.local_cone[lc], w, ci);
   }
 }
 

@@ -9,6 +9,7 @@
 #include <cullkit/spatial/bvh.hpp>
 
 #include <algorithm>
+#include <limits>
 
 namespace cullkit::detail {
 
@@ -28,6 +29,15 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
   }
   slot_of.assign(ids_total, no_index);
   for (std::size_t i = 0; i < n; ++i) slot_of[ids[i]] = static_cast<std::uint32_t>(i);
+  leaf_box.assign(lb.begin(), lb.end());
+  leaf_of_slot.assign(n, 0);
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    if (nodes[k].count == 0) continue;
+    for (std::uint32_t i = nodes[k].first; i < nodes[k].first + nodes[k].count; ++i) {
+      leaf_of_slot[i] = static_cast<std::uint32_t>(k);
+    }
+  }
+  node_dirty.assign(nodes.size(), 0);
   // Subtree slot ranges: preorder, so a node's range ends where its last descendant's ends.
   // Children follow their parent, so a reverse sweep sees both children before the parent.
   range_begin.assign(nodes.size(), 0);
@@ -48,6 +58,8 @@ void FlatBvh::set_box(std::uint32_t id, const Aabb& box) noexcept {
   const std::uint32_t i = slot_of[id];
   const glm::vec3 c = box.center(), e = box.half_extents();
   cx[i] = c.x, cy[i] = c.y, cz[i] = c.z, ex[i] = e.x, ey[i] = e.y, ez[i] = e.z;
+  leaf_box[i] = box;
+  node_dirty[leaf_of_slot[i]] = 1;
 }
 
 void FlatBvh::clear_box(std::uint32_t id) noexcept {
@@ -55,23 +67,38 @@ void FlatBvh::clear_box(std::uint32_t id) noexcept {
   const std::uint32_t i = slot_of[id];
   cx[i] = cy[i] = cz[i] = 0.0f;
   ex[i] = ey[i] = ez[i] = -1.0f;
+  leaf_box[i] = Aabb{};
+  node_dirty[leaf_of_slot[i]] = 1;
 }
 
-double FlatBvh::refit(std::span<const Aabb> object_boxes) noexcept {
-  // Node boxes are unions of the objects' own min/max boxes, exactly as Bvh::build makes them
-  // (not of the SoA centre/extent copies), so a refit tree bounds what a fresh build bounds.
-  // Preorder: both children of node k have larger indices, so a reverse sweep refits bottom-up.
+double FlatBvh::refit() noexcept {
+  // Node boxes are unions of the objects' own min/max boxes (leaf_box), exactly as Bvh::build
+  // makes them, not of the SoA centre/extent copies, so a refit tree bounds what a fresh build
+  // bounds. Preorder: both children of node k have larger indices, so a reverse sweep refits
+  // bottom-up; only nodes with a changed box below are recomputed, and the flags are cleared as
+  // the parent reads them.
   for (std::size_t k = nodes.size(); k-- > 0;) {
     BvhNode& nd = nodes[k];
     if (nd.count > 0) {
-      Aabb box;
-      for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) box.expand(object_boxes[ids[i]]);
-      nd.box = box;
-    } else {
-      nd.box = merge(nodes[k + 1].box, nodes[nd.first].box);
+      if (node_dirty[k] == 0) continue;
+      glm::vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
+      for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
+        lo = glm::min(lo, leaf_box[i].min);
+        hi = glm::max(hi, leaf_box[i].max);
+      }
+      nd.box.min = lo;
+      nd.box.max = hi;
+      continue;
     }
+    const std::uint32_t a = static_cast<std::uint32_t>(k) + 1u, b = nd.first;
+    if ((node_dirty[a] | node_dirty[b]) == 0) continue;
+    node_dirty[a] = node_dirty[b] = 0;
+    node_dirty[k] = 1;
+    nd.box.min = glm::min(nodes[a].box.min, nodes[b].box.min);
+    nd.box.max = glm::max(nodes[a].box.max, nodes[b].box.max);
   }
   if (nodes.empty()) return 0.0;
+  node_dirty[0] = 0;
   const auto area = [](const Aabb& b) {
     if (b.empty()) return 0.0;
     const glm::dvec3 d = glm::dvec3(b.max) - glm::dvec3(b.min);

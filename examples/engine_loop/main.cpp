@@ -70,20 +70,22 @@ int main() {
     }
   }
 
+  (void)culler.update();  // the registrations take effect (builds the BVH)
   cullkit::CullContext context = culler.make_context();
   std::vector<cullkit::CullReason> reasons;
   int failures = 0;
   for (int frame = 0; frame < 10; ++frame) {
-    const float t = static_cast<float>(frame) / 30.0f;
-    // Simulation: moving objects get new matrices; every frame one object leaves, one arrives.
+    const float t = static_cast<float>(frame + 1) / 30.0f;
+    // Simulation: one object leaves, one arrives, the moving ones get new matrices.
+    EngineObject& leaving = objects[static_cast<std::size_t>(frame) * 37];
+    if (culler.remove_object(leaving.id) != cullkit::ObjectStatus::ok) return 3;
+    leaving.speed = 0.0f;
+    leaving.id = cullkit::no_object;
     std::size_t moved = 0;
     for (const EngineObject& e : objects) {
       if (e.speed == 0.0f) continue;
       if (culler.set_world(e.id, model_matrix(e, t)) != cullkit::ObjectStatus::ok) return 2;  // (3) move
       ++moved;
-    }
-    if (culler.remove_object(objects[static_cast<std::size_t>(frame) * 37].id) != cullkit::ObjectStatus::ok) {
-      return 3;
     }
     EngineObject arrival{glm::vec3(0.0f, 5.0f, 20.0f * static_cast<float>(frame)),
                          glm::vec3(6.0f, 10.0f, 6.0f), 0.0f, 0};
@@ -91,6 +93,7 @@ int main() {
     desc.world = model_matrix(arrival, t);
     desc.occluder = {cube_positions, cube_indices};
     if (culler.add_object(desc, arrival.id) != cullkit::ObjectStatus::ok) return 4;
+    objects.push_back(arrival);
     const cullkit::UpdateStats us = culler.update();  // (4) apply the frame's changes
 
     // The camera walks down the middle street.

@@ -336,8 +336,8 @@ TEST(CullerMotion, StatusesAndBadInput) {
   glm::mat4 bad(1.0f);
   bad[3][0] = std::nanf("");
   EXPECT_EQ(c.set_world(id, bad), ObjectStatus::non_finite);
-  bad[3][0] = 1e38f;
-  bad[0][0] = 1e38f;
+  bad[3][0] = 3e38f;
+  bad[0][0] = 3e38f;
   EXPECT_EQ(c.set_world(id, bad), ObjectStatus::non_finite) << "a box overflowing float";
   EXPECT_EQ(c.set_world(id + 1, glm::mat4(1.0f)), ObjectStatus::invalid_id);
   const std::vector<glm::vec3> pos = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
