@@ -207,6 +207,7 @@ struct FlatBvh {
   std::vector<Aabb> leaf_box;                         // leaf-order min/max boxes (what refit reads)
   std::vector<std::uint32_t> leaf_of_slot;            // leaf node holding each slot
   std::vector<std::uint8_t> node_dirty;               // per node: a box below changed since refit()
+  double weighted_area{-1.0};                         // SAH sum: weight x area over the nodes (< 0: not yet)
   void build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles, std::size_t ids_total);
   /// Writes object `id`'s box into its leaf slot (SoA) in place.
   void set_box(std::uint32_t id, const Aabb& box) noexcept;

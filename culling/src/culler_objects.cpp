@@ -26,8 +26,8 @@ bool finite_matrix(const glm::mat4& m) noexcept {
 // last row is finite: each row's |t| + reach * sum |m| stays below 1e38 (NaN fails the test).
 // Cheaper than transforming the box, which set_world() would otherwise do twice per move.
 bool maps_finite(const Aabb& local, const glm::mat4& world) noexcept {
-  const glm::vec3 l = glm::max(glm::abs(local.min), glm::abs(local.max));
-  const float reach = std::max({l.x, l.y, l.z, 1.0f});
+  const glm::vec3 l = glm::max(glm::max(glm::abs(local.min), glm::abs(local.max)), glm::vec3(1.0f));
+  const float reach = std::max(std::max(l.x, l.y), l.z);
   for (int r = 0; r < 3; ++r) {
     const float s = std::fabs(world[3][r]) +
                     reach * (std::fabs(world[0][r]) + std::fabs(world[1][r]) + std::fabs(world[2][r]));

@@ -38,6 +38,7 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
     }
   }
   node_dirty.assign(nodes.size(), 0);
+  weighted_area = -1.0;  // summed on the first refit()
   // Subtree slot ranges: preorder, so a node's range ends where its last descendant's ends.
   // Children follow their parent, so a reverse sweep sees both children before the parent.
   range_begin.assign(nodes.size(), 0);
@@ -71,46 +72,61 @@ void FlatBvh::clear_box(std::uint32_t id) noexcept {
   node_dirty[leaf_of_slot[i]] = 1;
 }
 
+namespace {
+
+// Surface area 2(xy + yz + zx) in double, 0 for an empty box.
+double surface_area(const Aabb& b) noexcept {
+  if (b.empty()) return 0.0;
+  const glm::dvec3 d = glm::dvec3(b.max) - glm::dvec3(b.min);
+  return 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x);
+}
+
+// SAH weight of a node: its primitive count (leaf) or 1 (inner node).
+double sah_weight(const BvhNode& nd) noexcept {
+  return nd.count > 0 ? static_cast<double>(nd.count) : 1.0;
+}
+
+}  // namespace
+
 double FlatBvh::refit() noexcept {
+  if (nodes.empty()) return 0.0;
+  if (!(weighted_area >= 0.0)) {
+    // First call after build: the SAH sum over every node (kept up to date below).
+    weighted_area = 0.0;
+    for (const BvhNode& nd : nodes) weighted_area += sah_weight(nd) * surface_area(nd.box);
+  }
   // Node boxes are unions of the objects' own min/max boxes (leaf_box), exactly as Bvh::build
   // makes them, not of the SoA centre/extent copies, so a refit tree bounds what a fresh build
   // bounds. Preorder: both children of node k have larger indices, so a reverse sweep refits
-  // bottom-up; only nodes with a changed box below are recomputed, and the flags are cleared as
-  // the parent reads them.
+  // bottom-up; only nodes with a changed box below are recomputed (the flags are cleared as the
+  // parent reads them), and the SAH sum follows their area changes.
   for (std::size_t k = nodes.size(); k-- > 0;) {
     BvhNode& nd = nodes[k];
+    glm::vec3 lo, hi;
     if (nd.count > 0) {
       if (node_dirty[k] == 0) continue;
-      glm::vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
+      lo = glm::vec3(std::numeric_limits<float>::infinity());
+      hi = glm::vec3(-std::numeric_limits<float>::infinity());
       for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
         lo = glm::min(lo, leaf_box[i].min);
         hi = glm::max(hi, leaf_box[i].max);
       }
-      nd.box.min = lo;
-      nd.box.max = hi;
-      continue;
+    } else {
+      const std::uint32_t a = static_cast<std::uint32_t>(k) + 1u, b = nd.first;
+      if ((node_dirty[a] | node_dirty[b]) == 0) continue;
+      node_dirty[a] = node_dirty[b] = 0;
+      node_dirty[k] = 1;
+      lo = glm::min(nodes[a].box.min, nodes[b].box.min);
+      hi = glm::max(nodes[a].box.max, nodes[b].box.max);
     }
-    const std::uint32_t a = static_cast<std::uint32_t>(k) + 1u, b = nd.first;
-    if ((node_dirty[a] | node_dirty[b]) == 0) continue;
-    node_dirty[a] = node_dirty[b] = 0;
-    node_dirty[k] = 1;
-    nd.box.min = glm::min(nodes[a].box.min, nodes[b].box.min);
-    nd.box.max = glm::max(nodes[a].box.max, nodes[b].box.max);
+    const double before = surface_area(nd.box);
+    nd.box.min = lo;
+    nd.box.max = hi;
+    weighted_area += sah_weight(nd) * (surface_area(nd.box) - before);
   }
-  if (nodes.empty()) return 0.0;
   node_dirty[0] = 0;
-  const auto area = [](const Aabb& b) {
-    if (b.empty()) return 0.0;
-    const glm::dvec3 d = glm::dvec3(b.max) - glm::dvec3(b.min);
-    return 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x);
-  };
-  const double root = area(nodes[0].box);
-  double cost = 0.0;
-  for (const BvhNode& nd : nodes) {
-    const double rel = root > 0.0 ? area(nd.box) / root : 1.0;
-    cost += rel * (nd.count > 0 ? static_cast<double>(nd.count) : 1.0);
-  }
-  return cost;
+  const double root = surface_area(nodes[0].box);
+  return root > 0.0 ? weighted_area / root : static_cast<double>(nodes.size());
 }
 
 namespace {

@@ -37,7 +37,8 @@ struct ObjectDesc {
 enum class ObjectStatus : std::uint8_t {
   ok = 0,        ///< Done (queued until Culler::update()).
   invalid_id,    ///< No live object has this id.
-  non_finite,    ///< A matrix entry, bound or occluder position is NaN or infinite.
+  non_finite,    ///< A matrix entry, bound or occluder position is NaN or infinite, or the
+                 ///< world box could reach past 1e38 (float overflow).
   invalid_mesh,  ///< Occluder indices out of range or not a multiple of 3, or no bounds at all.
   full,          ///< 2^32 - 2 objects already.
 };
