@@ -99,8 +99,8 @@ void BM_LoadMetalRoughSpheres(benchmark::State& state) {
   state.counters["triangles"] = static_cast<double>(triangles);
   state.counters["file_MB"] = static_cast<double>(std::filesystem::file_size(file)) / 1e6;
 }
-// -1 original, 0 gltfpack -cc, 1 -c, 2 quantized, 3 -noq (float), 4 draco_transcoder.
-BENCHMARK(BM_LoadMetalRoughSpheres)->DenseRange(-1, 4)->Unit(benchmark::kMillisecond)->MinTime(0.5);
+// -1 original, then compressed_variants(): gltfpack -cc, -c, -cf, quantized, -vpn, -noq, draco.
+BENCHMARK(BM_LoadMetalRoughSpheres)->DenseRange(-1, 6)->Unit(benchmark::kMillisecond)->MinTime(0.5);
 
 BENCHMARK(BM_LoadLargestSharedSceneBytes)->Unit(benchmark::kMillisecond)->MinTime(1.0);
 BENCHMARK(BM_LoadLargestSharedSceneTriangles)->Unit(benchmark::kMillisecond)->MinTime(1.0);

@@ -27,13 +27,16 @@ struct CompressedVariant {
   bool keeps_structure;   ///< Nodes and meshes preserved one to one (draco_transcoder).
 };
 
-/// gltfpack -cc (meshopt + quantization), -c, default (quantization only), -noq; draco_transcoder
-/// at its defaults (11-bit positions). gltfpack's default is 14-bit positions.
+/// gltfpack -cc (meshopt + quantization), -c, -cf (compressed with an uncompressed fallback),
+/// default (quantization only: integer positions), -vpn (normalized positions), -noq;
+/// draco_transcoder at its defaults (11-bit positions). gltfpack's default is 14-bit positions.
 inline const std::vector<CompressedVariant>& compressed_variants() {
   static const std::vector<CompressedVariant> v{
       {"meshopt-cc", "gltfpack", "-cc", "EXT_meshopt_compression", 14, false},
       {"meshopt-c", "gltfpack", "-c", "EXT_meshopt_compression", 14, false},
+      {"meshopt-cf", "gltfpack", "-cf", "EXT_meshopt_compression", 14, false},  // fallback buffer with data
       {"quantized", "gltfpack", "", "KHR_mesh_quantization", 14, false},
+      {"quantized-normalized", "gltfpack", "-vpn", "KHR_mesh_quantization", 14, false},
       {"float", "gltfpack", "-noq", "", 0, false},
       {"draco", "draco_transcoder", "", "KHR_draco_mesh_compression", 11, true},
   };
