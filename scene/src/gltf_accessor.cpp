@@ -140,6 +140,7 @@ std::vector<Out> AccessorReader::read(int index, const std::string& path, Conver
   if (index < 0 || static_cast<std::size_t>(index) >= model_.accessors.size()) {
     ctx_.fail(path, "accessor " + std::to_string(index) + " does not exist");
   }
+  if (const std::string* why = doc_.unreadable(index)) ctx_.fail(path, apath + " cannot be read: " + *why);
   const tinygltf::Accessor& a = model_.accessors[static_cast<std::size_t>(index)];
   const std::uint32_t comps = component_count(a.type);
   const std::uint32_t esize = element_size(a.componentType, a.type);

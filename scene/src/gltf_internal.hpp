@@ -1,9 +1,10 @@
 #pragma once
 // Private to the glTF loader: the stages a file goes through and what they hand each other.
 //   1. gltf_container.cpp: read the bytes (bounded), split a GLB into its JSON and BIN chunks.
-//   2. gltf_schema.cpp:    strict JSON checks tinygltf does not make (types, required properties,
-//                          BOM, nesting depth), plus the rewrites that let tinygltf accept valid
-//                          files it would refuse (see PreparedDocument).
+//   2. gltf_prepare.cpp:   parse the JSON (BOM, nesting depth), check it against the schema
+//                          tables (gltf_schema_table.cpp, interpreted by gltf_schema_check.cpp),
+//                          check URIs (gltf_uri.cpp), and rewrite what tinygltf would refuse in
+//                          files the specification accepts (see PreparedDocument).
 //   3. gltf_document.cpp:  tinygltf parses the prepared document (images accepted, not decoded).
 //   3b. gltf_meshopt.cpp, gltf_draco.cpp: compressed bufferViews and primitives decoded into
 //                          plain buffers (EXT_meshopt_compression, KHR_draco_mesh_compression).
@@ -117,7 +118,29 @@ struct PreparedDocument {
   /// spec allows it but tinygltf refuses it, so the reference is removed before tinygltf and
   /// restored from here.
   std::map<std::pair<int, int>, int> detached_indices;
+  /// Per accessor: why it cannot be read (an unknown componentType, type or sparse index type;
+  /// empty when readable). tinygltf refuses such accessors, so they reach it as inert stand-ins;
+  /// reading one is an error.
+  std::vector<std::string> unreadable_accessors;
+  /// Per camera: true when its type is unknown (a stand-in reaches tinygltf; the camera is skipped).
+  std::vector<bool> unknown_cameras;
+
+  /// Why accessor `i` cannot be read, or nullptr when it can.
+  [[nodiscard]] const std::string* unreadable(int i) const noexcept {
+    const auto k = static_cast<std::size_t>(i);
+    return i >= 0 && k < unreadable_accessors.size() && !unreadable_accessors[k].empty()
+               ? &unreadable_accessors[k]
+               : nullptr;
+  }
 };
+
+/// Checks the document against the schema tables (include/cullkit/scene/gltf_schema.hpp): throws
+/// LoadError at the JSON path of the first error, warns about the rest. An integral number
+/// written as a double where an integer belongs is rewritten as an integer; returns true then.
+[[nodiscard]] bool check_schema(nlohmann::json& root, LoadContext& ctx);
+/// True when `value` is a known value of the enumeration of `object`.`property` (or it has none).
+[[nodiscard]] bool schema_enum_known(std::string_view object, std::string_view property,
+                                     const nlohmann::json& value);
 
 /// Bytes charged per byte of JSON text for parsing it (our nlohmann DOM and tinygltf's).
 inline constexpr std::uint64_t kJsonParseBytesPerByte = 2;
@@ -143,6 +166,24 @@ inline constexpr std::uint64_t kInstancedTriangleBytes = 12;
 /// that does not depend on the file's existence); both become an 8-byte stand-in. Returns true
 /// when the JSON changed.
 [[nodiscard]] bool check_uris(nlohmann::json& root, LoadContext& ctx);
+
+/// A data: URI split per RFC 2397 (the payload still encoded).
+struct DataUri {
+  std::string media_type;    ///< Lower-case "type/subtype" ("text/plain" when omitted).
+  bool base64{false};        ///< ";base64" given.
+  std::string_view payload;  ///< Everything after the first comma.
+};
+/// True when `uri` has the data: scheme (case-insensitive).
+[[nodiscard]] bool is_data_uri(std::string_view uri) noexcept;
+/// Splits a data: URI; nullopt when it is malformed (no comma, a bad media type or parameter).
+[[nodiscard]] std::optional<DataUri> parse_data_uri(std::string_view uri);
+/// Validates and decodes the payload (percent escapes, then base64 when declared) into `out`
+/// (may be null to validate only); `decoded` receives the byte count. False when malformed.
+[[nodiscard]] bool decode_data_uri(const DataUri& uri, std::vector<unsigned char>* out, std::size_t& decoded);
+/// True when tinygltf decodes `uri` correctly as it is (its canonical base64 buffer prefixes).
+[[nodiscard]] bool tinygltf_reads_as_is(std::string_view uri) noexcept;
+/// `bytes` as "data:application/octet-stream;base64,...".
+[[nodiscard]] std::string base64_data_uri(std::span<const unsigned char> bytes);
 
 /// JSON nesting deeper than this is refused (tinygltf converts extras recursively).
 inline constexpr int kMaxJsonDepth = 64;

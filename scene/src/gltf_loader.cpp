@@ -105,6 +105,7 @@ class SceneBuilder {
       ++skipped_primitives_;
       return false;
     }
+    if (prim.mode > TINYGLTF_MODE_TRIANGLE_FAN) return false;  // unknown mode: warned by the schema check
     const auto pos_it = prim.attributes.find("POSITION");
     if (pos_it == prim.attributes.end()) {
       ctx_.warn(path, "no POSITION attribute; primitive skipped");
@@ -449,7 +450,10 @@ class SceneBuilder {
       const NodeId id = scene.graph.add_node(parent, node.name, local, mesh);
       record_origin(id, g, -1);
       node_ids_[static_cast<std::size_t>(g)] = id;
-      if (node.camera >= 0) add_camera(scene, node, id);
+      const auto cam = static_cast<std::size_t>(node.camera);
+      if (node.camera >= 0 && !(cam < doc_.unknown_cameras.size() && doc_.unknown_cameras[cam])) {
+        add_camera(scene, node, id);
+      }
       if (instanced && !portal) add_instances(scene, node, g, id, path);
       for (const int child : node.children) queue.emplace_back(child, id);
     }

@@ -81,6 +81,57 @@ std::optional<std::string> trusted_absolute_as_relative(const std::string& uri, 
 /// callback accepts it without a warning of its own).
 constexpr const char* kImageStandIn = "data:image/png;base64,iVBORw0KGgo=";
 
+/// A buffer's data: URI: RFC 2397 with the media type glTF requires for buffers. Forms tinygltf
+/// misreads (other spellings, parameters, percent-encoded or unpadded data) are decoded here and
+/// replaced by the canonical base64 form; returns true then.
+bool rewrite_buffer_data_uri(nlohmann::json& uri, const std::string& path, LoadContext& ctx) {
+  const std::string& text = uri.get_ref<const std::string&>();
+  const auto parsed = parse_data_uri(text);
+  if (!parsed) ctx.fail(path, "malformed data: URI (RFC 2397: data:[<mediatype>][;base64],<data>)");
+  if (parsed->media_type != "application/octet-stream" && parsed->media_type != "application/gltf-buffer") {
+    ctx.fail(path,
+             "a buffer's data: URI must have media type application/octet-stream or "
+             "application/gltf-buffer, not '" +
+                 parsed->media_type + "'");
+  }
+  if (tinygltf_reads_as_is(text)) {
+    ctx.charge(data_uri_decoded_bytes(text) + text.size(), path, "decoding the data: URI");
+    return false;
+  }
+  // Our decode, the canonical text, and tinygltf's decode of it.
+  const std::uint64_t payload = parsed->payload.size();
+  ctx.charge(payload + (payload / 3 + 1) * 4 + 64 + payload, path, "decoding the data: URI");
+  std::vector<unsigned char> bytes;
+  bytes.reserve(parsed->payload.size());
+  std::size_t decoded = 0;
+  if (!decode_data_uri(*parsed, &bytes, decoded)) {
+    ctx.fail(path, std::string("malformed data: URI payload (") +
+                       (parsed->base64 ? "not base64" : "bad % escape") + ")");
+  }
+  uri = base64_data_uri(bytes);
+  return true;
+}
+
+/// An image's data: URI: any media type loads (images are never decoded), but the URI must be
+/// well formed; a media type or content that is not PNG or JPEG is a warning.
+void check_image_data_uri(const std::string& text, const std::string& path, const std::string& image_path,
+                          LoadContext& ctx) {
+  const auto parsed = parse_data_uri(text);
+  if (!parsed) ctx.fail(path, "malformed data: URI (RFC 2397: data:[<mediatype>][;base64],<data>)");
+  ctx.charge(parsed->payload.size(), path, "decoding the data: URI");
+  std::vector<unsigned char> bytes;
+  std::size_t decoded = 0;
+  if (!decode_data_uri(*parsed, &bytes, decoded)) {
+    ctx.fail(path, std::string("malformed data: URI payload (") +
+                       (parsed->base64 ? "not base64" : "bad % escape") + ")");
+  }
+  if (parsed->media_type != "image/png" && parsed->media_type != "image/jpeg") {
+    ctx.warn(path, "media type '" + parsed->media_type + "' is not image/png or image/jpeg; texture ignored");
+  } else if (!is_png_or_jpeg(bytes.data(), bytes.size())) {
+    ctx.warn(image_path, "not a PNG or JPEG image; texture ignored (geometry unaffected)");
+  }
+}
+
 }  // namespace
 
 bool is_png_or_jpeg(const unsigned char* bytes, std::size_t size) noexcept {
@@ -129,8 +180,8 @@ bool check_uris(nlohmann::json& root, LoadContext& ctx) {
       if (uri == (*buffers)[i].end()) continue;
       const std::string path = json_path("buffers", i) + ".uri";
       const std::string& text = uri->get_ref<const std::string&>();
-      if (tinygltf::IsDataURI(text)) {
-        ctx.charge(data_uri_decoded_bytes(text) + text.size(), path, "decoding the data: URI");
+      if (is_data_uri(text)) {
+        if (rewrite_buffer_data_uri(*uri, path, ctx)) changed = true;
         continue;
       }
       std::string why;
@@ -156,8 +207,10 @@ bool check_uris(nlohmann::json& root, LoadContext& ctx) {
       if (uri == (*images)[i].end()) continue;
       const std::string path = json_path("images", i) + ".uri";
       const std::string text = uri->get<std::string>();
-      if (tinygltf::IsDataURI(text)) {
-        ctx.charge(data_uri_decoded_bytes(text) + text.size(), path, "decoding the data: URI");
+      if (is_data_uri(text)) {
+        check_image_data_uri(text, path, json_path("images", i), ctx);
+        *uri = kImageStandIn;  // never decoded by tinygltf
+        changed = true;
         continue;
       }
       std::string why;

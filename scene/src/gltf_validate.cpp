@@ -13,7 +13,6 @@ namespace cullkit::gltf_detail {
 
 namespace {
 
-constexpr int kTargetArrayBuffer = 34962;
 constexpr int kTargetElementArrayBuffer = 34963;
 
 class ModelValidator {
@@ -88,9 +87,6 @@ class ModelValidator {
         ctx_.fail(p + ".byteStride",
                   "must be a multiple of 4 in [4, 252], got " + std::to_string(v.byteStride));
       }
-      if (v.target != 0 && v.target != kTargetArrayBuffer && v.target != kTargetElementArrayBuffer) {
-        ctx_.fail(p + ".target", "unknown target " + std::to_string(v.target));
-      }
       if (v.byteStride != 0 && static_cast<std::size_t>(v.byteStride) > v.byteLength) {
         ctx_.fail(p + ".byteStride", "larger than byteLength " + std::to_string(v.byteLength));
       }
@@ -116,6 +112,7 @@ class ModelValidator {
     for (std::size_t i = 0; i < m_.accessors.size(); ++i) {
       const tinygltf::Accessor& a = m_.accessors[i];
       const std::string p = json_path("accessors", i);
+      if (doc_.unreadable(static_cast<int>(i)) != nullptr) continue;  // the schema check warned
       const std::uint32_t csize = component_size(a.componentType);
       if (csize == 0)
         ctx_.fail(p + ".componentType", "invalid component type " + std::to_string(a.componentType));
@@ -170,8 +167,16 @@ class ModelValidator {
                 esize, esize, p + ".values");
   }
 
-  void check_attribute(int accessor, const std::string& path) const {
+  /// A referenced accessor exists and has a known format.
+  void check_readable(int accessor, const std::string& path) const {
     check_ref(accessor, m_.accessors, "accessor", path, false);
+    if (const std::string* why = doc_.unreadable(accessor)) {
+      ctx_.fail(path, "accessor " + std::to_string(accessor) + " cannot be used: " + *why);
+    }
+  }
+
+  void check_attribute(int accessor, const std::string& path) const {
+    check_readable(accessor, path);
     const tinygltf::Accessor& a = m_.accessors[static_cast<std::size_t>(accessor)];
     if (a.bufferView >= 0 && a.byteOffset % 4 != 0) {
       ctx_.fail(path, "vertex attribute accessor byteOffset " + std::to_string(a.byteOffset) +
@@ -186,17 +191,15 @@ class ModelValidator {
       for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
         const tinygltf::Primitive& prim = mesh.primitives[pi];
         const std::string p = json_path("meshes", mi) + "." + json_path("primitives", pi);
-        if (prim.mode < 0 || prim.mode > TINYGLTF_MODE_TRIANGLE_FAN) {
-          ctx_.fail(p + ".mode", "invalid primitive mode " + std::to_string(prim.mode));
-        }
+        // An unknown mode was warned about by the schema check; the loader skips the primitive.
         for (const auto& [name, accessor] : prim.attributes)
           check_attribute(accessor, p + ".attributes." + name);
         for (std::size_t t = 0; t < prim.targets.size(); ++t) {
           for (const auto& [name, accessor] : prim.targets[t]) {
-            check_ref(accessor, m_.accessors, "accessor", p + "." + json_path("targets", t) + "." + name,
-                      false);
+            check_readable(accessor, p + "." + json_path("targets", t) + "." + name);
           }
         }
+        check_equal_counts(prim, p);
         check_ref(prim.material, m_.materials, "material", p + ".material");
         if (const auto pos = prim.attributes.find("POSITION"); pos != prim.attributes.end()) {
           const tinygltf::Accessor& a = m_.accessors[static_cast<std::size_t>(pos->second)];
@@ -216,7 +219,7 @@ class ModelValidator {
           indices = it->second;
         }
         if (indices >= 0) {
-          check_ref(indices, m_.accessors, "accessor", p + ".indices", false);
+          check_readable(indices, p + ".indices");
           const tinygltf::Accessor& a = m_.accessors[static_cast<std::size_t>(indices)];
           if (a.type != TINYGLTF_TYPE_SCALAR || (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
                                                  a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
@@ -228,6 +231,31 @@ class ModelValidator {
                       "index data must be tightly packed (its bufferView defines byteStride)");
           }
         }
+      }
+    }
+  }
+
+  /// Every attribute of a primitive and of each of its morph targets has the same count
+  /// (glTF 2.0, 3.7.2.1: "All attribute accessors for a given primitive MUST have the same count").
+  void check_equal_counts(const tinygltf::Primitive& prim, const std::string& p) const {
+    const std::string* first_name = nullptr;
+    std::size_t count = 0;
+    const auto check = [&](const std::string& name, int accessor, const std::string& path) {
+      const std::size_t c = m_.accessors[static_cast<std::size_t>(accessor)].count;
+      if (first_name == nullptr) {
+        first_name = &name;
+        count = c;
+      } else if (c != count) {
+        ctx_.fail(path, "accessor count " + std::to_string(c) + " differs from the " + std::to_string(count) +
+                            " of attribute " + *first_name +
+                            " (all attributes of a primitive and its morph "
+                            "targets must have the same count)");
+      }
+    };
+    for (const auto& [name, accessor] : prim.attributes) check(name, accessor, p + ".attributes." + name);
+    for (std::size_t t = 0; t < prim.targets.size(); ++t) {
+      for (const auto& [name, accessor] : prim.targets[t]) {
+        check(name, accessor, p + "." + json_path("targets", t) + "." + name);
       }
     }
   }
@@ -381,6 +409,7 @@ class ModelValidator {
     const AccessorReader reader(m_, doc_, ctx_);
     for (std::size_t i = 0; i < m_.accessors.size(); ++i) {
       const tinygltf::Accessor& a = m_.accessors[i];
+      if (doc_.unreadable(static_cast<int>(i)) != nullptr) continue;
       const bool has_bounds = !a.minValues.empty() || !a.maxValues.empty();
       if (!has_bounds && a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT) continue;
       if (a.bufferView >= 0) {
@@ -427,6 +456,7 @@ class ModelValidator {
     for (std::size_t i = 0; i < m_.cameras.size(); ++i) {
       const tinygltf::Camera& c = m_.cameras[i];
       const std::string p = json_path("cameras", i);
+      if (i < doc_.unknown_cameras.size() && doc_.unknown_cameras[i]) continue;  // skipped by the loader
       if (c.type == "orthographic") {
         const auto& o = c.orthographic;
         if (bad(o.xmag) || bad(o.ymag) || o.xmag == 0.0 || o.ymag == 0.0) {

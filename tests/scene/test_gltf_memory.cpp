@@ -292,8 +292,11 @@ TEST(GltfMemory, IndexAndRangeErrors) {
   expect_error(b.gltf(), "accessors[0]");
   b.doc["bufferViews"][0].erase("byteStride");
 
-  b.doc["accessors"][0]["componentType"] = 5124;  // INT is not a glTF 2.0 component type
-  expect_error(b.gltf(), "accessors[0].componentType");
+  // INT is not a glTF 2.0 component type: an unused accessor so typed is a warning, a used one
+  // is refused where it is used.
+  b.doc["accessors"][0]["componentType"] = 5124;
+  const std::string unknown = expect_error(b.gltf(), "meshes[0].primitives[0].attributes.POSITION");
+  EXPECT_NE(unknown.find("componentType 5124"), std::string::npos) << unknown;
   b.doc["accessors"][0]["componentType"] = 5126;
 
   b.doc["accessors"][0]["bufferView"] = "zero";
