@@ -150,7 +150,7 @@ constexpr GltfSchemaRule kRules[] = {
     {.object = "material", .property = "normalTexture", .type = object, .ref = "material.normalTextureInfo"},
     {.object = "material", .property = "occlusionTexture", .type = object, .ref = "material.occlusionTextureInfo"},
     {.object = "material", .property = "emissiveTexture", .type = object, .ref = "textureInfo"},
-    {.object = "material", .property = "emissiveFactor", .type = array, .items = number, .minimum = 0, .maximum = 1, .min_items = 3, .max_items = 3, .severity = kWarn, .count_severity = kWarn},
+    {.object = "material", .property = "emissiveFactor", .type = array, .items = number, .minimum = 0, .maximum = 1, .min_items = 3, .max_items = 3, .severity = kWarn},
     {.object = "material", .property = "alphaMode", .type = string, .enumeration = "OPAQUE MASK BLEND"},
     {.object = "material", .property = "alphaCutoff", .type = number, .minimum = 0, .severity = kWarn},
     {.object = "material", .property = "doubleSided", .type = boolean},
@@ -159,7 +159,7 @@ constexpr GltfSchemaRule kRules[] = {
 
     {.object = "material.occlusionTextureInfo", .property = "strength", .type = number, .minimum = 0, .maximum = 1, .severity = kWarn},
 
-    {.object = "material.pbrMetallicRoughness", .property = "baseColorFactor", .type = array, .items = number, .minimum = 0, .maximum = 1, .min_items = 4, .max_items = 4, .severity = kWarn, .count_severity = kWarn},
+    {.object = "material.pbrMetallicRoughness", .property = "baseColorFactor", .type = array, .items = number, .minimum = 0, .maximum = 1, .min_items = 4, .max_items = 4, .severity = kWarn},
     {.object = "material.pbrMetallicRoughness", .property = "baseColorTexture", .type = object, .ref = "textureInfo"},
     {.object = "material.pbrMetallicRoughness", .property = "metallicFactor", .type = number, .minimum = 0, .maximum = 1, .severity = kWarn},
     {.object = "material.pbrMetallicRoughness", .property = "roughnessFactor", .type = number, .minimum = 0, .maximum = 1, .severity = kWarn},
@@ -175,7 +175,7 @@ constexpr GltfSchemaRule kRules[] = {
     {.object = "mesh.primitive", .property = "targets", .type = array, .items = id_map, .min_items = 1, .count_severity = kWarn},
 
     {.object = "node", .property = "camera", .type = id},
-    {.object = "node", .property = "children", .type = array, .items = id, .min_items = 1, .unique_items = true, .severity = kWarn, .count_severity = kWarn},
+    {.object = "node", .property = "children", .type = array, .items = id, .min_items = 1, .unique_items = true, .count_severity = kWarn},
     {.object = "node", .property = "skin", .type = id},
     {.object = "node", .property = "matrix", .type = array, .items = number, .min_items = 16, .max_items = 16},
     {.object = "node", .property = "mesh", .type = id},
