@@ -21,5 +21,5 @@ execute_process(
           -print_final_stats=1 "${CORPUS}"
   RESULT_VARIABLE result)
 if(NOT result EQUAL 0)
-  message(FATAL_ERROR "fuzz_gltf_loader failed (exit ${result}); the crashing input is in the working directory")
+  message(FATAL_ERROR "${FUZZER} failed (exit ${result}); the crashing input is in the working directory")
 endif()

@@ -1,9 +1,10 @@
 // URIs of buffers and images (docs/gltf.md, "Safe loading"): they resolve inside the scene's
 // folder only, after percent-decoding exactly as tinygltf decodes them, with symlinks followed
 // (std::filesystem::weakly_canonical) and compared component by component against the folder's
-// canonical path. data: URIs (what tinygltf::IsDataURI calls one, as tinygltf does) are charged
-// against the memory budget at their decoded size before tinygltf decodes them; external buffers
-// are stat'ed and counted as input (the budget grows with them) before tinygltf reads them.
+// canonical path. data: URIs (RFC 2397, gltf_data_uri.cpp) are validated and charged against the
+// memory budget before anything decodes them (buffers in forms tinygltf misreads are handed on
+// as canonical base64, images never reach tinygltf); external buffers are stat'ed and counted as
+// input (the budget grows with them) before tinygltf reads them.
 #include "gltf_internal.hpp"
 
 #include <algorithm>
