@@ -103,7 +103,8 @@ class SchemaInterpreter {
       }
       check_value(*it, *r, member(path, r->property), path, object);
     }
-    for (const auto& [key, value] : o.items()) {
+    for (const auto& item : o.items()) {
+      const std::string& key = item.key();  // not a structured binding: clang 14 cannot capture one
       const bool known = std::any_of(rules.begin(), rules.end(),
                                      [&](const GltfSchemaRule* r) { return r->property == key; });
       if (!known) {
