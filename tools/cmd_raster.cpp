@@ -103,7 +103,7 @@ int run_fill(const RasterArgs& a) {
   const std::size_t tris = clip.size() / 3;
   const double mtris = double(tris) / (median * 1e-3) / 1e6;
   const char* rasterizer = a.occlusion ? "occlusion_buffer" : "depth_rasterizer";
-  const char* simd = to_string(a.occlusion ? ob.simd() : resolve_simd_level(o.simd));
+  const char* simd = to_string(a.occlusion ? ob.simd() : depth_raster_simd_level(o.simd));
   if (a.json) {
     print_json({{"triangles", tris},
                 {"size", std::to_string(size.width) + "x" + std::to_string(size.height)},

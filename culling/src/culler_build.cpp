@@ -269,15 +269,20 @@ void size_context(const CullerImpl& s, ContextImpl& c) {
   c.cluster_drawn.assign(k, 0);
   if (has_stage(s.config.stages, CullStage::occlusion)) c.unit_state.assign(n, 0);
   if (has_stage(s.config.stages, CullStage::occlusion)) {
-    // The occlusion buffer's vertex scratch is sized for the largest primitive now, so no frame
-    // grows it.
-    std::size_t max_vertices = 0;
+    // The occlusion buffer's vertex and triangle scratch is sized for the largest primitive now
+    // (a draw is at most one primitive), so no frame grows it.
+    std::size_t max_vertices = 0, max_triangles = 0;
     for (const Mesh& m : s.snapshot.scene.meshes) {
-      for (const Primitive& p : m.primitives) max_vertices = std::max(max_vertices, p.positions.size());
+      for (const Primitive& p : m.primitives) {
+        max_vertices = std::max(max_vertices, p.positions.size());
+        max_triangles = std::max(max_triangles, p.indices.size() / 3);
+      }
     }
     (void)c.occlusion.resize(s.config.occlusion.width, s.config.occlusion.height,
                              s.config.simd);  // size checked in build()
     c.occlusion.reserve_vertices(std::max(max_vertices, s.dyn.max_occluder_vertices));
+    // Union coverage draws only meshes of the scene (engine occluder spans carry no adjacency).
+    c.occlusion.reserve_triangles(max_triangles);
     c.occluder_objects.reserve(n);
     c.occluder_clusters.reserve(k);
   }

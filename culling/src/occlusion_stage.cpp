@@ -55,6 +55,13 @@ struct OcclusionFrame {
   // tiles_per_triangle 8 x 8 tiles it rasterised, so that screen-filling triangles pay for their
   // fill as well as their setup (setting up one triangle costs about as much as that many tiles).
   static constexpr std::uint64_t tiles_per_triangle = 8;
+  // A union-coverage draw is charged one triangle per this many: it sets up no triangle, and
+  // costs per triangle a few crossings and compares (measured: 1/4 to 1/5 of the per-triangle
+  // rules on a sphere of 20k sub-pixel triangles).
+  static constexpr std::uint64_t union_triangles_per_triangle = 4;
+  [[nodiscard]] static std::uint64_t union_charge(std::uint64_t triangles) noexcept {
+    return (triangles + union_triangles_per_triangle - 1) / union_triangles_per_triangle;
+  }
   void charge(std::uint64_t triangles, std::uint64_t tiles_before) noexcept {
     drawn += triangles + (ctx.occlusion.stats().tiles_touched - tiles_before) / tiles_per_triangle;
   }
@@ -101,7 +108,9 @@ void draw_object(OcclusionFrame& of, std::uint32_t o) {
         at == no_index ? std::span<const std::uint32_t>()
                        : std::span<const std::uint32_t>(u.prim_opposite.data() + at, p.indices.size());
     const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
-    (void)of.ctx.occlusion.draw(m, p.positions, p.indices, opposite);
+    (void)of.ctx.occlusion.draw(m, p.positions, p.indices, opposite,
+                                of.c.config.occlusion.union_coverage ? OccluderCoverage::automatic
+                                                                     : OccluderCoverage::triangles_only);
     of.charge(p.triangle_count(), tiles);
     of.f.stats->occluder_triangles += p.triangle_count();
   }
@@ -121,13 +130,60 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
   const glm::mat4 m = of.f.view->view_projection * u.world[ci.object];
   const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
+  // Per triangle only: the adjacency spans the primitive's other clusters, which this draw does
+  // not hold, so union coverage (which needs every neighbour drawn) would not be conservative.
   (void)of.ctx.occlusion.draw(m, p.positions,
                               std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0),
-                              std::span<const std::uint32_t>(u.local_opposite.data() + i0, i1 - i0));
+                              std::span<const std::uint32_t>(u.local_opposite.data() + i0, i1 - i0),
+                              OccluderCoverage::triangles_only);
   of.charge(ci.triangle_count, tiles);
   of.f.stats->occluder_triangles += ci.triangle_count;
   ++of.f.stats->occluders_drawn;
   of.ctx.occluder_clusters.push_back(k);  // reserved for every cluster
+}
+
+// Whether clustered object o is drawn whole by union coverage (OcclusionConfig::union_coverage):
+// its box wholly beyond the near plane, at least a tile of pixels, and its triangles averaging
+// under union_pixels_per_triangle pixels of that box.
+bool union_occluder(const OcclusionFrame& of, std::uint32_t o) noexcept {
+  const OcclusionConfig& cfg = of.c.config.occlusion;
+  if (!cfg.union_coverage) return false;
+  const OcclusionBuffer& ob = of.ctx.occlusion;
+  const ProjectedBox r = project_box(of.f.view->view_projection, of.c.units.aabb[o], ob.near_depth(),
+                                     ob.width(), ob.height(), ob.projection());
+  if (r.crosses_near || r.offscreen) return false;
+  const float pixels = r.area * static_cast<float>(ob.width()) * static_cast<float>(ob.height());
+  constexpr float tile_pixels = OcclusionBuffer::tile_size * OcclusionBuffer::tile_size;
+  return pixels >= tile_pixels &&
+         pixels < cfg.union_pixels_per_triangle * static_cast<float>(of.c.units.triangles[o]);
+}
+
+// Draws clustered object o whole by union coverage: per primitive, the run of its clusters'
+// triangles in local_indices with their adjacency (every neighbour inside the run).
+void draw_object_union(OcclusionFrame& of, std::uint32_t o) {
+  const CullUnits& u = of.c.units;
+  const std::int32_t mi = u.object_mesh[o];
+  if (mi < 0 || of.c.dyn.state[o] != DynamicState::live || u.triangles[o] > of.budget) return;
+  of.budget -= u.triangles[o];
+  const Mesh& mesh = of.c.scene->meshes[static_cast<std::size_t>(mi)];
+  const glm::mat4 m = of.f.view->view_projection * u.world[o];
+  const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
+  const std::uint32_t lc1 = u.mesh_cluster_first[static_cast<std::size_t>(mi) + 1];
+  for (std::uint32_t lc = u.mesh_cluster_first[static_cast<std::size_t>(mi)]; lc < lc1;) {
+    std::uint32_t end = lc + 1;
+    while (end < lc1 && u.local_primitive[end] == u.local_primitive[lc]) ++end;
+    const Primitive& p = mesh.primitives[u.local_primitive[lc]];
+    const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[end];
+    (void)of.ctx.occlusion.draw(
+        m, p.positions, std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0),
+        std::span<const std::uint32_t>(u.local_opposite.data() + i0, i1 - i0), OccluderCoverage::union_only);
+    lc = end;
+  }
+  of.charge(OcclusionFrame::union_charge(u.triangles[o]), tiles);
+  of.f.stats->occluder_triangles += u.triangles[o];
+  ++of.f.stats->occluders_drawn;
+  of.ctx.drawn[o] = 1;  // its clusters count as drawn
+  of.ctx.occluder_objects.push_back(o);
 }
 
 // True when the unit (object, or cluster | cluster_flag) was drawn this frame, itself or as part
@@ -142,6 +198,11 @@ bool already_drawn(const OcclusionFrame& of, std::uint32_t unit) noexcept {
 void draw_unit(OcclusionFrame& of, std::uint32_t unit) {
   if (already_drawn(of, unit)) return;
   if (unit & cluster_flag) {
+    const std::uint32_t o = of.c.units.clusters[unit & ~cluster_flag].object;
+    if (union_occluder(of, o) && of.paying(OcclusionFrame::union_charge(of.c.units.triangles[o]))) {
+      draw_object_union(of, o);
+      if (of.ctx.drawn[o] != 0) return;
+    }
     draw_cluster(of, unit & ~cluster_flag);
     of.ctx.cluster_drawn[unit & ~cluster_flag] = 1;
   } else {
@@ -166,10 +227,16 @@ bool large_enough(const OcclusionConfig& cfg, const CullUnits& u, std::uint32_t 
   return pixels >= cfg.min_occluder_pixels_per_triangle * static_cast<float>(unit_triangles(u, unit));
 }
 
+// A cluster too fine to occlude on its own is still worth it when its object is drawn whole by
+// union coverage (and that pays).
 bool worth_drawing(const OcclusionFrame& of, std::uint32_t unit, float area) noexcept {
   const OcclusionConfig& cfg = of.c.config.occlusion;
-  return cfg.visible_become_occluders && of.paying(unit_triangles(of.c.units, unit)) &&
-         large_enough(cfg, of.c.units, unit, area);
+  if (!cfg.visible_become_occluders) return false;
+  if (of.paying(unit_triangles(of.c.units, unit)) && large_enough(cfg, of.c.units, unit, area)) return true;
+  if ((unit & cluster_flag) == 0) return false;
+  const std::uint32_t o = of.c.units.clusters[unit & ~cluster_flag].object;
+  return of.ctx.drawn[o] == 0 && union_occluder(of, o) &&
+         of.paying(OcclusionFrame::union_charge(of.c.units.triangles[o]));
 }
 
 // Designated occluders and, optionally, last frame's visible set.

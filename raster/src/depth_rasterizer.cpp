@@ -37,6 +37,11 @@ SimdLevel resolve_simd_level(SimdLevel requested) noexcept {
   return SimdLevel::scalar;
 }
 
+SimdLevel depth_raster_simd_level(SimdLevel requested) noexcept {
+  const SimdLevel level = resolve_simd_level(requested);
+  return level == SimdLevel::avx512 ? SimdLevel::avx2 : level;
+}
+
 namespace {
 
 using detail::tile_shift;
@@ -233,8 +238,7 @@ struct DepthRasterizer::Impl {
     tiles_x = detail::tile_count(w);
     tiles_y = detail::tile_count(h);
     planes = detail::make_viewport_clip_planes(ndc_z_min(o.depth), w, h);
-    switch (resolve_simd_level(o.simd)) {
-      case SimdLevel::avx512:  // no 16-lane depth kernel: the 8-lane one
+    switch (depth_raster_simd_level(o.simd)) {
       case SimdLevel::avx2:
         kernel = &detail::depth_tile_avx2;
         break;

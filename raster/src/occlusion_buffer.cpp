@@ -267,6 +267,9 @@ RasterStatus OcclusionBuffer::resize(int width, int height, SimdLevel simd) {
   const std::size_t tiles = static_cast<std::size_t>(tiles_x_) * static_cast<std::size_t>(tiles_y_);
   inverse_depth_.assign(tiles * tile_pixels, 0.0f);
   tile_min_.assign(tiles, 0.0f);
+  union_winding_.assign(static_cast<std::size_t>(width + 1) * static_cast<std::size_t>(height), 0);
+  union_dirty_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 0);
+  union_tile_.assign(tiles, 0.0f);
   return begin(near_, mode_);
 }
 
@@ -274,7 +277,13 @@ void OcclusionBuffer::reserve_vertices(std::size_t count) {
   if (clip_.size() < count) {
     clip_.resize(count);
     stamp_.resize(count, 0);
+    union_screen_.resize(count);
+    union_screen_stamp_.resize(count, 0);
   }
+}
+
+void OcclusionBuffer::reserve_triangles(std::size_t count) {
+  if (union_side_.size() < count) union_side_.resize(count);
 }
 
 RasterStatus OcclusionBuffer::begin(float near, OcclusionProjection mode) {
@@ -305,9 +314,18 @@ RasterStatus OcclusionBuffer::begin(float near, OcclusionProjection mode) {
   return RasterStatus::ok;
 }
 
+const glm::vec4& OcclusionBuffer::transformed(const glm::mat4& m, std::span<const glm::vec3> positions,
+                                              std::uint32_t i) {
+  if (stamp_[i] != draw_stamp_) {
+    clip_[i] = encode_occlusion_clip(m * glm::vec4(positions[i], 1.0f), mode_);
+    stamp_[i] = draw_stamp_;
+  }
+  return clip_[i];
+}
+
 RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3> positions,
                                    std::span<const std::uint32_t> indices,
-                                   std::span<const std::uint32_t> opposite) {
+                                   std::span<const std::uint32_t> opposite, OccluderCoverage coverage) {
   if (indices.size() % 3 != 0 || (!opposite.empty() && opposite.size() != indices.size())) {
     return RasterStatus::bad_index;
   }
@@ -319,16 +337,18 @@ RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3
   reserve_vertices(positions.size());
   if (++draw_stamp_ == 0) {
     std::fill(stamp_.begin(), stamp_.end(), 0u);
+    std::fill(union_screen_stamp_.begin(), union_screen_stamp_.end(), 0u);
     draw_stamp_ = 1;
   }
   const std::size_t n = positions.size();
-  const auto vertex = [&](std::uint32_t i) -> const glm::vec4& {
-    if (stamp_[i] != draw_stamp_) {
-      clip_[i] = encode_occlusion_clip(m * glm::vec4(positions[i], 1.0f), mode_);
-      stamp_[i] = draw_stamp_;
-    }
-    return clip_[i];
-  };
+  // Union coverage first: where it applies (small triangles), the per-triangle rules would
+  // cover next to nothing at several times its cost.
+  if (coverage != OccluderCoverage::triangles_only && !opposite.empty() &&
+      draw_union(m, positions, indices, opposite, coverage == OccluderCoverage::union_only) &&
+      coverage == OccluderCoverage::automatic) {
+    return RasterStatus::ok;
+  }
+  if (coverage == OccluderCoverage::union_only) return RasterStatus::ok;
   for (std::size_t t = 0; t < indices.size(); t += 3) {
     const std::uint32_t i0 = indices[t], i1 = indices[t + 1], i2 = indices[t + 2];
     if (i0 >= n || i1 >= n || i2 >= n) {
@@ -336,13 +356,14 @@ RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3
       ++stats_.rejected;
       continue;
     }
-    const glm::vec4 v[3] = {vertex(i0), vertex(i1), vertex(i2)};
+    const glm::vec4 v[3] = {transformed(m, positions, i0), transformed(m, positions, i1),
+                            transformed(m, positions, i2)};
     glm::vec4 o[3];
     bool has[3] = {false, false, false};
     if (!opposite.empty()) {
       for (int e = 0; e < 3; ++e) {
-        const std::uint32_t k = opposite[t + static_cast<std::size_t>(e)];
-        if (k < n) o[e] = vertex(k), has[e] = true;
+        const std::uint32_t k = opposite[t + static_cast<std::size_t>(e)] & ~opposite_inconsistent;
+        if (k < n) o[e] = transformed(m, positions, k), has[e] = true;
       }
     }
     draw_triangle(v, o, has);
@@ -654,7 +675,10 @@ bool OcclusionBuffer::read_depth(std::span<float> out) const noexcept {
 
 std::size_t OcclusionBuffer::capacity_bytes() const noexcept {
   return inverse_depth_.capacity() * sizeof(float) + tile_min_.capacity() * sizeof(float) +
-         clip_.capacity() * sizeof(glm::vec4) + stamp_.capacity() * sizeof(std::uint32_t);
+         clip_.capacity() * sizeof(glm::vec4) + stamp_.capacity() * sizeof(std::uint32_t) +
+         union_winding_.capacity() * sizeof(std::int32_t) + union_dirty_.capacity() +
+         union_tile_.capacity() * sizeof(float) + union_screen_.capacity() * sizeof(glm::dvec2) +
+         union_screen_stamp_.capacity() * sizeof(std::uint32_t) + union_side_.capacity();
 }
 
 }  // namespace cullkit

@@ -1,5 +1,6 @@
 // Opposite-vertex adjacency of a triangle list (see occlusion_buffer.hpp): for every edge, the
-// third vertex of the one other triangle that shares its two vertex indices.
+// third vertex of the one other triangle that shares its two vertex indices, flagged when the
+// two traverse it in the same direction.
 #include <cullkit/raster/occlusion_buffer.hpp>
 
 #include <algorithm>
@@ -35,8 +36,11 @@ bool build_opposite_vertices(std::span<const std::uint32_t> indices, std::span<s
       const std::uint32_t s0 = uses[i].slot, s1 = uses[i + 1].slot;
       const std::uint32_t o0 = third(s1), o1 = third(s0);
       if (o0 != o1) {
-        opposite[s0] = o0;
-        opposite[s1] = o1;
+        // Consistently oriented neighbours traverse the edge in opposite directions.
+        const std::uint32_t from0 = indices[s0], from1 = indices[s1];
+        const std::uint32_t flag = from0 == from1 ? opposite_inconsistent : 0u;
+        opposite[s0] = o0 | flag;
+        opposite[s1] = o1 | flag;
       }
     }
     i = j;

@@ -290,3 +290,21 @@ TEST(DepthRasterizer, RejectsBadInput) {
 
 }  // namespace
 }  // namespace cullkit
+
+namespace cullkit {
+namespace {
+
+TEST(DepthRasterizer, ReportsTheKernelItRuns) {
+  // No 16-lane depth kernel: an AVX-512 request runs (and is reported as) the AVX2 kernel.
+  for (SimdLevel s :
+       {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2, SimdLevel::avx512, SimdLevel::best}) {
+    const SimdLevel used = depth_raster_simd_level(s);
+    EXPECT_NE(used, SimdLevel::avx512);
+    EXPECT_NE(used, SimdLevel::best);
+    const SimdLevel resolved = resolve_simd_level(s);
+    EXPECT_EQ(used, resolved == SimdLevel::avx512 ? SimdLevel::avx2 : resolved);
+  }
+}
+
+}  // namespace
+}  // namespace cullkit

@@ -50,8 +50,27 @@ double ray_hit_w(const glm::vec4* t, double xn, double yn, double near) {
 
 // Checks every covered pixel at a 5 x 5 grid of points (corners included): the nearest exact hit
 // must exist and lie no farther than the stored depth. Returns the number of covered pixels.
+// Triangles wholly beyond the near plane are skipped for samples outside their screen box.
 int expect_conservative(const OcclusionBuffer& buf, const std::vector<glm::vec4>& tris, double near) {
   const int W = buf.width(), H = buf.height();
+  struct Box {
+    double x0, y0, x1, y1;
+  };
+  std::vector<Box> boxes;
+  for (std::size_t t = 0; t < tris.size(); t += 3) {
+    Box b{-1e300, -1e300, 1e300, 1e300};
+    if (tris[t].w > near && tris[t + 1].w > near && tris[t + 2].w > near) {
+      b = {1e300, 1e300, -1e300, -1e300};
+      for (int k = 0; k < 3; ++k) {
+        const glm::vec4& c = tris[t + static_cast<std::size_t>(k)];
+        const double xn = static_cast<double>(c.x) / c.w, yn = static_cast<double>(c.y) / c.w;
+        b.x0 = std::min(b.x0, xn), b.x1 = std::max(b.x1, xn), b.y0 = std::min(b.y0, yn),
+        b.y1 = std::max(b.y1, yn);
+      }
+      b.x0 -= 1e-6, b.y0 -= 1e-6, b.x1 += 1e-6, b.y1 += 1e-6;
+    }
+    boxes.push_back(b);
+  }
   int covered = 0;
   for (int y = 0; y < H; ++y) {
     for (int x = 0; x < W; ++x) {
@@ -63,8 +82,11 @@ int expect_conservative(const OcclusionBuffer& buf, const std::vector<glm::vec4>
           const double px = x + sx / 4.0, py = y + sy / 4.0;
           const double xn = px / W * 2.0 - 1.0, yn = 1.0 - py / H * 2.0;
           double best = std::numeric_limits<double>::infinity();
-          for (std::size_t t = 0; t < tris.size(); t += 3)
+          for (std::size_t t = 0; t < tris.size(); t += 3) {
+            const Box& b = boxes[t / 3];
+            if (xn < b.x0 || xn > b.x1 || yn < b.y0 || yn > b.y1) continue;
             best = std::min(best, ray_hit_w(&tris[t], xn, yn, near));
+          }
           if (!(best <= static_cast<double>(d) * (1.0 + 1e-7))) {
             ADD_FAILURE() << "pixel " << x << "," << y << " sample " << sx << "," << sy << " stored " << d
                           << " nearest hit " << best;
@@ -91,6 +113,34 @@ void box_mesh(const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::vec3>& 
                                   {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
   for (const auto& t : f) {
     for (std::uint32_t k : t) idx.push_back(base + k);
+  }
+}
+
+// A closed sphere of `rings` x `segments` quads (poles as fans, the seam shared: every edge has
+// one consistently oriented neighbour), outward counter-clockwise.
+void sphere_mesh(const glm::vec3& c, float r, int rings, int segments, std::vector<glm::vec3>& p,
+                 std::vector<std::uint32_t>& idx) {
+  const auto base = static_cast<std::uint32_t>(p.size());
+  p.push_back(c + glm::vec3(0, r, 0));
+  for (int i = 1; i < rings; ++i) {
+    const float th = 3.14159265f * static_cast<float>(i) / static_cast<float>(rings);
+    for (int j = 0; j < segments; ++j) {
+      const float ph = 6.2831853f * static_cast<float>(j) / static_cast<float>(segments);
+      p.push_back(c + r * glm::vec3(std::sin(th) * std::cos(ph), std::cos(th), -std::sin(th) * std::sin(ph)));
+    }
+  }
+  p.push_back(c + glm::vec3(0, -r, 0));
+  const auto ring = [&](int i, int j) {
+    return base + 1 + static_cast<std::uint32_t>((i - 1) * segments + (j % segments));
+  };
+  const std::uint32_t south = base + 1 + static_cast<std::uint32_t>((rings - 1) * segments);
+  for (int j = 0; j < segments; ++j) {
+    idx.insert(idx.end(), {base, ring(1, j), ring(1, j + 1)});
+    for (int i = 1; i + 1 < rings; ++i) {
+      idx.insert(idx.end(), {ring(i, j), ring(i + 1, j), ring(i + 1, j + 1)});
+      idx.insert(idx.end(), {ring(i, j), ring(i + 1, j + 1), ring(i, j + 1)});
+    }
+    idx.insert(idx.end(), {ring(rings - 1, j), south, ring(rings - 1, j + 1)});
   }
 }
 
@@ -344,6 +394,100 @@ TEST(OcclusionBuffer, BadInputIsRefused) {
   EXPECT_FALSE(buf.rect_visible({20, 20, 30, 30}, 1.0f));  // off the buffer: nothing to see
 }
 
+TEST(OcclusionBuffer, UnionCoverageCoversADenseSphere) {
+  // 6,300 triangles over about 600 pixels: no triangle (even with its neighbours) encloses a
+  // pixel, but their union covers the whole disc apart from its contour.
+  const glm::mat4 vp = test_view_projection();
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  sphere_mesh({0.3f, -0.2f, -6.0f}, 1.5f, 40, 80, p, idx);
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  for (std::uint32_t o : opp) ASSERT_EQ(o & opposite_inconsistent, 0u);
+  const std::vector<glm::vec4> clip = to_clip(vp, p, idx);
+  const auto covered = [&](OccluderCoverage coverage) {
+    OcclusionBuffer buf;
+    EXPECT_EQ(buf.resize(96, 64), RasterStatus::ok);
+    EXPECT_EQ(buf.begin(0.5f), RasterStatus::ok);
+    EXPECT_EQ(buf.draw(vp, p, idx, opp, coverage), RasterStatus::ok);
+    EXPECT_EQ(buf.stats().union_draws, coverage == OccluderCoverage::triangles_only ? 0u : 1u);
+    if (coverage == OccluderCoverage::automatic) {
+      EXPECT_EQ(buf.stats().triangles, 0u);  // the union alone: the triangles would add nothing
+    }
+    return expect_conservative(buf, clip, 0.5);
+  };
+  // The disc's area in pixels: radius from the projected centre to the silhouette.
+  const float disc = 3.14159265f * std::pow(1.5f / 6.0f / std::tan(glm::radians(30.0f)) * 32.0f, 2.0f);
+  const int triangles_only = covered(OccluderCoverage::triangles_only);
+  const int automatic = covered(OccluderCoverage::automatic);
+  EXPECT_LT(triangles_only, 0.5f * disc);
+  EXPECT_GT(automatic, 0.9f * disc);
+  EXPECT_EQ(covered(OccluderCoverage::union_only), automatic);  // the triangles add nothing here
+}
+
+TEST(OcclusionBuffer, UnionCoverageIsConservativeOnFoldedHoledAndFlippedMeshes) {
+  // Wavy height fields seen at grazing angles (folds: contours inside the silhouette), with holes
+  // (edges without neighbours) and flipped triangles (inconsistent neighbours).
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  int union_draws = 0, union_pixels = 0;
+  for (int round = 0; round < 8; ++round) {
+    const glm::mat4 vp = test_view_projection() * glm::rotate(glm::mat4(1.0f), 0.3f + 0.8f * u(rng),
+                                                              glm::vec3(1.0f, 0.2f * u(rng), 0.0f));
+    const int n = 28;
+    std::vector<glm::vec3> p;
+    const float amp = 0.2f + 0.6f * u(rng), freq = 2.0f + 6.0f * u(rng);
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; j <= n; ++j) {
+        const float x = -3.0f + 6.0f * static_cast<float>(j) / n,
+                    z = -8.0f + 5.0f * static_cast<float>(i) / n;
+        p.emplace_back(x, -1.5f + amp * std::sin(freq * x + 3.0f * u(rng) * 0.1f) * std::cos(freq * z), z);
+      }
+    }
+    std::vector<std::uint32_t> idx;
+    for (int i = 0; i < n; ++i) {
+      for (int j = 0; j < n; ++j) {
+        const auto at = [&](int a, int b) { return static_cast<std::uint32_t>(a * (n + 1) + b); };
+        if (u(rng) < 0.03f) continue;  // a hole
+        if (u(rng) < 0.03f) {
+          idx.insert(idx.end(), {at(i, j), at(i, j + 1), at(i + 1, j + 1)});  // flipped
+        } else {
+          idx.insert(idx.end(), {at(i, j), at(i + 1, j + 1), at(i, j + 1)});
+        }
+        idx.insert(idx.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1)});
+      }
+    }
+    std::vector<std::uint32_t> opp(idx.size());
+    ASSERT_TRUE(build_opposite_vertices(idx, opp));
+    OcclusionBuffer buf;
+    ASSERT_EQ(buf.resize(64, 48), RasterStatus::ok);
+    ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+    ASSERT_EQ(buf.draw(vp, p, idx, opp, OccluderCoverage::union_only), RasterStatus::ok);
+    union_draws += static_cast<int>(buf.stats().union_draws);
+    union_pixels += static_cast<int>(buf.stats().union_pixels);
+    EXPECT_EQ(expect_conservative(buf, to_clip(vp, p, idx), 0.5), static_cast<int>(buf.stats().union_pixels));
+    if (::testing::Test::HasFailure()) return;
+  }
+  EXPECT_EQ(union_draws, 8);     // every field lies beyond the near plane
+  EXPECT_GT(union_pixels, 500);  // and covers pixels the test then checks
+}
+
+TEST(OcclusionBuffer, UnionCoverageNeedsTheDrawBeyondTheNearPlane) {
+  // One vertex in front of the near plane: the draw keeps the per-triangle rules only.
+  const glm::mat4 vp = test_view_projection();
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  sphere_mesh({0.0f, 0.0f, -2.0f}, 1.7f, 16, 32, p, idx);
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  OcclusionBuffer buf;
+  ASSERT_EQ(buf.resize(64, 48), RasterStatus::ok);
+  ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+  ASSERT_EQ(buf.draw(vp, p, idx, opp, OccluderCoverage::union_only), RasterStatus::ok);
+  EXPECT_EQ(buf.stats().union_draws, 0u);
+  expect_conservative(buf, to_clip(vp, p, idx), 0.5);
+}
+
 TEST(OppositeVertices, ManifoldNonManifoldAndSizes) {
   // Two triangles sharing edge 0-2, plus a third on the same edge (non-manifold) in the second set.
   const std::vector<std::uint32_t> two = {0, 1, 2, 0, 2, 3};
@@ -359,6 +503,13 @@ TEST(OppositeVertices, ManifoldNonManifoldAndSizes) {
   EXPECT_EQ(opp3[3], no_opposite_vertex);
   std::vector<std::uint32_t> short_out(5);
   EXPECT_FALSE(build_opposite_vertices(two, short_out));
+  // `two` is consistently oriented (0 -> 2 and 2 -> 0): no flag. Flipping the second triangle
+  // makes both traverse 2 -> 0: flagged as inconsistent.
+  const std::vector<std::uint32_t> flipped = {0, 1, 2, 2, 0, 3};
+  ASSERT_TRUE(build_opposite_vertices(flipped, opp));
+  EXPECT_EQ(opp[2], 3u | opposite_inconsistent);
+  EXPECT_EQ(opp[3], 1u | opposite_inconsistent);
+  EXPECT_EQ(opp[0], no_opposite_vertex);
 }
 
 }  // namespace

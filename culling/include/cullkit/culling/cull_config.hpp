@@ -104,6 +104,12 @@ struct OcclusionConfig {
   /// nodes walked front to back, each node box tested before its subtree, visible units drawn as
   /// occluders as they are met. Off: every survivor tested on its own, largest occluders first.
   bool hierarchical{true};
+  /// Union coverage for dense meshes (OcclusionBuffer, OccluderCoverage): an object whose
+  /// triangles average under union_pixels_per_triangle pixels of its projected box, wholly beyond
+  /// the near plane, is drawn whole (all its clusters at once) by the coverage of its triangles'
+  /// union, so meshes of sub-pixel triangles occlude. Conservative; off = per-triangle rules only.
+  bool union_coverage{true};
+  float union_pixels_per_triangle{16.0f};           ///< See union_coverage.
   std::vector<std::uint32_t> designated_occluders;  ///< Object indices always drawn as occluders.
   /// NON-CONSERVATIVE when > 0: cull a unit when fewer than n of its occlusion-buffer pixels
   /// would be visible (a screen-size LOD threshold). Default 0 = conservative.

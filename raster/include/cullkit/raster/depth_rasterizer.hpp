@@ -44,6 +44,10 @@ struct DepthRasterStats {
 /// Kernel that the given request resolves to on this CPU (never `best`).
 [[nodiscard]] SimdLevel resolve_simd_level(SimdLevel requested) noexcept;
 
+/// Kernel the DepthRasterizer runs for a request on this CPU: resolve_simd_level(), with avx512
+/// mapped to avx2 (it has no 16-lane kernel).
+[[nodiscard]] SimdLevel depth_raster_simd_level(SimdLevel requested) noexcept;
+
 /// Reusable depth-only rasterizer. Keeps its scratch (setup triangles, bins) between frames:
 /// after the first frames of a given size nothing is allocated. Not thread-safe itself (use one
 /// per thread); it parallelises internally.

@@ -25,8 +25,22 @@
 //   viewport fills it).
 // * Tests: a rectangle is hidden when every pixel in it holds a depth < nearest_w / (1 + 1e-5);
 //   tiles of 8 x 8 pixels keep their farthest depth (a two-level hierarchy in the spirit of
-//   Greene, Kass and Miller's hierarchical Z-buffer, 1993) so a hidden tile costs one compare. A box reaching in front of the near plane is never hidden.
-// Kernels: scalar reference, SSE4.1 and AVX2 (chosen at run time), identical bits.
+//   Greene, Kass and Miller's hierarchical Z-buffer, 1993) so a hidden tile costs one compare.
+//   A box reaching in front of the near plane is never hidden.
+// * Union coverage (dense meshes, whose triangles are smaller than a pixel): for one draw lying
+//   wholly beyond the near plane, let F be its triangles of the dominant screen orientation and
+//   U their union on screen. An edge of an F triangle is interior when the table's neighbour
+//   across it is consistently oriented and lies strictly on the other side on screen (it is then
+//   in F too); every point of an interior edge's relative interior is inside U, and so is every
+//   vertex whose edges are all interior (its triangles close a fan around it), so the boundary of
+//   U lies on the other edges: the contour. A pixel square that no contour edge touches (with a
+//   margin) is wholly inside or wholly outside U, and it is inside exactly when the F triangles
+//   covering its centre number more than zero, counted as a winding number by a scanline of edge
+//   crossings. Such a pixel gets, as its inverse-depth bound, the smallest 1/(farthest vertex
+//   depth) over the F triangles whose pixel box touches its tile: each point of the square lies
+//   in one of them, no farther than that triangle's farthest vertex (depth is affine over a
+//   triangle). It relies on `opposite` being the table of the drawn indices (neighbours drawn).
+// Kernels: scalar reference, SSE4.1, AVX2 and AVX-512 (chosen at run time), identical bits.
 #include <cullkit/raster/camera.hpp>
 #include <cullkit/raster/framebuffer.hpp>
 #include <cullkit/raster/raster_types.hpp>
@@ -63,11 +77,16 @@ enum class OcclusionProjection : std::uint8_t {
 
 /// Marks a triangle edge without a neighbour in an opposite-vertex table.
 inline constexpr std::uint32_t no_opposite_vertex = 0xffffffffu;
+/// Set in an opposite-vertex entry when the neighbour traverses the shared edge in the same
+/// direction (inconsistently oriented mesh); the low 31 bits are still the vertex.
+inline constexpr std::uint32_t opposite_inconsistent = 0x80000000u;
 
 /// Fills `opposite` (3 entries per triangle of `indices`) with, for edge i of each triangle
-/// (vertices i and (i + 1) % 3), the vertex of the other triangle sharing that edge, or
+/// (vertices i and (i + 1) % 3), the vertex of the other triangle sharing that edge (with
+/// opposite_inconsistent set when both traverse it in the same direction), or
 /// no_opposite_vertex when the edge has no neighbour or more than one (non-manifold). Shared
-/// means the same two vertex indices. Allocates scratch; build once per mesh, not per frame.
+/// means the same two vertex indices (below 2^31). Allocates scratch; build once per mesh, not
+/// per frame.
 /// Returns false (and writes nothing) when opposite.size() != indices.size() or
 /// indices.size() % 3 != 0.
 [[nodiscard]] bool build_opposite_vertices(std::span<const std::uint32_t> indices,
@@ -79,6 +98,16 @@ struct OccluderDrawStats {
   std::uint64_t clipped{0};        ///< Triangles reaching in front of the near plane (drawn beyond it).
   std::uint64_t rejected{0};       ///< Outside the view volume, degenerate, or with bad indices.
   std::uint64_t tiles_touched{0};  ///< 8 x 8 tiles rasterised.
+  std::uint64_t union_draws{0};    ///< Draws whose union coverage was resolved.
+  std::uint64_t union_pixels{0};   ///< Pixels proven covered by union coverage.
+};
+
+/// Which coverage rules a draw applies (see the file comment).
+enum class OccluderCoverage : std::uint8_t {
+  automatic,       ///< Union coverage when the triangles are small on screen, else per triangle.
+  triangles_only,  ///< Per triangle (and its edge neighbours) only.
+  union_only,      ///< Union coverage only, whatever the triangle size (for a mesh whose
+                   ///< triangles were drawn already in pieces, such as clusters).
 };
 
 /// A screen rectangle in pixels, inclusive on both ends (row 0 on top).
@@ -124,6 +153,9 @@ class OcclusionBuffer {
   /// Sizes the vertex scratch for meshes of up to `count` vertices (allocates), so that draws of
   /// such meshes allocate nothing.
   void reserve_vertices(std::size_t count);
+  /// Sizes the union-coverage scratch for draws of up to `count` triangles (allocates), so that
+  /// such draws allocate nothing.
+  void reserve_triangles(std::size_t count);
   /// Width in pixels.
   [[nodiscard]] int width() const noexcept { return width_; }
   /// Height in pixels.
@@ -140,10 +172,13 @@ class OcclusionBuffer {
   /// build_opposite_vertices() for `indices` (watertight coverage across shared edges).
   /// Triangles with an index out of range are skipped (counted as rejected); bad_index when
   /// indices.size() % 3 != 0 or opposite has the wrong size, non_finite_input for a non-finite
-  /// matrix (nothing drawn either way). Allocates only for a mesh larger than any drawn before.
+  /// matrix (nothing drawn either way). Union coverage needs `opposite` and a draw wholly
+  /// beyond the near plane with every index in range. Allocates only for a mesh larger than any
+  /// drawn before.
   [[nodiscard]] RasterStatus draw(const glm::mat4& clip_from_model, std::span<const glm::vec3> positions,
                                   std::span<const std::uint32_t> indices,
-                                  std::span<const std::uint32_t> opposite = {});
+                                  std::span<const std::uint32_t> opposite = {},
+                                  OccluderCoverage coverage = OccluderCoverage::automatic);
   /// Draws clip-space triangles (3 consecutive vertices each, no adjacency); vertices are encoded
   /// for the frame's mode first. Non-finite triangles are skipped (counted as rejected).
   [[nodiscard]] RasterStatus draw_clip(std::span<const glm::vec4> clip);
@@ -171,6 +206,13 @@ class OcclusionBuffer {
   // Clips, sets up and rasterises one triangle of encoded clip vertices; opposite[i] is the
   // neighbour's vertex across edge i where has_opposite[i].
   void draw_triangle(const glm::vec4* v, const glm::vec4* opposite, const bool* has_opposite);
+  // The clip vertex i of the current draw, transformed on first use (stamped).
+  const glm::vec4& transformed(const glm::mat4& m, std::span<const glm::vec3> positions, std::uint32_t i);
+  // Union coverage of one draw (occlusion_union.cpp); `forced` skips the small-triangle test.
+  // Returns whether it was applied.
+  bool draw_union(const glm::mat4& m, std::span<const glm::vec3> positions,
+                  std::span<const std::uint32_t> indices, std::span<const std::uint32_t> opposite,
+                  bool forced);
 
   int width_{0}, height_{0};
   int tiles_x_{0}, tiles_y_{0};
@@ -180,10 +222,18 @@ class OcclusionBuffer {
   // Inverse depth 1/D per pixel (0 = empty, +inf outside the requested size), tile-major: tile
   // (tx, ty) holds 64 floats, row-major inside. Larger = nearer, so draws combine with max.
   std::vector<float> inverse_depth_;
-  std::vector<float> tile_min_;  // per tile: minimum inverse depth (its farthest pixel)
-  std::vector<glm::vec4> clip_;        // scratch: transformed vertices of the current draw
+  std::vector<float> tile_min_;       // per tile: minimum inverse depth (its farthest pixel)
+  std::vector<glm::vec4> clip_;       // scratch: transformed vertices of the current draw
   std::vector<std::uint32_t> stamp_;  // per vertex: the draw that transformed it into clip_
   std::uint32_t draw_stamp_{0};
+  // Union coverage scratch (occlusion_union.cpp): per row width + 1 winding deltas, per pixel a
+  // contour flag, per tile the depth bound; sized by resize(), cleared per draw over its box.
+  std::vector<std::int32_t> union_winding_;
+  std::vector<std::uint8_t> union_dirty_;
+  std::vector<float> union_tile_;
+  std::vector<glm::dvec2> union_screen_;           // per vertex: screen position (pixels)
+  std::vector<std::uint32_t> union_screen_stamp_;  // per vertex: the draw that projected it
+  std::vector<std::uint8_t> union_side_;           // per triangle: screen orientation
   OccluderDrawStats stats_;
 };
 
