@@ -220,3 +220,45 @@ TEST(Culler, NoScratchGrowthAfterFirstFrame) {
 
 }  // namespace
 }  // namespace cullkit
+
+namespace cullkit {
+namespace {
+
+TEST(Culler, DenseMeshesOccludeByUnionCoverage) {
+  // A clustered sphere of 16k triangles of under a pixel each hides small boxes behind it only
+  // by union coverage (no triangle with its neighbours encloses a buffer pixel).
+  Scene scene;
+  Mesh sphere;
+  sphere.primitives.push_back(make_uv_sphere(1.0f, 128, 64));
+  const std::int32_t si = scene.add_mesh(std::move(sphere));
+  (void)scene.graph.add_node(invalid_node, "sphere", LocalTransform{}, si);
+  Mesh box;
+  box.primitives.push_back(make_box(glm::vec3(0.1f)));
+  const std::int32_t bi = scene.add_mesh(std::move(box));
+  const glm::vec3 behind[] = {{0.0f, 0.0f, -2.5f}, {0.25f, 0.2f, -2.0f}, {-0.3f, 0.1f, -3.0f}, {0.1f, -0.3f, -2.2f}};
+  for (const glm::vec3& p : behind) {
+    LocalTransform t;
+    t.translation = p;
+    (void)scene.graph.add_node(invalid_node, "box", t, bi);
+  }
+  scene.graph.update_all();
+  for (const bool union_coverage : {false, true}) {
+    CullerConfig cfg;
+    cfg.stages = CullStage::frustum | CullStage::occlusion;
+    cfg.occlusion.union_coverage = union_coverage;
+    const Culler c = Culler::build(scene, cfg);
+    CullContext ctx = c.make_context();
+    std::vector<CullReason> out(c.object_count());
+    CullStats st;
+    ASSERT_EQ(c.cull(view_at(glm::vec3(0, 0, 6), glm::vec3(0, 0, -1), 640, 360), ctx, {out, {}}, &st),
+              CullStatus::ok);
+    EXPECT_EQ(out[0], CullReason::visible);
+    for (std::size_t o = 1; o < out.size(); ++o) {
+      EXPECT_EQ(out[o], union_coverage ? CullReason::occlusion : CullReason::visible)
+          << "box " << o << ", union coverage " << union_coverage;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace cullkit
