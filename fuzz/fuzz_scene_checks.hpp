@@ -2,6 +2,7 @@
 // The invariants every scene the glTF loader returns must hold, shared by the fuzzers: parents
 // precede children, mesh references resolve, indices are below the vertex count, positions are
 // finite. A violation aborts (a libFuzzer finding).
+#include <cullkit/scene/gltf_loader.hpp>
 #include <cullkit/scene/scene.hpp>
 
 #include <cmath>
