@@ -9,9 +9,9 @@
 #include <cullkit/scene/gltf_loader.hpp>
 #include <cullkit/scene/load_error.hpp>
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
-#include <algorithm>
 #include <cstring>
 #include <vector>
 
@@ -39,7 +39,8 @@ std::vector<std::uint8_t> wrap(const std::uint8_t* data, std::size_t size) {
   std::size_t body_size = size;
   std::size_t bin_size = 0;
   if ((flags & 1u) != 0 && size >= 2) {
-    bin_size = std::min<std::size_t>(static_cast<std::size_t>(data[size - 2]) << 8 | data[size - 1], size - 2);
+    bin_size =
+        std::min<std::size_t>(static_cast<std::size_t>(data[size - 2]) << 8 | data[size - 1], size - 2);
     body_size = size - 2;
   }
   const std::size_t json_size = body_size - bin_size;
@@ -70,8 +71,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     size = wrapped.size();
   }
   try {
-    cullkit::fuzz::check_scene(cullkit::load_gltf_from_memory(data, size, "/nonexistent-cullkit-fuzz", "fuzz.glb",
-                                                              cullkit::fuzz::fuzz_options()));
+    cullkit::fuzz::check_scene(cullkit::load_gltf_from_memory(data, size, "/nonexistent-cullkit-fuzz",
+                                                              "fuzz.glb", cullkit::fuzz::fuzz_options()));
   } catch (const cullkit::LoadError&) {
   }
   return 0;

@@ -13,8 +13,8 @@
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   try {
     // No base directory: relative URIs resolve nowhere useful, so loads stay in memory.
-    cullkit::fuzz::check_scene(cullkit::load_gltf_from_memory(data, size, "/nonexistent-cullkit-fuzz", "fuzz.gltf",
-                                                              cullkit::fuzz::fuzz_options()));
+    cullkit::fuzz::check_scene(cullkit::load_gltf_from_memory(data, size, "/nonexistent-cullkit-fuzz",
+                                                              "fuzz.gltf", cullkit::fuzz::fuzz_options()));
   } catch (const cullkit::LoadError&) {
     // Refused with a message: the expected outcome for malformed input.
   }
