@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 #include <meshoptimizer.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 
@@ -298,11 +299,12 @@ TEST(GltfMeshopt, OptionalExtensionFallsBackToUncompressedData) {
   }
   c.b.doc["buffers"] = {{{"byteLength", 168}}, {{"byteLength", c.vertices.size() + c.indices.size() + 4}}};
   expect_refused(c.b.glb_as_is(), "bufferViews[0].extensions.EXT_meshopt_compression.buffer", "no uri");
-  c.b.doc["extensionsRequired"] = nlohmann::json::array();
+  c.b.doc.erase("extensionsRequired");
   const Scene s = load(c.b.glb_as_is());
   expect_cube(s, 0.0f);
-  ASSERT_FALSE(s.warnings.empty());
-  EXPECT_NE(s.warnings.front().find("uncompressed fallback"), std::string::npos) << s.warnings.front();
+  EXPECT_TRUE(std::any_of(s.warnings.begin(), s.warnings.end(), [](const std::string& w) {
+    return w.find("uncompressed fallback") != std::string::npos;
+  }));
 }
 
 TEST(GltfMeshopt, EverySingleByteCorruptionLoadsOrIsRefused) {
