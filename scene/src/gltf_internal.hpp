@@ -11,7 +11,8 @@
 //   4. gltf_validate.cpp:  references, byte ranges, strides, formats and the node forest.
 //   5. gltf_accessor.cpp:  typed, bounds-checked reads of accessor data.
 //   6. gltf_loader.cpp:    meshes, nodes, cameras, instancing into a Scene;
-//      gltf_extras.cpp:    cullkit cells and portals from node extras (docs/portals.md).
+//      gltf_extras.cpp:    cullkit cells and portals from node extras (docs/portals.md);
+//      gltf_animation.cpp: skins, morph targets and animations (docs/animation.md).
 #if defined(__GNUC__) && !defined(__clang__)
 // GCC 12 reports false -Wrestrict errors inside std::string's operator+ at -O3 (GCC bug 105329);
 // this header comes first in every loader file, before <string>.
@@ -255,5 +256,15 @@ class AccessorReader {
 /// glTF node g (invalid_node when not instanced). Needs an updated graph. Throws LoadError.
 void parse_cells_and_portals(const tinygltf::Model& model, std::span<const NodeId> node_ids, Scene& scene,
                              LoadContext& ctx);
+
+/// True when the loader turns the primitive into a Primitive (triangles with a POSITION).
+[[nodiscard]] bool primitive_kept(const tinygltf::Primitive& prim);
+/// Reads skins, morph targets and animations into scene.animation once the nodes are built
+/// (`node_ids[g]` = graph node of glTF node g): skinned instances move onto identity root nodes,
+/// deformed instances get meshes of their own. Throws LoadError naming the JSON path.
+void build_animation(const tinygltf::Model& model, const AccessorReader& reader, LoadContext& ctx,
+                     std::span<const NodeId> node_ids, Scene& scene);
+/// After the graph update: the deformed meshes' rest-pose bounds and positions. Throws LoadError.
+void finish_animation(LoadContext& ctx, Scene& scene);
 
 }  // namespace cullkit::gltf_detail

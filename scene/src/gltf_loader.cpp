@@ -57,8 +57,10 @@ class SceneBuilder {
     Scene scene;
     build_meshes(scene);
     build_nodes(scene);
+    build_animation(m_, reader_, ctx_, node_ids_, scene);
     scene.graph.update_all();
     check_world_finite(scene);
+    finish_animation(ctx_, scene);
     parse_cells_and_portals(m_, node_ids_, scene, ctx_);
     if (skipped_primitives_ > 0) {
       ctx_.warn("",

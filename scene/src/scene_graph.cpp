@@ -130,6 +130,18 @@ NodeId SceneGraph::add_node(NodeId parent, std::string_view name, const LocalTra
   return id;
 }
 
+void SceneGraph::set_mesh(NodeId node, std::int32_t mesh) {
+  if (node >= size()) {
+    throw std::out_of_range("SceneGraph::set_mesh: node " + std::to_string(node) + " does not exist");
+  }
+  if (mesh != no_mesh && (mesh < 0 || static_cast<std::size_t>(mesh) >= mesh_bounds_.size())) {
+    throw std::out_of_range("SceneGraph::set_mesh: mesh " + std::to_string(mesh) + " is not registered");
+  }
+  mesh_[node] = mesh;
+  mark_dirty(node);
+  structure_changed(structure_revision_);
+}
+
 void SceneGraph::reserve(std::size_t n) {
   parent_.reserve(n);
   first_child_.reserve(n);

@@ -1,5 +1,6 @@
 #pragma once
 // A loaded or generated scene: graph, meshes, cameras, portal cells and load warnings.
+#include <cullkit/scene/animation.hpp>
 #include <cullkit/scene/camera_desc.hpp>
 #include <cullkit/scene/cells.hpp>
 #include <cullkit/scene/mesh.hpp>
@@ -18,6 +19,7 @@ struct Scene {
   std::vector<Cell> cells;             ///< Portal cells (may be empty).
   std::vector<Portal> portals;         ///< Portals between cells.
   std::vector<std::string> warnings;   ///< Non-fatal problems found while loading.
+  SceneAnimation animation;            ///< glTF animations, skins and morph targets (animation.hpp).
 
   /// Adds a mesh (computes its local bounds and topology flags) and returns its index.
   std::int32_t add_mesh(Mesh mesh);

@@ -40,6 +40,8 @@ class SceneGraph {
   /// Adds a node; `parent` must be invalid_node or an existing node. Returns its id.
   NodeId add_node(NodeId parent, std::string_view name, const LocalTransform& local,
                   std::int32_t mesh = no_mesh);
+  /// Attaches mesh `mesh` (or no_mesh) to an existing node; a structural change like add_node().
+  void set_mesh(NodeId node, std::int32_t mesh);
   /// Reserves storage for n nodes.
   void reserve(std::size_t n);
   /// Sets a node's local transform and marks it dirty.
