@@ -45,7 +45,7 @@ std::string bench_csv(const std::vector<RunRecord>& runs, bool validate) {
          "cluster_occlusion_share,clusters,triangles,frustum_clusters_culled,portal_clusters_culled,"
          "backface_clusters_culled,occlusion_clusters_culled,frustum_triangles_culled,portal_triangles_"
          "culled,"
-         "backface_triangles_culled,occlusion_triangles_culled,raster_all_ms\n";
+         "backface_triangles_culled,occlusion_triangles_culled,raster_all_ms,time,update_ms\n";
   for (const RunRecord& r : runs) {
     for (std::size_t k = 0; k < r.frames.size(); ++k) {
       const FrameRecord& f = r.frames[k];
@@ -72,6 +72,12 @@ std::string bench_csv(const std::vector<RunRecord>& runs, bool validate) {
       for (const std::uint64_t t : f.triangles_culled) csv << "," << t;
       csv << ",";
       if (std::isfinite(f.raster_all_ms)) csv << f.raster_all_ms;
+      // --animate: the frame's time and the cost of playing it and rebuilding the culler.
+      if (std::isfinite(f.time)) {
+        csv << "," << f.time << "," << f.update_ms;
+      } else {
+        csv << ",,";
+      }
       csv << "\n";
     }
   }

@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 
 namespace cullkit::cli {
@@ -53,51 +54,75 @@ FrameRecord record_stats(const CullStats& s) {
 
 }  // namespace
 
-RunRecord fly(const Scene& scene, const std::string& label, std::size_t scene_index, CullStructure structure,
+RunRecord fly(const Scene& source, const std::string& label, std::size_t scene_index, CullStructure structure,
               const FrameCamera& camera, const FlightSettings& settings, Progress& progress) {
   CullerConfig config;
   config.stages = settings.stages;
   config.structure = structure;
-  CullRun run(scene, config);  // std::invalid_argument: the caller decides skip or fail
+  // An animated flight moves its own copy of the scene (each structure starts at frame 0).
+  std::optional<Scene> moving;
+  if (settings.animate) {
+    moving = source;
+    play_scene_at(*moving, settings.animate->time(0));
+  }
+  const Scene& scene = moving ? *moving : source;
+  auto run_ptr = std::make_unique<CullRun>(scene, config);  // std::invalid_argument: the caller decides
   const Aabb bounds = scene_bounds(scene);
   const ImageSize size = settings.size;
   std::unique_ptr<VisibilityOracle> oracle;
   std::unique_ptr<OcclusionMeter> meter;
   VisibilityImage image;
   if (settings.validate) {
-    oracle = std::make_unique<VisibilityOracle>(scene, run.culler);
-    meter = std::make_unique<OcclusionMeter>(scene, run.culler);
+    oracle = std::make_unique<VisibilityOracle>(scene, run_ptr->culler);
+    meter = std::make_unique<OcclusionMeter>(scene, run_ptr->culler);
   }
   Renderer renderer(RendererOptions{1, 0});
   Framebuffer fb(size.width, size.height, true, true);
-  ClusterDrawList clusters(scene, run.culler);
+  std::optional<ClusterDrawList> clusters;  // follows the culler's cluster numbering
+  clusters.emplace(scene, run_ptr->culler);
   RunRecord rec;
   rec.scene = label;
   rec.structure = to_string(structure);
-  rec.build_ms = run.culler.build_ms();
-  rec.objects = run.culler.object_count();
-  rec.clusters = run.culler.cluster_count();
-  rec.triangles = object_triangles(scene, run.culler);
+  rec.build_ms = run_ptr->culler.build_ms();
+  rec.objects = run_ptr->culler.object_count();
+  rec.clusters = run_ptr->culler.cluster_count();
+  rec.triangles = object_triangles(scene, run_ptr->culler);
   const auto fail = [&](int k, const std::string& why) {
     return std::runtime_error(label + ": " + rec.structure + ": frame " + std::to_string(k) + ": " + why);
   };
   for (int k = 0; k < settings.frames; ++k) {
+    double update_ms = 0.0;
+    if (moving && k > 0) {
+      // Until the Culler follows motion by itself: play the pose and rebuild over it.
+      const auto t0 = Clock::now();
+      play_scene_at(*moving, settings.animate->time(static_cast<std::uint32_t>(k)));
+      run_ptr = std::make_unique<CullRun>(*moving, config);
+      update_ms = ms_since(t0);
+      clusters.emplace(scene, run_ptr->culler);
+      if (oracle) {
+        oracle->update(run_ptr->culler);
+        meter = std::make_unique<OcclusionMeter>(scene, run_ptr->culler);
+      }
+    }
+    CullRun& run = *run_ptr;
     const Camera cam = camera(k);
     if (const CullStatus st = run.cull(cam, size.width, size.height); st != CullStatus::ok) {
       throw fail(k, std::string("cull failed: ") + to_string(st));
     }
     FrameRecord f = record_stats(run.stats);
+    f.update_ms = update_ms;
+    if (moving) f.time = settings.animate->time(static_cast<std::uint32_t>(k));
     // The kept set and the whole scene drawn the same way: what culling saved the renderer.
     // The order alternates per frame so that neither draw always runs on the other's warm caches.
     f.raster_ms = f.raster_all_ms = NAN;
     if (settings.raster && k % 2 == 0) {
       f.raster_ms =
-          timed_shaded_draw(renderer, fb, scene, run.culler, &clusters, run.objects, run.clusters, cam);
+          timed_shaded_draw(renderer, fb, scene, run.culler, &*clusters, run.objects, run.clusters, cam);
       f.raster_all_ms = timed_shaded_draw(renderer, fb, scene, run.culler, nullptr, {}, {}, cam);
     } else if (settings.raster) {
       f.raster_all_ms = timed_shaded_draw(renderer, fb, scene, run.culler, nullptr, {}, {}, cam);
       f.raster_ms =
-          timed_shaded_draw(renderer, fb, scene, run.culler, &clusters, run.objects, run.clusters, cam);
+          timed_shaded_draw(renderer, fb, scene, run.culler, &*clusters, run.objects, run.clusters, cam);
     }
     if (oracle) {
       const View view =

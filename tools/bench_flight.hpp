@@ -3,6 +3,7 @@
 // every frame of the camera path (or of a fixed camera), draws the kept set, and with
 // --validate compares each frame with the Embree oracle. The records feed the CSV, Markdown and
 // plot writers (bench_report.hpp).
+#include "animate_spec.hpp"
 #include "cli_parse.hpp"
 #include "progress.hpp"
 #include "viz.hpp"
@@ -12,6 +13,7 @@
 #include <cullkit/raster/camera_path.hpp>
 #include <cullkit/scene/scene.hpp>
 
+#include <cmath>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -26,6 +28,8 @@ struct FrameRecord {
   double total_ms{0};                                                   ///< Whole cull.
   double raster_ms{0};                                                  ///< Kept set drawn (NaN: skipped).
   double raster_all_ms{0};  ///< Whole scene drawn the same way, no culling (NaN: skipped).
+  double update_ms{0};      ///< --animate: playing the frame's pose and rebuilding the culler over it.
+  double time{NAN};         ///< --animate: the frame's animation time (seconds); NaN otherwise.
   std::uint64_t kept{0}, clusters_kept{0}, triangles_kept{0};  ///< What survived every stage.
   std::uint64_t culled[4]{};            ///< Objects culled per stage: frustum, portal, backface, occlusion.
   std::uint64_t clusters_culled[4]{};   ///< Clusters culled per stage (same order).
@@ -59,14 +63,18 @@ struct FlightSettings {
   int every{10};                      ///< Picture interval.
   /// Called with every frame's picture input after its timings (--video, --html); empty: none.
   std::function<void(const VizFrame& frame, int index)> on_frame;
+  /// --animate: frame k plays the scene's animations at animate->time(k) (frames = steps); the
+  /// culler is rebuilt over each pose and the oracle's geometry updated (update_ms).
+  std::optional<AnimateSpec> animate;
 };
 
 /// The camera of frame k (k in [0, frames)).
 using FrameCamera = std::function<Camera(int frame)>;
 
-/// Flies one scene with one structure. Throws std::invalid_argument when the culler cannot be
-/// built (the structure is not in this build), std::runtime_error naming the scene and frame
-/// when a frame fails, OutputError when a picture cannot be written.
+/// Flies one scene with one structure (a copy of the scene when settings.animate moves it). Throws
+/// std::invalid_argument when the culler cannot be built (the structure is not in this build),
+/// std::runtime_error naming the scene and frame when a frame fails, OutputError when a picture cannot be
+/// written.
 [[nodiscard]] RunRecord fly(const Scene& scene, const std::string& label, std::size_t scene_index,
                             CullStructure structure, const FrameCamera& camera,
                             const FlightSettings& settings, Progress& progress);

@@ -64,6 +64,7 @@ CommandRunner add_bench_command(CLI::App& root) {
     std::string every{"10"};
     std::string video;
     std::string html;
+    std::string animate;
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd =
@@ -87,11 +88,14 @@ CommandRunner add_bench_command(CLI::App& root) {
   cmd->add_option("--md", o->md, "Markdown summary output (also printed on stdout)");
   cmd->add_option("--plot", o->plot, "PNG plot of per-frame cull time and culled fraction");
   cmd->add_option("--frames-out", o->frames_out, "Directory for every K-th frame's visualisation PNG");
+  cmd->add_option("--animate", o->animate,
+                  "Play the scenes' glTF animations: frame k at START + k (END - START) / (STEPS - 1) "
+                  "seconds, STEPS frames (START:END:STEPS; replaces --frames)");
   cmd->add_option("--every", o->every, "K for --frames-out (1..1000000)")->capture_default_str();
   cmd->add_option("--video", o->video,
                   "Animated WebP of the first structure's flights: camera and bird's-eye views, counters");
   cmd->add_option("--html", o->html, "Self-contained HTML report: table, plots, frames and the animation");
-  return [o] {
+  return [o, cmd] {
     return run_with_usage_errors([&] {
       FlightSettings settings;
       settings.size = parse_size(o->size);
@@ -101,6 +105,13 @@ CommandRunner add_bench_command(CLI::App& root) {
       settings.validate = o->validate;
       settings.raster = !o->no_raster;
       settings.frames_out = o->frames_out;
+      if (!o->animate.empty()) {
+        if (cmd->count("--frames") > 0) {
+          throw CLI::ValidationError("--animate", "gives the frame count (STEPS): --frames does not apply");
+        }
+        settings.animate = parse_animate_spec(o->animate);
+        settings.frames = static_cast<int>(settings.animate->steps);
+      }
       const std::vector<CullStructure> structures = parse_structures(o->structure);
       const CameraChoice choice = parse_camera_choice(o->camera);
       if (choice.kind != CameraChoice::Kind::default_view && !o->path.empty()) {

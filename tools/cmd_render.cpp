@@ -1,6 +1,7 @@
 // `cullkit render SCENE --out FILE.png`: what was culled and why, as a picture;
 // `cullkit render SCENE --path path.json --video FILE.webp`: the same along a camera path, as
 // one animated WebP (flight_video.cpp).
+#include "animate_spec.hpp"
 #include "cli_common.hpp"
 #include "cli_tool_util.hpp"
 #include "commands.hpp"
@@ -92,6 +93,7 @@ CommandRunner add_render_command(CLI::App& root) {
     std::string path;
     std::string video;
     std::string frames{"120"};
+    std::string time;  // glTF animation time in seconds ("" = the rest pose)
   };
   auto o = std::make_shared<Options>();
   CLI::App* cmd = root.add_subcommand("render", "Render what the culler kept and culled (PNG)");
@@ -115,6 +117,7 @@ CommandRunner add_render_command(CLI::App& root) {
       ->check(CLI::Range(0u, 32u))
       ->capture_default_str();
   cmd->add_option("--stats", o->stats, "Also write the counters as JSON to this file");
+  cmd->add_option("--time", o->time, "Play the scene's glTF animations at T seconds before culling");
   cmd->add_flag("--no-ghosts", o->no_ghosts, "Do not draw culled objects in x-ray");
   cmd->add_option("--samples", o->samples, "1 or 4 (anti-aliasing)")
       ->check(CLI::IsMember({1, 4}))
@@ -158,8 +161,11 @@ CommandRunner add_render_command(CLI::App& root) {
           return 1;
         }
       }
+      const bool timed = !o->time.empty();
+      const double time = timed ? parse_float(o->time, "--time", "T") : 0.0;
 
-      const Scene scene = open_scene_source(o->scene);
+      Scene scene = open_scene_source(o->scene);
+      if (timed) play_scene_at(scene, time);  // std::runtime_error: exit 1 with the message
       const Aabb bounds = scene_bounds(scene);
       const glm::ivec2 panel = camera_panel_size(viz);
       const ViewCamera view = resolve_camera(choice, framing_camera(bounds), o->scene, scene, bounds,
@@ -201,6 +207,7 @@ CommandRunner add_render_command(CLI::App& root) {
         j["size"] = {size.width, size.height};
         j["structure"] = to_string(config.structure);
         j["cull"] = stages_to_string(stages);
+        j["time"] = timed ? nlohmann::json(time) : nlohmann::json(nullptr);
         j["objects"] = run->culler.object_count();
         j["clusters"] = run->culler.cluster_count();
         j["build_ms"] = run->culler.build_ms();

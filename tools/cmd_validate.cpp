@@ -3,7 +3,9 @@
 // reports, per view and in total, oracle_visible, kept, false_culls (visible by the oracle but culled),
 // tightness (culled / (objects - oracle_visible)), times, and the occlusion share (occlusion_meter.hpp:
 // frustum survivors, hidden survivors, occlusion culled, at object and cluster level). Exit 1
-// when any false cull occurs.
+// when any false cull occurs. With --animate START:END:STEPS every view is checked at each of STEPS
+// animation times (the scene is played, the culler rebuilt and the oracle's geometry updated per
+// frame).
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/oracle/occlusion_meter.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
@@ -20,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "animate_spec.hpp"
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "gltf_node_map.hpp"
@@ -38,6 +41,7 @@ struct ValidateOptions {
   std::string cull{"frustum"};
   std::string structure{"bvh"};
   std::string camera;       // one scene or explicit camera instead of the random views
+  std::string animate;      // START:END:STEPS ("" = the rest pose only)
   bool views_given{false};  // --views or --seed given (they contradict --camera)
   bool json{false};
 };
@@ -121,7 +125,10 @@ int run_validate(const ValidateOptions& o) {
   CullerConfig config;
   RandomViewParams rp;
   CameraChoice choice;
+  AnimateSpec anim;
+  const bool animating = !o.animate.empty();
   try {
+    if (animating) anim = parse_animate_spec(o.animate);
     size = parse_size(o.size);
     config.stages = parse_stages(o.cull);
     config.structure = parse_structure_name(o.structure, "validate");
@@ -135,17 +142,19 @@ int run_validate(const ValidateOptions& o) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;  // usage
   }
-  const Scene scene = open_scene_source(o.scene);
-  Culler culler = [&] {
+  Scene scene = open_scene_source(o.scene);
+  if (animating) play_scene_at(scene, anim.time(0));
+  const auto build_culler = [&] {
     try {
       return Culler::build(scene, config);
     } catch (const std::invalid_argument& e) {
       throw std::runtime_error(std::string("cannot build the culler: ") + e.what());
     }
-  }();
+  };
+  Culler culler = build_culler();
   CullContext context = culler.make_context();
-  const VisibilityOracle oracle(scene, culler);
-  OcclusionMeter meter(scene, culler);
+  VisibilityOracle oracle(scene, culler);
+  auto meter = std::make_unique<OcclusionMeter>(scene, culler);
   const GltfNodeMap nodes(o.scene, scene);
   OcclusionAccounting t_share;
   rp.width = size.width;
@@ -192,60 +201,83 @@ int run_validate(const ValidateOptions& o) {
   nlohmann::json per_view = nlohmann::json::array();
   std::uint64_t t_visible = 0, t_kept = 0, t_false = 0, t_objects = 0;
   std::vector<double> cull_ms;
-  for (std::size_t v = 0; v < views.size(); ++v) {
-    CullStats stats;
-    const CullStatus status = culler.cull(views[v], context, {objects, clusters}, &stats);
-    if (status != CullStatus::ok) {
-      std::fprintf(stderr, "error: view %zu: %s\n", v, to_string(status));
-      return 1;
+  const std::uint32_t frames = animating ? anim.steps : 1;
+  for (std::uint32_t frame = 0; frame < frames; ++frame) {
+    const double time = animating ? anim.time(frame) : 0.0;
+    if (frame > 0) {
+      // The scene moves: play it, rebuild the culler over the new pose (correct; the engine-facing
+      // update API refits instead), refit the oracle's geometry to it.
+      play_scene_at(scene, time);
+      culler = build_culler();
+      context = culler.make_context();
+      oracle.update(culler);
+      meter = std::make_unique<OcclusionMeter>(scene, culler);
+      seen.assign(culler.object_count(), 0);
+      kept.assign(culler.object_count(), 0);
+      objects.assign(culler.object_count(), CullReason::visible);
+      clusters.assign(culler.cluster_count(), CullReason::visible);
     }
-    const auto t0 = std::chrono::steady_clock::now();
-    if (!oracle.render(views[v], image)) {
-      std::fprintf(stderr, "error: view %zu: the oracle refused the view\n", v);
-      return 1;
-    }
-    const double oracle_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-    const VisibilityComparison cmp = oracle.compare(image, {objects, clusters});
-    const OcclusionAccounting share = meter.measure(views[v], oracle, image, {objects, clusters});
-    t_share.objects += share.objects;
-    t_share.clusters += share.clusters;
-    t_objects += cmp.objects;
-    t_visible += cmp.oracle_visible;
-    t_kept += cmp.kept;
-    t_false += cmp.false_culls + cmp.cluster_false_culls;
-    cull_ms.push_back(stats.total_ms);
-    nlohmann::json record = {{"view", v},
-                             {"oracle_visible", cmp.oracle_visible},
-                             {"kept", cmp.kept},
-                             {"false_culls", cmp.false_culls},
-                             {"cluster_false_culls", cmp.cluster_false_culls},
-                             {"tightness", cmp.tightness()},
-                             {"cull_ms", stats.total_ms},
-                             {"oracle_ms", oracle_ms},
-                             {"culled_by",
-                              {{"frustum", stats.frustum.objects_culled},
-                               {"portal", stats.portal.objects_culled},
-                               {"backface", stats.backface.objects_culled},
-                               {"occlusion", stats.occlusion.objects_culled}}}};
-    add_share_fields(record, "", share.objects);
-    add_share_fields(record, "cluster_", share.clusters);
-    record["camera"] = camera_json(records[v]);
-    if (o.json) {
-      oracle.visible_sets(image, seen, {});
-      for (std::size_t i = 0; i < objects.size(); ++i) kept[i] = objects[i] == CullReason::visible ? 1 : 0;
-      record["oracle_visible_nodes"] = node_list(culler, nodes, seen);
-      record["kept_nodes"] = node_list(culler, nodes, kept);
-    }
-    per_view.push_back(std::move(record));
-    if (!o.json) {
-      std::printf(
-          "view %3zu  oracle_visible %7llu  kept %7llu  false_culls %llu  tightness %.3f  cull %.3f ms  "
-          "occlusion_share %s%s%s\n",
-          v, static_cast<unsigned long long>(cmp.oracle_visible), static_cast<unsigned long long>(cmp.kept),
-          static_cast<unsigned long long>(cmp.false_culls + cmp.cluster_false_culls), cmp.tightness(),
-          stats.total_ms, share_text(share.objects).c_str(), culler.cluster_count() > 0 ? "  clusters " : "",
-          culler.cluster_count() > 0 ? share_text(share.clusters).c_str() : "");
+    for (std::size_t v = 0; v < views.size(); ++v) {
+      CullStats stats;
+      const CullStatus status = culler.cull(views[v], context, {objects, clusters}, &stats);
+      if (status != CullStatus::ok) {
+        std::fprintf(stderr, "error: frame %u view %zu: %s\n", frame, v, to_string(status));
+        return 1;
+      }
+      const auto t0 = std::chrono::steady_clock::now();
+      if (!oracle.render(views[v], image)) {
+        std::fprintf(stderr, "error: frame %u view %zu: the oracle refused the view\n", frame, v);
+        return 1;
+      }
+      const double oracle_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      const VisibilityComparison cmp = oracle.compare(image, {objects, clusters});
+      const OcclusionAccounting share = meter->measure(views[v], oracle, image, {objects, clusters});
+      t_share.objects += share.objects;
+      t_share.clusters += share.clusters;
+      t_objects += cmp.objects;
+      t_visible += cmp.oracle_visible;
+      t_kept += cmp.kept;
+      t_false += cmp.false_culls + cmp.cluster_false_culls;
+      cull_ms.push_back(stats.total_ms);
+      nlohmann::json record = {{"view", v},
+                               {"oracle_visible", cmp.oracle_visible},
+                               {"kept", cmp.kept},
+                               {"false_culls", cmp.false_culls},
+                               {"cluster_false_culls", cmp.cluster_false_culls},
+                               {"tightness", cmp.tightness()},
+                               {"cull_ms", stats.total_ms},
+                               {"oracle_ms", oracle_ms},
+                               {"culled_by",
+                                {{"frustum", stats.frustum.objects_culled},
+                                 {"portal", stats.portal.objects_culled},
+                                 {"backface", stats.backface.objects_culled},
+                                 {"occlusion", stats.occlusion.objects_culled}}}};
+      add_share_fields(record, "", share.objects);
+      add_share_fields(record, "cluster_", share.clusters);
+      record["camera"] = camera_json(records[v]);
+      if (animating) {
+        record["frame"] = frame;
+        record["time"] = time;
+      }
+      if (o.json) {
+        oracle.visible_sets(image, seen, {});
+        for (std::size_t i = 0; i < objects.size(); ++i) kept[i] = objects[i] == CullReason::visible ? 1 : 0;
+        record["oracle_visible_nodes"] = node_list(culler, nodes, seen);
+        record["kept_nodes"] = node_list(culler, nodes, kept);
+      }
+      per_view.push_back(std::move(record));
+      if (!o.json) {
+        if (animating) std::printf("frame %3u  t %8.4f  ", frame, time);
+        std::printf(
+            "view %3zu  oracle_visible %7llu  kept %7llu  false_culls %llu  tightness %.3f  cull %.3f ms  "
+            "occlusion_share %s%s%s\n",
+            v, static_cast<unsigned long long>(cmp.oracle_visible), static_cast<unsigned long long>(cmp.kept),
+            static_cast<unsigned long long>(cmp.false_culls + cmp.cluster_false_culls), cmp.tightness(),
+            stats.total_ms, share_text(share.objects).c_str(),
+            culler.cluster_count() > 0 ? "  clusters " : "",
+            culler.cluster_count() > 0 ? share_text(share.clusters).c_str() : "");
+      }
     }
   }
   double median = 0.0;
@@ -255,21 +287,26 @@ int run_validate(const ValidateOptions& o) {
   }
   const double tight = tightness(t_objects, t_visible, t_kept);
   if (o.json) {
-    nlohmann::json total = {{"views", views.size()},       {"objects", culler.object_count()},
-                            {"oracle_visible", t_visible}, {"kept", t_kept},
-                            {"false_culls", t_false},      {"tightness", tight},
+    nlohmann::json total = {{"views", views.size() * frames}, {"objects", culler.object_count()},
+                            {"oracle_visible", t_visible},    {"kept", t_kept},
+                            {"false_culls", t_false},         {"tightness", tight},
                             {"cull_ms_median", median}};
     add_share_fields(total, "", t_share.objects);
     add_share_fields(total, "cluster_", t_share.clusters);
+    if (animating) {
+      total["frames"] = frames;
+      total["animate"] = {{"start", anim.start}, {"end", anim.end}, {"steps", anim.steps}};
+    }
     // Where the node indices come from: the glTF file, or the file `cullkit gen SPEC` writes.
     nlohmann::json node_source = nullptr;
     if (nodes.available()) node_source = o.scene.rfind("gen:", 0) == 0 ? "cullkit gen" : "gltf";
     print_json({{"node_indices", node_source}, {"per_view", per_view}, {"total", total}});
   } else {
     std::printf(
-        "total: views %zu  objects %zu  oracle_visible %llu  kept %llu  false_culls %llu  tightness %.3f  "
+        "total: %sviews %zu  objects %zu  oracle_visible %llu  kept %llu  false_culls %llu  tightness %.3f  "
         "cull_ms_median %.3f  occlusion_share %s%s%s\n",
-        views.size(), culler.object_count(), static_cast<unsigned long long>(t_visible),
+        animating ? ("frames " + std::to_string(frames) + "  ").c_str() : "", views.size() * frames,
+        culler.object_count(), static_cast<unsigned long long>(t_visible),
         static_cast<unsigned long long>(t_kept), static_cast<unsigned long long>(t_false), tight, median,
         share_text(t_share.objects).c_str(), culler.cluster_count() > 0 ? "  clusters " : "",
         culler.cluster_count() > 0 ? share_text(t_share.clusters).c_str() : "");
@@ -292,6 +329,9 @@ CommandRunner add_validate_command(CLI::App& root) {
   sub->add_option("--camera", opts->camera,
                   "Validate one camera instead of random views: gltf:N, a scene camera's name, or "
                   "eye=X,Y,Z:target=X,Y,Z[:up=X,Y,Z][:fovy=DEG]");
+  sub->add_option(
+      "--animate", opts->animate,
+      "Check every view at STEPS glTF animation times from START to END seconds (START:END:STEPS)");
   sub->add_flag("--json", opts->json, "JSON output");
   return [opts, sub] {
     opts->views_given = sub->count("--views") + sub->count("--seed") > 0;

@@ -122,6 +122,13 @@ void GltfNodeMap::replay(const nlohmann::json& gltf, const Scene& scene) {
       queue.emplace_back(c.get<std::size_t>(), id);
     }
   }
+  // Skinned meshes sit on root nodes the loader appends (docs/animation.md): they map to the
+  // glTF node that carries the skin.
+  for (const DeformedMesh& d : scene.animation.deformed) {
+    if (d.skin < 0) continue;
+    if (d.node != next || d.source >= next) break;
+    node_[next++] = node_[d.source];
+  }
   if (next != n) {
     reason_ = "node count does not match the loaded graph";
     return;

@@ -69,6 +69,15 @@ struct EmbreeScene::Impl {
   std::vector<glm::vec3> positions;
   std::vector<std::uint32_t> indices;
   std::vector<TriangleRef> refs;
+  /// Per flattened primitive of from_scene(): node, mesh, vertex and index counts (update() checks
+  /// the scene still has this layout).
+  struct Span {
+    NodeId node;
+    std::int32_t mesh;
+    std::size_t vertices, indices;
+  };
+  std::vector<Span> layout;
+  float* vertex_buffer{nullptr};  // Embree's vertex buffer (x, y, z, pad per vertex), owned by it
   double build_ms{0.0};
 
   Impl() = default;
@@ -141,6 +150,9 @@ struct EmbreeScene::Impl {
         check("rtcSetNewGeometryBuffer");
         throw std::runtime_error("EmbreeScene: rtcSetNewGeometryBuffer returned no memory");
       }
+      vertex_buffer = vertices;
+      // Later updates only move vertices: a refit-friendly hint, honoured in two-level builds.
+      rtcSetGeometryBuildQuality(geometry, RTC_BUILD_QUALITY_REFIT);
       for (std::size_t i = 0; i < positions.size(); ++i) {
         vertices[4 * i + 0] = positions[i].x;
         vertices[4 * i + 1] = positions[i].y;
@@ -232,10 +244,76 @@ EmbreeScene EmbreeScene::from_scene(const Scene& scene) {
       for (std::size_t t = 0; t < p.indices.size() / 3; ++t) {
         impl->refs.push_back(TriangleRef{n, static_cast<std::uint32_t>(pi), static_cast<std::uint32_t>(t)});
       }
+      impl->layout.push_back({n, mesh, p.positions.size(), p.indices.size()});
     }
   }
   impl->build();
   return EmbreeScene(std::move(impl));
+}
+
+void EmbreeScene::update(const Scene& scene) {
+  Impl& im = *impl_;
+  const SceneGraph& graph = scene.graph;
+  if (graph.needs_update()) {
+    throw std::invalid_argument("EmbreeScene::update: the scene graph needs update() (node " +
+                                std::to_string(graph.first_dirty_node()) + " changed)");
+  }
+  // Same instances, primitives and triangle counts as at construction, else the ids would lie.
+  std::size_t k = 0;
+  const auto changed = [](const std::string& what) {
+    return std::invalid_argument("EmbreeScene::update: " + what +
+                                 " differs from the scene the oracle was built from; build a new one");
+  };
+  for (NodeId n = 0; n < graph.size(); ++n) {
+    const std::int32_t mesh = graph.mesh(n);
+    if (mesh == no_mesh) continue;
+    if (mesh < 0 || static_cast<std::size_t>(mesh) >= scene.meshes.size())
+      throw changed("node " + std::to_string(n));
+    for (const Primitive& p : scene.meshes[static_cast<std::size_t>(mesh)].primitives) {
+      if (k >= im.layout.size() || im.layout[k].node != n || im.layout[k].mesh != mesh ||
+          im.layout[k].vertices != p.positions.size() || im.layout[k].indices != p.indices.size()) {
+        throw changed("node " + std::to_string(n) + " (mesh " + std::to_string(mesh) + ")");
+      }
+      ++k;
+    }
+  }
+  if (k != im.layout.size()) throw changed("the number of mesh instances");
+  // New world vertices, checked before Embree sees any of them (a refused update leaves the old
+  // geometry in place).
+  std::vector<glm::vec3> next;
+  next.reserve(im.positions.size());
+  std::size_t prim_index = 0;
+  NodeId last = invalid_node;
+  for (const Impl::Span& s : im.layout) {
+    if (s.node != last) {
+      prim_index = 0;
+      last = s.node;
+    }
+    const Primitive& p = scene.meshes[static_cast<std::size_t>(s.mesh)].primitives[prim_index++];
+    const glm::mat4& world = graph.world(s.node);
+    for (const glm::vec3& v : p.positions) {
+      next.push_back(glm::vec3(world * glm::vec4(v, 1.0f)));
+      if (!finite(next.back())) {
+        throw std::invalid_argument("EmbreeScene::update: node " + std::to_string(s.node) +
+                                    " has a NaN or infinite world vertex");
+      }
+      require_in_range(next.back(), "node " + std::to_string(s.node) + ": world vertex");
+    }
+  }
+  im.positions = std::move(next);
+  if (im.vertex_buffer == nullptr) return;  // no triangles
+  const auto start = std::chrono::steady_clock::now();
+  for (std::size_t i = 0; i < im.positions.size(); ++i) {
+    im.vertex_buffer[4 * i + 0] = im.positions[i].x;
+    im.vertex_buffer[4 * i + 1] = im.positions[i].y;
+    im.vertex_buffer[4 * i + 2] = im.positions[i].z;
+  }
+  RTCGeometry geometry = rtcGetGeometry(im.scene, 0);
+  rtcUpdateGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0);
+  rtcCommitGeometry(geometry);
+  rtcCommitScene(im.scene);
+  im.build_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  im.check("EmbreeScene::update");
 }
 
 namespace {

@@ -19,6 +19,11 @@ double VisibilityComparison::tightness() const noexcept {
 VisibilityOracle::VisibilityOracle(const Scene& scene, const Culler& culler)
     : scene_(&scene), culler_(&culler), embree_(EmbreeScene::from_scene(scene)) {}
 
+void VisibilityOracle::update(const Culler& culler) {
+  embree_.update(*scene_);
+  culler_ = &culler;
+}
+
 bool VisibilityOracle::render(const View& view, VisibilityImage& image) const {
   if (!is_valid(view)) return false;
   const glm::mat4 inv = glm::inverse(view.view_projection);

@@ -93,6 +93,7 @@ class AnimationBuilder {
       const auto m = static_cast<std::size_t>(node.mesh);
       DeformedMesh d;
       d.source = node_ids_[static_cast<std::size_t>(g)];
+      d.source_mesh = static_cast<std::int32_t>(m);
       // The first deformed user of a mesh no static node shows takes the mesh itself; others copy.
       if (static_users[m] == 0 && !taken[m]) {
         taken[m] = true;

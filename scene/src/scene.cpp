@@ -62,14 +62,24 @@ SceneStats compute_stats(const Scene& scene) {
   SceneStats s;
   s.nodes = scene.graph.size();
   s.meshes = scene.meshes.size();
+  // Deformed instances' copies of a mesh and skinned meshes' appended root nodes are not the file's.
+  std::vector<bool> copy(scene.meshes.size(), false);
+  for (const DeformedMesh& d : scene.animation.deformed) {
+    if (d.mesh != d.source_mesh && d.mesh >= 0 && static_cast<std::size_t>(d.mesh) < copy.size()) {
+      copy[static_cast<std::size_t>(d.mesh)] = true;
+      --s.meshes;
+    }
+    if (d.skin >= 0 && d.node != d.source) --s.nodes;
+  }
   std::vector<std::vector<glm::vec3>> unique(scene.meshes.size());
   for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
     const Mesh& mesh = scene.meshes[m];
+    unique[m] = distinct_positions(mesh);
+    if (copy[m]) continue;
     s.primitives += mesh.primitives.size();
     s.vertices += mesh.vertex_count();
     s.mesh_triangles += mesh.triangle_count();
     if (mesh.closed()) ++s.closed_meshes;
-    unique[m] = distinct_positions(mesh);
   }
   const std::span<const std::int32_t> mesh_of = scene.graph.meshes();
   // Use the graph's world matrices when they are current, else recompute them (parents first).

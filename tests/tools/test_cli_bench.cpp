@@ -116,7 +116,9 @@ TEST(CliBench, OutputsHoldTheDocumentedFields) {
                                              "portal_triangles_culled",
                                              "backface_triangles_culled",
                                              "occlusion_triangles_culled",
-                                             "raster_all_ms"};
+                                             "raster_all_ms",
+                                             "time",
+                                             "update_ms"};
   ASSERT_EQ(header, expected);
   std::map<std::string, double> bytes;                         // scene/structure -> bytes column
   std::map<std::string, double> pooled_hidden, pooled_culled;  // scene/structure -> sums

@@ -54,6 +54,15 @@ class EmbreeScene {
   /// instances in node order, then primitives, then triangles.
   static EmbreeScene from_scene(const Scene& scene);
 
+  /// Follows motion (docs/oracle.md, "Moving scenes"): re-flattens the scene's current world
+  /// vertices (after SceneGraph::update(), with deformed meshes rewritten, e.g. by animate()),
+  /// writes them into Embree's vertex buffer and recommits (rtcUpdateGeometryBuffer,
+  /// rtcCommitGeometry, rtcCommitScene: Embree rebuilds its BVH over the moved vertices). The
+  /// scene must have the instances and triangle counts it was built from (triangle ids stay);
+  /// throws std::invalid_argument otherwise or for a graph needing update(), and as from_scene()
+  /// for vertices outside the range, leaving the previous geometry in place.
+  void update(const Scene& scene);
+
   EmbreeScene(EmbreeScene&&) noexcept;
   EmbreeScene& operator=(EmbreeScene&&) noexcept;
   ~EmbreeScene();

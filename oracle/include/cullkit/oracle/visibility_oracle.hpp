@@ -106,6 +106,10 @@ class VisibilityOracle {
   /// Throws as EmbreeScene::from_scene() (std::out_of_range beyond the oracle's range).
   VisibilityOracle(const Scene& scene, const Culler& culler);
 
+  /// Follows a moving scene: EmbreeScene::update() on the scene given at construction, and
+  /// `culler` (rebuilt or updated for this frame, over the same scene) for the numbering.
+  void update(const Culler& culler);
+
   /// Casts width x height primary rays (packets of 8) and fills `image` (resized as needed).
   /// Returns false for an invalid view, or one with a pixel ray outside the oracle's range
   /// (oracle_range.hpp), which Embree could not trace.

@@ -92,6 +92,7 @@ struct DeformedMesh {
   NodeId node{invalid_node};      ///< Graph node carrying the deformed mesh.
   NodeId source{invalid_node};    ///< Graph node of the glTF node (weights channels target it).
   std::int32_t mesh{-1};          ///< Scene mesh this instance owns (positions rewritten per frame).
+  std::int32_t source_mesh{-1};   ///< The file's mesh it shows (== mesh, or mesh is a copy of it).
   std::int32_t skin{-1};          ///< Index into SceneAnimation::skins, -1 when only morphed.
   std::uint32_t targets{0};       ///< Morph target count.
   std::vector<float> weights;     ///< Current morph weights (targets values).

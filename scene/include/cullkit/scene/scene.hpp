@@ -27,7 +27,8 @@ struct Scene {
   [[nodiscard]] std::vector<NodeId> mesh_instances() const;
 };
 
-/// Counts reported by `cullkit info`.
+/// Counts reported by `cullkit info`. Counts of the file's own nodes and meshes: the root nodes and
+/// mesh copies that deformed instances get (animation.hpp) are not counted.
 struct SceneStats {
   std::size_t nodes{0};            ///< All nodes.
   std::size_t mesh_nodes{0};       ///< Nodes with a mesh (instances included).
