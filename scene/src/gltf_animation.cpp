@@ -491,6 +491,7 @@ class AnimationBuilder {
   void compute_boxes(DeformedMesh& d) {
     const std::size_t joints =
         d.skin >= 0 ? scene_.animation.skins[static_cast<std::size_t>(d.skin)].joints.size() : 0;
+    charge(joints, sizeof(Aabb), "skins", "the per-joint boxes of a skinned mesh");
     d.joint_boxes.assign(joints, Aabb{});
     std::vector<glm::vec3> deltas(d.targets);
     for (const DeformedPrimitive& p : d.primitives) {
