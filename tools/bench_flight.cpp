@@ -11,6 +11,7 @@
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/raster/renderer.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -94,10 +95,10 @@ RunRecord fly(const Scene& source, const std::string& label, std::size_t scene_i
     double update_ms = 0.0;
     if (moving && k > 0) {
       // Until the Culler follows motion by itself: play the pose and rebuild over it.
-      const auto t0 = Clock::now();
+      const auto t0 = std::chrono::steady_clock::now();
       play_scene_at(*moving, settings.animate->time(static_cast<std::uint32_t>(k)));
       run_ptr = std::make_unique<CullRun>(*moving, config);
-      update_ms = ms_since(t0);
+      update_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       clusters.emplace(scene, run_ptr->culler);
       if (oracle) {
         oracle->update(run_ptr->culler);

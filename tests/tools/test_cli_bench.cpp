@@ -230,7 +230,7 @@ TEST(CliBench, ClusterAndTriangleColumnsOnAClusteredScene) {
   double clusters_culled = 0.0;
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const auto f = csv_fields(lines[i]);
-    ASSERT_EQ(f.size(), 40u);
+    ASSERT_EQ(f.size(), 42u);
     const double clusters = std::stod(f[29]);
     EXPECT_GT(clusters, 0.0);
     double culled = 0.0;
@@ -284,9 +284,10 @@ TEST(CliBench, PathFileIsUsed) {
   const auto lines = split(slurp(csv), '\n');
   for (std::size_t i = 1; i < lines.size(); ++i) {
     const auto f = csv_fields(lines[i]);
-    ASSERT_EQ(f.size(), 40u) << lines[i];
+    ASSERT_EQ(f.size(), 42u) << lines[i];
     for (std::size_t k = 19; k < 29; ++k) EXPECT_EQ(f[k], "") << k << ": " << lines[i];
     EXPECT_EQ(f[39], "") << "--no-raster leaves raster_all_ms empty: " << lines[i];
+    EXPECT_EQ(f[40] + f[41], "") << "time and update_ms are empty without --animate: " << lines[i];
   }
   EXPECT_NE(r.out.find("| n/a | n/a | n/a |"), std::string::npos) << r.out;
 }
