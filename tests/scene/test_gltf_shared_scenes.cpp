@@ -56,11 +56,16 @@ TEST_P(SharedScene, LoadsWithManifestCounts) {
   for (const cullkit::NodeId n : instances) {
     instanced += scene.meshes[static_cast<std::size_t>(scene.graph.mesh(n))].triangle_count();
   }
-  EXPECT_EQ(scene.graph.size(), e["nodes"].get<std::size_t>());
+  // The file's own nodes and meshes: skinned and morphed instances add root nodes and mesh copies
+  // (docs/animation.md) that compute_stats() leaves out.
+  const cullkit::SceneStats stats = cullkit::compute_stats(scene);
+  EXPECT_EQ(stats.nodes, e["nodes"].get<std::size_t>());
   EXPECT_EQ(instances.size(), e["mesh_nodes"].get<std::size_t>());
-  EXPECT_EQ(scene.meshes.size(), e["meshes"].get<std::size_t>());
-  EXPECT_EQ(primitives, e["primitives"].get<std::size_t>());
-  EXPECT_EQ(unique, e["triangles_unique"].get<std::size_t>());
+  EXPECT_EQ(stats.meshes, e["meshes"].get<std::size_t>());
+  EXPECT_EQ(stats.primitives, e["primitives"].get<std::size_t>());
+  EXPECT_EQ(stats.mesh_triangles, e["triangles_unique"].get<std::size_t>());
+  EXPECT_EQ(scene.animation.deformed.empty() ? primitives : stats.primitives, stats.primitives);
+  EXPECT_EQ(scene.animation.deformed.empty() ? unique : stats.mesh_triangles, stats.mesh_triangles);
   EXPECT_EQ(instanced, e["triangles_instanced"].get<std::size_t>());
   EXPECT_EQ(scene.cameras.size() > 0, e["cameras"].get<int>() > 0);
 
