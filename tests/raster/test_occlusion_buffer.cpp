@@ -144,6 +144,18 @@ void sphere_mesh(const glm::vec3& c, float r, int rings, int segments, std::vect
   }
 }
 
+// A 64 x 48 buffer holding one union-only draw of the mesh (its adjacency built here).
+OcclusionBuffer union_only_buffer(const glm::mat4& vp, const std::vector<glm::vec3>& p,
+                                  const std::vector<std::uint32_t>& idx) {
+  std::vector<std::uint32_t> opp(idx.size());
+  EXPECT_TRUE(build_opposite_vertices(idx, opp));
+  OcclusionBuffer buf;
+  EXPECT_EQ(buf.resize(64, 48), RasterStatus::ok);
+  EXPECT_EQ(buf.begin(0.5f), RasterStatus::ok);
+  EXPECT_EQ(buf.draw(vp, p, idx, opp, OccluderCoverage::union_only), RasterStatus::ok);
+  return buf;
+}
+
 std::vector<glm::vec4> to_clip(const glm::mat4& m, const std::vector<glm::vec3>& p,
                                const std::vector<std::uint32_t>& idx) {
   std::vector<glm::vec4> out;
@@ -457,12 +469,7 @@ TEST(OcclusionBuffer, UnionCoverageIsConservativeOnFoldedHoledAndFlippedMeshes) 
         idx.insert(idx.end(), {at(i, j), at(i + 1, j), at(i + 1, j + 1)});
       }
     }
-    std::vector<std::uint32_t> opp(idx.size());
-    ASSERT_TRUE(build_opposite_vertices(idx, opp));
-    OcclusionBuffer buf;
-    ASSERT_EQ(buf.resize(64, 48), RasterStatus::ok);
-    ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
-    ASSERT_EQ(buf.draw(vp, p, idx, opp, OccluderCoverage::union_only), RasterStatus::ok);
+    const OcclusionBuffer buf = union_only_buffer(vp, p, idx);
     union_draws += static_cast<int>(buf.stats().union_draws);
     union_pixels += static_cast<int>(buf.stats().union_pixels);
     EXPECT_EQ(expect_conservative(buf, to_clip(vp, p, idx), 0.5), static_cast<int>(buf.stats().union_pixels));
@@ -478,12 +485,7 @@ TEST(OcclusionBuffer, UnionCoverageNeedsTheDrawBeyondTheNearPlane) {
   std::vector<glm::vec3> p;
   std::vector<std::uint32_t> idx;
   sphere_mesh({0.0f, 0.0f, -2.0f}, 1.7f, 16, 32, p, idx);
-  std::vector<std::uint32_t> opp(idx.size());
-  ASSERT_TRUE(build_opposite_vertices(idx, opp));
-  OcclusionBuffer buf;
-  ASSERT_EQ(buf.resize(64, 48), RasterStatus::ok);
-  ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
-  ASSERT_EQ(buf.draw(vp, p, idx, opp, OccluderCoverage::union_only), RasterStatus::ok);
+  const OcclusionBuffer buf = union_only_buffer(vp, p, idx);
   EXPECT_EQ(buf.stats().union_draws, 0u);
   expect_conservative(buf, to_clip(vp, p, idx), 0.5);
 }

@@ -34,6 +34,15 @@ inline std::string slurp(const std::filesystem::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
+/// The fields of `s` between separators `sep` (a trailing separator ends the last field).
+inline std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string cur;
+  std::istringstream in(s);
+  while (std::getline(in, cur, sep)) out.push_back(cur);
+  return out;
+}
+
 /// A fresh scratch directory under the build tree (removed by the caller's TempDir).
 struct TempDir {
   std::filesystem::path path;  ///< The directory.

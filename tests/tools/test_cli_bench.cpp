@@ -20,15 +20,8 @@ using cullkit::test::one_line_error;
 using cullkit::test::png_size;
 using cullkit::test::run_cli;
 using cullkit::test::slurp;
+using cullkit::test::split;
 using cullkit::test::TempDir;
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  std::istringstream in(s);
-  while (std::getline(in, cur, sep)) out.push_back(cur);
-  return out;
-}
 
 // One CSV record (RFC 4180 quoting: "a,b" is one field, "" is a quote).
 std::vector<std::string> csv_fields(const std::string& line) {

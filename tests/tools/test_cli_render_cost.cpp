@@ -14,15 +14,8 @@ namespace {
 
 using cullkit::test::run_cli;
 using cullkit::test::slurp;
+using cullkit::test::split;
 using cullkit::test::TempDir;
-
-std::vector<std::string> split(const std::string& s, char sep) {
-  std::vector<std::string> out;
-  std::string cur;
-  std::istringstream in(s);
-  while (std::getline(in, cur, sep)) out.push_back(cur);
-  return out;
-}
 
 TEST(CliRenderCost, RenderStatsReportKeptAndWholeSceneDrawTimes) {
   TempDir dir("cost");
