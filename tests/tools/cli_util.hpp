@@ -43,6 +43,32 @@ inline std::vector<std::string> split(const std::string& s, char sep) {
   return out;
 }
 
+/// One CSV record (RFC 4180 quoting: "a,b" is one field, "" is a quote).
+inline std::vector<std::string> csv_fields(const std::string& line) {
+  std::vector<std::string> out(1);
+  bool quoted = false;
+  for (std::size_t i = 0; i < line.size(); ++i) {
+    const char c = line[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+        out.back() += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        out.back() += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      out.emplace_back();
+    } else {
+      out.back() += c;
+    }
+  }
+  return out;
+}
+
 /// A fresh scratch directory under the build tree (removed by the caller's TempDir).
 struct TempDir {
   std::filesystem::path path;  ///< The directory.

@@ -15,6 +15,7 @@
 
 namespace {
 
+using cullkit::test::csv_fields;
 using cullkit::test::line_count;
 using cullkit::test::one_line_error;
 using cullkit::test::png_size;
@@ -22,32 +23,6 @@ using cullkit::test::run_cli;
 using cullkit::test::slurp;
 using cullkit::test::split;
 using cullkit::test::TempDir;
-
-// One CSV record (RFC 4180 quoting: "a,b" is one field, "" is a quote).
-std::vector<std::string> csv_fields(const std::string& line) {
-  std::vector<std::string> out(1);
-  bool quoted = false;
-  for (std::size_t i = 0; i < line.size(); ++i) {
-    const char c = line[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-        out.back() += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        out.back() += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      out.emplace_back();
-    } else {
-      out.back() += c;
-    }
-  }
-  return out;
-}
 
 TEST(CliBench, OutputsHoldTheDocumentedFields) {
   TempDir dir("bench");

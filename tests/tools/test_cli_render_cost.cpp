@@ -12,6 +12,7 @@
 
 namespace {
 
+using cullkit::test::csv_fields;
 using cullkit::test::run_cli;
 using cullkit::test::slurp;
 using cullkit::test::split;
@@ -56,7 +57,7 @@ TEST(CliRenderCost, BenchTableCellFollowsTheCsv) {
   ASSERT_LT(all_col, header.size());
   std::vector<double> ratio;
   for (std::size_t i = 1; i < lines.size(); ++i) {
-    const auto f = split(lines[i], ',');
+    const auto f = csv_fields(lines[i]);  // keeps trailing empty fields
     ASSERT_EQ(f.size(), header.size()) << lines[i];
     EXPECT_GT(std::stod(f[all_col]), 0.0) << lines[i];
     ratio.push_back(std::stod(f[kept_col]) / std::stod(f[all_col]));
