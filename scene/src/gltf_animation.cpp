@@ -406,6 +406,14 @@ class AnimationBuilder {
           continue;
         }
         const auto si = static_cast<std::size_t>(ch.sampler);
+        // An interpolation outside the schema's list is allowed (the list is open), but cannot
+        // be sampled: like an unknown path, the channel is skipped.
+        Interpolation interpolation;
+        if (!parse_interpolation(src.samplers[si].interpolation, interpolation)) {
+          ctx_.warn(ap + "." + json_path("samplers", si) + ".interpolation",
+                    "unknown interpolation \"" + src.samplers[si].interpolation + "\"; channel skipped");
+          continue;
+        }
         if (sampler_slot[si] == kNone) {
           sampler_slot[si] = static_cast<std::uint32_t>(anim.samplers.size());
           anim.samplers.push_back(

@@ -292,9 +292,6 @@ TEST(GltfAnimation, BadDataIsRefusedNamingItsPath) {
       [](test::GltfBuilder& b) { b.doc["animations"][0]["samplers"][0]["interpolation"] = "CUBICSPLINE"; },
       "animations[0].samplers[0].output", "expected 6");
   expect_refused(
-      [](test::GltfBuilder& b) { b.doc["animations"][0]["samplers"][0]["interpolation"] = "SMOOTH"; },
-      "animations[0].samplers[0].interpolation", "unknown interpolation");
-  expect_refused(
       [](test::GltfBuilder& b) {
         b.doc["animations"][0]["channels"][2]["target"]["path"] = "rotation";  // node 1 rotation twice
       },
@@ -335,6 +332,22 @@ TEST(GltfAnimation, UnsupportedChannelsAreSkippedWithAWarning) {
   int warnings = 0;
   for (const std::string& w : s.warnings) warnings += w.find("channel skipped") != std::string::npos;
   EXPECT_EQ(warnings, 2);
+}
+
+TEST(GltfAnimation, UnknownInterpolationSkipsItsChannelsWithAWarning) {
+  // The schema's list of interpolations is open: another value is valid glTF, but cannot be
+  // sampled.
+  const Scene base = load(document());
+  const Scene s = load(document(
+      [](test::GltfBuilder& b) { b.doc["animations"][0]["samplers"][0]["interpolation"] = "SMOOTH"; }));
+  ASSERT_EQ(s.animation.animations.size(), 1u);
+  EXPECT_LT(s.animation.animations[0].channels.size(), base.animation.animations[0].channels.size());
+  bool warned = false;
+  for (const std::string& w : s.warnings) {
+    warned |= w.find("animations[0].samplers[0].interpolation") != std::string::npos &&
+              w.find("unknown interpolation") != std::string::npos;
+  }
+  EXPECT_TRUE(warned);
 }
 
 TEST(GltfAnimation, RecursiveSkeletonsBoundsHoldThroughTheAnimation) {
