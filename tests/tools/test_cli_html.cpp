@@ -8,8 +8,6 @@
 
 #include <gtest/gtest.h>
 
-#include <regex>
-
 namespace {
 
 using cullkit::test::decode_webp_animation;
@@ -161,10 +159,13 @@ TEST(CliHtml, HeadlessChromiumDecodesEverythingWithoutErrors) {
   const int status = std::system(cmd.c_str());
   ASSERT_EQ(status, 0) << slurp(log);
   const std::string d = slurp(dom);
-  std::smatch m;
-  const std::regex body("<body([^>]*)>");
-  ASSERT_TRUE(std::regex_search(d, m, body)) << d.substr(0, 2000);
-  const std::string attrs = m[1];
+  // The <body ...> tag's attributes (found by hand: std::regex trips GCC 12's
+  // maybe-uninitialized warning in the sanitizer build).
+  const std::size_t body = d.find("<body");
+  ASSERT_NE(body, std::string::npos) << d.substr(0, 2000);
+  const std::size_t body_end = d.find('>', body);
+  ASSERT_NE(body_end, std::string::npos) << d.substr(0, 2000);
+  const std::string attrs = d.substr(body + 5, body_end - body - 5);
   EXPECT_NE(attrs.find("data-media-checked=\"yes\""), std::string::npos) << attrs;
   EXPECT_NE(attrs.find("data-media-decoded=\"6\""), std::string::npos)
       << "animation, plot, 4 stills: " << attrs;
