@@ -56,8 +56,8 @@ struct OcclusionFrame {
   // fill as well as their setup (setting up one triangle costs about as much as that many tiles).
   static constexpr std::uint64_t tiles_per_triangle = 8;
   // A union-coverage draw is charged one triangle per this many: it sets up no triangle, and
-  // costs per triangle a few crossings and compares (measured: 1/4 to 1/5 of the per-triangle
-  // rules on a sphere of 20k sub-pixel triangles).
+  // costs per triangle a few crossings and compares (measured: 1/5 to 1/7 of the per-triangle
+  // rules on a sphere of 20k sub-pixel triangles; charged a quarter to stay on the safe side).
   static constexpr std::uint64_t union_triangles_per_triangle = 4;
   [[nodiscard]] static std::uint64_t union_charge(std::uint64_t triangles) noexcept {
     return (triangles + union_triangles_per_triangle - 1) / union_triangles_per_triangle;
