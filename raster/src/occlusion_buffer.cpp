@@ -269,7 +269,7 @@ RasterStatus OcclusionBuffer::resize(int width, int height, SimdLevel simd) {
   tile_min_.assign(tiles, 0.0f);
   union_winding_.assign(static_cast<std::size_t>(width + 1) * static_cast<std::size_t>(height), 0);
   union_dirty_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 0);
-  union_tile_.assign(tiles, 0.0f);
+  union_bound_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 0.0f);
   return begin(near_, mode_);
 }
 
@@ -677,7 +677,7 @@ std::size_t OcclusionBuffer::capacity_bytes() const noexcept {
   return inverse_depth_.capacity() * sizeof(float) + tile_min_.capacity() * sizeof(float) +
          clip_.capacity() * sizeof(glm::vec4) + stamp_.capacity() * sizeof(std::uint32_t) +
          union_winding_.capacity() * sizeof(std::int32_t) + union_dirty_.capacity() +
-         union_tile_.capacity() * sizeof(float) + union_screen_.capacity() * sizeof(glm::dvec2) +
+         union_bound_.capacity() * sizeof(float) + union_screen_.capacity() * sizeof(glm::dvec2) +
          union_screen_stamp_.capacity() * sizeof(std::uint32_t) + union_side_.capacity();
 }
 

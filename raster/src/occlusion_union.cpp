@@ -2,12 +2,12 @@
 // the union of a dense mesh's triangles, though no single triangle (with its edge neighbours)
 // contains them. Three passes over the draw's triangles of the dominant screen orientation F:
 //  1. every referenced vertex checked (finite, beyond the near plane), the orientation chosen;
-//  2. per F triangle: its 1/(farthest vertex depth) into the tiles its pixel box touches; its
+//  2. per F triangle: its 1/(farthest vertex depth) into the pixels its screen box overlaps; its
 //     contour edges' crossings of the pixel-centre rows into per-row winding deltas (the
 //     coverage count of F at each centre is the prefix sum of all F edges' crossings: F
 //     triangles share one orientation, so none cancels another, while the two crossings of an
 //     interior edge cancel each other and are skipped); its contour edges' pixels flagged;
-//  3. per pixel of the draw's box: clean and counted at least once -> the tile's bound.
+//  3. per pixel of the draw's box: clean and counted at least once -> the pixel's bound.
 // Exactness: crossings are computed from each edge's endpoints in a canonical order (lower row
 // first), so an edge shared by two F triangles crosses at the same place for both, and the
 // half-open row rule counts a shared vertex once. Rounding can only move a crossing by far less
@@ -118,12 +118,10 @@ bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> 
     std::fill_n(union_dirty_.data() + row * static_cast<std::size_t>(width_) + static_cast<std::size_t>(rx0),
                 rx1 - rx0 + 1, std::uint8_t{0});
   }
-  const int tx0 = rx0 / tile_size, tx1 = rx1 / tile_size, ty0 = ry0 / tile_size, ty1 = ry1 / tile_size;
-  for (int ty = ty0; ty <= ty1; ++ty) {
-    for (int tx = tx0; tx <= tx1; ++tx) {
-      union_tile_[static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) +
-                  static_cast<std::size_t>(tx)] = std::numeric_limits<float>::infinity();
-    }
+  for (int y = ry0; y <= ry1; ++y) {
+    std::fill_n(union_bound_.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) +
+                    static_cast<std::size_t>(rx0),
+                rx1 - rx0 + 1, std::numeric_limits<float>::infinity());
   }
   // Contour margin in pixels: far above the rounding of double screen coordinates.
   const double margin = 1.0 / 64.0 + 1e-9 * magnitude;
@@ -176,7 +174,8 @@ bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> 
     if (union_side_[t / 3] != side) continue;
     const std::uint32_t vi[3] = {indices[t], indices[t + 1], indices[t + 2]};
     const Screen s[3] = {screen(vi[0]), screen(vi[1]), screen(vi[2])};
-    // Depth: 1 / farthest vertex depth, rounded down to float, over the tiles of the pixel box.
+    // Depth: 1 / farthest vertex depth, rounded down to float, into every pixel the triangle's
+    // screen box overlaps (widened by the margin): any triangle overlapping a pixel is among them.
     const double far_w = std::max({static_cast<double>(clip_[vi[0]].w), static_cast<double>(clip_[vi[1]].w),
                                    static_cast<double>(clip_[vi[2]].w)});
     const double bound = 1.0 / far_w;
@@ -184,16 +183,13 @@ bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> 
     if (static_cast<double>(bound_f) > bound) bound_f = std::nextafter(bound_f, 0.0f);
     const double bxmin = std::min({s[0].x, s[1].x, s[2].x}), bxmax = std::max({s[0].x, s[1].x, s[2].x});
     const double bymin = std::min({s[0].y, s[1].y, s[2].y}), bymax = std::max({s[0].y, s[1].y, s[2].y});
-    const int bx0 = std::max(rx0, floor_in(bxmin, W) - 1);
-    const int by0 = std::max(ry0, floor_in(bymin, H) - 1);
-    const int bx1 = std::min(rx1, floor_in(bxmax, W) + 1);
-    const int by1 = std::min(ry1, floor_in(bymax, H) + 1);
-    for (int ty = by0 / tile_size; ty <= by1 / tile_size; ++ty) {
-      for (int tx = bx0 / tile_size; tx <= bx1 / tile_size; ++tx) {
-        float& tile = union_tile_[static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) +
-                                  static_cast<std::size_t>(tx)];
-        tile = std::min(tile, bound_f);
-      }
+    const int bx0 = std::max(rx0, floor_in(bxmin - margin, W));
+    const int by0 = std::max(ry0, floor_in(bymin - margin, H));
+    const int bx1 = std::min(rx1, floor_in(bxmax + margin, W));
+    const int by1 = std::min(ry1, floor_in(bymax + margin, H));
+    for (int y = by0; y <= by1; ++y) {
+      float* row = union_bound_.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(width_);
+      for (int x = bx0; x <= bx1; ++x) row[x] = std::min(row[x], bound_f);
     }
     for (int e = 0; e < 3; ++e) {
       const Screen& p = s[e];
@@ -217,12 +213,13 @@ bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> 
       mark_contour(p, q);
     }
   }
-  // Pass 3: clean pixels covered at least once get their tile's bound.
+  // Pass 3: clean pixels covered at least once get their own bound.
   std::uint64_t covered = 0;
   for (int y = ry0; y <= ry1; ++y) {
     const std::int32_t* winding = union_winding_.data() + static_cast<std::size_t>(y) * stride;
     const std::uint8_t* dirty =
         union_dirty_.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(width_);
+    const float* bound = union_bound_.data() + static_cast<std::size_t>(y) * static_cast<std::size_t>(width_);
     std::int32_t sum = 0;
     for (int x = rx0; x <= rx1; ++x) {
       sum += winding[x];
@@ -231,11 +228,12 @@ bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> 
                                static_cast<std::size_t>(x / tile_size);
       float& pixel = inverse_depth_[tile * tile_pixels +
                                     static_cast<std::size_t>((y % tile_size) * tile_size + x % tile_size)];
-      pixel = std::max(pixel, union_tile_[tile]);
+      pixel = std::max(pixel, bound[x]);
       ++covered;
     }
   }
   // Tile minima of the box's tiles.
+  const int tx0 = rx0 / tile_size, tx1 = rx1 / tile_size, ty0 = ry0 / tile_size, ty1 = ry1 / tile_size;
   for (int ty = ty0; ty <= ty1; ++ty) {
     for (int tx = tx0; tx <= tx1; ++tx) {
       const std::size_t tile =

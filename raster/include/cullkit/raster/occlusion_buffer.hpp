@@ -230,7 +230,7 @@ class OcclusionBuffer {
   // contour flag, per tile the depth bound; sized by resize(), cleared per draw over its box.
   std::vector<std::int32_t> union_winding_;
   std::vector<std::uint8_t> union_dirty_;
-  std::vector<float> union_tile_;
+  std::vector<float> union_bound_;  // per pixel: 1 / farthest depth of the union triangles over it
   std::vector<glm::dvec2> union_screen_;           // per vertex: screen position (pixels)
   std::vector<std::uint32_t> union_screen_stamp_;  // per vertex: the draw that projected it
   std::vector<std::uint8_t> union_side_;           // per triangle: screen orientation
