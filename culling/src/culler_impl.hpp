@@ -344,6 +344,14 @@ struct ViewScratch {
   std::vector<CullReason> cluster_reason;      // per cluster
   std::vector<std::uint8_t> previous_visible;  // per object, last frame
   bool has_previous{false};
+  // Occlusion rest (OcclusionConfig::futile_frames): consecutive futile frames, frames left to
+  // rest, and the view direction and frustum survivor count of the last frame the stage ran.
+  struct OcclusionRest {
+    std::uint32_t futile{0};
+    std::uint32_t rest_left{0};
+    glm::vec3 forward{0.0f};
+    std::size_t survivors{0};
+  } occlusion_rest;
   // BVH fast path: per FlatBvh node, node_stamp == bvh_stamp when the node was visited and not
   // outside this frame, bvh_stamp + 1 when it was inside (its whole subtree survives). The
   // hierarchical occlusion pass walks exactly these nodes. bvh_stamp_valid: set by the fast path,

@@ -404,9 +404,7 @@ void sort_front_to_back(ContextImpl& ctx) {
   if (sorted.data() != ctx.occludees.data()) ctx.occludees.swap(ctx.occludee_sort_buffer);
 }
 
-}  // namespace
-
-void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
+void run_occlusion_pass(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   ctx.occluder_objects.clear();
   ctx.occluder_clusters.clear();
   const OcclusionConfig& cfg = c.config.occlusion;
@@ -532,6 +530,44 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
     f.objects[o] = CullReason::occlusion;
     return false;
   });
+}
+
+}  // namespace
+
+// The temporal rest around the pass (OcclusionConfig::futile_frames): where drawing occluders
+// hides next to nothing frame after frame (open terrain, the sky, a single room's walls seen from
+// inside), its whole cost is lost; resting keeps every survivor, which is always conservative.
+void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
+  const OcclusionConfig& cfg = c.config.occlusion;
+  ViewScratch& vs = *f.scratch;
+  ViewScratch::OcclusionRest& rest = vs.occlusion_rest;
+  const glm::vec3 forward{f.frustum.planes[frustum_near_plane]};  // unit normal, into the view
+  const std::size_t survivors = vs.survivors.size();
+  if (cfg.futile_frames > 0 && rest.rest_left > 0) {
+    const bool turned = glm::dot(forward, rest.forward) < std::cos(glm::radians(cfg.reprobe_degrees));
+    const std::size_t change =
+        survivors > rest.survivors ? survivors - rest.survivors : rest.survivors - survivors;
+    if (!turned && 4 * change <= rest.survivors) {
+      --rest.rest_left;
+      ctx.occluder_objects.clear();
+      ctx.occluder_clusters.clear();
+      ctx.occlusion_ran = false;
+      vs.bvh_stamp_valid = false;
+      f.stats->occlusion_rested = true;
+      return;
+    }
+    rest.rest_left = 0;
+  }
+  StageCounters& sc = f.stats->occlusion;
+  const std::uint64_t culled_before = sc.objects_culled + sc.clusters_culled;
+  run_occlusion_pass(c, ctx, f);
+  if (cfg.futile_frames == 0) return;
+  const auto culled = static_cast<double>(sc.objects_culled + sc.clusters_culled - culled_before);
+  const auto tested = static_cast<double>(sc.objects_tested + sc.clusters_tested);
+  rest.futile = culled <= static_cast<double>(cfg.futile_fraction) * tested ? rest.futile + 1 : 0;
+  if (rest.futile >= cfg.futile_frames) rest.rest_left = cfg.rest_frames;
+  rest.forward = forward;
+  rest.survivors = survivors;
 }
 
 }  // namespace cullkit::detail

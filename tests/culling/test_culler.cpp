@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "look_view.hpp"
+
 #include <cmath>
 #include <limits>
 #include <vector>
@@ -15,11 +17,7 @@ namespace cullkit {
 namespace {
 
 View view_at(const glm::vec3& eye, const glm::vec3& dir, int w = 64, int h = 48) {
-  const glm::vec3 up = std::fabs(dir.y) > 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
-  View v = make_view(look_at_matrix(eye, eye + dir, up),
-                     perspective_matrix(1.0f, float(w) / float(h), 0.1f, 500.0f), w, h);
-  v.eye = eye;
-  return v;
+  return look_view(eye, dir, w, h, 500.0f);
 }
 
 Scene one_box_scene() {
@@ -235,7 +233,8 @@ TEST(Culler, DenseMeshesOccludeByUnionCoverage) {
   Mesh box;
   box.primitives.push_back(make_box(glm::vec3(0.1f)));
   const std::int32_t bi = scene.add_mesh(std::move(box));
-  const glm::vec3 behind[] = {{0.0f, 0.0f, -2.5f}, {0.25f, 0.2f, -2.0f}, {-0.3f, 0.1f, -3.0f}, {0.1f, -0.3f, -2.2f}};
+  const glm::vec3 behind[] = {
+      {0.0f, 0.0f, -2.5f}, {0.25f, 0.2f, -2.0f}, {-0.3f, 0.1f, -3.0f}, {0.1f, -0.3f, -2.2f}};
   for (const glm::vec3& p : behind) {
     LocalTransform t;
     t.translation = p;

@@ -10,6 +10,8 @@
 
 #include <gtest/gtest.h>
 
+#include "look_view.hpp"
+
 #include <glm/gtc/quaternion.hpp>
 
 #include <algorithm>
@@ -25,11 +27,7 @@ namespace cullkit {
 namespace {
 
 View view_at(const glm::vec3& eye, const glm::vec3& dir, int w = 160, int h = 90) {
-  const glm::vec3 up = std::fabs(dir.y) > 0.9f ? glm::vec3(1, 0, 0) : glm::vec3(0, 1, 0);
-  View v = make_view(look_at_matrix(eye, eye + dir, up),
-                     perspective_matrix(1.0f, float(w) / float(h), 0.1f, 3000.0f), w, h);
-  v.eye = eye;
-  return v;
+  return look_view(eye, dir, w, h, 3000.0f);
 }
 
 // Street-level views over a city (occlusion hides a lot from there).

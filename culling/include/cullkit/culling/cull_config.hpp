@@ -109,7 +109,17 @@ struct OcclusionConfig {
   /// the near plane, is drawn whole (all its clusters at once) by the coverage of its triangles'
   /// union, so meshes of sub-pixel triangles occlude. Conservative; off = per-triangle rules only.
   bool union_coverage{true};
-  float union_pixels_per_triangle{16.0f};           ///< See union_coverage.
+  float union_pixels_per_triangle{16.0f};  ///< See union_coverage.
+  /// Temporal rest, per view slot of a context (conservative: a resting stage culls nothing).
+  /// After futile_frames consecutive frames in which the stage culled at most futile_fraction of
+  /// the units (objects and clusters) it tested, it rests for up to rest_frames frames, keeping
+  /// every survivor at no cost; it probes (runs) again at once when the view direction turns by
+  /// more than reprobe_degrees or the frustum survivors change by more than a quarter, and rests
+  /// again after a probe that is futile too. 0 = never rests (every frame runs the stage).
+  std::uint32_t futile_frames{4};
+  float futile_fraction{0.01f};                     ///< See futile_frames.
+  std::uint32_t rest_frames{15};                    ///< See futile_frames.
+  float reprobe_degrees{5.0f};                      ///< See futile_frames.
   std::vector<std::uint32_t> designated_occluders;  ///< Object indices always drawn as occluders.
   /// NON-CONSERVATIVE when > 0: cull a unit when fewer than n of its occlusion-buffer pixels
   /// would be visible (a screen-size LOD threshold). Default 0 = conservative.

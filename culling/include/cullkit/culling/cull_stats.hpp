@@ -36,6 +36,7 @@ struct CullStats {
   std::uint64_t portal_cells_visited{0};  ///< Cells entered by the portal traversal.
   std::uint64_t portal_frusta{0};         ///< Narrowed frusta built.
   bool portal_fallback{false};            ///< Portal stage kept everything (no camera cell / limits).
+  bool occlusion_rested{false};           ///< Occlusion stage rested (OcclusionConfig::futile_frames).
   std::uint64_t occluders_drawn{0};       ///< Units rasterised as occluders.
   std::uint64_t occluder_triangles{0};    ///< Triangles rasterised as occluders.
   double total_ms{0.0};                   ///< Wall time of cull(), milliseconds.
