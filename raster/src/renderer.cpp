@@ -1,15 +1,22 @@
-// Shaded renderer (see renderer.hpp): per-draw transform and lighting set-up, homogeneous
-// clipping with attributes, fixed-point setup with the same top-left rule as the depth path,
-// binning into 64 x 64 tiles, parallel tile rasterisation with exact 64-bit edge functions per
-// sample, perspective-correct attributes, and a box-filter resolve of the 4 rotated-grid samples.
+// Shaded renderer (see renderer.hpp): per-draw transform into a frame-wide vertex array, then in
+// end(): parallel per-chunk triangle work (trivial reject, homogeneous clipping with attributes,
+// fixed-point setup with the same top-left rule as the depth path) and counting-sort binning into
+// 64 x 64 tiles in flat arrays, then parallel per-tile rasterisation into tile-local sample
+// buffers (exact 64-bit edge functions per sample, perspective-correct attributes), shading and a
+// box-filter resolve of the 4 rotated-grid samples. The SIMD path (shaded_raster.hpp) tests the 4
+// samples of a pixel per instruction and lights 8 pixels per instruction; the scalar path
+// (RendererOptions::simd = scalar) is the per-sample reference it is tested against.
 #include <cullkit/raster/lines.hpp>
 #include <cullkit/raster/renderer.hpp>
+#include <cullkit/scene/cpu_features.hpp>
 
 #include "raster_front_end.hpp"
+#include "shaded_raster.hpp"
 #include "thread_arena.hpp"
 #include "triangle_setup.hpp"
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -23,12 +30,20 @@
 namespace cullkit {
 namespace {
 
+using detail::ShadedTri;
+using detail::ShadeRequest;
 using detail::tile_shift;
 using detail::tile_size;
+using detail::TileView;
 constexpr int max_lights = 8;
-// Clip-vertex layout: x y z w | world xyz | normal xyz | colour rgba.
-constexpr int attr_floats = 14;
+// Clip-vertex layout: x y z w | world xyz | normal xyz | colour rgb.
+constexpr int attr_floats = 13;
 using ClipVertex = std::array<float, attr_floats>;
+// Triangles per front-end chunk: the unit of parallel setup and binning. Fixed (not derived from
+// the thread count) so that the per-tile triangle order, hence the image, never depends on it.
+constexpr std::size_t chunk_tris = 4096;
+// Requests shaded per SIMD call.
+constexpr int shade_lanes = 8;
 
 // Sample offsets in 1/256 pixel: one centred sample, or the 4-sample rotated grid
 // (0.375, 0.125), (0.875, 0.375), (0.125, 0.625), (0.625, 0.875).
@@ -39,17 +54,33 @@ struct DrawRecord {
   DrawOptions options;
   glm::vec3 ka, kd;
   float alpha;
+  bool mirrored;
+  bool has_normals;
+  detail::PhongMaterial phong;
 };
 
-struct ShadedTri {
-  std::int64_t a[3], b[3], c[3];  // E'_i(P) = a X + b Y + c (top-left bias included), P in 1/256 px
-  std::int64_t bias[3];
-  double inv_area2;
-  float z[3];
-  float inv_w[3];
-  std::array<float, 10> attr_w[3];  // attributes divided by w
-  int x0, y0, x1, y1;               // pixel box, clamped
+// A submitted triangle: indices into the frame's vertex array and its draw.
+struct FrameTri {
+  std::uint32_t v[3];
   std::uint32_t draw;
+};
+
+// Front-end output of one chunk: its screen triangles and their tile bins (counting sort: the ids
+// of tile t's opaque triangles are ids[start[t]..start[t+1]), x-ray ones at tiles + t).
+struct Chunk {
+  std::vector<ShadedTri> tris;
+  std::vector<std::uint32_t> ids;
+  std::vector<std::uint32_t> start;
+  std::vector<std::uint32_t> cursor;
+  std::uint64_t culled{0};
+};
+
+// Per-worker scratch of the tile phase (allocated on first use, reused every frame).
+struct TileScratch {
+  std::vector<float> depth;
+  std::vector<std::uint8_t> color;
+  std::vector<ShadeRequest> queue;  // pending Phong requests, shaded shade_lanes at a time
+  std::size_t queued{0};
 };
 
 struct LineRecord {
@@ -69,18 +100,22 @@ struct Renderer::Impl {
   Lighting lighting;
   std::array<Light, max_lights> lights{};
   int light_count{0};
+  detail::PhongFrame phong_frame{};
   glm::vec3 eye{0.0f}, forward{0.0f, 0.0f, -1.0f};
   glm::mat4 view_projection{1.0f};
   int width{0}, height{0}, tiles_x{0}, tiles_y{0};
   bool in_frame{false};
+  bool simd{false};  // AVX2 coverage + shading kernels for 4-sample opaque draws
   detail::ClipPlanes planes;
   std::vector<DrawRecord> draws;
-  std::vector<ShadedTri> tris;
+  std::vector<ClipVertex> verts;  // every vertex of the frame, transformed
+  std::vector<FrameTri> prims;    // every submitted triangle, in submission order
+  std::vector<Chunk> chunks;
+  std::size_t chunk_count{0};
   std::vector<LineRecord> lines;
-  std::vector<std::vector<std::uint32_t>> opaque_bins, xray_bins, line_bins;
-  std::vector<std::uint8_t> sample_color;  // RGBA per sample
-  std::vector<float> sample_depth;
-  std::vector<ClipVertex> scratch;  // transformed vertices of the current draw
+  std::vector<std::vector<std::uint32_t>> line_bins;
+  std::optional<tbb::enumerable_thread_specific<TileScratch>> scratch;
+  TileScratch serial_scratch;
   RenderStats stats;
   detail::ThreadArena arena;
 
@@ -143,22 +178,26 @@ struct Renderer::Impl {
     arena.run(options.threads, std::forward<F>(f));
   }
 
-  void bin(std::uint32_t id, int x0, int y0, int x1, int y1, std::vector<std::vector<std::uint32_t>>& bins) {
+  void bin_line(std::uint32_t id, int x0, int y0, int x1, int y1) {
     for (int ty = y0 >> tile_shift; ty <= (y1 >> tile_shift); ++ty)
       for (int tx = x0 >> tile_shift; tx <= (x1 >> tile_shift); ++tx)
-        bins[std::size_t(ty) * tiles_x + tx].push_back(id);
+        line_bins[std::size_t(ty) * tiles_x + tx].push_back(id);
   }
 
+  // Screen setup of one (clipped) triangle into `out`; culled ones are counted in `culled`.
   void emit(const ClipVertex& a, const ClipVertex& b, const ClipVertex& c, std::uint32_t draw_id,
-            bool mirrored) {
+            std::vector<ShadedTri>& out, std::uint64_t& culled) const {
     const ClipVertex* v[3] = {&a, &b, &c};
+    const DrawRecord& rec = draws[draw_id];
+    const int attr0 = rec.options.shading == ShadingModel::phong ? 4 : 10;
+    const int attr_count = rec.options.shading == ShadingModel::phong ? 6 : 3;
     std::int64_t X[3], Y[3];
     ShadedTri t;
     for (int i = 0; i < 3; ++i) {
       const ClipVertex& p = *v[i];
       detail::ScreenPoint s;
       if (!detail::to_screen(p.data(), width, height, true, s)) {  // pictures: rows top to bottom
-        ++stats.culled;
+        ++culled;
         return;
       }
       const double inv_w = s.inv_w;
@@ -166,18 +205,19 @@ struct Renderer::Impl {
       Y[i] = detail::round_to_fixed(s.y);
       t.z[i] = float(double(p[2]) * inv_w);
       t.inv_w[i] = float(inv_w);
-      for (int k = 0; k < 10; ++k) t.attr_w[i][k] = float(double(p[4 + k]) * inv_w);
+      for (int k = 0; k < detail::shaded_attrs; ++k)
+        t.attr_w[i][k] = k < attr_count ? float(double(p[attr0 + k]) * inv_w) : 0.0f;
     }
     std::int64_t area2 = (X[1] - X[0]) * (Y[2] - Y[0]) - (Y[1] - Y[0]) * (X[2] - X[0]);
     if (area2 == 0) {
-      ++stats.culled;
+      ++culled;
       return;
     }
     bool front = area2 < 0;  // pixel y runs down
-    if (mirrored) front = !front;
-    const CullMode cull = draws[draw_id].options.cull;
+    if (rec.mirrored) front = !front;
+    const CullMode cull = rec.options.cull;
     if ((cull == CullMode::back && !front) || (cull == CullMode::front && front)) {
-      ++stats.culled;
+      ++culled;
       return;
     }
     if (area2 < 0) {
@@ -195,7 +235,7 @@ struct Renderer::Impl {
     t.x1 = int(std::min<std::int64_t>(width - 1, detail::floor_div(max_x, 256)));
     t.y1 = int(std::min<std::int64_t>(height - 1, detail::floor_div(max_y, 256)));
     if (t.x0 > t.x1 || t.y0 > t.y1) {
-      ++stats.culled;
+      ++culled;
       return;
     }
     for (int e = 0; e < 3; ++e) {
@@ -208,10 +248,7 @@ struct Renderer::Impl {
     }
     t.inv_area2 = 1.0 / double(area2);
     t.draw = draw_id;
-    const auto id = std::uint32_t(tris.size());
-    tris.push_back(t);
-    ++stats.drawn;
-    bin(id, t.x0, t.y0, t.x1, t.y1, draws[draw_id].options.xray ? xray_bins : opaque_bins);
+    out.push_back(t);
   }
 
   RasterStatus draw(const MeshView& mesh, const DrawOptions& o) {
@@ -232,36 +269,62 @@ struct Renderer::Impl {
     for (const auto& n : mesh.normals)
       if (!std::isfinite(n.x) || !std::isfinite(n.y) || !std::isfinite(n.z))
         return RasterStatus::non_finite_input;
+    if (verts.size() + nv > std::size_t(UINT32_MAX)) return RasterStatus::bad_argument;
 
-    DrawRecord rec{o, o.material.ambient, o.material.diffuse, 1.0f};
+    DrawRecord rec{o, o.material.ambient, o.material.diffuse, 1.0f, false, !mesh.normals.empty(), {}};
     if (o.color_override) {
       rec.kd = glm::vec3(*o.color_override);
       rec.ka = rec.kd;
     }
     if (o.xray) rec.alpha = o.xray_alpha * (o.color_override ? o.color_override->a : 1.0f);
+    rec.mirrored = glm::determinant(glm::mat3(o.model)) < 0.0f;
+    for (int k = 0; k < 3; ++k) {
+      rec.phong.ka[k] = rec.ka[k];
+      rec.phong.kd[k] = rec.kd[k];
+      rec.phong.ks[k] = o.material.specular[k];
+    }
+    rec.phong.shininess = o.material.shininess;
     const auto draw_id = std::uint32_t(draws.size());
     draws.push_back(rec);
 
     const glm::mat3 normal_matrix = glm::transpose(glm::inverse(glm::mat3(o.model)));
-    const bool mirrored = glm::determinant(glm::mat3(o.model)) < 0.0f;
-    scratch.resize(nv);
+    const std::size_t base = verts.size();
+    verts.resize(base + nv);
     for (std::size_t i = 0; i < nv; ++i) {
       const glm::vec4 world = o.model * glm::vec4(mesh.positions[i], 1.0f);
       const glm::vec4 clip = view_projection * world;
       const glm::vec3 n = mesh.normals.empty() ? glm::vec3(0.0f) : normal_matrix * mesh.normals[i];
-      scratch[i] = {clip.x, clip.y, clip.z, clip.w, world.x, world.y, world.z, n.x, n.y, n.z, 0, 0, 0, 1};
+      verts[base + i] = {clip.x, clip.y, clip.z, clip.w, world.x, world.y, world.z, n.x, n.y, n.z, 0, 0, 0};
     }
     const std::size_t tri_count = mesh.indices.empty() ? nv / 3 : mesh.indices.size() / 3;
-    std::array<ClipVertex, detail::max_clip_vertices> poly, tmp;
+    const std::size_t first = prims.size();
+    prims.resize(first + tri_count);
     for (std::size_t t = 0; t < tri_count; ++t) {
-      ++stats.triangles;
+      FrameTri& f = prims[first + t];
       for (int k = 0; k < 3; ++k)
-        poly[k] = scratch[mesh.indices.empty() ? 3 * t + k : mesh.indices[3 * t + k]];
+        f.v[k] = std::uint32_t(base + (mesh.indices.empty() ? 3 * t + k : mesh.indices[3 * t + k]));
+      f.draw = draw_id;
+    }
+    stats.triangles += tri_count;
+    return RasterStatus::ok;
+  }
+
+  // Front end of triangles [begin, end) into chunk `c`: reject, light (flat / Gouraud), clip,
+  // set up, then bin by counting sort.
+  void process_chunk(Chunk& c, std::size_t begin, std::size_t end) const {
+    c.tris.clear();
+    c.culled = 0;
+    std::array<ClipVertex, detail::max_clip_vertices> poly, tmp;
+    for (std::size_t t = begin; t < end; ++t) {
+      const FrameTri& f = prims[t];
+      const DrawRecord& rec = draws[f.draw];
+      const DrawOptions& o = rec.options;
+      for (int k = 0; k < 3; ++k) poly[k] = verts[f.v[k]];
       // Trivial reject against the view volume; clip codes against near/far and the guard band.
       const float* const corners[3] = {poly[0].data(), poly[1].data(), poly[2].data()};
       const detail::TriangleClipTest test = detail::test_triangle(planes, corners);
       if (test.reject) {
-        ++stats.culled;
+        ++c.culled;
         continue;
       }
       const std::uint32_t any = test.clip;
@@ -269,8 +332,8 @@ struct Renderer::Impl {
       const glm::vec3 pa(poly[0][4], poly[0][5], poly[0][6]), pb(poly[1][4], poly[1][5], poly[1][6]),
           pc(poly[2][4], poly[2][5], poly[2][6]);
       glm::vec3 face = glm::cross(pb - pa, pc - pa);
-      if (mirrored) face = -face;
-      if (mesh.normals.empty()) {
+      if (rec.mirrored) face = -face;
+      if (!rec.has_normals) {
         for (int k = 0; k < 3; ++k) poly[k][7] = face.x, poly[k][8] = face.y, poly[k][9] = face.z;
       }
       if (o.shading != ShadingModel::phong) {
@@ -289,9 +352,28 @@ struct Renderer::Impl {
       }
       int n = 3;
       if (any != 0) n = detail::clip_polygon<attr_floats>(poly, 3, tmp, planes, any);
-      for (int i = 1; i + 1 < n; ++i) emit(poly[0], poly[i], poly[i + 1], draw_id, mirrored);
+      for (int i = 1; i + 1 < n; ++i) emit(poly[0], poly[i], poly[i + 1], f.draw, c.tris, c.culled);
     }
-    return RasterStatus::ok;
+    // Counting sort into tiles: opaque bins first (0..tiles), x-ray bins after.
+    const std::size_t tiles = std::size_t(tiles_x) * std::size_t(tiles_y);
+    c.start.assign(2 * tiles + 1, 0);
+    for (const ShadedTri& t : c.tris) {
+      const std::size_t off = draws[t.draw].options.xray ? tiles : 0;
+      for (int ty = t.y0 >> tile_shift; ty <= (t.y1 >> tile_shift); ++ty)
+        for (int tx = t.x0 >> tile_shift; tx <= (t.x1 >> tile_shift); ++tx)
+          ++c.start[off + std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx) + 1];
+    }
+    for (std::size_t i = 1; i <= 2 * tiles; ++i) c.start[i] += c.start[i - 1];
+    c.ids.resize(c.start[2 * tiles]);
+    c.cursor.assign(c.start.begin(), c.start.end() - 1);
+    for (std::size_t id = 0; id < c.tris.size(); ++id) {
+      const ShadedTri& t = c.tris[id];
+      const std::size_t off = draws[t.draw].options.xray ? tiles : 0;
+      for (int ty = t.y0 >> tile_shift; ty <= (t.y1 >> tile_shift); ++ty)
+        for (int tx = t.x0 >> tile_shift; tx <= (t.x1 >> tile_shift); ++tx)
+          c.ids[c.cursor[off + std::size_t(ty) * std::size_t(tiles_x) + std::size_t(tx)]++] =
+              std::uint32_t(id);
+    }
   }
 
   RasterStatus draw_line(const glm::vec3& a, const glm::vec3& b, const LineOptions& o) {
@@ -317,18 +399,24 @@ struct Renderer::Impl {
     const auto id = std::uint32_t(lines.size());
     lines.push_back(l);
     ++stats.lines;
-    bin(id, std::min(l.x0, l.x1), std::min(l.y0, l.y1), std::max(l.x0, l.x1), std::max(l.y0, l.y1),
-        line_bins);
+    bin_line(id, std::min(l.x0, l.x1), std::min(l.y0, l.y1), std::max(l.x0, l.x1), std::max(l.y0, l.y1));
     return RasterStatus::ok;
   }
 
+  // Sample index of the first sample of image pixel (px, py) in the tile buffers.
   template <std::size_t S>
-  void raster_triangle(const ShadedTri& t, const detail::PixelRect& r,
+  static std::size_t local(const TileView& tile, int px, int py) noexcept {
+    return (std::size_t(py - tile.y0) * std::size_t(tile_size) + std::size_t(px - tile.x0)) * S;
+  }
+
+  // Scalar reference: coverage, depth and shading per sample.
+  template <std::size_t S>
+  void raster_triangle(const ShadedTri& t, const TileView& tile,
                        const std::array<std::array<int, 2>, S>& offs) {
     const DrawRecord& d = draws[t.draw];
     const DrawOptions& o = d.options;
-    const int xs = std::max(r.x0, t.x0), xe = std::min(r.x1 - 1, t.x1);
-    const int ys = std::max(r.y0, t.y0), ye = std::min(r.y1 - 1, t.y1);
+    const int xs = std::max(tile.x0, t.x0), xe = std::min(tile.x1 - 1, t.x1);
+    const int ys = std::max(tile.y0, t.y0), ye = std::min(tile.y1 - 1, t.y1);
     // Multisampling for opaque draws: coverage and depth per sample, one shading per pixel at
     // its first covered sample that passes the depth test (so attributes are evaluated inside
     // the triangle), written to every passing sample. X-ray and additive draws blend per sample.
@@ -336,7 +424,7 @@ struct Renderer::Impl {
     const float zlo = std::min({t.z[0], t.z[1], t.z[2]}), zhi = std::max({t.z[0], t.z[1], t.z[2]});
     for (int py = ys; py <= ye; ++py) {
       for (int px = xs; px <= xe; ++px) {
-        const std::size_t base = (std::size_t(py) * std::size_t(width) + std::size_t(px)) * S;
+        const std::size_t base = local<S>(tile, px, py);
         float sample_z[S];
         double shade_l0 = 0.0, shade_l1 = 0.0;
         unsigned passing = 0;
@@ -354,9 +442,9 @@ struct Renderer::Impl {
           const double l1 = double(e[2] + t.bias[2]) * t.inv_area2;
           const double l2 = 1.0 - l0 - l1;
           const float z = std::clamp(float(l0 * t.z[0] + l1 * t.z[1] + l2 * t.z[2]), zlo, zhi);
-          if (!o.additive && !depth_passes(o.compare, z, sample_depth[base + s])) continue;
+          if (!o.additive && !depth_passes(o.compare, z, tile.depth[base + s])) continue;
           if (blend) {
-            blend_sample(d, t, l0, l1, &sample_color[4 * (base + s)]);
+            blend_sample(d, t, l0, l1, &tile.color[4 * (base + s)]);
             continue;
           }
           if (passing == 0) shade_l0 = l0, shade_l1 = l1;
@@ -367,10 +455,49 @@ struct Renderer::Impl {
         const glm::u8vec4 c = to_rgba8(glm::vec4(shade_at(d, t, shade_l0, shade_l1), 1.0f));
         for (std::size_t s = 0; s < S; ++s) {
           if ((passing & (1u << s)) == 0) continue;
-          std::uint8_t* dst = &sample_color[4 * (base + s)];
+          std::uint8_t* dst = &tile.color[4 * (base + s)];
           dst[0] = c.r, dst[1] = c.g, dst[2] = c.b, dst[3] = 255;
-          if (o.depth_write) sample_depth[base + s] = sample_z[s];
+          if (o.depth_write) tile.depth[base + s] = sample_z[s];
         }
+      }
+    }
+  }
+
+  // Shades the first `n` queued Phong requests with the SIMD shader.
+  void shade_batch(TileScratch& ts, const ShadeRequest* req, int n) const {
+    const detail::PhongMaterial* mats[shade_lanes];
+    for (int i = 0; i < n; ++i) mats[i] = &draws[req[i].tri->draw].phong;
+    detail::shade8_avx2(phong_frame, req, mats, n, ts.color.data());
+  }
+
+  void flush(TileScratch& ts) const {
+    for (std::size_t i = 0; i < ts.queued; i += shade_lanes)
+      shade_batch(ts, ts.queue.data() + i, int(std::min<std::size_t>(shade_lanes, ts.queued - i)));
+    ts.queued = 0;
+  }
+
+  // SIMD path of one opaque 4-sample triangle: coverage and depth now; Phong colours through the
+  // queue (full batches now, the rest at the next flush), other shading models right away.
+  void raster_triangle_simd(const ShadedTri& t, const TileView& tile, TileScratch& ts) const {
+    const DrawRecord& d = draws[t.draw];
+    const DrawOptions& o = d.options;
+    if (o.shading == ShadingModel::phong) {
+      ShadeRequest* q = ts.queue.data();
+      ts.queued += std::size_t(detail::cover4_avx2(t, tile, o.compare, o.depth_write, rgss, q + ts.queued));
+      const std::size_t full = ts.queued / shade_lanes * shade_lanes;
+      for (std::size_t i = 0; i < full; i += shade_lanes) shade_batch(ts, q + i, shade_lanes);
+      for (std::size_t i = full; i < ts.queued; ++i) q[i - full] = q[i];
+      ts.queued -= full;
+      return;
+    }
+    flush(ts);
+    ShadeRequest* q = ts.queue.data();
+    const int n = detail::cover4_avx2(t, tile, o.compare, o.depth_write, rgss, q);
+    for (int i = 0; i < n; ++i) {
+      const glm::u8vec4 c = to_rgba8(glm::vec4(shade_at(d, t, q[i].l0, q[i].l1), 1.0f));
+      for (std::uint32_t m = q[i].mask; m != 0; m &= m - 1) {
+        std::uint8_t* dst = &tile.color[4 * (std::size_t(q[i].sample) + std::size_t(__builtin_ctz(m)))];
+        dst[0] = c.r, dst[1] = c.g, dst[2] = c.b, dst[3] = 255;
       }
     }
   }
@@ -385,7 +512,7 @@ struct Renderer::Impl {
     };
     if (d.options.shading == ShadingModel::phong)
       return shade(d, {attr(0), attr(1), attr(2)}, {attr(3), attr(4), attr(5)});
-    return {attr(6), attr(7), attr(8)};
+    return {attr(0), attr(1), attr(2)};
   }
 
   // Additive or translucent (x-ray) blend of one sample.
@@ -403,21 +530,21 @@ struct Renderer::Impl {
   }
 
   template <std::size_t S>
-  void raster_line(const LineRecord& l, const detail::PixelRect& r) {
+  void raster_line(const LineRecord& l, const TileView& tile) {
     const bool rev = reversed();
     // bresenham_line walks from the endpoint with the smaller major coordinate: find which one.
     const bool steep = std::abs(l.y1 - l.y0) > std::abs(l.x1 - l.x0);
     const bool from_first = steep ? (l.y0 < l.y1 || (l.y0 == l.y1 && l.x0 <= l.x1))
                                   : (l.x0 < l.x1 || (l.x0 == l.x1 && l.y0 <= l.y1));
     bresenham_line(l.x0, l.y0, l.x1, l.y1, [&](int x, int y, int i, int n) {
-      if (x < r.x0 || x >= r.x1 || y < r.y0 || y >= r.y1) return;
+      if (x < tile.x0 || x >= tile.x1 || y < tile.y0 || y >= tile.y1) return;
       const float t = n > 1 ? float(i) / float(n - 1) : 0.0f;
       const float z = from_first ? l.z0 + t * (l.z1 - l.z0) : l.z1 + t * (l.z0 - l.z1);
-      const std::size_t base = (std::size_t(y) * std::size_t(width) + std::size_t(x)) * S;
+      const std::size_t base = local<S>(tile, x, y);
       for (std::size_t s = 0; s < S; ++s) {
-        const float stored = sample_depth[base + s];
+        const float stored = tile.depth[base + s];
         if (l.depth_test && (rev ? z + l.bias < stored : z - l.bias > stored)) continue;
-        std::uint8_t* dst = &sample_color[4 * (base + s)];
+        std::uint8_t* dst = &tile.color[4 * (base + s)];
         const float a = l.color.a;
         for (int k = 0; k < 3; ++k)
           dst[k] = to_rgba8(glm::vec4(a * l.color[k] + (1.0f - a) * dst[k] / 255.0f))[0];
@@ -426,79 +553,116 @@ struct Renderer::Impl {
     });
   }
 
+  // One tile: load the samples from the framebuffer, opaque triangles (chunk by chunk, each in
+  // submission order), x-ray triangles, lines, then resolve back into the framebuffer.
   template <std::size_t S>
-  void render_tile(std::size_t tile, const std::array<std::array<int, 2>, S>& offs) {
-    const int tx = int(tile % std::size_t(tiles_x)), ty = int(tile / std::size_t(tiles_x));
-    const detail::PixelRect rect{tx * tile_size, ty * tile_size, std::min(width, (tx + 1) * tile_size),
-                                 std::min(height, (ty + 1) * tile_size)};
-    for (auto id : opaque_bins[tile]) raster_triangle<S>(tris[id], rect, offs);
-    for (auto id : xray_bins[tile]) raster_triangle<S>(tris[id], rect, offs);
-    for (auto id : line_bins[tile]) raster_line<S>(lines[id], rect);
+  void render_tile(std::size_t tile_index, TileScratch& ts, const std::array<std::array<int, 2>, S>& offs) {
+    const int tx = int(tile_index % std::size_t(tiles_x)), ty = int(tile_index / std::size_t(tiles_x));
+    constexpr std::size_t tile_samples = std::size_t(tile_size) * std::size_t(tile_size) * S;
+    if (ts.depth.size() < tile_samples) {
+      ts.depth.resize(tile_samples);
+      ts.color.resize(4 * tile_samples);
+      ts.queue.resize(std::size_t(tile_size) * std::size_t(tile_size) + shade_lanes);
+    }
+    ts.queued = 0;
+    const TileView tile{ts.depth.data(),
+                        ts.color.data(),
+                        tx * tile_size,
+                        ty * tile_size,
+                        std::min(width, (tx + 1) * tile_size),
+                        std::min(height, (ty + 1) * tile_size)};
+    const float clear = far_depth(camera.depth_convention());
+    auto color = fb->color();
+    auto depth = fb->depth();
+    for (int y = tile.y0; y < tile.y1; ++y) {
+      for (int x = tile.x0; x < tile.x1; ++x) {
+        const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
+        const std::size_t base = local<S>(tile, x, y);
+        for (std::size_t s = 0; s < S; ++s) {
+          for (int k = 0; k < 4; ++k) ts.color[4 * (base + s) + k] = color[4 * i + k];
+          ts.depth[base + s] = depth.empty() ? clear : depth[i];
+        }
+      }
+    }
+    const std::size_t tiles = std::size_t(tiles_x) * std::size_t(tiles_y);
+    for (std::size_t pass = 0; pass < 2; ++pass) {
+      const std::size_t bin = pass * tiles + tile_index;
+      for (std::size_t ci = 0; ci < chunk_count; ++ci) {
+        const Chunk& c = chunks[ci];
+        for (std::uint32_t k = c.start[bin]; k < c.start[bin + 1]; ++k) {
+          const ShadedTri& t = c.tris[c.ids[k]];
+          if constexpr (S == 4) {
+            const DrawOptions& o = draws[t.draw].options;
+            if (simd && !o.xray && !o.additive) {
+              raster_triangle_simd(t, tile, ts);
+              continue;
+            }
+          }
+          flush(ts);
+          raster_triangle<S>(t, tile, offs);
+        }
+      }
+    }
+    flush(ts);
+    for (auto id : line_bins[tile_index]) raster_line<S>(lines[id], tile);
+    const bool rev = reversed();
+    for (int y = tile.y0; y < tile.y1; ++y) {
+      for (int x = tile.x0; x < tile.x1; ++x) {
+        const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
+        const std::size_t base = local<S>(tile, x, y);
+        for (int k = 0; k < 4; ++k) {
+          unsigned sum = 0;
+          for (std::size_t s = 0; s < S; ++s) sum += ts.color[4 * (base + s) + std::size_t(k)];
+          color[4 * i + std::size_t(k)] = std::uint8_t((sum + unsigned(S) / 2) / unsigned(S));
+        }
+        if (!depth.empty()) {
+          float z = ts.depth[base];
+          for (std::size_t s = 1; s < S; ++s)
+            z = rev ? std::max(z, ts.depth[base + s]) : std::min(z, ts.depth[base + s]);
+          depth[i] = z;
+        }
+      }
+    }
   }
 
   RasterStatus end() {
     if (!in_frame) return RasterStatus::not_in_frame;
     in_frame = false;
     const std::size_t S = std::size_t(options.samples);
-    const std::size_t pixels = std::size_t(width) * std::size_t(height);
-    sample_color.resize(4 * S * pixels);
-    sample_depth.resize(S * pixels);
-    const float clear = far_depth(camera.depth_convention());
-    auto color = fb->color();
-    auto depth = fb->depth();
     const std::size_t tiles = std::size_t(tiles_x) * std::size_t(tiles_y);
-    auto for_rows = [&](auto&& f) {
-      run([&](bool parallel) {
-        if (parallel) {
-          tbb::parallel_for(tbb::blocked_range<int>(0, height, 16), [&](const tbb::blocked_range<int>& rr) {
-            for (int y = rr.begin(); y != rr.end(); ++y) f(y);
-          });
-        } else {
-          for (int y = 0; y < height; ++y) f(y);
-        }
-      });
-    };
-    for_rows([&](int y) {
-      for (std::size_t i = std::size_t(y) * width; i < std::size_t(y + 1) * width; ++i) {
-        for (std::size_t s = 0; s < S; ++s) {
-          for (int k = 0; k < 4; ++k) sample_color[4 * (i * S + s) + k] = color[4 * i + k];
-          sample_depth[i * S + s] = depth.empty() ? clear : depth[i];
-        }
-      }
-    });
+    chunk_count = (prims.size() + chunk_tris - 1) / chunk_tris;
+    if (chunks.size() < chunk_count) chunks.resize(chunk_count);
     run([&](bool parallel) {
-      auto body = [&](std::size_t t) {
+      auto front = [&](std::size_t ci) {
+        process_chunk(chunks[ci], ci * chunk_tris, std::min(prims.size(), (ci + 1) * chunk_tris));
+      };
+      auto body = [&](std::size_t t, TileScratch& ts) {
         if (S == 4) {
-          render_tile<4>(t, rgss);
+          render_tile<4>(t, ts, rgss);
         } else {
-          render_tile<1>(t, centre);
+          render_tile<1>(t, ts, centre);
         }
       };
       if (parallel) {
+        tbb::parallel_for(tbb::blocked_range<std::size_t>(0, chunk_count, 1),
+                          [&](const tbb::blocked_range<std::size_t>& rr) {
+                            for (std::size_t c = rr.begin(); c != rr.end(); ++c) front(c);
+                          });
+        if (!scratch) scratch.emplace();
         tbb::parallel_for(tbb::blocked_range<std::size_t>(0, tiles, 1),
                           [&](const tbb::blocked_range<std::size_t>& rr) {
-                            for (std::size_t t = rr.begin(); t != rr.end(); ++t) body(t);
+                            TileScratch& ts = scratch->local();
+                            for (std::size_t t = rr.begin(); t != rr.end(); ++t) body(t, ts);
                           });
       } else {
-        for (std::size_t t = 0; t < tiles; ++t) body(t);
+        for (std::size_t c = 0; c < chunk_count; ++c) front(c);
+        for (std::size_t t = 0; t < tiles; ++t) body(t, serial_scratch);
       }
     });
-    const bool rev = reversed();
-    for_rows([&](int y) {
-      for (std::size_t i = std::size_t(y) * width; i < std::size_t(y + 1) * width; ++i) {
-        for (int k = 0; k < 4; ++k) {
-          unsigned sum = 0;
-          for (std::size_t s = 0; s < S; ++s) sum += sample_color[4 * (i * S + s) + k];
-          color[4 * i + k] = std::uint8_t((sum + unsigned(S) / 2) / unsigned(S));
-        }
-        if (!depth.empty()) {
-          float z = sample_depth[i * S];
-          for (std::size_t s = 1; s < S; ++s)
-            z = rev ? std::max(z, sample_depth[i * S + s]) : std::min(z, sample_depth[i * S + s]);
-          depth[i] = z;
-        }
-      }
-    });
+    for (std::size_t ci = 0; ci < chunk_count; ++ci) {
+      stats.culled += chunks[ci].culled;
+      stats.drawn += chunks[ci].tris.size();
+    }
     fb = nullptr;
     return RasterStatus::ok;
   }
@@ -523,17 +687,49 @@ struct Renderer::Impl {
     tiles_x = detail::tile_count(width);
     tiles_y = detail::tile_count(height);
     planes = detail::make_viewport_clip_planes(ndc_z_min(cam.depth_convention()), width, height);
+    set_phong_frame();
     const std::size_t tiles = std::size_t(tiles_x) * std::size_t(tiles_y);
-    for (auto* bins : {&opaque_bins, &xray_bins, &line_bins}) {
-      if (bins->size() < tiles) bins->resize(tiles);
-      for (auto& b : *bins) b.clear();
-    }
+    if (line_bins.size() < tiles) line_bins.resize(tiles);
+    for (auto& b : line_bins) b.clear();
     draws.clear();
-    tris.clear();
+    verts.clear();
+    prims.clear();
     lines.clear();
     stats = {};
     in_frame = true;
     return RasterStatus::ok;
+  }
+
+  // The frame's lighting in the SIMD shader's layout.
+  void set_phong_frame() {
+    detail::PhongFrame& f = phong_frame;
+    for (int k = 0; k < 3; ++k) {
+      f.eye[k] = eye[k];
+      f.forward[k] = forward[k];
+      f.ambient[k] = lighting.ambient_light[k];
+      f.cue_color[k] = lighting.depth_cue.color[k];
+    }
+    f.light_count = light_count;
+    for (int i = 0; i < light_count; ++i) {
+      const Light& l = lights[i];
+      f.kind[i] = l.kind == Light::Kind::point ? 0 : (l.kind == Light::Kind::directional ? 1 : 2);
+      const glm::vec3 dir = glm::normalize(l.direction);
+      for (int k = 0; k < 3; ++k) {
+        f.pos[i][k] = l.position[k];
+        f.dir[i][k] = dir[k];
+        f.color[i][k] = l.color[k];
+      }
+      f.att[i][0] = l.attenuation_constant;
+      f.att[i][1] = l.attenuation_linear;
+      f.att[i][2] = l.attenuation_quadratic;
+      f.spot_exp[i] = l.spot_exponent;
+      f.spot_cos[i] = l.spot_cutoff_cos;
+    }
+    f.blinn = lighting.blinn;
+    f.cue = lighting.depth_cue.enabled;
+    f.cue_near = lighting.depth_cue.near;
+    f.cue_far = lighting.depth_cue.far;
+    f.cue_bmin = lighting.depth_cue.b_min;
   }
 };
 
@@ -543,6 +739,8 @@ Renderer::Renderer(const RendererOptions& options) : impl_(std::make_unique<Impl
   }
   if (options.threads < 0) throw std::invalid_argument("Renderer: threads must be >= 0");
   impl_->options = options;
+  // AVX2 kernels unless the scalar reference is asked for (or the CPU lacks AVX2).
+  impl_->simd = options.simd != SimdLevel::scalar && cpu_has_avx2();
 }
 Renderer::~Renderer() = default;
 Renderer::Renderer(Renderer&&) noexcept = default;

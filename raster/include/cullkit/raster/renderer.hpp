@@ -112,6 +112,10 @@ struct LineOptions {
 struct RendererOptions {
   int samples{1};  ///< 1 or 4 (4 = rotated-grid multisampling: per-sample depth, one shade per pixel).
   int threads{0};  ///< 0 = TBB's default, 1 = calling thread, n = at most n.
+  /// Kernels: scalar = the per-sample reference; any other level uses the AVX2 kernels for
+  /// opaque 4-sample draws when the CPU has AVX2 (same coverage and depth bits, colours within
+  /// 2/255 of the reference), the reference elsewhere.
+  SimdLevel simd{SimdLevel::best};
 };
 
 /// Counters of the last frame.
