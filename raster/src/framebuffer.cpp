@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 
@@ -99,8 +100,14 @@ glm::u8vec4 to_rgba8(const glm::vec4& c) noexcept {
 
 void Framebuffer::clear_color(const glm::vec4& rgba) noexcept {
   const glm::u8vec4 c = to_rgba8(rgba);
-  for (std::size_t i = 0; i + 3 < color_.size(); i += 4) {
-    color_[i] = c.r, color_[i + 1] = c.g, color_[i + 2] = c.b, color_[i + 3] = c.a;
+  const std::uint8_t px[4] = {c.r, c.g, c.b, c.a};
+  if (color_.empty()) return;
+  // One pixel, then doubling copies: a few large memcpy calls instead of a byte loop.
+  std::memcpy(color_.data(), px, 4);
+  for (std::size_t done = 4; done < color_.size();) {
+    const std::size_t n = std::min(done, color_.size() - done);
+    std::memcpy(color_.data() + done, color_.data(), n);
+    done += n;
   }
 }
 

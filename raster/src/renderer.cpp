@@ -19,9 +19,14 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstring>
 #include <optional>
 #include <stdexcept>
 #include <utility>
@@ -571,20 +576,17 @@ struct Renderer::Impl {
                         ty * tile_size,
                         std::min(width, (tx + 1) * tile_size),
                         std::min(height, (ty + 1) * tile_size)};
-    const float clear = far_depth(camera.depth_convention());
-    auto color = fb->color();
-    auto depth = fb->depth();
-    for (int y = tile.y0; y < tile.y1; ++y) {
-      for (int x = tile.x0; x < tile.x1; ++x) {
-        const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
-        const std::size_t base = local<S>(tile, x, y);
-        for (std::size_t s = 0; s < S; ++s) {
-          for (int k = 0; k < 4; ++k) ts.color[4 * (base + s) + k] = color[4 * i + k];
-          ts.depth[base + s] = depth.empty() ? clear : depth[i];
-        }
-      }
-    }
     const std::size_t tiles = std::size_t(tiles_x) * std::size_t(tiles_y);
+    // A tile nothing touches keeps its framebuffer contents (the resolve of identical samples is
+    // the identity): skip its load and resolve.
+    bool work = !line_bins[tile_index].empty();
+    for (std::size_t ci = 0; ci < chunk_count && !work; ++ci) {
+      const Chunk& c = chunks[ci];
+      work = c.start[tile_index] != c.start[tile_index + 1] ||
+             c.start[tiles + tile_index] != c.start[tiles + tile_index + 1];
+    }
+    if (!work) return;
+    load_tile<S>(tile, ts);
     for (std::size_t pass = 0; pass < 2; ++pass) {
       const std::size_t bin = pass * tiles + tile_index;
       for (std::size_t ci = 0; ci < chunk_count; ++ci) {
@@ -605,15 +607,62 @@ struct Renderer::Impl {
     }
     flush(ts);
     for (auto id : line_bins[tile_index]) raster_line<S>(lines[id], tile);
-    const bool rev = reversed();
+    resolve_tile<S>(tile, ts);
+  }
+
+  // Framebuffer pixels of the tile into every sample.
+  template <std::size_t S>
+  void load_tile(const TileView& tile, TileScratch& ts) const {
+    const float clear = far_depth(camera.depth_convention());
+    const auto color = fb->color();
+    const auto depth = fb->depth();
     for (int y = tile.y0; y < tile.y1; ++y) {
+      const std::size_t row = std::size_t(y) * std::size_t(width);
       for (int x = tile.x0; x < tile.x1; ++x) {
-        const std::size_t i = std::size_t(y) * std::size_t(width) + std::size_t(x);
+        const std::size_t i = row + std::size_t(x);
         const std::size_t base = local<S>(tile, x, y);
-        for (int k = 0; k < 4; ++k) {
-          unsigned sum = 0;
-          for (std::size_t s = 0; s < S; ++s) sum += ts.color[4 * (base + s) + std::size_t(k)];
-          color[4 * i + std::size_t(k)] = std::uint8_t((sum + unsigned(S) / 2) / unsigned(S));
+        std::uint32_t rgba;
+        std::memcpy(&rgba, &color[4 * i], 4);
+        const float z = depth.empty() ? clear : depth[i];
+        for (std::size_t s = 0; s < S; ++s) {
+          std::memcpy(&ts.color[4 * (base + s)], &rgba, 4);
+          ts.depth[base + s] = z;
+        }
+      }
+    }
+  }
+
+  // Box filter of the samples (rounded) and the nearest sample depth back into the framebuffer.
+  template <std::size_t S>
+  void resolve_tile(const TileView& tile, const TileScratch& ts) const {
+    const bool rev = reversed();
+    auto color = fb->color();
+    auto depth = fb->depth();
+    for (int y = tile.y0; y < tile.y1; ++y) {
+      const std::size_t row = std::size_t(y) * std::size_t(width);
+      for (int x = tile.x0; x < tile.x1; ++x) {
+        const std::size_t i = row + std::size_t(x);
+        const std::size_t base = local<S>(tile, x, y);
+        if constexpr (S == 1) {
+          std::memcpy(&color[4 * i], &ts.color[4 * base], 4);
+        } else {
+#if defined(__SSE2__)
+          // 4 samples x RGBA in one register: widen to 16 bits, add the four samples per
+          // channel, round and narrow (the same (sum + 2) / 4 as the scalar loop).
+          const __m128i v = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&ts.color[4 * base]));
+          const __m128i zero = _mm_setzero_si128();
+          __m128i sum = _mm_add_epi16(_mm_unpacklo_epi8(v, zero), _mm_unpackhi_epi8(v, zero));
+          sum = _mm_add_epi16(sum, _mm_srli_si128(sum, 8));
+          sum = _mm_srli_epi16(_mm_add_epi16(sum, _mm_set1_epi16(2)), 2);
+          const int packed = _mm_cvtsi128_si32(_mm_packus_epi16(sum, zero));
+          std::memcpy(&color[4 * i], &packed, 4);
+#else
+          for (int k = 0; k < 4; ++k) {
+            unsigned sum = 0;
+            for (std::size_t s = 0; s < S; ++s) sum += ts.color[4 * (base + s) + std::size_t(k)];
+            color[4 * i + std::size_t(k)] = std::uint8_t((sum + unsigned(S) / 2) / unsigned(S));
+          }
+#endif
         }
         if (!depth.empty()) {
           float z = ts.depth[base];
