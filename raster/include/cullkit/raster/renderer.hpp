@@ -4,9 +4,11 @@
 // override, x-ray (translucent) mode, optional 4x rotated-grid multisampling, and 3D lines.
 //
 // Frame model: begin(framebuffer, camera, lighting), any number of draw()/draw_line() calls (these
-// only transform, clip, set up and bin), then end() rasterises all 64 x 64 tiles in parallel with
-// TBB and resolves into the framebuffer. Per tile: opaque triangles in submission order, then
-// x-ray triangles in submission order, then lines. The image never depends on the thread count.
+// validate and transform the vertices into the frame; the mesh's arrays are not used after the
+// call returns), then end() clips, sets up and bins the triangles in parallel chunks, rasterises
+// all 64 x 64 tiles in parallel with TBB and resolves into the framebuffer. Per tile: opaque
+// triangles in submission order, then x-ray triangles in submission order, then lines. The image
+// never depends on the thread count.
 //
 // Lighting (per light, world space, p = surface point, n = unit normal, v = unit vector to the
 // eye, L = unit vector to the light, dist = |light - p|):
