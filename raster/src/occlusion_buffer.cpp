@@ -27,6 +27,10 @@ constexpr double float_eps = 1.0 / 8388608.0;  // 2^-23
 constexpr double error_factor = 8.0;
 // Relative margin of the occludee test: hidden only when the occluder is nearer by this much.
 constexpr double occludee_margin = 1e-5;
+// Relative error of a drawn clip coordinate against the exact m * p: one rounding to float of
+// the double product (transformed()), a few more through the orthographic encoding; 8 x 2^-24.
+// Caller-given clip coordinates (draw_clip) are exact, so this over-covers them.
+constexpr double clip_relative_error = 8.0 / 16777216.0;
 
 inline bool finite4(const glm::vec4& v) noexcept {
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && std::isfinite(v.w);
@@ -68,11 +72,14 @@ PixelLine to_pixels(const H3& l, double W, double H) noexcept {
   return {l.x * 2.0 / W, -l.y * 2.0 / H, l.w - l.x + l.y};
 }
 
-EdgeSetup make_edge(PixelLine e, double extent_x, double extent_y) noexcept {
+// `slack` (pixels) widens the pixel square by that much on every side (the edge is normalised,
+// |a| + |b| = 1): see the coverage slack of draw_triangle.
+EdgeSetup make_edge(PixelLine e, double extent_x, double extent_y, double slack) noexcept {
   const double s = std::fabs(e.a) + std::fabs(e.b);
   e.a /= s, e.b /= s, e.c /= s;
   const double margin = error_factor * float_eps *
-                        (std::fabs(e.a) * extent_x + std::fabs(e.b) * extent_y + std::fabs(e.c) + 2.0);
+                            (std::fabs(e.a) * extent_x + std::fabs(e.b) * extent_y + std::fabs(e.c) + 2.0) +
+                        slack;
   return {e.a, e.b, e.c + std::min(e.a, 0.0) + std::min(e.b, 0.0) - margin,
           e.c + std::max(e.a, 0.0) + std::max(e.b, 0.0) + margin};
 }
@@ -123,14 +130,15 @@ bool make_plane(const H3& p0, const H3& p1, const H3& p2, double W, double H, do
 
 // The float lower bound of inverse depth over a pixel square from a plane: worst corner, minus
 // the float evaluation margin, the double error and a relative slack of `relative` times the
-// largest value it can take (`max_value`), never below `floor` (rounded down to float).
+// largest value it can take (`max_value`), never below `floor` (rounded down to float); over the
+// square widened by `slack` pixels on every side.
 OcclusionPlane to_float_plane(const PlaneSetup& ps, double floor, double max_value, double extent_x,
-                              double extent_y) noexcept {
+                              double extent_y, double slack) noexcept {
   const PixelLine& f = ps.f;
   const double margin = error_factor * float_eps *
                             (std::fabs(f.a) * extent_x + std::fabs(f.b) * extent_y + std::fabs(f.c) +
                              std::fabs(f.a) + std::fabs(f.b)) +
-                        ps.error + 1e-9 * max_value;
+                        ps.error + 1e-9 * max_value + slack * (std::fabs(f.a) + std::fabs(f.b));
   float floor_f = static_cast<float>(floor);
   if (static_cast<double>(floor_f) > floor) floor_f = std::nextafter(floor_f, 0.0f);
   return {static_cast<float>(f.a), static_cast<float>(f.b),
@@ -206,33 +214,38 @@ ProjectedBox project_box(const glm::mat4& vp, const Aabb& b, float near, int w, 
                          OcclusionProjection mode) noexcept {
   ProjectedBox r;
   r.nearest = inf;
-  const glm::vec4 base = vp * glm::vec4(b.min, 1.0f);
-  const glm::vec4 ex = vp[0] * (b.max.x - b.min.x);
-  const glm::vec4 ey = vp[1] * (b.max.y - b.min.y);
-  const glm::vec4 ez = vp[2] * (b.max.z - b.min.z);
+  // The corners in double: the products of the float matrix and box are exact, so the corners'
+  // screen positions are exact to double rounding, and the rectangle needs no pixel of margin.
+  const glm::dmat4 m(vp);
+  const glm::dvec4 base = m * glm::dvec4(glm::dvec3(b.min), 1.0);
+  const glm::dvec4 ex = m[0] * (static_cast<double>(b.max.x) - b.min.x);
+  const glm::dvec4 ey = m[1] * (static_cast<double>(b.max.y) - b.min.y);
+  const glm::dvec4 ez = m[2] * (static_cast<double>(b.max.z) - b.min.z);
   // Eight-lane arrays with no early exit, so the compiler vectorises the loops.
-  float cx[8], cy[8], cz[8], cw[8], d[8];
+  double cx[8], cy[8], cw[8], d[8];
   for (int i = 0; i < 8; ++i) {
-    const float mx = (i & 1) ? 1.0f : 0.0f, my = (i & 2) ? 1.0f : 0.0f, mz = (i & 4) ? 1.0f : 0.0f;
+    const double mx = (i & 1) ? 1.0 : 0.0, my = (i & 2) ? 1.0 : 0.0, mz = (i & 4) ? 1.0 : 0.0;
     cx[i] = base.x + mx * ex.x + my * ey.x + mz * ez.x;
     cy[i] = base.y + mx * ex.y + my * ey.y + mz * ez.y;
-    cz[i] = base.z + mx * ex.z + my * ey.z + mz * ez.z;
     cw[i] = base.w + mx * ex.w + my * ey.w + mz * ez.w;
+    d[i] = cw[i];
   }
-  if (mode == OcclusionProjection::perspective) {
-    for (int i = 0; i < 8; ++i) d[i] = cw[i];
-  } else {
+  if (mode != OcclusionProjection::perspective) {
     const bool reversed = mode == OcclusionProjection::orthographic_reversed;
-    for (int i = 0; i < 8; ++i) d[i] = ortho_encoded_w(cz[i] / cw[i], reversed);
+    for (int i = 0; i < 8; ++i) {
+      const double cz = base.z + ((i & 1) ? ex.z : 0.0) + ((i & 2) ? ey.z : 0.0) + ((i & 4) ? ez.z : 0.0);
+      d[i] = ortho_encoded_w(static_cast<float>(cz / cw[i]), reversed);
+    }
   }
   bool crosses = false;
-  float nearest = inf, xmin = inf, ymin = inf, xmax = -inf, ymax = -inf;
-  const float half_w = 0.5f * static_cast<float>(w), half_h = 0.5f * static_cast<float>(h);
+  double nearest = std::numeric_limits<double>::infinity();
+  double xmin = nearest, ymin = nearest, xmax = -nearest, ymax = -nearest;
+  const double half_w = 0.5 * w, half_h = 0.5 * h;
   for (int i = 0; i < 8; ++i) {
-    crosses |= !(cw[i] > 0.0f) || !(d[i] > near);
+    crosses |= !(cw[i] > 0.0) || !(d[i] > near);
     nearest = std::min(nearest, d[i]);
-    const float sx = (cx[i] / cw[i] + 1.0f) * half_w;
-    const float sy = (1.0f - cy[i] / cw[i]) * half_h;
+    const double sx = (cx[i] / cw[i] + 1.0) * half_w;
+    const double sy = (1.0 - cy[i] / cw[i]) * half_h;
     xmin = std::min(xmin, sx), xmax = std::max(xmax, sx);
     ymin = std::min(ymin, sy), ymax = std::max(ymax, sy);
   }
@@ -240,19 +253,27 @@ ProjectedBox project_box(const glm::mat4& vp, const Aabb& b, float near, int w, 
     r.crosses_near = true;
     return r;
   }
-  r.nearest = nearest;
-  const float fw = static_cast<float>(w), fh = static_cast<float>(h);
-  if (!(xmax >= 0.0f && ymax >= 0.0f && xmin < fw && ymin < fh)) {
+  // Rounded down: never farther than the nearest corner (the occludee test's relative margin
+  // covers the orthographic encoding's float rounding).
+  r.nearest = static_cast<float>(nearest);
+  if (static_cast<double>(r.nearest) > nearest) r.nearest = std::nextafter(r.nearest, 0.0f);
+  const double fw = w, fh = h;
+  if (!(xmax >= 0.0 && ymax >= 0.0 && xmin < fw && ymin < fh)) {
     r.offscreen = true;
     return r;
   }
-  r.area =
-      (std::min(xmax, fw) - std::max(xmin, 0.0f)) * (std::min(ymax, fh) - std::max(ymin, 0.0f)) / (fw * fh);
-  // One pixel of margin absorbs the rounding of the projected corners.
-  r.rect.x0 = std::clamp(static_cast<int>(std::floor(xmin)) - 1, 0, w - 1);
-  r.rect.x1 = std::clamp(static_cast<int>(std::floor(xmax)) + 1, 0, w - 1);
-  r.rect.y0 = std::clamp(static_cast<int>(std::floor(ymin)) - 1, 0, h - 1);
-  r.rect.y1 = std::clamp(static_cast<int>(std::floor(ymax)) + 1, 0, h - 1);
+  r.area = static_cast<float>((std::min(xmax, fw) - std::max(xmin, 0.0)) *
+                              (std::min(ymax, fh) - std::max(ymin, 0.0)) / (fw * fh));
+  // Every pixel the projection touches (a pixel's square is [x, x + 1)), widened by far more
+  // than the double rounding of the corners.
+  const double slack = 1e-6 + 1e-12 * (std::fabs(xmin) + std::fabs(xmax) + std::fabs(ymin) + std::fabs(ymax));
+  const auto pixel = [](double v, int limit) {
+    return static_cast<int>(std::floor(std::clamp(v, -1.0, static_cast<double>(limit))));
+  };
+  r.rect.x0 = std::clamp(pixel(xmin - slack, w), 0, w - 1);
+  r.rect.x1 = std::clamp(pixel(xmax + slack, w), 0, w - 1);
+  r.rect.y0 = std::clamp(pixel(ymin - slack, h), 0, h - 1);
+  r.rect.y1 = std::clamp(pixel(ymax + slack, h), 0, h - 1);
   return r;
 }
 
@@ -317,7 +338,11 @@ RasterStatus OcclusionBuffer::begin(float near, OcclusionProjection mode) {
 const glm::vec4& OcclusionBuffer::transformed(const glm::mat4& m, std::span<const glm::vec3> positions,
                                               std::uint32_t i) {
   if (stamp_[i] != draw_stamp_) {
-    clip_[i] = encode_occlusion_clip(m * glm::vec4(positions[i], 1.0f), mode_);
+    // In double (the products of float entries are exact) and rounded once, so that every clip
+    // coordinate lies within clip_relative_error of the exact m * p whatever cancels in the sums
+    // (large world coordinates near the camera); the setup's margins cover that error.
+    const glm::dvec4 exact = glm::dmat4(m) * glm::dvec4(glm::dvec3(positions[i]), 1.0);
+    clip_[i] = encode_occlusion_clip(glm::vec4(exact), mode_);
     stamp_[i] = draw_stamp_;
   }
   return clip_[i];
@@ -366,7 +391,7 @@ RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3
         if (k < n) o[e] = transformed(m, positions, k), has[e] = true;
       }
     }
-    draw_triangle(v, o, has);
+    draw_triangle(v, o, has, clip_relative_error);
   }
   return RasterStatus::ok;
 }
@@ -377,12 +402,14 @@ RasterStatus OcclusionBuffer::draw_clip(std::span<const glm::vec4> clip) {
   for (std::size_t t = 0; t < clip.size(); t += 3) {
     const glm::vec4 v[3] = {encode_occlusion_clip(clip[t], mode_), encode_occlusion_clip(clip[t + 1], mode_),
                             encode_occlusion_clip(clip[t + 2], mode_)};
-    draw_triangle(v, v, none);
+    // Perspective clip coordinates are the caller's, exact; the orthographic encoding rounds.
+    draw_triangle(v, v, none, mode_ == OcclusionProjection::perspective ? 0.0 : clip_relative_error);
   }
   return RasterStatus::ok;
 }
 
-void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, const bool* has_opp) {
+void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, const bool* has_opp,
+                                    double relative_error) {
   ++stats_.triangles;
   if (!finite4(v[0]) || !finite4(v[1]) || !finite4(v[2])) {
     ++stats_.rejected;
@@ -405,6 +432,35 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
   if (in_front == 3) {
     ++stats_.rejected;
     return;
+  }
+  // Coverage slack, pixels. The drawn clip coordinates may each lie within a relative
+  // `relative_error` of the exact ones (transformed() rounds the double product once). A point of
+  // the triangle with clip barycentrics l then sits, on screen, within
+  //   W/2 r (sum l_i |x_i| + |x/w| sum l_i w_i) / w  (+ the same in y)
+  // of the exact triangle's point with the same l, whose 1/w differs by a factor within 1 +- r
+  // (the occludee test's relative margin covers that). Beyond the near plane that is at most
+  // 2 r W/2 max |x_i / w_i| (x/w is a convex combination of the x_i / w_i); for a triangle reaching
+  // in front of it, w >= near and |x/w| <= 2 over the buffer bound it. Squares widened by the
+  // slack on every side then hold for the exact triangle too: a map moving no point farther than
+  // the slack carries the widened square's image over the square itself.
+  const auto vertex_slack = [&](const glm::vec4& c) {
+    return 2.0 * relative_error *
+           (std::fabs(static_cast<double>(c.x) / c.w) * 0.5 * W +
+            std::fabs(static_cast<double>(c.y) / c.w) * 0.5 * H);
+  };
+  double slack = 0.0;
+  if (relative_error > 0.0) {
+    if (in_front == 0) {
+      for (int k = 0; k < 3; ++k) slack = std::max(slack, vertex_slack(v[k]));
+    } else {
+      double ax = 0.0, ay = 0.0, aw = 0.0;
+      for (const H3& q : p) {
+        ax = std::max(ax, std::fabs(q.x)), ay = std::max(ay, std::fabs(q.y)),
+        aw = std::max(aw, std::fabs(q.w));
+      }
+      slack = 1.01 * relative_error * ((ax + 2.0 * aw) * 0.5 * W + (ay + 2.0 * aw) * 0.5 * H) / near;
+    }
+    slack = slack * 1.01 + 1e-7;
   }
   // Pixel bounding box of the triangle's screen projection (only when it lies wholly beyond the
   // near plane, where the projection is finite and the triangle is its own clipped region).
@@ -510,7 +566,7 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
   tri.edge_count = n;
   EdgeSetup edges[4];
   for (int i = 0; i < n; ++i) {
-    edges[i] = make_edge(lines[i], extent_x, extent_y);
+    edges[i] = make_edge(lines[i], extent_x, extent_y, slack);
     if (i == n - 1 && in_front > 0) {
       // The near edge's coefficients carry the plane's rounding too.
       const double s = std::fabs(lines[i].a) + std::fabs(lines[i].b);
@@ -520,7 +576,7 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
     tri.edge[i] = to_float(edges[i]);
     tri.neighbour_of_edge[i] = -1;
   }
-  tri.plane = to_float_plane(plane, floor, 1.0 / near, extent_x, extent_y);
+  tri.plane = to_float_plane(plane, floor, 1.0 / near, extent_x, extent_y, slack);
   // Neighbours across the edges of a triangle wholly beyond the near plane: input edge e joins
   // vertices e and e + 1, the edge opposite vertex (e + 2) % 3.
   int neighbours = 0;
@@ -547,9 +603,11 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
       const PixelLine fb = to_pixels({sb * lb.x, sb * lb.y, sb * lb.w}, W, H);
       if (!(std::fabs(fa.a) + std::fabs(fa.b) > 0.0) || !(std::fabs(fb.a) + std::fabs(fb.b) > 0.0)) continue;
       detail::OcclusionNeighbour& nbr = tri.neighbour[neighbours];
-      nbr.f1 = to_float(make_edge(fa, extent_x, extent_y));
-      nbr.f2 = to_float(make_edge(fb, extent_x, extent_y));
-      nbr.plane = to_float_plane(nplane, 1.0 / std::max({a.w, b.w, o.w}), 1.0 / near, extent_x, extent_y);
+      const double nslack = std::max(slack, vertex_slack(oc));
+      nbr.f1 = to_float(make_edge(fa, extent_x, extent_y, nslack));
+      nbr.f2 = to_float(make_edge(fb, extent_x, extent_y, nslack));
+      nbr.plane =
+          to_float_plane(nplane, 1.0 / std::max({a.w, b.w, o.w}), 1.0 / near, extent_x, extent_y, nslack);
       tri.neighbour_of_edge[i] = static_cast<std::int8_t>(neighbours++);
     }
   }

@@ -123,8 +123,10 @@ bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> 
                     static_cast<std::size_t>(rx0),
                 rx1 - rx0 + 1, std::numeric_limits<float>::infinity());
   }
-  // Contour margin in pixels: far above the rounding of double screen coordinates.
-  const double margin = 1.0 / 64.0 + 1e-9 * magnitude;
+  // Contour margin in pixels: far above the rounding of double screen coordinates, and of the
+  // drawn clip coordinates' own error (8 x 2^-24 of each, so a vertex sits within 1e-6 of its
+  // distance from the buffer's centre, in pixels, of its exact place).
+  const double margin = 1.0 / 64.0 + 1e-6 * (magnitude + W + H);
   const auto mark_contour = [&](const Screen& p, const Screen& q) {
     const double lo_y = std::min(p.y, q.y), hi_y = std::max(p.y, q.y);
     const int y0 = std::max(ry0, floor_in(lo_y - margin, H));

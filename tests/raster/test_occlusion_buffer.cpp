@@ -21,7 +21,8 @@ constexpr float inf = std::numeric_limits<float>::infinity();
 
 // Nearest clip w >= near at which the ray through NDC (xn, yn) meets clip-space triangle t
 // (barycentrics solved in double), or +inf.
-double ray_hit_w(const glm::vec4* t, double xn, double yn, double near) {
+template <class Vec4>
+double ray_hit_w(const Vec4* t, double xn, double yn, double near) {
   // sum l_k (x_k - xn w_k) = 0, sum l_k (y_k - yn w_k) = 0, sum l_k = 1.
   double m[3][3], rhs[3] = {0, 0, 1};
   for (int k = 0; k < 3; ++k) {
@@ -51,7 +52,8 @@ double ray_hit_w(const glm::vec4* t, double xn, double yn, double near) {
 // Checks every covered pixel at a 5 x 5 grid of points (corners included): the nearest exact hit
 // must exist and lie no farther than the stored depth. Returns the number of covered pixels.
 // Triangles wholly beyond the near plane are skipped for samples outside their screen box.
-int expect_conservative(const OcclusionBuffer& buf, const std::vector<glm::vec4>& tris, double near) {
+template <class Vec4>
+int expect_conservative(const OcclusionBuffer& buf, const std::vector<Vec4>& tris, double near) {
   const int W = buf.width(), H = buf.height();
   struct Box {
     double x0, y0, x1, y1;
@@ -62,7 +64,7 @@ int expect_conservative(const OcclusionBuffer& buf, const std::vector<glm::vec4>
     if (tris[t].w > near && tris[t + 1].w > near && tris[t + 2].w > near) {
       b = {1e300, 1e300, -1e300, -1e300};
       for (int k = 0; k < 3; ++k) {
-        const glm::vec4& c = tris[t + static_cast<std::size_t>(k)];
+        const Vec4& c = tris[t + static_cast<std::size_t>(k)];
         const double xn = static_cast<double>(c.x) / c.w, yn = static_cast<double>(c.y) / c.w;
         b.x0 = std::min(b.x0, xn), b.x1 = std::max(b.x1, xn), b.y0 = std::min(b.y0, yn),
         b.y1 = std::max(b.y1, yn);
@@ -161,6 +163,21 @@ std::vector<glm::vec4> to_clip(const glm::mat4& m, const std::vector<glm::vec3>&
   std::vector<glm::vec4> out;
   for (std::uint32_t i : idx) out.push_back(m * glm::vec4(p[i], 1.0f));
   return out;
+}
+
+// The exact clip coordinates (double; the products of the float inputs are exact).
+std::vector<glm::dvec4> to_clip_exact(const glm::mat4& m, const std::vector<glm::vec3>& p,
+                                      const std::vector<std::uint32_t>& idx) {
+  std::vector<glm::dvec4> out;
+  for (std::uint32_t i : idx) out.push_back(glm::dmat4(m) * glm::dvec4(glm::dvec3(p[i]), 1.0));
+  return out;
+}
+
+// A camera at `eye` looking down -z, near 0.05 (a small near plane and large world coordinates
+// are where float transforms lose most: the products cancel to a small difference).
+glm::mat4 view_projection_at(const glm::vec3& eye) {
+  return perspective_matrix(glm::radians(60.0f), 1.5f, 0.05f, 100.0f, DepthConvention::standard) *
+         look_at_matrix(eye, eye + glm::vec3(0, 0, -1), glm::vec3(0, 1, 0));
 }
 
 TEST(OcclusionBuffer, RandomSoupsAreConservativeAgainstExactRays) {
@@ -488,6 +505,89 @@ TEST(OcclusionBuffer, UnionCoverageNeedsTheDrawBeyondTheNearPlane) {
   const OcclusionBuffer buf = union_only_buffer(vp, p, idx);
   EXPECT_EQ(buf.stats().union_draws, 0u);
   expect_conservative(buf, to_clip(vp, p, idx), 0.5);
+}
+
+TEST(OcclusionBuffer, LargeWorldCoordinatesAreConservativeAgainstExactGeometry) {
+  // Boxes and loose triangles (some crossing the near plane) a million units from the origin,
+  // checked against the exact (double) clip coordinates of the same float inputs, not against
+  // a float transform that would share the buffer's rounding.
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int round = 0; round < 6; ++round) {
+    const glm::vec3 eye(1.0e6f + 37.0f * static_cast<float>(round), 250.0f, -2.0e6f);
+    const glm::mat4 vp = view_projection_at(eye);
+    std::vector<glm::vec3> p;
+    std::vector<std::uint32_t> idx;
+    for (int b = 0; b < 4; ++b) {
+      const glm::vec3 c = eye + glm::vec3(u(rng) * 4.0f, u(rng) * 3.0f, -6.0f + u(rng) * 4.0f);
+      const glm::vec3 e(0.6f + std::fabs(u(rng)) * 2.0f, 0.6f + std::fabs(u(rng)) * 2.0f,
+                        0.5f + std::fabs(u(rng)));
+      box_mesh(c - e, c + e, p, idx);
+    }
+    for (int t = 0; t < 8; ++t) {
+      for (int k = 0; k < 3; ++k) {
+        p.push_back(eye + glm::vec3(u(rng) * 5.0f, u(rng) * 4.0f, -3.0f + u(rng) * 3.5f));
+        idx.push_back(static_cast<std::uint32_t>(p.size() - 1));
+      }
+    }
+    std::vector<std::uint32_t> opp(idx.size());
+    ASSERT_TRUE(build_opposite_vertices(idx, opp));
+    OcclusionBuffer buf;
+    ASSERT_EQ(buf.resize(96, 64), RasterStatus::ok);
+    ASSERT_EQ(buf.begin(0.05f), RasterStatus::ok);
+    ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
+    const int covered = expect_conservative(buf, to_clip_exact(vp, p, idx), 0.05);
+    EXPECT_GT(covered, 400) << "round " << round;
+  }
+}
+
+TEST(OcclusionBuffer, ProjectedBoxRectangleHoldsTheExactProjection) {
+  // The rectangle has no pixel of margin: it must still hold the pixel of every exact corner,
+  // and the nearest depth must not exceed the exact nearest corner's.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  const int W = 320, H = 180;
+  int checked = 0;
+  for (int round = 0; round < 2000; ++round) {
+    const float offset = round % 2 == 0 ? 0.0f : 3.0e5f;
+    const glm::vec3 eye(offset + u(rng) * 10.0f, u(rng) * 10.0f, offset * 0.5f);
+    const glm::mat4 vp = view_projection_at(eye);
+    const glm::vec3 c = eye + glm::vec3(u(rng) * 8.0f, u(rng) * 5.0f, -8.0f + u(rng) * 7.9f);
+    const glm::vec3 e(std::fabs(u(rng)) * 2.0f + 1e-3f, std::fabs(u(rng)) * 2.0f + 1e-3f,
+                      std::fabs(u(rng)) * 2.0f + 1e-3f);
+    const Aabb box{c - e, c + e};
+    const ProjectedBox r = project_box(vp, box, 0.05f, W, H, OcclusionProjection::perspective);
+    double nearest = std::numeric_limits<double>::infinity();
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    bool behind = false;
+    for (int i = 0; i < 8; ++i) {
+      const glm::dvec3 corner((i & 1) ? box.max.x : box.min.x, (i & 2) ? box.max.y : box.min.y,
+                              (i & 4) ? box.max.z : box.min.z);
+      const glm::dvec4 q = glm::dmat4(vp) * glm::dvec4(corner, 1.0);
+      behind |= !(q.w > 0.05);
+      nearest = std::min(nearest, q.w);
+      const double sx = (q.x / q.w + 1.0) * 0.5 * W, sy = (1.0 - q.y / q.w) * 0.5 * H;
+      x0 = std::min(x0, sx), x1 = std::max(x1, sx), y0 = std::min(y0, sy), y1 = std::max(y1, sy);
+    }
+    if (behind) {
+      EXPECT_TRUE(r.crosses_near) << "round " << round;
+      continue;
+    }
+    if (r.crosses_near || r.offscreen) continue;
+    ++checked;
+    EXPECT_LE(static_cast<double>(r.nearest), nearest) << "round " << round;
+    const auto pixel = [](double v, int limit) {
+      return static_cast<int>(std::floor(std::clamp(v, 0.0, limit - 1.0)));
+    };
+    EXPECT_LE(r.rect.x0, pixel(x0, W)) << "round " << round;
+    EXPECT_GE(r.rect.x1, pixel(x1, W)) << "round " << round;
+    EXPECT_LE(r.rect.y0, pixel(y0, H)) << "round " << round;
+    EXPECT_GE(r.rect.y1, pixel(y1, H)) << "round " << round;
+    // And no wider than the touched pixels plus one on each side for the 1e-6 slack.
+    EXPECT_GE(r.rect.x0, pixel(x0, W) - 1) << "round " << round;
+    EXPECT_LE(r.rect.x1, pixel(x1, W) + 1) << "round " << round;
+  }
+  EXPECT_GT(checked, 1000);
 }
 
 TEST(OppositeVertices, ManifoldNonManifoldAndSizes) {

@@ -120,7 +120,7 @@ struct OcclusionRect {
 
 /// A box projected for an occlusion test: its covering pixel rectangle and nearest depth.
 struct ProjectedBox {
-  OcclusionRect rect;        ///< Pixels its projection can touch (one pixel of margin), clamped.
+  OcclusionRect rect;        ///< Pixels its projection touches (corners in double), clamped.
   float nearest{0.0f};       ///< Smallest depth (clip w, or w' when orthographic) of its corners.
   float area{0.0f};          ///< On-screen part of its rectangle as a fraction of the screen.
   bool crosses_near{false};  ///< Some corner is at or before the near plane (never hidden).
@@ -130,7 +130,8 @@ struct ProjectedBox {
 /// Projects an AABB under clip = clip_from_world * (p, 1) for a width x height buffer, depth as
 /// `mode` measures it. A box with a corner at depth <= near, or non-finite, crosses the near
 /// plane. The eight corners come from one matrix product and the column sums scaled by the
-/// extent; the one-pixel margin absorbs their rounding.
+/// extent, in double (exact products of the float inputs), so the rectangle holds exactly the
+/// pixels the projection touches, up to a margin far above double rounding.
 [[nodiscard]] ProjectedBox project_box(const glm::mat4& clip_from_world, const Aabb& box, float near,
                                        int width, int height,
                                        OcclusionProjection mode = OcclusionProjection::perspective) noexcept;
@@ -205,7 +206,9 @@ class OcclusionBuffer {
  private:
   // Clips, sets up and rasterises one triangle of encoded clip vertices; opposite[i] is the
   // neighbour's vertex across edge i where has_opposite[i].
-  void draw_triangle(const glm::vec4* v, const glm::vec4* opposite, const bool* has_opposite);
+  // relative_error: bound of each clip coordinate's relative error against the exact geometry.
+  void draw_triangle(const glm::vec4* v, const glm::vec4* opposite, const bool* has_opposite,
+                     double relative_error);
   // The clip vertex i of the current draw, transformed on first use (stamped).
   const glm::vec4& transformed(const glm::mat4& m, std::span<const glm::vec3> positions, std::uint32_t i);
   // Union coverage of one draw (occlusion_union.cpp); `forced` skips the small-triangle test.
