@@ -58,6 +58,8 @@ inline double orient(const Screen& a, const Screen& b, const Screen& c) noexcept
 bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> positions,
                                  std::span<const std::uint32_t> indices,
                                  std::span<const std::uint32_t> opposite, bool forced) {
+  // Too few triangles for the automatic rule (a box's 12): decided before any vertex is touched.
+  if (!forced && indices.size() / 3 < union_min_triangles) return false;
   const std::size_t n = positions.size();
   const double W = width_, H = height_;
   const double near = static_cast<double>(near_) * (1.0 + 1e-6);
