@@ -75,6 +75,22 @@ void split_oversize_objects(std::vector<BoxPrimitive>& prims, std::vector<std::u
 
 }  // namespace
 
+void build_flat_bvh(std::span<const BoxPrimitive> prims, std::uint32_t leaf, const CullUnits& units,
+                    FlatBvh& out) {
+  out = FlatBvh{};
+  if (prims.empty()) return;
+  BvhConfig bc;
+  bc.max_leaf_size = leaf;
+  Bvh bvh;
+  try {
+    bvh = Bvh::build(prims, bc);
+  } catch (const SpatialBuildError& e) {
+    throw std::invalid_argument(std::string("building the bvh for culling failed: ") + e.what());
+  }
+  // The fast-path layout is all cull() reads: the index itself is not kept.
+  out.build(bvh, units.triangles, units.node.size());
+}
+
 std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits& units, DynamicState& dyn,
                                      SpatialStructures& out) {
   // Objects with empty bounds (no triangles) are never visible and stay out of the index, as do
@@ -88,8 +104,24 @@ std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits
     split_oversize_objects(prims, out.overflow);
     for (const std::uint32_t o : out.overflow) dyn.tree_ref[o] = DynamicState::overflow;
   }
-  if (prims.empty()) return 0;  // an empty scene keeps the empty variant: nothing to traverse
   const std::uint32_t leaf = std::max<std::uint32_t>(1, config.leaf_size);
+  if (config.structure == CullStructure::bvh) {
+    // Objects that moved recently go into the moving tree, the others into the static one.
+    std::vector<BoxPrimitive> moving;
+    std::size_t kept = 0;
+    for (const BoxPrimitive& p : prims) {
+      if (dyn.moved_recently(p.id)) {
+        moving.push_back(p);
+      } else {
+        prims[kept++] = p;
+      }
+    }
+    prims.resize(kept);
+    build_flat_bvh(prims, leaf, units, out.flat_bvh);
+    build_flat_bvh(moving, leaf, units, out.moving_bvh);
+    return out.flat_bvh.nodes.size();
+  }
+  if (prims.empty()) return 0;  // an empty scene keeps the empty variant: nothing to traverse
   try {
     build_spatial_index(config.structure, prims, leaf, out);
   } catch (const SpatialBuildError& e) {
@@ -102,12 +134,6 @@ std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits
         (config.structure == CullStructure::octree || config.structure == CullStructure::quadtree)
             ? static_cast<std::uint32_t>(i)
             : 0u;
-  }
-  if (const Bvh* bvh = std::get_if<Bvh>(&out.index)) {
-    out.flat_bvh.build(*bvh, units.triangles, units.node.size());
-    // The fast path's layout is all cull() reads: the index itself is not kept.
-    out.index = std::monostate{};
-    return out.flat_bvh.nodes.size();
   }
   std::size_t nodes = 0;
   visit_spatial_index(out, [&](const auto& index) {

@@ -52,7 +52,8 @@ struct CullUnits {
   std::vector<Aabb> aabb;                     // world box as of the last update()
   std::vector<Aabb> local_aabb;               // local box (mesh bounds or ObjectDesc::local_bounds)
   std::vector<glm::mat4> world;               // local-to-world matrix as of the last set_world()
-  std::vector<float> cx, cy, cz, ex, ey, ez;  // SoA of aabb (centre / half extent)
+  std::vector<float> cx, cy, cz, ex, ey, ez;  // SoA of aabb (centre / half extent); kept current by
+                                              // update() for the flat structure only (its traversal)
   std::vector<std::uint32_t> triangles;       // per object
   std::vector<std::uint32_t> cluster_begin;   // objects + 1 entries
   std::vector<std::uint32_t> cell;            // per object: cell or no_index
@@ -208,11 +209,20 @@ struct FlatBvh {
   std::vector<std::uint32_t> leaf_of_slot;            // leaf node holding each slot
   std::vector<std::uint8_t> node_dirty;               // per node: a box below changed since refit()
   double weighted_area{-1.0};                         // SAH sum: weight x area over the nodes (< 0: not yet)
+  std::uint32_t dead{0};  // emptied slots (objects removed or moved out): traversals skip them
   void build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles, std::size_t ids_total);
   /// Writes object `id`'s box into its leaf slot (SoA) in place.
   void set_box(std::uint32_t id, const Aabb& box) noexcept;
-  /// Empties the leaf slot of object `id` (a removed object: its box can be seen by nothing).
-  void clear_box(std::uint32_t id) noexcept;
+  /// Empties the leaf slot of object `id` and forgets it (slot_of = no_index): a removed object,
+  /// or one that moved into the other tree. The slot's box can be seen by nothing, and range
+  /// emission skips it (negative extent).
+  void kill(std::uint32_t id) noexcept;
+  /// True when object `id` has a live slot here.
+  [[nodiscard]] bool holds(std::uint32_t id) const noexcept {
+    return id < slot_of.size() && slot_of[id] != no_index;
+  }
+  /// Live slots.
+  [[nodiscard]] std::size_t live() const noexcept { return ids.size() - dead; }
   /// Recomputes the boxes of the nodes above changed slots bottom-up (unions of the objects'
   /// min/max boxes, as Bvh::build makes them); returns the SAH cost (traversal and intersection
   /// cost 1, relative to the root's area), as Bvh::sah_cost().
@@ -233,17 +243,26 @@ struct FlatBvhResult {
 struct ViewScratch;
 /// One view through FlatBvh: marks kept objects visible in `out` and appends them to the
 /// survivors. `scratch` holds >= max_leaf_size Containment bytes; node_hints may be null.
+/// `stamp`: record the visited nodes for the hierarchical occlusion pass (the static tree only).
 FlatBvhResult frustum_flat_bvh(const FlatBvh& tree, const PlaneSet& planes, CoherencyHint* node_hints,
-                               SimdLevel simd, ViewScratch& vs, CullReason* out, Containment* scratch);
+                               SimdLevel simd, ViewScratch& vs, CullReason* out, Containment* scratch,
+                               bool stamp = true);
 
 /// Changes recorded by the object API and what the configured structure needs to follow them
 /// (culler_objects.cpp; see "Engine objects and the update model" in culler.hpp).
 struct DynamicState {
   static constexpr std::uint8_t live = 0, removed = 1, free_id = 2;
   static constexpr std::uint32_t overflow = no_index - 1;  // tree_ref: tested directly, not in the tree
-  std::vector<std::uint8_t> state;         // per id: live, removed (still referenced) or free_id
-  std::vector<std::uint8_t> dirty;         // per id: in `moved`
-  std::vector<std::uint32_t> moved;        // ids given a matrix since the last update()
+  std::vector<std::uint8_t> state;        // per id: live, removed (still referenced) or free_id
+  std::vector<std::uint32_t> move_stamp;  // per id: update number that applies its last move (0 never)
+  /// A set_world() waiting for update(): the object's new world box, computed by set_world() (it
+  /// reads the local box to check the matrix anyway), so update() touches no per-id matrix.
+  struct PendingMove {
+    std::uint32_t id;
+    std::uint32_t first;  // 1 for the id's first set_world() since the last update()
+    Aabb box;
+  };
+  std::vector<PendingMove> moved;          // set_world() calls since the last update(), in order
   std::vector<std::uint32_t> added;        // ids added since the last update()
   std::vector<std::uint32_t> removed_ids;  // ids removed since the last update()
   std::vector<std::uint32_t> free_ids;     // reusable ids
@@ -260,15 +279,25 @@ struct DynamicState {
   std::size_t loose_overflow{0};   // loose trees: objects outside the root's loose box
   std::uint64_t layout{1};         // advanced whenever contexts must grow (ids, nodes)
   std::size_t context_ids{0};      // ids a context is sized for (>= the id count)
-  double bvh_built_sah{0.0};       // FlatBvh::refit() cost right after the last build
+  std::uint32_t updates{0};        // update() calls that applied changes (move_stamp's clock)
+  double bvh_built_sah{0.0};       // moving tree: FlatBvh::refit() cost right after its last build
   double bvh_sah{0.0};             // and after the last refit
+  bool bvh_built{false};           // BVH: rebuild_structure() ran (the trees exist, maybe empty)
   bool pending{false};
   bool clustered_any{false};
+  /// Updates after its last move past which an object counts as settled: a full BVH rebuild puts
+  /// it back into the static tree.
+  static constexpr std::uint32_t settle_updates = 64;
+
+  /// True when object o moved (or was added) within the last settle_updates updates.
+  [[nodiscard]] bool moved_recently(std::uint32_t o) const noexcept {
+    return move_stamp[o] != 0 && updates - move_stamp[o] < settle_updates;
+  }
 
   /// Calls f on every array.
   template <class F>
   void for_each_buffer(F&& f) const {
-    apply_to_each(f, state, dirty, moved, added, removed_ids, free_ids, quarantine);
+    apply_to_each(f, state, move_stamp, moved, added, removed_ids, free_ids, quarantine);
     apply_to_each(f, detached, side, side_pos, tree_ref, occluder);
   }
 };
@@ -328,6 +357,10 @@ void rebuild_structure(CullerImpl& c);
 /// (culler_build.cpp).
 std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits& units, DynamicState& dyn,
                                      SpatialStructures& out);
+/// Builds a binned-SAH BVH over `prims` and lays it out as `out` (empty prims: an empty layout;
+/// culler_build.cpp). Throws std::invalid_argument on bad bounds.
+void build_flat_bvh(std::span<const BoxPrimitive> prims, std::uint32_t leaf, const CullUnits& units,
+                    FlatBvh& out);
 
 /// A narrowed frustum of the portal stage, linked per cell.
 struct PortalFrustum {

@@ -51,17 +51,19 @@ void Culler::structure_nodes(std::uint32_t max_depth, std::vector<StructureNode>
     return;
   }
   if (s.config.structure == CullStructure::bvh) {
-    // The fast-path layout is the BVH (refit as objects move): preorder, depth from a stack.
-    const detail::FlatBvh& t = s.spatial->flat_bvh;
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;
-    if (!t.nodes.empty()) stack.push_back({0u, 0u});
-    while (!stack.empty()) {
-      const auto [n, depth] = stack.back();
-      stack.pop_back();
-      out.push_back({t.nodes[n].box, depth});
-      if (t.nodes[n].count > 0 || depth >= max_depth) continue;
-      stack.push_back({t.nodes[n].first, depth + 1});
-      stack.push_back({n + 1, depth + 1});
+    // The fast-path layouts: the static tree, then the moving tree (refit as objects move);
+    // preorder, depth from a stack.
+    for (const detail::FlatBvh* t : {&s.spatial->flat_bvh, &s.spatial->moving_bvh}) {
+      std::vector<std::pair<std::uint32_t, std::uint32_t>> stack;
+      if (!t->nodes.empty()) stack.push_back({0u, 0u});
+      while (!stack.empty()) {
+        const auto [n, depth] = stack.back();
+        stack.pop_back();
+        out.push_back({t->nodes[n].box, depth});
+        if (t->nodes[n].count > 0 || depth >= max_depth) continue;
+        stack.push_back({t->nodes[n].first, depth + 1});
+        stack.push_back({n + 1, depth + 1});
+      }
     }
     return;
   }

@@ -24,7 +24,7 @@ bool finite_matrix(const glm::mat4& m) noexcept {
 
 // True when `world` maps `local` to a finite box (so transform() cannot overflow float) and its
 // last row is finite: each row's |t| + reach * sum |m| stays below 1e38 (NaN fails the test).
-// Cheaper than transforming the box, which set_world() would otherwise do twice per move.
+// add_object() checks with it; set_world() checks the world box it computes instead.
 bool maps_finite(const Aabb& local, const glm::mat4& world) noexcept {
   const glm::vec3 l = glm::max(glm::max(glm::abs(local.min), glm::abs(local.max)), glm::vec3(1.0f));
   const float reach = std::max(std::max(l.x, l.y), l.z);
@@ -33,6 +33,11 @@ bool maps_finite(const Aabb& local, const glm::mat4& world) noexcept {
                     reach * (std::fabs(world[0][r]) + std::fabs(world[1][r]) + std::fabs(world[2][r]));
     if (!(s < 1e38f)) return false;
   }
+  return std::isfinite(world[0][3]) && std::isfinite(world[1][3]) && std::isfinite(world[2][3]) &&
+         std::isfinite(world[3][3]);
+}
+
+bool finite_last_row(const glm::mat4& world) noexcept {
   return std::isfinite(world[0][3]) && std::isfinite(world[1][3]) && std::isfinite(world[2][3]) &&
          std::isfinite(world[3][3]);
 }
@@ -129,13 +134,9 @@ void apply_remove(CullerImpl& c, std::uint32_t o) {
       d.tree_ref[o] = no_index;
     }
   } else if (st == CullStructure::bvh) {
-    FlatBvh& fb = c.spatial->flat_bvh;
-    if (o < fb.slot_of.size() && fb.slot_of[o] != no_index) {
-      fb.clear_box(o);
-      detach(d, o);
-      ++d.removed_in_tree;
-      referenced = true;
-    }
+    // Its slot is emptied (traversals skip it), so no structure refers to the id any more.
+    if (c.spatial->flat_bvh.holds(o)) c.spatial->flat_bvh.kill(o);
+    if (c.spatial->moving_bvh.holds(o)) c.spatial->moving_bvh.kill(o);
   } else if (static_index(st)) {
     if (d.tree_ref[o] != no_index) {
       detach(d, o);
@@ -160,16 +161,26 @@ void apply_remove(CullerImpl& c, std::uint32_t o) {
   }
 }
 
-// Applies a new matrix (already in units.world) to object o and its structure entry.
-void apply_move(CullerImpl& c, std::uint32_t o) {
+// Asks for the cache lines apply_move() will write and read for object o.
+void prefetch_move(const CullerImpl& c, std::uint32_t o) noexcept {
+  __builtin_prefetch(&c.units.aabb[o], 1);
+  if (c.config.structure == CullStructure::bvh) {
+    const FlatBvh& mb = c.spatial->moving_bvh;
+    if (o < mb.slot_of.size()) __builtin_prefetch(&mb.slot_of[o]);
+  }
+}
+
+// Applies a new matrix (already in units.world; `box` = its world box) to object o and its
+// structure entry.
+void apply_move(CullerImpl& c, std::uint32_t o, const Aabb& box) {
   DynamicState& d = c.dyn;
   CullUnits& u = c.units;
-  u.aabb[o] = transform(u.local_aabb[o], u.world[o]);
-  write_object_soa(u, o);
-  move_clusters(u, o);
-  // Its cell and the cells it touches were decided for the old box: left to the frustum stage.
-  u.cell[o] = no_index;
+  u.aabb[o] = box;
   const CullStructure st = c.config.structure;
+  if (st == CullStructure::flat) write_object_soa(u, o);  // only the flat traversal reads it
+  if (!u.clusters.empty()) move_clusters(u, o);
+  // Its cell and the cells it touches were decided for the old box: left to the frustum stage.
+  if (!c.portals.cell_bounds.empty()) u.cell[o] = no_index;
   if (loose_index(st)) {
     if (d.tree_ref[o] != no_index) {
       with_loose_tree(*c.spatial, [&](auto& tree) {
@@ -180,8 +191,15 @@ void apply_move(CullerImpl& c, std::uint32_t o) {
       });
     }
   } else if (st == CullStructure::bvh) {
-    FlatBvh& fb = c.spatial->flat_bvh;
-    if (o < fb.slot_of.size() && fb.slot_of[o] != no_index) fb.set_box(o, u.aabb[o]);
+    // In the moving tree: refit in place. Otherwise it leaves the static tree (if there) and
+    // waits in the side list for the next rebuild of the moving tree.
+    FlatBvh& mb = c.spatial->moving_bvh;
+    if (mb.holds(o)) {
+      mb.set_box(o, u.aabb[o]);
+      return;
+    }
+    if (c.spatial->flat_bvh.holds(o)) c.spatial->flat_bvh.kill(o);
+    if (d.bvh_built) side_add(d, o);
   } else if (static_index(st)) {
     if (d.tree_ref[o] == 0) {
       detach(d, o);
@@ -196,9 +214,11 @@ bool apply_add(CullerImpl& c, std::uint32_t o) {
   DynamicState& d = c.dyn;
   CullUnits& u = c.units;
   u.aabb[o] = transform(u.local_aabb[o], u.world[o]);
-  write_object_soa(u, o);
   const CullStructure st = c.config.structure;
-  if (st == CullStructure::flat) return true;
+  if (st == CullStructure::flat) {
+    write_object_soa(u, o);
+    return true;
+  }
   if (loose_index(st)) {
     bool built = false;
     with_loose_tree(*c.spatial, [&](auto& tree) {
@@ -211,11 +231,60 @@ bool apply_add(CullerImpl& c, std::uint32_t o) {
     });
     return built;
   }
-  const bool built = st == CullStructure::bvh ? !c.spatial->flat_bvh.nodes.empty()
-                                              : !std::holds_alternative<std::monostate>(c.spatial->index);
+  const bool built =
+      st == CullStructure::bvh ? d.bvh_built : !std::holds_alternative<std::monostate>(c.spatial->index);
   if (st != CullStructure::graph && !built) return false;
   side_add(d, o);
   return true;
+}
+
+// Rebuilds the BVH's moving tree over its live members and the side list (objects that left the
+// static tree or were added since), emptying the side list. O(m log m) for m moving objects.
+void rebuild_moving_tree(CullerImpl& c) {
+  DynamicState& d = c.dyn;
+  const CullUnits& u = c.units;
+  FlatBvh& mb = c.spatial->moving_bvh;
+  std::vector<BoxPrimitive> prims;
+  prims.reserve(mb.live() + d.side.size());
+  for (std::size_t i = 0; i < mb.ids.size(); ++i) {
+    if (mb.ex[i] >= 0.0f) prims.push_back({mb.ids[i], u.aabb[mb.ids[i]]});
+  }
+  for (const std::uint32_t o : d.side) {
+    d.side_pos[o] = no_index;
+    if (!u.aabb[o].empty()) prims.push_back({o, u.aabb[o]});
+  }
+  d.side.clear();
+  build_flat_bvh(prims, std::max<std::uint32_t>(1, c.config.leaf_size), u, mb);
+  d.bvh_built_sah = d.bvh_sah = mb.refit();
+}
+
+// Members of the moving tree and side list that have settled (not moved for settle_updates).
+std::size_t settled_moving(const CullerImpl& c) {
+  const DynamicState& d = c.dyn;
+  const FlatBvh& mb = c.spatial->moving_bvh;
+  std::size_t settled = 0;
+  for (std::size_t i = 0; i < mb.ids.size(); ++i) {
+    if (mb.ex[i] >= 0.0f && !d.moved_recently(mb.ids[i])) ++settled;
+  }
+  for (const std::uint32_t o : d.side) settled += d.moved_recently(o) ? 0 : 1;
+  return settled;
+}
+
+// SAH cost of the two trees culled side by side (traversal and intersection cost 1, relative to
+// the area of the union of their roots): what a frustum query costs against a fresh single tree.
+double bvh_sah_cost(const SpatialStructures& s) noexcept {
+  Aabb all;
+  double weighted = 0.0;
+  for (const FlatBvh* t : {&s.flat_bvh, &s.moving_bvh}) {
+    if (t->nodes.empty()) continue;
+    all.expand(t->nodes[0].box);
+    weighted += std::max(0.0, t->weighted_area);
+  }
+  if (all.empty()) return 0.0;
+  const glm::dvec3 e = glm::dvec3(all.max) - glm::dvec3(all.min);
+  const double area = 2.0 * (e.x * e.y + e.y * e.z + e.z * e.x);
+  return area > 0.0 ? weighted / area
+                    : static_cast<double>(s.flat_bvh.nodes.size() + s.moving_bvh.nodes.size());
 }
 
 }  // namespace
@@ -228,6 +297,7 @@ void rebuild_structure(CullerImpl& c) {
   s.index = std::monostate{};
   s.overflow.clear();
   s.flat_bvh = FlatBvh{};
+  s.moving_bvh = FlatBvh{};
   std::fill(d.tree_ref.begin(), d.tree_ref.end(), no_index);
   c.structure_nodes = build_spatial_structures(c.config, c.units, d, s);
   for (const std::uint32_t o : d.side) d.side_pos[o] = no_index;
@@ -238,7 +308,11 @@ void rebuild_structure(CullerImpl& c) {
   d.loose_overflow = 0;
   for (const std::uint32_t o : d.quarantine) release_id(c, o);
   d.quarantine.clear();
-  if (!s.flat_bvh.nodes.empty()) d.bvh_built_sah = d.bvh_sah = s.flat_bvh.refit();
+  if (c.config.structure == CullStructure::bvh) {
+    d.bvh_built = true;
+    (void)s.flat_bvh.refit();  // sums its SAH weights (bvh_sah_cost() reads them)
+    d.bvh_built_sah = d.bvh_sah = s.moving_bvh.refit();
+  }
   with_loose_tree(s, [&](const auto& tree) {
     for (std::uint32_t o = 0; o < d.tree_ref.size(); ++o) {
       if (d.tree_ref[o] != no_index && tree.in_overflow(d.tree_ref[o])) ++d.loose_overflow;
@@ -251,7 +325,7 @@ void init_dynamic_state(CullerImpl& c) {
   DynamicState& d = c.dyn;
   const std::size_t n = c.units.node.size();
   d.state.assign(n, DynamicState::live);
-  d.dirty.assign(n, 0);
+  d.move_stamp.assign(n, 0);
   d.detached.assign(n, 0);
   d.side_pos.assign(n, no_index);
   d.occluder.assign(n, OccluderMesh{});
@@ -292,11 +366,12 @@ void Culler::reserve_objects(std::size_t objects) {
   u.node.reserve(objects), u.object_mesh.reserve(objects), u.aabb.reserve(objects);
   u.local_aabb.reserve(objects), u.world.reserve(objects), u.triangles.reserve(objects);
   u.cluster_begin.reserve(objects + 1), u.cell.reserve(objects), u.touch_begin.reserve(objects + 1);
-  d.state.reserve(objects), d.dirty.reserve(objects), d.detached.reserve(objects);
+  d.state.reserve(objects), d.move_stamp.reserve(objects), d.detached.reserve(objects);
   d.side_pos.reserve(objects), d.tree_ref.reserve(objects), d.occluder.reserve(objects);
   d.moved.reserve(objects), d.added.reserve(objects), d.side.reserve(objects);
   d.removed_ids.reserve(objects);
   c.spatial->flat_bvh.slot_of.reserve(objects);
+  c.spatial->moving_bvh.slot_of.reserve(objects);
   if (objects > d.context_ids) {
     d.context_ids = objects;
     ++d.layout;
@@ -343,12 +418,14 @@ ObjectStatus Culler::add_object(const ObjectDesc& desc, ObjectId& id) {
     u.touch_begin.push_back(u.touch_begin.empty() ? 0u : u.touch_begin.back());
     if (u.touch_begin.size() == 1) u.touch_begin.push_back(0);
     d.state.push_back(detail::DynamicState::free_id);
-    d.dirty.push_back(0);
+    d.move_stamp.push_back(0);
     d.detached.push_back(0);
     d.side_pos.push_back(detail::no_index);
     d.tree_ref.push_back(detail::no_index);
     d.occluder.emplace_back();
-    if (!c.spatial->flat_bvh.nodes.empty()) c.spatial->flat_bvh.slot_of.push_back(detail::no_index);
+    for (detail::FlatBvh* t : {&c.spatial->flat_bvh, &c.spatial->moving_bvh}) {
+      if (!t->nodes.empty()) t->slot_of.push_back(detail::no_index);
+    }
     if (u.node.size() > d.context_ids) {
       // Contexts hold per-id arrays sized for context_ids: they grow at their next cull().
       d.context_ids = std::max(u.node.capacity(), 2 * u.node.size());
@@ -364,6 +441,7 @@ ObjectStatus Culler::add_object(const ObjectDesc& desc, ObjectId& id) {
   u.cell[o] = detail::no_index;
   d.state[o] = detail::DynamicState::live;
   d.tree_ref[o] = detail::no_index;
+  d.move_stamp[o] = d.updates + 1;  // a new object counts as moving (the BVH's moving tree)
   d.occluder[o] = m;
   if (m.positions.size() > d.max_occluder_vertices) {
     d.max_occluder_vertices = m.positions.size();
@@ -389,12 +467,14 @@ ObjectStatus Culler::set_world(ObjectId id, const glm::mat4& world) {
   detail::CullerImpl& c = *impl_;
   detail::DynamicState& d = c.dyn;
   if (id >= d.state.size() || d.state[id] != detail::DynamicState::live) return ObjectStatus::invalid_id;
-  if (!detail::maps_finite(c.units.local_aabb[id], world)) return ObjectStatus::non_finite;
+  // The world box, computed here where the local box is read anyway; a matrix that makes it
+  // non-finite (NaN, infinity, float overflow) is refused.
+  const Aabb box = transform(c.units.local_aabb[id], world);
+  if (!detail::finite_box(box) || !detail::finite_last_row(world)) return ObjectStatus::non_finite;
   c.units.world[id] = world;
-  if (d.dirty[id] == 0) {
-    d.dirty[id] = 1;
-    d.moved.push_back(id);  // reserved: one per id
-  }
+  const bool first = d.move_stamp[id] != d.updates + 1;
+  d.move_stamp[id] = d.updates + 1;               // applied by the next update()
+  d.moved.push_back({id, first ? 1u : 0u, box});  // reserved one per id (repeats may grow it)
   d.pending = true;
   return ObjectStatus::ok;
 }
@@ -405,7 +485,13 @@ UpdateStats Culler::update() {
   detail::DynamicState& d = c.dyn;
   UpdateStats st;
   st.sah_ratio = 1.0;
-  if (!d.pending) return st;
+  if (!d.pending) {
+    if (c.config.structure == CullStructure::bvh) {
+      st.moving = static_cast<std::uint32_t>(c.spatial->moving_bvh.live() + d.side.size());
+    }
+    return st;
+  }
+  ++d.updates;  // the clock of move_stamp: this update applies the stamps set since the last one
   const CullStructure structure = c.config.structure;
   bool refit = false;
   for (const std::uint32_t o : d.removed_ids) {
@@ -415,11 +501,16 @@ UpdateStats Culler::update() {
     refit = true;
   }
   d.removed_ids.clear();
-  for (const std::uint32_t o : d.moved) {
-    d.dirty[o] = 0;
-    if (d.state[o] != detail::DynamicState::live) continue;
-    detail::apply_move(c, o);
-    ++st.moved;
+  // Moved ids are scattered over per-id arrays larger than the caches: their entries are fetched
+  // a few moves ahead. Repeated set_world() calls of one id apply in order (the last one wins).
+  constexpr std::size_t ahead = 8;
+  const std::size_t moves = d.moved.size();
+  for (std::size_t k = 0; k < moves; ++k) {
+    if (k + ahead < moves) detail::prefetch_move(c, d.moved[k + ahead].id);
+    const detail::DynamicState::PendingMove& m = d.moved[k];
+    if (d.state[m.id] != detail::DynamicState::live) continue;
+    detail::apply_move(c, m.id, m.box);
+    st.moved += m.first;
     refit = true;
   }
   d.moved.clear();
@@ -437,18 +528,25 @@ UpdateStats Culler::update() {
     detail::rebuild_structure(c);
     st.rebuilt = true;
   } else if (structure == CullStructure::bvh) {
+    // Only the moving tree is refit; the static tree keeps its boxes (emptied slots included).
     detail::FlatBvh& fb = c.spatial->flat_bvh;
-    if (refit && !fb.nodes.empty()) {
-      d.bvh_sah = fb.refit();
-    }
+    detail::FlatBvh& mb = c.spatial->moving_bvh;
+    if (refit && !mb.nodes.empty()) d.bvh_sah = mb.refit();
     st.sah_ratio = d.bvh_built_sah > 0.0 ? d.bvh_sah / d.bvh_built_sah : 1.0;
-    const std::size_t n = d.state.size();
-    if (st.sah_ratio > bvh_rebuild_factor || d.side.size() > std::max<std::size_t>(64, n / 64) ||
-        d.removed_in_tree > n / 8) {
+    const std::size_t moving = mb.live() + d.side.size();
+    if (fb.dead > std::max<std::size_t>(64, fb.ids.size() / 16)) {
+      // Many objects left the static tree: rebuild both, settled objects back into the static one.
       detail::rebuild_structure(c);
       st.rebuilt = true;
+    } else if (st.sah_ratio > bvh_rebuild_factor || d.side.size() > std::max<std::size_t>(64, moving / 8) ||
+               mb.dead > std::max<std::size_t>(64, mb.live() / 8)) {
+      if (detail::settled_moving(c) > std::max<std::size_t>(64, moving / 2)) {
+        detail::rebuild_structure(c);
+      } else {
+        detail::rebuild_moving_tree(c);
+      }
+      st.rebuilt = true;
     }
-    st.sah_cost = d.bvh_sah;
   } else if (detail::loose_index(structure)) {
     // Objects outside the root's loose box are tested one by one: rebuild over the objects'
     // current bounds once many have wandered out.
@@ -467,6 +565,11 @@ UpdateStats Culler::update() {
       detail::rebuild_structure(c);
       st.rebuilt = true;
     }
+  }
+  if (structure == CullStructure::bvh) {
+    st.sah_ratio = d.bvh_built_sah > 0.0 ? d.bvh_sah / d.bvh_built_sah : 1.0;
+    st.sah_cost = detail::bvh_sah_cost(*c.spatial);
+    st.moving = static_cast<std::uint32_t>(c.spatial->moving_bvh.live() + d.side.size());
   }
   st.ms = detail::ms_since(t0);
   return st;

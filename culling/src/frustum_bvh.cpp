@@ -28,6 +28,7 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
     triangle_prefix[i + 1] = triangle_prefix[i] + object_triangles[ids[i]];
   }
   slot_of.assign(ids_total, no_index);
+  dead = 0;
   for (std::size_t i = 0; i < n; ++i) slot_of[ids[i]] = static_cast<std::uint32_t>(i);
   leaf_box.assign(lb.begin(), lb.end());
   leaf_of_slot.assign(n, 0);
@@ -63,13 +64,16 @@ void FlatBvh::set_box(std::uint32_t id, const Aabb& box) noexcept {
   node_dirty[leaf_of_slot[i]] = 1;
 }
 
-void FlatBvh::clear_box(std::uint32_t id) noexcept {
-  // A negative extent marks an empty box: the batch kernel reports it outside every frustum.
+void FlatBvh::kill(std::uint32_t id) noexcept {
+  // A negative extent marks an empty box: the batch kernel reports it outside every frustum, and
+  // range emission skips it.
   const std::uint32_t i = slot_of[id];
   cx[i] = cy[i] = cz[i] = 0.0f;
   ex[i] = ey[i] = ez[i] = -1.0f;
   leaf_box[i] = Aabb{};
   node_dirty[leaf_of_slot[i]] = 1;
+  slot_of[id] = no_index;
+  ++dead;
 }
 
 namespace {
@@ -99,32 +103,38 @@ double FlatBvh::refit() noexcept {
   // makes them, not of the SoA centre/extent copies, so a refit tree bounds what a fresh build
   // bounds. Preorder: both children of node k have larger indices, so a reverse sweep refits
   // bottom-up; only nodes with a changed box below are recomputed (the flags are cleared as the
-  // parent reads them), and the SAH sum follows their area changes.
+  // parent reads them), and the SAH sum follows their area changes (summed in a local: through
+  // the member, every node would wait on the previous node's store).
+  double wa = weighted_area;
+  BvhNode* const ns = nodes.data();
+  std::uint8_t* const dirty = node_dirty.data();
+  const Aabb* const boxes = leaf_box.data();
   for (std::size_t k = nodes.size(); k-- > 0;) {
-    BvhNode& nd = nodes[k];
+    BvhNode& nd = ns[k];
     glm::vec3 lo, hi;
     if (nd.count > 0) {
-      if (node_dirty[k] == 0) continue;
+      if (dirty[k] == 0) continue;
       lo = glm::vec3(std::numeric_limits<float>::infinity());
       hi = glm::vec3(-std::numeric_limits<float>::infinity());
       for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
-        lo = glm::min(lo, leaf_box[i].min);
-        hi = glm::max(hi, leaf_box[i].max);
+        lo = glm::min(lo, boxes[i].min);
+        hi = glm::max(hi, boxes[i].max);
       }
     } else {
       const std::uint32_t a = static_cast<std::uint32_t>(k) + 1u, b = nd.first;
-      if ((node_dirty[a] | node_dirty[b]) == 0) continue;
-      node_dirty[a] = node_dirty[b] = 0;
-      node_dirty[k] = 1;
-      lo = glm::min(nodes[a].box.min, nodes[b].box.min);
-      hi = glm::max(nodes[a].box.max, nodes[b].box.max);
+      if ((dirty[a] | dirty[b]) == 0) continue;
+      dirty[a] = dirty[b] = 0;
+      dirty[k] = 1;
+      lo = glm::min(ns[a].box.min, ns[b].box.min);
+      hi = glm::max(ns[a].box.max, ns[b].box.max);
     }
     const double before = surface_area(nd.box);
     nd.box.min = lo;
     nd.box.max = hi;
-    weighted_area += sah_weight(nd) * (surface_area(nd.box) - before);
+    wa += sah_weight(nd) * (surface_area(nd.box) - before);
   }
-  node_dirty[0] = 0;
+  weighted_area = wa;
+  dirty[0] = 0;
   const double root = surface_area(nodes[0].box);
   return root > 0.0 ? weighted_area / root : static_cast<double>(nodes.size());
 }
@@ -161,10 +171,21 @@ FlatBvhResult traverse(const FlatBvh& t, const PlaneSet& planes, CoherencyHint* 
     if (c == Containment::inside) {
       ++res.nodes_inside;
       const std::uint32_t b = t.range_begin[it.node], e = t.range_end[it.node];
-      vs.survivors.insert(vs.survivors.end(), t.ids.begin() + b, t.ids.begin() + e);
-      vs.survivor_inside.insert(vs.survivor_inside.end(), e - b, std::uint8_t{1});
-      for (std::uint32_t i = b; i < e; ++i) out[t.ids[i]] = CullReason::visible;
-      res.triangles_kept += t.triangle_prefix[e] - t.triangle_prefix[b];
+      if (t.dead == 0) {
+        vs.survivors.insert(vs.survivors.end(), t.ids.begin() + b, t.ids.begin() + e);
+        vs.survivor_inside.insert(vs.survivor_inside.end(), e - b, std::uint8_t{1});
+        for (std::uint32_t i = b; i < e; ++i) out[t.ids[i]] = CullReason::visible;
+        res.triangles_kept += t.triangle_prefix[e] - t.triangle_prefix[b];
+        continue;
+      }
+      // Emptied slots (negative extent) hold objects that left or were removed: skipped.
+      for (std::uint32_t i = b; i < e; ++i) {
+        if (!(t.ex[i] >= 0.0f)) continue;
+        out[t.ids[i]] = CullReason::visible;
+        vs.survivors.push_back(t.ids[i]);
+        vs.survivor_inside.push_back(1);
+        res.triangles_kept += t.triangle_prefix[i + 1] - t.triangle_prefix[i];
+      }
       continue;
     }
     if (nd.count == 0) {
@@ -174,11 +195,12 @@ FlatBvhResult traverse(const FlatBvh& t, const PlaneSet& planes, CoherencyHint* 
         if constexpr (Stamping) stamp[it.node] = visited + 1;
         const std::uint32_t b = t.range_begin[it.node], e = t.range_end[it.node];
         for (std::uint32_t i = b; i < e; ++i) {
+          if (!(t.ex[i] >= 0.0f)) continue;
           out[t.ids[i]] = CullReason::visible;
           vs.survivors.push_back(t.ids[i]);
           vs.survivor_inside.push_back(0);
+          res.triangles_kept += t.triangle_prefix[i + 1] - t.triangle_prefix[i];
         }
-        res.triangles_kept += t.triangle_prefix[e] - t.triangle_prefix[b];
         continue;
       }
       stack[top++] = {nd.first, mask};
@@ -214,10 +236,11 @@ FlatBvhResult traverse(const FlatBvh& t, const PlaneSet& planes, CoherencyHint* 
 }  // namespace
 
 FlatBvhResult frustum_flat_bvh(const FlatBvh& t, const PlaneSet& planes, CoherencyHint* node_hints,
-                               SimdLevel simd, ViewScratch& vs, CullReason* out, Containment* scratch) {
+                               SimdLevel simd, ViewScratch& vs, CullReason* out, Containment* scratch,
+                               bool stamp) {
   if (t.nodes.empty()) return {};
   // Stamps for the hierarchical occlusion pass (two values per frame; cleared on wrap-around).
-  if (vs.node_stamp.size() != t.nodes.size()) {
+  if (!stamp || vs.node_stamp.size() != t.nodes.size()) {
     return traverse<false>(t, planes, node_hints, simd, vs, out, scratch, nullptr, 0);
   }
   if (vs.bvh_stamp >= 0xfffffffcu) {

@@ -94,10 +94,10 @@ void frustum_spatial(const CullerImpl& c, ContextImpl& ctx, MultiViewVisitor& vi
   visit_spatial_index(*c.spatial, [&](const auto& index) { index.frustum(vis, ctx.query_scratch); });
 }
 
-// The BVH's fast-path layout through the multi-view visitor (cull_views() with several views):
-// node boxes as refit, primitives tested with their current world boxes.
-void frustum_bvh_views(const CullerImpl& c, MultiViewVisitor& vis) {
-  const FlatBvh& t = c.spatial->flat_bvh;
+// One BVH fast-path layout (the static or the moving tree) through the multi-view visitor
+// (cull_views() with several views): node boxes as built or refit, primitives tested with their
+// current world boxes, emptied slots (negative extent: removed or moved out) skipped.
+void frustum_bvh_views(const CullerImpl& c, const FlatBvh& t, MultiViewVisitor& vis) {
   if (t.nodes.empty()) return;
   struct Item {
     std::uint32_t node;
@@ -113,13 +113,16 @@ void frustum_bvh_views(const CullerImpl& c, MultiViewVisitor& vis) {
     if (nc.containment == Containment::outside) continue;
     if (nc.containment == Containment::inside) {
       const std::uint32_t e = t.range_end[it.node];
-      for (std::uint32_t i = t.range_begin[it.node]; i < e; ++i) vis.emit(t.ids[i], Containment::inside);
+      for (std::uint32_t i = t.range_begin[it.node]; i < e; ++i) {
+        if (t.ex[i] >= 0.0f) vis.emit(t.ids[i], Containment::inside);
+      }
       continue;
     }
     if (nd.count > 0 || top + 2 > Bvh::stack_capacity) {
       const std::uint32_t b = nd.count > 0 ? nd.first : t.range_begin[it.node];
       const std::uint32_t e = nd.count > 0 ? nd.first + nd.count : t.range_end[it.node];
       for (std::uint32_t i = b; i < e; ++i) {
+        if (!(t.ex[i] >= 0.0f)) continue;
         const std::uint32_t id = t.ids[i];
         const NodeClassification pc = vis.classify_primitive(id, c.units.aabb[id], nc.child_mask);
         if (pc.containment != Containment::outside) vis.emit(id, pc.containment);
@@ -137,6 +140,12 @@ void frustum_bvh_views(const CullerImpl& c, MultiViewVisitor& vis) {
 // Returns true when anything was done (the fast path's triangle count no longer applies).
 bool follow_motion(const CullerImpl& c, std::span<StageFrame> frames, MultiViewVisitor& vis) {
   const DynamicState& d = c.dyn;
+  if (c.config.structure == CullStructure::bvh && c.spatial &&
+      (c.spatial->flat_bvh.dead > 0 || !c.spatial->moving_bvh.nodes.empty())) {
+    // The hierarchical occlusion pass walks the static tree's stamped nodes as built: it would
+    // miss the moving tree's objects and does not skip emptied slots.
+    for (StageFrame& f : frames) f.scratch->bvh_stamp_valid = false;
+  }
   if (d.detached_count == 0 && d.side.empty()) return false;
   if (d.detached_count > 0) {
     for (StageFrame& f : frames) {
@@ -188,17 +197,28 @@ SharedTraversal traverse_all_views(const CullerImpl& c, ContextImpl& ctx, std::s
       frustum_graph(c, vis, ctx.level_mask.data());
       break;
     case CullStructure::bvh:
-      if (frames.size() == 1 && !c.spatial->flat_bvh.nodes.empty()) {
+      if (frames.size() == 1) {
+        // The static tree (with plane coherency and occlusion stamps), then the moving tree.
         StageFrame& f = frames[0];
         const FlatBvhResult r =
             frustum_flat_bvh(c.spatial->flat_bvh, f.frustum, vis.node_hints[0], c.config.simd, *f.scratch,
                              f.objects, ctx.containment.data());
-        vis.nodes_visited = r.nodes_visited;
-        vis.nodes_inside = r.nodes_inside;
-        result.fast_triangles_kept = r.triangles_kept;
+        const FlatBvhResult m = frustum_flat_bvh(c.spatial->moving_bvh, f.frustum, nullptr, c.config.simd,
+                                                 *f.scratch, f.objects, ctx.containment.data(), false);
+        vis.nodes_visited = r.nodes_visited + m.nodes_visited;
+        vis.nodes_inside = r.nodes_inside + m.nodes_inside;
+        result.fast_triangles_kept = r.triangles_kept + m.triangles_kept;
         break;
       }
-      frustum_bvh_views(c, vis);
+      frustum_bvh_views(c, c.spatial->flat_bvh, vis);
+      if (!c.spatial->moving_bvh.nodes.empty()) {
+        // Node hints are indexed by static-tree node: the moving tree goes without.
+        MultiViewVisitor moving = vis;
+        for (auto& h : moving.node_hints) h = nullptr;
+        frustum_bvh_views(c, c.spatial->moving_bvh, moving);
+        vis.nodes_visited = moving.nodes_visited;
+        vis.nodes_inside = moving.nodes_inside;
+      }
       break;
     default:
       frustum_spatial(c, ctx, vis);

@@ -29,8 +29,16 @@ struct SpatialStructures {
   // directly each frame. One such object (a ground plane) is referenced by nearly every leaf and
   // would make every node's content box span the scene, so no subtree could ever be rejected.
   std::vector<std::uint32_t> overflow;
-  // BVH only: the single-view fast path's layout (frustum_bvh.cpp).
+  // BVH only: the single-view fast path's layout (frustum_bvh.cpp) of the static tree, built over
+  // the objects that did not move recently; cull() reads only this layout.
   FlatBvh flat_bvh;
+  // BVH only: the moving tree, a second, small BVH over the objects that moved recently, culled
+  // beside the static one. A moving object leaves the static tree at its first move (its slot
+  // there is emptied, the node boxes are left as they are: still conservative), waits in the
+  // side list until the moving tree is next rebuilt, and is then refit in place there every
+  // frame, so a frame's update touches only the moving tree (see the update model in
+  // culler.hpp).
+  FlatBvh moving_bvh;
 };
 
 // Calls f on the built index (buffer_bytes() counts it from its IndexStats), the overflow list and
@@ -44,6 +52,7 @@ void for_each_spatial_buffer(Structures& s, F&& f) {
       s.index);
   f(s.overflow);
   s.flat_bvh.for_each_buffer(f);
+  s.moving_bvh.for_each_buffer(f);
 }
 
 // Visits the built index with `visit(index)` (nothing for the empty variant).

@@ -64,17 +64,29 @@ Aabb transform(const Aabb& box, const glm::mat4& affine) noexcept {
   if (box.empty()) return Aabb{};
   // Arvo (Graphics Gems, 1990): each output coordinate is a sum of independent terms
   // m[j][i] * x_j with x_j in [min_j, max_j]; its extremes are the sums of the per-term extremes.
+  // Written column by column in straight-line selects (a < b ? a : b is minss), not as an
+  // indexed loop: the compiler then emits no data-dependent branches, which mispredicted about
+  // half the time on the engine update path (Culler::update transforms every moved object).
+  const auto lo_of = [](const glm::vec3& a, const glm::vec3& b) {
+    return glm::vec3(a.x < b.x ? a.x : b.x, a.y < b.y ? a.y : b.y, a.z < b.z ? a.z : b.z);
+  };
+  const auto hi_of = [](const glm::vec3& a, const glm::vec3& b) {
+    return glm::vec3(a.x < b.x ? b.x : a.x, a.y < b.y ? b.y : a.y, a.z < b.z ? b.z : a.z);
+  };
+  const auto reach_of = [](const glm::vec3& a, const glm::vec3& b) {
+    const glm::vec3 fa = glm::abs(a), fb = glm::abs(b);
+    return glm::vec3(fa.x > fb.x ? fa.x : fb.x, fa.y > fb.y ? fa.y : fb.y, fa.z > fb.z ? fa.z : fb.z);
+  };
   glm::vec3 lo(affine[3]);
   glm::vec3 hi(affine[3]);
   glm::vec3 magnitude = glm::abs(glm::vec3(affine[3]));
   for (int j = 0; j < 3; ++j) {
-    for (int i = 0; i < 3; ++i) {
-      const float a = affine[j][i] * box.min[j];
-      const float b = affine[j][i] * box.max[j];
-      lo[i] += a < b ? a : b;
-      hi[i] += a < b ? b : a;
-      magnitude[i] += std::fabs(a) > std::fabs(b) ? std::fabs(a) : std::fabs(b);
-    }
+    const glm::vec3 col(affine[j]);
+    const glm::vec3 a = col * box.min[j];
+    const glm::vec3 b = col * box.max[j];
+    lo += lo_of(a, b);
+    hi += hi_of(a, b);
+    magnitude += reach_of(a, b);
   }
   // Round outward. Our sum (3 products, 3 additions) and anyone else's float evaluation of
   // world * v (glm: 3 products, 3 additions, in another order) each err by at most about

@@ -394,6 +394,79 @@ TEST(CullerMotion, BvhSahStaysBounded) {
   (void)rebuilt;  // whether a rebuild was needed depends on the paths; both are valid
 }
 
+// The BVH's two trees: objects that move leave the static tree for the moving tree, objects
+// that stopped moving go back to the static tree at the next full rebuild, and through all of it
+// the BVH keeps every object a flat Culler given the same matrices keeps.
+TEST(CullerMotion, BvhMovingTreeTakesMoversAndReturnsSettledOnes) {
+  const char* spec = "gen:city:n=3000,seed=5,moving=0.1";
+  Scene scene = open_scene(spec);
+  const SceneMotion motion = generate_motion(scene, motion_params(spec));
+  ASSERT_GT(motion.nodes.size(), 250u);
+  CullerConfig cfg;
+  cfg.clusters.enabled = false;
+  Culler bvh = Culler::build(scene, cfg);
+  cfg.structure = CullStructure::flat;
+  Culler flat = Culler::build(scene, cfg);
+  CullContext bctx = bvh.make_context(), fctx = flat.make_context();
+  const Aabb bounds = compute_stats(scene).bounds;
+  std::mt19937 rng(5);
+  std::vector<CullReason> got(bvh.object_count()), ref(flat.object_count());
+  std::size_t kept_total = 0;
+  const auto move = [&](std::uint32_t o, const glm::mat4& w) {
+    ASSERT_EQ(bvh.set_world(o, w), ObjectStatus::ok);
+    ASSERT_EQ(flat.set_world(o, w), ObjectStatus::ok);
+  };
+  const auto step = [&] {
+    const UpdateStats us = bvh.update();
+    (void)flat.update();
+    for (int v = 0; v < 3; ++v) {
+      const View view = random_view(rng, bounds);
+      EXPECT_EQ(bvh.cull(view, bctx, {got, {}}), CullStatus::ok);
+      EXPECT_EQ(flat.cull(view, fctx, {ref, {}}), CullStatus::ok);
+      for (std::uint32_t o = 0; o < got.size(); ++o) {
+        if (ref[o] != CullReason::visible) continue;
+        ++kept_total;
+        EXPECT_EQ(got[o], CullReason::visible) << "the BVH culls object " << o << " that flat keeps";
+      }
+    }
+    return us;
+  };
+  // Phase A: the generated movers move; all of them end up in the moving tree.
+  UpdateStats us;
+  for (int f = 1; f <= 5; ++f) {
+    motion.apply(scene.graph, 0.3 * f);
+    scene.graph.update();
+    for (const NodeId n : motion.nodes) move(bvh.object_of_node(n), scene.graph.world(n));
+    us = step();
+    EXPECT_EQ(us.moving, motion.nodes.size()) << "frame " << f;
+  }
+  // Phase B: they stop; one other object keeps moving, in the side list (too few for a rebuild).
+  std::vector<std::uint32_t> others;
+  for (std::uint32_t o = 0; o < bvh.object_count(); ++o) {
+    if (std::find(motion.nodes.begin(), motion.nodes.end(), bvh.object_node(o)) == motion.nodes.end())
+      others.push_back(o);
+  }
+  ASSERT_GT(others.size(), 300u);
+  const std::uint32_t lone = others[0];
+  for (int f = 0; f < 70; ++f) {
+    move(lone, glm::translate(glm::mat4(1.0f), glm::vec3(0.1f * f, 0.0f, 0.0f)) * bvh.object_world(lone));
+    us = step();
+    EXPECT_FALSE(us.rebuilt) << "update " << f;
+  }
+  EXPECT_EQ(us.moving, motion.nodes.size() + 1);
+  // Phase C: 200 others move once: the static tree lost enough for a full rebuild, which puts
+  // the settled phase-A movers back into the static tree.
+  for (std::size_t k = 1; k <= 200; ++k) {
+    const std::uint32_t o = others[k];
+    move(o, glm::translate(glm::mat4(1.0f), glm::vec3(0.0f, 0.5f, 0.0f)) * bvh.object_world(o));
+  }
+  us = step();
+  EXPECT_TRUE(us.rebuilt);
+  EXPECT_EQ(us.moving, 201u) << "recent movers only";
+  EXPECT_GT(us.sah_cost, 0.0);
+  EXPECT_GT(kept_total, 0u) << "vacuous: the views saw nothing";
+}
+
 TEST(CullerMotion, GeneratedMotionIsDeterministicAndChecked) {
   const char* spec = "gen:city:n=1000,seed=2,moving=0.1";
   const Scene a = open_scene(spec), b = open_scene(spec);

@@ -29,34 +29,45 @@
 // transform(local box, matrix), the rule SceneGraph uses, so a moved object is culled exactly as
 // a Culler freshly built over the same objects would cull it. Per frame, on the thread that owns
 // the Culler and while no cull() runs: set_world(), add_object() and remove_object() only record
-// the change (O(1)); update() applies every recorded change to the configured structure; then
-// cull() may run on any threads. While changes wait for update(), cull() returns
-// CullStatus::update_pending: never a stale answer. What update() does, on the calling thread:
-// - every moved object: its world box (and the flat SoA copy) rewritten; its clusters' boxes
+// the change (O(1): set_world() computes the new world box there, where it reads the local box
+// to check the matrix, so update() touches no per-id matrix); update() applies every recorded
+// change to the configured structure; then cull() may run on any threads. While changes wait for
+// update(), cull() returns CullStatus::update_pending: never a stale answer. What update() does,
+// on the calling thread (a rebuild's binned-SAH build also uses TBB's worker threads):
+// - every moved object: its world box written; its clusters' boxes
 //   and spheres transformed from the mesh's shared local ones (conservative under any affine
 //   matrix, mirroring included); their normal cones transformed when the matrix is a
 //   similarity (rotation, uniform scale, mirroring), otherwise disabled (the cluster is not
 //   backface-culled until a similarity matrix is set again); an object that moves leaves its
 //   portal cell (tested by the frustum stage only: conservative).
-// - flat: nothing more.
-// - BVH: every node refit bottom-up in place (O(nodes), topology kept) and the single-view fast
-//   path's leaf-order SoA boxes rewritten in place. Added objects are tested one by one beside
-//   the tree (a side list) and removed ones stay in it as empty slots that are filtered out,
-//   until the next rebuild. Rebuilt from scratch (binned SAH, synchronously inside update())
-//   when the refit tree's SAH cost exceeds bvh_rebuild_factor (1.3) times its cost right after
-//   its last build, when the side list exceeds max(64, objects / 64) or the removed slots
-//   objects / 8.
-// - loose octree / quadtree: move, insert and remove per object, O(depth) each; never rebuilt.
+// - flat: its SoA box rewritten; nothing more.
+// - BVH: two trees culled side by side. The static tree is built over the objects that did not
+//   move within the last 64 updates and is never refit: an object's first move empties its slot
+//   there (node boxes stay as built, still conservative; traversals skip the slot) and puts it
+//   in a side list tested one by one. The moving tree, a small BVH over the recent movers, is
+//   refit bottom-up in place every update that moved something (only nodes above changed
+//   slots; O(its nodes), independent of the static tree's size). The moving tree is rebuilt
+//   (binned SAH over its objects and the side list) when its SAH cost exceeds
+//   bvh_rebuild_factor (1.3) times its cost right after its last build, when the side list
+//   exceeds max(64, moving objects / 8) or its emptied slots max(64, its objects / 8). Both trees
+//   are rebuilt (settled objects back into the static tree) when the static tree's emptied slots
+//   exceed max(64, its slots / 16), or at a moving-tree rebuild when more than half its objects
+//   have settled. Added objects join the side list (then the moving tree); removed ones empty
+//   their slot. All rebuilds run synchronously inside update().
+// - loose octree / quadtree: move, insert and remove per object, O(depth) each (a move that
+//   stays in its cell writes the box only); rebuilt once more than max(64, objects / 16) are
+//   outside the root's loose box.
 // - KD-tree, BSP: built once; an object moved or added after their build is detached: the
 //   tree's entry for it is ignored and the object is tested in the side list beside the tree.
 //   Rebuilt over every object once more than objects / 4 are detached (a scene whose same 10%
 //   move every frame never rebuilds).
 // - graph: like the KD-tree, but never rebuilt (its hierarchy is the scene's).
-// Allocation: set_world() and update() over moves allocate nothing, except a rebuild. add_object()
+// Allocation: set_world() and update() over moves allocate nothing, except a rebuild (and a
+// repeated set_world() of one id past the pending list's capacity of one per id). add_object()
 // appends to per-object arrays, so it allocates when the id count passes their capacity
 // (reserve_objects() sets it up front) and a context grows on its first cull() after adds or a
 // rebuild. Ids: a removed id is handed out again by a later add_object() once no structure
-// refers to it (at once for flat and loose trees, after the next rebuild for BVH, KD-tree, BSP;
+// refers to it (at once for flat, BVH and loose trees, after the next rebuild for KD-tree, BSP;
 // never for graph).
 //
 // Generations: every build takes a new number from one process-wide atomic counter (the only
@@ -176,7 +187,7 @@ class Culler {
   /// std::invalid_argument on a bad configuration, as build() does.
   [[nodiscard]] static Culler create(const CullerConfig& config);
 
-  /// SAH cost growth past which update() rebuilds the BVH (see the update model above).
+  /// SAH cost growth past which update() rebuilds the BVH's moving tree (see the update model).
   static constexpr double bvh_rebuild_factor = 1.3;
   /// Registers an object (see ObjectDesc); `id` receives its stable id. Takes effect at the next
   /// update(). Objects added this way are one unit each (never clustered).

@@ -48,9 +48,13 @@ struct UpdateStats {
   std::uint32_t moved{0};    ///< Objects given a new matrix.
   std::uint32_t added{0};    ///< Objects added.
   std::uint32_t removed{0};  ///< Objects removed.
-  bool rebuilt{false};       ///< The structure was rebuilt (see the update model in culler.hpp).
-  double sah_ratio{0.0};     ///< BVH: SAH cost now / right after its last build (1 otherwise).
-  double sah_cost{0.0};      ///< BVH: SAH cost now (costs 1, relative to the root's area; 0 otherwise).
+  bool rebuilt{false};       ///< The structure (for the BVH: its moving tree or both trees) was rebuilt
+                             ///< (see the update model in culler.hpp).
+  std::uint32_t moving{0};   ///< BVH: objects in the moving tree or waiting for it (0 otherwise).
+  double sah_ratio{0.0};     ///< BVH: the moving tree's SAH cost now / right after its last build (1
+                             ///< otherwise, or without a moving tree).
+  double sah_cost{0.0};      ///< BVH: SAH cost now of both trees culled side by side (costs 1, relative
+                             ///< to the area of their roots' union; 0 otherwise).
   double ms{0.0};            ///< Wall time of the update.
 };
 

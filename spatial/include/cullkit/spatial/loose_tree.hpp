@@ -136,7 +136,7 @@ class LooseTree {
     if (!is_valid_bounds(bounds)) return UpdateStatus::invalid_bounds;
     const std::uint32_t n = obj_node_[handle];
     if (n != overflow_node && contains_box(cell_loose_box(n), bounds) &&
-        (nodes_[n].first_child == none || target_depth(bounds) <= nodes_[n].depth)) {
+        (nodes_[n].first_child == none || !wants_deeper(n, bounds))) {
       obj_bounds_[handle] = bounds;
       if constexpr (Dim == 2) grow_vertical(n, bounds);
       return UpdateStatus::ok;
@@ -469,6 +469,20 @@ class LooseTree {
       ++d;
     }
     return d;
+  }
+
+  // target_depth(b) > nodes_[n].depth without the loop over levels (move()'s hot path): the
+  // loop descends past depth D exactly when D < max_depth and size <= k * (cell edge at D) / 2,
+  // and that edge is 2 * half (halved exactly per level), so k * edge / 2 == k * half in float.
+  bool wants_deeper(std::uint32_t n, const Aabb& b) const noexcept {
+    const Node& node = nodes_[n];
+    if (node.depth >= config_.max_depth) return false;
+    const float k = config_.looseness - 1.0f;
+    if (k <= 1e-6f) return true;  // classic tree: target_depth() is max_depth
+    const glm::vec3 e = b.max - b.min;
+    float size = std::max(e.x, e.z);
+    if constexpr (Dim == 3) size = std::max(size, e.y);
+    return size <= k * node.half;
   }
 
   std::uint32_t child_slot(const Node& node, const glm::vec3& c) const noexcept {
