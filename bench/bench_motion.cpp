@@ -5,8 +5,9 @@
 // 600 iterations (10 s of motion) per run, so that the first frames' page faults do not dominate.
 // World matrices are computed before the timed loop (60 frames, played forwards and backwards so
 // that motion stays continuous), so only the culler's work is timed.
-// BM_MotionBvhSah: 1,000 frames of the same motion with update() only, the refit BVH's SAH cost
-// against a fresh build over the same boxes every 100 frames (counters sah_vs_fresh_fN).
+// BM_MotionBvhSah: 1,000 frames of the same motion with update() only, the SAH cost of the BVH's
+// static and moving trees culled side by side (UpdateStats::sah_cost) against a fresh single
+// build over the same boxes every 100 frames (counters sah_vs_fresh_fN), and the rebuilds.
 // Run: bin/cullkit_bench --benchmark_filter=Motion --benchmark_repetitions=5
 //   --benchmark_report_aggregates_only=true
 #include <cullkit/culling/culler.hpp>
@@ -108,7 +109,7 @@ CULLKIT_MOTION_BENCH(BM_MotionCity100k_Quadtree, CullStructure::quadtree);
 CULLKIT_MOTION_BENCH(BM_MotionCity100k_Kdtree, CullStructure::kdtree);
 CULLKIT_MOTION_BENCH(BM_MotionCity100k_Flat, CullStructure::flat);
 
-// SAH cost of the refit BVH over 1,000 frames against a fresh binned-SAH build of the same boxes.
+// SAH cost of the two-tree BVH over 1,000 frames against a fresh binned-SAH build of the same boxes.
 void BM_MotionBvhSah(benchmark::State& state) {
   const MovingScene& ms = moving_scene();
   for (auto _ : state) {

@@ -5,6 +5,7 @@
 #include "output_file.hpp"
 #include "path_io.hpp"
 #include "render_cost.hpp"
+#include "scene_player.hpp"
 #include "viz.hpp"
 
 #include <cullkit/culling/view.hpp>
@@ -62,9 +63,11 @@ RunRecord fly(const Scene& source, const std::string& label, std::size_t scene_i
   config.structure = structure;
   // An animated flight moves its own copy of the scene (each structure starts at frame 0).
   std::optional<Scene> moving;
+  std::optional<ScenePlayer> player;
   if (settings.animate) {
     moving = source;
-    play_scene_at(*moving, settings.animate->time(0));
+    player.emplace(source, settings.source);
+    player->play(*moving, settings.animate->time(0));
   }
   const Scene& scene = moving ? *moving : source;
   auto run_ptr = std::make_unique<CullRun>(scene, config);  // std::invalid_argument: the caller decides
@@ -94,12 +97,17 @@ RunRecord fly(const Scene& source, const std::string& label, std::size_t scene_i
   for (int k = 0; k < settings.frames; ++k) {
     double update_ms = 0.0;
     if (moving && k > 0) {
-      // Until the Culler follows motion by itself: play the pose and rebuild over it.
+      // Pose the frame; the culler follows through the object API (set_world() + update(), timed
+      // as update_ms), or is rebuilt over the pose when meshes deform (the rebuild timed).
+      player->play(*moving, settings.animate->time(static_cast<std::uint32_t>(k)));
       const auto t0 = std::chrono::steady_clock::now();
-      play_scene_at(*moving, settings.animate->time(static_cast<std::uint32_t>(k)));
-      run_ptr = std::make_unique<CullRun>(*moving, config);
+      if (player->deforms()) {
+        run_ptr = std::make_unique<CullRun>(*moving, config);
+      } else {
+        (void)follow_scene(*moving, run_ptr->culler);
+      }
       update_ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      clusters.emplace(scene, run_ptr->culler);
+      if (player->deforms()) clusters.emplace(scene, run_ptr->culler);
       if (oracle) {
         oracle->update(run_ptr->culler);
         meter = std::make_unique<OcclusionMeter>(scene, run_ptr->culler);

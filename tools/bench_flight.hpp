@@ -63,9 +63,13 @@ struct FlightSettings {
   int every{10};                      ///< Picture interval.
   /// Called with every frame's picture input after its timings (--video, --html); empty: none.
   std::function<void(const VizFrame& frame, int index)> on_frame;
-  /// --animate: frame k plays the scene's animations at animate->time(k) (frames = steps); the
-  /// culler is rebuilt over each pose and the oracle's geometry updated (update_ms).
+  /// --animate: frame k poses the scene at animate->time(k) (frames = steps): its animations, or a
+  /// generated scene's motion (gen:...,moving=F); the culler follows through set_world() +
+  /// update() (rebuilt when meshes deform), timed as update_ms, and the oracle's geometry is
+  /// updated.
   std::optional<AnimateSpec> animate;
+  /// The scene's path or gen: spec (the generated motion comes from its moving= key).
+  std::string source;
 };
 
 /// The camera of frame k (k in [0, frames)).

@@ -88,9 +88,11 @@ CommandRunner add_bench_command(CLI::App& root) {
   cmd->add_option("--md", o->md, "Markdown summary output (also printed on stdout)");
   cmd->add_option("--plot", o->plot, "PNG plot of per-frame cull time and culled fraction");
   cmd->add_option("--frames-out", o->frames_out, "Directory for every K-th frame's visualisation PNG");
-  cmd->add_option("--animate", o->animate,
-                  "Play the scenes' glTF animations: frame k at START + k (END - START) / (STEPS - 1) "
-                  "seconds, STEPS frames (START:END:STEPS; replaces --frames)");
+  cmd->add_option(
+      "--animate", o->animate,
+      "Play the scenes' glTF animations (or a generated scene's motion, gen:...,moving=F): frame k at "
+      "START + k (END - START) / (STEPS - 1) "
+      "seconds, STEPS frames (START:END:STEPS; replaces --frames)");
   cmd->add_option("--every", o->every, "K for --frames-out (1..1000000)")->capture_default_str();
   cmd->add_option("--video", o->video,
                   "Animated WebP of the first structure's flights: camera and bird's-eye views, counters");
@@ -157,6 +159,7 @@ CommandRunner add_bench_command(CLI::App& root) {
         bool video_done = false;
         for (CullStructure structure : structures) {
           FlightSettings run_settings = settings;
+          run_settings.source = source;
           if (video && !video_done) {
             run_settings.on_frame = [&video](const VizFrame& f, int) { video->add(f); };
           }

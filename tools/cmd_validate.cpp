@@ -4,8 +4,10 @@
 // tightness (culled / (objects - oracle_visible)), times, and the occlusion share (occlusion_meter.hpp:
 // frustum survivors, hidden survivors, occlusion culled, at object and cluster level). Exit 1
 // when any false cull occurs. With --animate START:END:STEPS every view is checked at each of STEPS
-// animation times (the scene is played, the culler rebuilt and the oracle's geometry updated per
-// frame).
+// animation times: the scene is posed (its glTF animations, or a generated scene's motion,
+// gen:...,moving=F), the culler follows through the engine object API (set_world() + update();
+// rebuilt instead when meshes deform: skins, morph targets) and the oracle's geometry is updated
+// per frame (EmbreeScene::update()).
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/oracle/occlusion_meter.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
@@ -27,6 +29,7 @@
 #include "commands.hpp"
 #include "gltf_node_map.hpp"
 #include "path_io.hpp"
+#include "scene_player.hpp"
 #include "scene_source.hpp"
 #include "view_camera.hpp"
 
@@ -143,7 +146,8 @@ int run_validate(const ValidateOptions& o) {
     return 2;  // usage
   }
   Scene scene = open_scene_source(o.scene);
-  if (animating) play_scene_at(scene, anim.time(0));
+  const ScenePlayer player(scene, o.scene);
+  if (animating) player.play(scene, anim.time(0));
   const auto build_culler = [&] {
     try {
       return Culler::build(scene, config);
@@ -205,11 +209,15 @@ int run_validate(const ValidateOptions& o) {
   for (std::uint32_t frame = 0; frame < frames; ++frame) {
     const double time = animating ? anim.time(frame) : 0.0;
     if (frame > 0) {
-      // The scene moves: play it, rebuild the culler over the new pose (correct; the engine-facing
-      // update API refits instead), refit the oracle's geometry to it.
-      play_scene_at(scene, time);
-      culler = build_culler();
-      context = culler.make_context();
+      // The scene moves: pose it, let the culler follow (the object API; a rebuild when meshes
+      // deform), refit the oracle's geometry to it.
+      player.play(scene, time);
+      if (player.deforms()) {
+        culler = build_culler();
+        context = culler.make_context();
+      } else {
+        (void)follow_scene(scene, culler);
+      }
       oracle.update(culler);
       meter = std::make_unique<OcclusionMeter>(scene, culler);
       seen.assign(culler.object_count(), 0);
@@ -296,6 +304,9 @@ int run_validate(const ValidateOptions& o) {
     if (animating) {
       total["frames"] = frames;
       total["animate"] = {{"start", anim.start}, {"end", anim.end}, {"steps", anim.steps}};
+      // How the culler followed the frames: the object API, or rebuilt (deforming meshes).
+      total["culler_per_frame"] = player.deforms() ? "rebuild" : "update";
+      total["generated_movers"] = player.generated_movers();
     }
     // Where the node indices come from: the glTF file, or the file `cullkit gen SPEC` writes.
     nlohmann::json node_source = nullptr;
@@ -329,9 +340,9 @@ CommandRunner add_validate_command(CLI::App& root) {
   sub->add_option("--camera", opts->camera,
                   "Validate one camera instead of random views: gltf:N, a scene camera's name, or "
                   "eye=X,Y,Z:target=X,Y,Z[:up=X,Y,Z][:fovy=DEG]");
-  sub->add_option(
-      "--animate", opts->animate,
-      "Check every view at STEPS glTF animation times from START to END seconds (START:END:STEPS)");
+  sub->add_option("--animate", opts->animate,
+                  "Check every view at STEPS times from START to END seconds (START:END:STEPS): the glTF "
+                  "animations, or a generated scene's motion (gen:...,moving=F)");
   sub->add_flag("--json", opts->json, "JSON output");
   return [opts, sub] {
     opts->views_given = sub->count("--views") + sub->count("--seed") > 0;

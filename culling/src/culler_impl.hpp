@@ -289,7 +289,7 @@ struct DynamicState {
   /// it back into the static tree.
   static constexpr std::uint32_t settle_updates = 64;
 
-  /// True when object o moved (or was added) within the last settle_updates updates.
+  /// True when object o moved within the last settle_updates updates.
   [[nodiscard]] bool moved_recently(std::uint32_t o) const noexcept {
     return move_stamp[o] != 0 && updates - move_stamp[o] < settle_updates;
   }

@@ -441,7 +441,7 @@ ObjectStatus Culler::add_object(const ObjectDesc& desc, ObjectId& id) {
   u.cell[o] = detail::no_index;
   d.state[o] = detail::DynamicState::live;
   d.tree_ref[o] = detail::no_index;
-  d.move_stamp[o] = d.updates + 1;  // a new object counts as moving (the BVH's moving tree)
+  d.move_stamp[o] = 0;  // not moved: a BVH build over it puts it in the static tree
   d.occluder[o] = m;
   if (m.positions.size() > d.max_occluder_vertices) {
     d.max_occluder_vertices = m.positions.size();
@@ -540,7 +540,9 @@ UpdateStats Culler::update() {
       st.rebuilt = true;
     } else if (st.sah_ratio > bvh_rebuild_factor || d.side.size() > std::max<std::size_t>(64, moving / 8) ||
                mb.dead > std::max<std::size_t>(64, mb.live() / 8)) {
-      if (detail::settled_moving(c) > std::max<std::size_t>(64, moving / 2)) {
+      // Settled objects (added, or stopped moving) go back to the static tree once they are many
+      // against both trees (a full rebuild costs every object).
+      if (detail::settled_moving(c) > std::max({std::size_t{64}, moving / 2, d.state.size() / 64})) {
         detail::rebuild_structure(c);
       } else {
         detail::rebuild_moving_tree(c);

@@ -140,12 +140,6 @@ void frustum_bvh_views(const CullerImpl& c, const FlatBvh& t, MultiViewVisitor& 
 // Returns true when anything was done (the fast path's triangle count no longer applies).
 bool follow_motion(const CullerImpl& c, std::span<StageFrame> frames, MultiViewVisitor& vis) {
   const DynamicState& d = c.dyn;
-  if (c.config.structure == CullStructure::bvh && c.spatial &&
-      (c.spatial->flat_bvh.dead > 0 || !c.spatial->moving_bvh.nodes.empty())) {
-    // The hierarchical occlusion pass walks the static tree's stamped nodes as built: it would
-    // miss the moving tree's objects and does not skip emptied slots.
-    for (StageFrame& f : frames) f.scratch->bvh_stamp_valid = false;
-  }
   if (d.detached_count == 0 && d.side.empty()) return false;
   if (d.detached_count > 0) {
     for (StageFrame& f : frames) {
@@ -160,9 +154,9 @@ bool follow_motion(const CullerImpl& c, std::span<StageFrame> frames, MultiViewV
     const NodeClassification k = vis.classify_primitive(o, c.units.aabb[o], all_planes);
     if (k.containment != Containment::outside) vis.emit(o, k.containment);
   }
-  // The hierarchical occlusion pass walks the BVH's stamped nodes only, which the side list's
-  // objects are not under: it must not run this frame.
-  for (StageFrame& f : frames) f.scratch->bvh_stamp_valid = false;
+  // The hierarchical occlusion pass walks the BVH's stamped static-tree nodes and tests the
+  // survivors outside that tree (moving tree, side list) one by one; the other structures' side
+  // lists have no stamps (only the BVH fast path sets them).
   return true;
 }
 

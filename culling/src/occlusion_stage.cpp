@@ -362,6 +362,7 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
     }
     if (nd.count > 0) {
       for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
+        if (!(t.ex[i] >= 0.0f)) continue;  // emptied slot: its id is elsewhere now, or removed
         const std::uint32_t o = t.ids[i];
         if (ctx.unit_state[o] == 1 && occlude_object(of, proj, o)) ctx.unit_state[o] = 2;
       }
@@ -378,6 +379,11 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
     const bool a_first = distance2(t.nodes[a].box) <= distance2(t.nodes[b].box);
     stack[top++] = {a_first ? b : a, inside};  // farther child below, popped second
     stack[top++] = {a_first ? a : b, inside};
+  }
+  // Survivors outside this tree (the BVH's moving tree and side list) lie under no stamped node:
+  // each is tested on its own, against the buffer the walk filled.
+  for (const std::uint32_t o : vs.survivors) {
+    if (ctx.unit_state[o] == 1 && !t.holds(o) && occlude_object(of, proj, o)) ctx.unit_state[o] = 2;
   }
   sc.objects_culled += compact_survivors(vs, [&](std::uint32_t o, bool) {
     const bool kept = ctx.unit_state[o] == 2;

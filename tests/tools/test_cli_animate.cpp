@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <filesystem>
 #include <string>
 
@@ -46,6 +47,67 @@ TEST(CliAnimate, ValidateChecksEveryFrameAgainstTheOracle) {
     }
   }
   EXPECT_TRUE(differs);
+}
+
+// A generated scene's motion (moving=F) drives --animate: the culler follows it through the
+// object API (set_world + update, reported as culler_per_frame "update"), every frame checked
+// against the oracle with zero false culls, for the structures with different update paths.
+TEST(CliAnimate, GeneratedMotionFollowsThroughTheObjectApi) {
+  TempDir dir("cli-animate-gen");
+  const std::string spec = "gen:city:n=600,seed=3,moving=0.2";
+  for (const char* structure : {"bvh", "octree", "kdtree", "flat"}) {
+    SCOPED_TRACE(structure);
+    const CliResult r =
+        run_cli("validate " + spec + " --animate 0:3:6 --views 4 --size 48x32 --cull all --structure " +
+                    structure + " --json",
+                dir);
+    ASSERT_EQ(r.code, 0) << r.err;
+    const nlohmann::json j = nlohmann::json::parse(r.out);
+    EXPECT_EQ(j["total"]["frames"], 6);
+    EXPECT_EQ(j["total"]["false_culls"], 0);
+    EXPECT_EQ(j["total"]["culler_per_frame"], "update");
+    EXPECT_NEAR(j["total"]["generated_movers"].get<double>(), 120.0, 2.0);
+    EXPECT_GT(j["total"]["oracle_visible"].get<std::uint64_t>(), 0u) << "vacuous: nothing seen";
+    bool differs = false;
+    for (std::size_t f = 1; f < 6; ++f) {
+      for (std::size_t v = 0; v < 4; ++v) {
+        differs |=
+            j["per_view"][v]["oracle_visible_nodes"] != j["per_view"][4 * f + v]["oracle_visible_nodes"];
+      }
+    }
+    EXPECT_TRUE(differs) << "the motion changes what the views see";
+  }
+  // A skinned scene changes mesh bounds, which the object API does not take: rebuilt per frame.
+  const std::string scene = skeletons();
+  if (scene.empty()) return;
+  const CliResult r = run_cli("validate '" + scene + "' --animate 0:1:2 --views 2 --size 32x24 --json", dir);
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["total"]["culler_per_frame"], "rebuild");
+}
+
+// bench --animate on a generated moving scene: update_ms is the object-API hand-over, every frame
+// validated.
+TEST(CliAnimate, BenchPlaysGeneratedMotion) {
+  TempDir dir("cli-animate-gen-bench");
+  const CliResult b = run_cli(
+      "bench gen:city:n=600,seed=3,moving=0.2 --animate 0:2:4 --structure bvh "
+      "--size 64x48 --validate --no-raster --csv '" +
+          dir.file("b.csv") + "'",
+      dir);
+  ASSERT_EQ(b.code, 0) << b.err;
+  const std::vector<std::string> lines = split(slurp(dir.file("b.csv")), '\n');
+  ASSERT_GE(lines.size(), 5u);  // header + 4 frames
+  const std::vector<std::string> head = csv_fields(lines[0]);
+  const auto col = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(head.begin(), head.end(), name) - head.begin());
+  };
+  ASSERT_LT(col("update_ms"), head.size());
+  ASSERT_LT(col("false_culls"), head.size());
+  for (std::size_t k = 2; k <= 4; ++k) {
+    const std::vector<std::string> f = csv_fields(lines[k]);
+    EXPECT_GE(std::stod(f[col("update_ms")]), 0.0) << "frame " << k - 1;
+    EXPECT_EQ(f[col("false_culls")], "0") << "frame " << k - 1;
+  }
 }
 
 TEST(CliAnimate, BenchAndRenderFollowTheAnimation) {

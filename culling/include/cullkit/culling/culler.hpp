@@ -51,8 +51,9 @@
 //   bvh_rebuild_factor (1.3) times its cost right after its last build, when the side list
 //   exceeds max(64, moving objects / 8) or its emptied slots max(64, its objects / 8). Both trees
 //   are rebuilt (settled objects back into the static tree) when the static tree's emptied slots
-//   exceed max(64, its slots / 16), or at a moving-tree rebuild when more than half its objects
-//   have settled. Added objects join the side list (then the moving tree); removed ones empty
+//   exceed max(64, its slots / 16), or at a moving-tree rebuild when more than half its objects,
+//   and more than objects / 64, have settled. Objects added after the build join the side list (then the
+//   moving tree, until a full rebuild puts them in the static tree unless they move); removed ones empty
 //   their slot. All rebuilds run synchronously inside update().
 // - loose octree / quadtree: move, insert and remove per object, O(depth) each (a move that
 //   stays in its cell writes the box only); rebuilt once more than max(64, objects / 16) are
