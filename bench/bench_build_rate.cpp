@@ -22,36 +22,14 @@
 #include <string>
 #include <vector>
 
-#include "test_data.hpp"
+#include "bench_scenes.hpp"
 
 namespace cullkit {
 namespace {
 
-// The flattened triangles (kept in an EmbreeScene, which owns the flattened arrays).
-struct RateScene {
-  std::unique_ptr<EmbreeScene> flat;
-  std::string name;
-};
-
-const RateScene& rate_scene() {
-  static const RateScene s = [] {
-    RateScene out;
-    Scene scene;
-    if (const auto dir = test::shared_data_dir()) {
-      try {
-        scene = load_gltf(*dir / "scenes/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf");
-        out.name = "MetalRoughSpheresNoTextures";
-      } catch (const std::exception&) {
-      }
-    }
-    if (out.name.empty()) {
-      scene = generate_city(CityParams{20000, 1});
-      out.name = "gen:city:n=20000";
-    }
-    out.flat = std::make_unique<EmbreeScene>(EmbreeScene::from_scene(scene));
-    return out;
-  }();
-  return s;
+// The flattened triangles (bench_scenes.hpp).
+const bench::LargeTriangleScene& rate_scene() {
+  return bench::large_triangle_scene();
 }
 
 double median(std::vector<double> v) {
@@ -60,8 +38,8 @@ double median(std::vector<double> v) {
 }
 
 void BM_BuildRateVsEmbree(benchmark::State& state) {
-  const RateScene& s = rate_scene();
-  const TriangleMeshView mesh{s.flat->positions(), s.flat->indices()};
+  const bench::LargeTriangleScene& s = rate_scene();
+  const TriangleMeshView mesh{s.oracle->positions(), s.oracle->indices()};
   const auto threads = static_cast<std::size_t>(state.range(0));
   tbb::global_control limit(tbb::global_control::max_allowed_parallelism, threads);
   const double mtri = static_cast<double>(mesh.triangle_count()) * 1e-6;

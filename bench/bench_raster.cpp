@@ -8,6 +8,7 @@
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
 
+#include "bench_draw_scene.hpp"
 #include "bench_triangle_sets.hpp"
 #include "test_data.hpp"
 
@@ -88,16 +89,7 @@ void BM_ShadedFrame4xAA(benchmark::State& state) {
     fb.clear_color({0.1f, 0.1f, 0.12f, 1});
     fb.clear_depth(1.0f);
     (void)r.begin(fb, cam, lighting);
-    for (NodeId n : instances) {
-      const Mesh& mesh = scene->meshes[std::size_t(scene->graph.mesh(n))];
-      for (const Primitive& p : mesh.primitives) {
-        DrawOptions o;
-        o.model = scene->graph.world(n);
-        o.cull = p.double_sided ? CullMode::none : CullMode::back;
-        o.material.diffuse = glm::vec3(p.base_color);
-        (void)r.draw({p.positions, p.normals, p.indices}, o);
-      }
-    }
+    bench::draw_scene(r, *scene, instances, [](const Primitive&, Material&) {});
     (void)r.end();
     benchmark::DoNotOptimize(fb.color().data());
   }

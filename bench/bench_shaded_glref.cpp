@@ -21,6 +21,7 @@
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
 
+#include "bench_draw_scene.hpp"
 #include "test_data.hpp"
 
 #include <algorithm>
@@ -131,19 +132,11 @@ void BM_ShadedVsGlref(benchmark::State& state, const SceneEntry& entry) {
     fb.clear_color({0.55f, 0.6f, 0.68f, 1.0f});
     fb.clear_depth(1.0f);
     (void)r.begin(fb, cam, lighting);
-    for (NodeId n : instances) {
-      const Mesh& mesh = scene->meshes[std::size_t(scene->graph.mesh(n))];
-      for (const Primitive& p : mesh.primitives) {
-        DrawOptions o;
-        o.model = scene->graph.world(n);
-        o.cull = p.double_sided ? CullMode::none : CullMode::back;
-        o.material.diffuse = glm::vec3(p.base_color);
-        o.material.ambient = glm::vec3(p.base_color);
-        o.material.specular = glm::vec3(0.3f / 0.85f);
-        o.material.shininess = 32.0f;
-        (void)r.draw({p.positions, p.normals, p.indices}, o);
-      }
-    }
+    bench::draw_scene(r, *scene, instances, [](const Primitive& p, Material& m) {
+      m.ambient = glm::vec3(p.base_color);
+      m.specular = glm::vec3(0.3f / 0.85f);
+      m.shininess = 32.0f;
+    });
     (void)r.end();
     triangles = r.stats().triangles;
     benchmark::DoNotOptimize(fb.color().data());

@@ -17,6 +17,7 @@
 #include <tbb/global_control.h>
 #include <glm/gtc/matrix_transform.hpp>
 
+#include "bench_scenes.hpp"
 #include "plane_set_visitor.hpp"
 #include "test_data.hpp"
 
@@ -94,31 +95,10 @@ BENCHMARK(BM_Build<Bsp>)
     ->Repetitions(3)
     ->ReportAggregatesOnly(true);
 
-// Triangles of the largest shared scene (by triangle count), flattened.
-struct SharedTriangles {
-  std::unique_ptr<EmbreeScene> oracle;
-  std::string name;
-};
+// Triangles of the largest shared scene, flattened (bench_scenes.hpp).
+using SharedTriangles = bench::LargeTriangleScene;
 const SharedTriangles& shared_triangles() {
-  static SharedTriangles s = [] {
-    SharedTriangles out;
-    const auto dir = cullkit::test::shared_data_dir();
-    Scene scene;
-    if (dir) {
-      try {
-        scene = load_gltf(*dir / "scenes/MetalRoughSpheresNoTextures/MetalRoughSpheresNoTextures.gltf");
-        out.name = "MetalRoughSpheresNoTextures";
-      } catch (const std::exception&) {
-      }
-    }
-    if (out.name.empty()) {
-      scene = generate_city(CityParams{20000, 1});
-      out.name = "gen:city:n=20000";
-    }
-    out.oracle = std::make_unique<EmbreeScene>(EmbreeScene::from_scene(scene));
-    return out;
-  }();
-  return s;
+  return bench::large_triangle_scene();
 }
 
 template <class Index>

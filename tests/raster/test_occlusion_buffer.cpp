@@ -120,6 +120,36 @@ void box_mesh(const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::vec3>& 
 
 // A closed sphere of `rings` x `segments` quads (poles as fans, the seam shared: every edge has
 // one consistently oriented neighbour), outward counter-clockwise.
+// Four random boxes and eight loose triangles (some crossing the near plane) in front of a camera
+// at `origin` looking down -z.
+void random_soup(std::mt19937& rng, const glm::vec3& origin, std::vector<glm::vec3>& p,
+                 std::vector<std::uint32_t>& idx) {
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int b = 0; b < 4; ++b) {
+    const glm::vec3 c = origin + glm::vec3(u(rng) * 4.0f, u(rng) * 3.0f, -6.0f + u(rng) * 4.0f);
+    const glm::vec3 e(0.5f + std::fabs(u(rng)) * 2.0f, 0.5f + std::fabs(u(rng)) * 2.0f,
+                      0.3f + std::fabs(u(rng)));
+    box_mesh(c - e, c + e, p, idx);
+  }
+  for (int t = 0; t < 8; ++t) {
+    for (int k = 0; k < 3; ++k) {
+      p.push_back(origin + glm::vec3(u(rng) * 5.0f, u(rng) * 4.0f, -3.0f + u(rng) * 3.5f));
+      idx.push_back(static_cast<std::uint32_t>(p.size() - 1));
+    }
+  }
+}
+
+// Sizes `buf` to w x h, begins a frame with near plane `near` and draws the mesh with its
+// opposite-vertex table.
+void draw_with_neighbours(OcclusionBuffer& buf, const glm::mat4& vp, const std::vector<glm::vec3>& p,
+                          const std::vector<std::uint32_t>& idx, int w, int h, float near) {
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  ASSERT_EQ(buf.resize(w, h), RasterStatus::ok);
+  ASSERT_EQ(buf.begin(near), RasterStatus::ok);
+  ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
+}
+
 void sphere_mesh(const glm::vec3& c, float r, int rings, int segments, std::vector<glm::vec3>& p,
                  std::vector<std::uint32_t>& idx) {
   const auto base = static_cast<std::uint32_t>(p.size());
@@ -182,29 +212,13 @@ glm::mat4 view_projection_at(const glm::vec3& eye) {
 
 TEST(OcclusionBuffer, RandomSoupsAreConservativeAgainstExactRays) {
   std::mt19937 rng(7);
-  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   const glm::mat4 vp = test_view_projection();
   for (int round = 0; round < 6; ++round) {
     std::vector<glm::vec3> p;
     std::vector<std::uint32_t> idx;
-    for (int b = 0; b < 4; ++b) {
-      const glm::vec3 c(u(rng) * 4.0f, u(rng) * 3.0f, -6.0f + u(rng) * 4.0f);
-      const glm::vec3 e(0.5f + std::fabs(u(rng)) * 2.0f, 0.5f + std::fabs(u(rng)) * 2.0f,
-                        0.3f + std::fabs(u(rng)));
-      box_mesh(c - e, c + e, p, idx);
-    }
-    for (int t = 0; t < 8; ++t) {  // loose triangles, some crossing the near plane
-      for (int k = 0; k < 3; ++k) {
-        p.emplace_back(u(rng) * 5.0f, u(rng) * 4.0f, -3.0f + u(rng) * 3.5f);
-        idx.push_back(static_cast<std::uint32_t>(p.size() - 1));
-      }
-    }
-    std::vector<std::uint32_t> opp(idx.size());
-    ASSERT_TRUE(build_opposite_vertices(idx, opp));
+    random_soup(rng, glm::vec3(0.0f), p, idx);
     OcclusionBuffer buf;
-    ASSERT_EQ(buf.resize(48, 32), RasterStatus::ok);
-    ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
-    ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
+    draw_with_neighbours(buf, vp, p, idx, 48, 32, 0.5f);
     const int covered = expect_conservative(buf, to_clip(vp, p, idx), 0.5);
     EXPECT_GT(covered, 100) << "round " << round;
   }
@@ -512,30 +526,14 @@ TEST(OcclusionBuffer, LargeWorldCoordinatesAreConservativeAgainstExactGeometry) 
   // checked against the exact (double) clip coordinates of the same float inputs, not against
   // a float transform that would share the buffer's rounding.
   std::mt19937 rng(11);
-  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   for (int round = 0; round < 6; ++round) {
     const glm::vec3 eye(1.0e6f + 37.0f * static_cast<float>(round), 250.0f, -2.0e6f);
     const glm::mat4 vp = view_projection_at(eye);
     std::vector<glm::vec3> p;
     std::vector<std::uint32_t> idx;
-    for (int b = 0; b < 4; ++b) {
-      const glm::vec3 c = eye + glm::vec3(u(rng) * 4.0f, u(rng) * 3.0f, -6.0f + u(rng) * 4.0f);
-      const glm::vec3 e(0.6f + std::fabs(u(rng)) * 2.0f, 0.6f + std::fabs(u(rng)) * 2.0f,
-                        0.5f + std::fabs(u(rng)));
-      box_mesh(c - e, c + e, p, idx);
-    }
-    for (int t = 0; t < 8; ++t) {
-      for (int k = 0; k < 3; ++k) {
-        p.push_back(eye + glm::vec3(u(rng) * 5.0f, u(rng) * 4.0f, -3.0f + u(rng) * 3.5f));
-        idx.push_back(static_cast<std::uint32_t>(p.size() - 1));
-      }
-    }
-    std::vector<std::uint32_t> opp(idx.size());
-    ASSERT_TRUE(build_opposite_vertices(idx, opp));
+    random_soup(rng, eye, p, idx);
     OcclusionBuffer buf;
-    ASSERT_EQ(buf.resize(96, 64), RasterStatus::ok);
-    ASSERT_EQ(buf.begin(0.05f), RasterStatus::ok);
-    ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
+    draw_with_neighbours(buf, vp, p, idx, 96, 64, 0.05f);
     const int covered = expect_conservative(buf, to_clip_exact(vp, p, idx), 0.05);
     EXPECT_GT(covered, 400) << "round " << round;
   }
