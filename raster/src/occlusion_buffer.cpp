@@ -1,6 +1,7 @@
 // Conservative tiled occlusion buffer (contract in occlusion_buffer.hpp): double-precision
 // clipping and setup, float tile kernels (occlusion_kernel_*.cpp), tile-level minimum for the
 // rectangle tests.
+#include "occlusion_prefilter.hpp"
 #include "occlusion_setup.hpp"
 
 #include <cullkit/raster/depth_rasterizer.hpp>
@@ -399,7 +400,36 @@ RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3
 RasterStatus OcclusionBuffer::draw_clip(std::span<const glm::vec4> clip) {
   if (clip.size() % 3 != 0) return RasterStatus::bad_index;
   const bool none[3] = {false, false, false};
-  for (std::size_t t = 0; t < clip.size(); t += 3) {
+  std::size_t t = 0;
+  // Batches of eight go through the float prefilter first (not at SimdLevel::scalar, the
+  // reference): it only drops triangles that draw_triangle would reject, so the result is the
+  // same, at a fraction of the cost for triangles too small to cover a pixel square.
+  if (simd_ != SimdLevel::scalar) {
+    constexpr int lanes = detail::occlusion_prefilter_lanes;
+    // The reference's tightened near plane, rounded up to float.
+    const double near = static_cast<double>(near_) * (1.0 + 1e-6);
+    float near_w = static_cast<float>(near);
+    if (static_cast<double>(near_w) < near) near_w = std::nextafter(near_w, inf);
+    const detail::OcclusionPrefilterParams params{0.5f * static_cast<float>(width_),
+                                                  0.5f * static_cast<float>(height_), near_w};
+    const bool avx2 = simd_ == SimdLevel::avx2 || simd_ == SimdLevel::avx512;
+    for (; t + 3 * lanes <= clip.size(); t += 3 * lanes) {
+      glm::vec4 v[3 * lanes];
+      for (int k = 0; k < 3 * lanes; ++k)
+        v[k] = encode_occlusion_clip(clip[t + static_cast<std::size_t>(k)], mode_);
+      const std::uint32_t needed =
+          avx2 ? detail::occlusion_prefilter_avx2(v, params) : detail::occlusion_prefilter(v, params);
+      for (int l = 0; l < lanes; ++l) {
+        if ((needed >> l) & 1u) {
+          draw_triangle(v + 3 * l, v + 3 * l, none);
+        } else {
+          ++stats_.triangles;
+          ++stats_.rejected;
+        }
+      }
+    }
+  }
+  for (; t < clip.size(); t += 3) {
     const glm::vec4 v[3] = {encode_occlusion_clip(clip[t], mode_), encode_occlusion_clip(clip[t + 1], mode_),
                             encode_occlusion_clip(clip[t + 2], mode_)};
     // Perspective clip coordinates are the caller's, exact; the orthographic encoding rounds.

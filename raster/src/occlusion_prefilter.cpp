@@ -1,0 +1,17 @@
+// Baseline build of the occlusion prefilter (occlusion_prefilter.hpp; body in
+// occlusion_prefilter_lanes.hpp).
+#include "occlusion_prefilter.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cullkit::detail {
+namespace {
+#include "occlusion_prefilter_lanes.hpp"
+}  // namespace
+
+std::uint32_t occlusion_prefilter(const glm::vec4* v, const OcclusionPrefilterParams& p) noexcept {
+  return prefilter_lanes(v, p);
+}
+
+}  // namespace cullkit::detail
