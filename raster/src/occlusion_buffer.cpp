@@ -413,15 +413,20 @@ RasterStatus OcclusionBuffer::draw_clip(std::span<const glm::vec4> clip) {
     const detail::OcclusionPrefilterParams params{0.5f * static_cast<float>(width_),
                                                   0.5f * static_cast<float>(height_), near_w};
     const bool avx2 = simd_ == SimdLevel::avx2 || simd_ == SimdLevel::avx512;
+    // Perspective clip coordinates are the caller's, exact; the orthographic encoding rounds.
+    const double relative_error = mode_ == OcclusionProjection::perspective ? 0.0 : clip_relative_error;
     for (; t + 3 * lanes <= clip.size(); t += 3 * lanes) {
-      glm::vec4 v[3 * lanes];
-      for (int k = 0; k < 3 * lanes; ++k)
-        v[k] = encode_occlusion_clip(clip[t + static_cast<std::size_t>(k)], mode_);
+      glm::vec4 encoded[3 * lanes];
+      const glm::vec4* v = clip.data() + t;  // perspective: the clip vertices themselves
+      if (mode_ != OcclusionProjection::perspective) {
+        for (int k = 0; k < 3 * lanes; ++k) encoded[k] = encode_occlusion_clip(v[k], mode_);
+        v = encoded;
+      }
       const std::uint32_t needed =
           avx2 ? detail::occlusion_prefilter_avx2(v, params) : detail::occlusion_prefilter(v, params);
       for (int l = 0; l < lanes; ++l) {
         if ((needed >> l) & 1u) {
-          draw_triangle(v + 3 * l, v + 3 * l, none);
+          draw_triangle(v + 3 * l, v + 3 * l, none, relative_error);
         } else {
           ++stats_.triangles;
           ++stats_.rejected;

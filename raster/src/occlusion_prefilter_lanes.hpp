@@ -3,10 +3,11 @@
 // the lanes of a batch so that each translation unit including it vectorises it for its own
 // instruction set. Included inside an anonymous namespace.
 //
-// Error bounds (u = 2^-24, the unit roundoff of float). Screen x = (x / w + 1) W / 2 rounds three
-// times in float (the quotient, the sum, the product; W / 2 is exact), so with q = x / w it is
-// within 3.01 u (|q| + 1) W / 2 of the exact value, and the reference's double value is within
-// 2^-50 of that relative: the bound `d` below, 2^-20 (|q| + 1) W / 2, leaves a factor 4. A
+// Error bounds (u = 2^-24, the unit roundoff of float). Screen x = (x (1 / w) + 1) W / 2 rounds
+// four times in float (the reciprocal, the product, the sum, the product; W / 2 is exact), so
+// with q = x / w it is within 4.01 u (|q| + 1) W / 2 of the exact value, and the reference's
+// double value is within 2^-50 of that relative: the bound `d` below, 2^-20 (|q| + 1) W / 2,
+// leaves a factor 3.9. A
 // difference of two coordinates is then within 2 d plus its own rounding (u |value|, taken as
 // 2^-22 |value| to cover the reference's subtraction too); a product of two such differences a, b
 // with bounds ea, eb is within |a| eb + |b| ea + ea eb plus its rounding. Comparisons are written
@@ -26,7 +27,8 @@ inline std::uint32_t prefilter_lanes(const glm::vec4* v, const OcclusionPrefilte
   for (int k = 0; k < 3; ++k) {
     for (int l = 0; l < L; ++l) {
       const glm::vec4& c = v[3 * l + k];
-      const float qx = c.x / c.w, qy = c.y / c.w;
+      const float iw = 1.0f / c.w;
+      const float qx = c.x * iw, qy = c.y * iw;
       sx[k][l] = (qx + 1.0f) * p.half_width;
       sy[k][l] = (1.0f - qy) * p.half_height;
       const float dx = coord_rel * (std::fabs(qx) + 1.0f) * p.half_width;

@@ -93,7 +93,11 @@ TEST(OcclusionPrefilter, RejectsOnlyWhatTheReferenceRejects) {
 }
 
 TEST(OcclusionPrefilter, DrawClipIsIdenticalWithAndWithoutIt) {
-  for (const auto& size : {glm::ivec2(512, 256), glm::ivec2(203, 117)}) {
+  // Perspective, and orthographic (vertices re-encoded, near plane 1/4, coverage slack) at 203x117.
+  for (const auto& size : {glm::ivec3(512, 256, 0), glm::ivec3(203, 117, 0), glm::ivec3(203, 117, 1)}) {
+    const OcclusionProjection mode =
+        size.z == 0 ? OcclusionProjection::perspective : OcclusionProjection::orthographic_standard;
+    const float near = size.z == 0 ? near_w : 0.25f;
     const std::vector<glm::vec4> tris =
         threshold_soup(20001, size.x, size.y, 3u + static_cast<unsigned>(size.y));
     std::vector<std::vector<float>> depth;
@@ -101,7 +105,7 @@ TEST(OcclusionPrefilter, DrawClipIsIdenticalWithAndWithoutIt) {
     for (SimdLevel level : {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2, SimdLevel::avx512}) {
       OcclusionBuffer buf;
       ASSERT_EQ(buf.resize(size.x, size.y, level), RasterStatus::ok);
-      ASSERT_EQ(buf.begin(near_w), RasterStatus::ok);
+      ASSERT_EQ(buf.begin(near, mode), RasterStatus::ok);
       ASSERT_EQ(buf.draw_clip(tris), RasterStatus::ok);
       depth.emplace_back(static_cast<std::size_t>(size.x) * static_cast<std::size_t>(size.y));
       ASSERT_TRUE(buf.read_depth(depth.back()));
