@@ -478,24 +478,27 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
   // in front of it, w >= near and |x/w| <= 2 over the buffer bound it. Squares widened by the
   // slack on every side then hold for the exact triangle too: a map moving no point farther than
   // the slack carries the widened square's image over the square itself.
-  const auto vertex_slack = [&](const glm::vec4& c) {
-    return 2.0 * relative_error *
-           (std::fabs(static_cast<double>(c.x) / c.w) * 0.5 * W +
-            std::fabs(static_cast<double>(c.y) / c.w) * 0.5 * H);
+  // The largest |x/w| and |y/w| of the vertices beyond the near plane (per axis: the slack is
+  // their sum, not the largest per-vertex sum), and the slack they give.
+  double most_x = 0.0, most_y = 0.0;
+  const auto widen = [](const glm::vec4& c, double& mx, double& my) {
+    mx = std::max(mx, std::fabs(static_cast<double>(c.x) / c.w));
+    my = std::max(my, std::fabs(static_cast<double>(c.y) / c.w));
+  };
+  const auto slack_of = [&](double mx, double my) {
+    return relative_error > 0.0 ? 2.0 * relative_error * (mx * 0.5 * W + my * 0.5 * H) * 1.01 + 1e-7 : 0.0;
   };
   double slack = 0.0;
-  if (relative_error > 0.0) {
-    if (in_front == 0) {
-      for (int k = 0; k < 3; ++k) slack = std::max(slack, vertex_slack(v[k]));
-    } else {
-      double ax = 0.0, ay = 0.0, aw = 0.0;
-      for (const H3& q : p) {
-        ax = std::max(ax, std::fabs(q.x)), ay = std::max(ay, std::fabs(q.y)),
-        aw = std::max(aw, std::fabs(q.w));
-      }
-      slack = 1.01 * relative_error * ((ax + 2.0 * aw) * 0.5 * W + (ay + 2.0 * aw) * 0.5 * H) / near;
+  if (in_front == 0) {
+    for (int k = 0; k < 3; ++k) widen(v[k], most_x, most_y);
+    slack = slack_of(most_x, most_y);
+  } else if (relative_error > 0.0) {
+    double ax = 0.0, ay = 0.0, aw = 0.0;
+    for (const H3& q : p) {
+      ax = std::max(ax, std::fabs(q.x)), ay = std::max(ay, std::fabs(q.y)), aw = std::max(aw, std::fabs(q.w));
     }
-    slack = slack * 1.01 + 1e-7;
+    slack =
+        1.01 * relative_error * ((ax + 2.0 * aw) * 0.5 * W + (ay + 2.0 * aw) * 0.5 * H) / near * 1.01 + 1e-7;
   }
   // Pixel bounding box of the triangle's screen projection (only when it lies wholly beyond the
   // near plane, where the projection is finite and the triangle is its own clipped region).
@@ -638,7 +641,9 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
       const PixelLine fb = to_pixels({sb * lb.x, sb * lb.y, sb * lb.w}, W, H);
       if (!(std::fabs(fa.a) + std::fabs(fa.b) > 0.0) || !(std::fabs(fb.a) + std::fabs(fb.b) > 0.0)) continue;
       detail::OcclusionNeighbour& nbr = tri.neighbour[neighbours];
-      const double nslack = std::max(slack, vertex_slack(oc));
+      double nx = most_x, ny = most_y;
+      widen(oc, nx, ny);
+      const double nslack = slack_of(nx, ny);
       nbr.f1 = to_float(make_edge(fa, extent_x, extent_y, nslack));
       nbr.f2 = to_float(make_edge(fb, extent_x, extent_y, nslack));
       nbr.plane =
