@@ -161,6 +161,15 @@ void validate_config(const Scene& scene, const CullerConfig& config) {
     throw std::invalid_argument(
         "OcclusionConfig::min_occluder_area and min_occluder_pixels_per_triangle must be finite and >= 0");
   }
+  if (!(oc.futile_fraction >= 0.0f && oc.futile_fraction <= 1.0f) ||
+      !(oc.reprobe_degrees >= 0.0f && oc.reprobe_degrees <= 180.0f) || oc.max_rest_doublings > 16) {
+    throw std::invalid_argument(
+        "OcclusionConfig rest settings out of range: futile_fraction must be in [0, 1], reprobe_degrees in "
+        "[0, 180], max_rest_doublings <= 16");
+  }
+  if (!(oc.union_pixels_per_triangle >= 0.0f) || !std::isfinite(oc.union_pixels_per_triangle)) {
+    throw std::invalid_argument("OcclusionConfig::union_pixels_per_triangle must be finite and >= 0");
+  }
   if (config.portals.max_depth < 1 || config.portals.max_frusta < 1) {
     throw std::invalid_argument("PortalConfig limits must be >= 1");
   }

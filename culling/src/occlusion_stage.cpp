@@ -9,9 +9,9 @@
 //
 // Conservativeness: the buffer only ever holds depths behind which drawn geometry covers the
 // whole pixel; an occludee is culled only when its nearest possible depth lies behind every
-// pixel of a rectangle covering its whole projection (plus a pixel of margin), with a relative
-// depth margin of 1e-5. Boxes reaching in front of the near plane are never culled, but they are
-// occluders like any other. fragment_threshold > 0 is the opt-in exception.
+// pixel of a rectangle covering its whole projection (project_box: the pixels its corners'
+// exact projection touches), with a relative depth margin of 1e-5. Boxes reaching in front of the near plane
+// are never culled, but they are occluders like any other. fragment_threshold > 0 is the opt-in exception.
 //
 // Orthographic views: the buffer measures depth as w' = 1 / (4 - t) (OcclusionProjection), so
 // occluders and occludees are compared on the same strictly increasing depth.
@@ -549,8 +549,13 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   ViewScratch::OcclusionRest& rest = vs.occlusion_rest;
   const glm::vec3 forward{f.frustum.planes[frustum_near_plane]};  // unit normal, into the view
   const std::size_t survivors = vs.survivors.size();
+  // Futile probes beyond the first futile_frames: each doubles the rest and the turn that ends it.
+  const auto doublings = [&] {
+    return std::min({rest.futile - std::min(rest.futile, cfg.futile_frames), cfg.max_rest_doublings, 16u});
+  };
   if (cfg.futile_frames > 0 && rest.rest_left > 0) {
-    const bool turned = glm::dot(forward, rest.forward) < std::cos(glm::radians(cfg.reprobe_degrees));
+    const float degrees = std::min(180.0f, cfg.reprobe_degrees * static_cast<float>(1u << doublings()));
+    const bool turned = glm::dot(forward, rest.forward) < std::cos(glm::radians(degrees));
     const std::size_t change =
         survivors > rest.survivors ? survivors - rest.survivors : rest.survivors - survivors;
     if (!turned && 4 * change <= rest.survivors) {
@@ -570,8 +575,12 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   if (cfg.futile_frames == 0) return;
   const auto culled = static_cast<double>(sc.objects_culled + sc.clusters_culled - culled_before);
   const auto tested = static_cast<double>(sc.objects_tested + sc.clusters_tested);
-  rest.futile = culled <= static_cast<double>(cfg.futile_fraction) * tested ? rest.futile + 1 : 0;
-  if (rest.futile >= cfg.futile_frames) rest.rest_left = cfg.rest_frames;
+  rest.futile =
+      culled <= static_cast<double>(cfg.futile_fraction) * tested ? std::min(rest.futile + 1, 1u << 30) : 0;
+  if (rest.futile >= cfg.futile_frames) {
+    rest.rest_left = static_cast<std::uint32_t>(
+        std::min<std::uint64_t>(std::uint64_t{cfg.rest_frames} << doublings(), 0xffffffffu));
+  }
   rest.forward = forward;
   rest.survivors = survivors;
 }

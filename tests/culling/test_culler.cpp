@@ -102,6 +102,18 @@ TEST(Culler, StatusCodes) {
   badcfg = CullerConfig{};
   badcfg.occlusion.min_occluder_area = -1.0f;
   EXPECT_THROW((void)Culler::build(scene, badcfg), std::invalid_argument);
+  badcfg = CullerConfig{};
+  badcfg.occlusion.futile_fraction = std::nanf("");
+  EXPECT_THROW((void)Culler::build(scene, badcfg), std::invalid_argument);
+  badcfg = CullerConfig{};
+  badcfg.occlusion.reprobe_degrees = std::nanf("");
+  EXPECT_THROW((void)Culler::build(scene, badcfg), std::invalid_argument);
+  badcfg = CullerConfig{};
+  badcfg.occlusion.max_rest_doublings = 17;
+  EXPECT_THROW((void)Culler::build(scene, badcfg), std::invalid_argument);
+  badcfg = CullerConfig{};
+  badcfg.occlusion.union_pixels_per_triangle = std::numeric_limits<float>::infinity();
+  EXPECT_THROW((void)Culler::build(scene, badcfg), std::invalid_argument);
 }
 
 TEST(Culler, MultiViewEqualsSingleViews) {

@@ -109,6 +109,63 @@ TEST(OcclusionRest, TurningOrChangedSurvivorsProbe) {
       cull_once(c, ctx, look_view(glm::vec3(3.5f, 0, 2.5f), glm::vec3(0, 0, -1), 320, 180, 100.0f)).rested);
 }
 
+// Counts the frames of the rest that starts now (the next frames that rest, up to `limit`).
+std::uint32_t rest_length(const Culler& c, CullContext& ctx, const View& view, std::uint32_t limit) {
+  std::uint32_t n = 0;
+  while (n < limit && cull_once(c, ctx, view).rested) ++n;
+  return n;
+}
+
+TEST(OcclusionRest, FutileProbesDoubleTheRestUpToTheLimit) {
+  CullerConfig cfg = occlusion_config();
+  cfg.occlusion.max_rest_doublings = 3;
+  const Culler c = Culler::build(row_of_boxes(), cfg);
+  const OcclusionConfig& oc = c.config().occlusion;
+  CullContext ctx = c.make_context();
+  const View view = look_view(glm::vec3(0, 0, 12), glm::vec3(0, 0, -1), 320, 180, 100.0f);
+  for (std::uint32_t k = 0; k < oc.futile_frames; ++k) ASSERT_FALSE(cull_once(c, ctx, view).rested);
+  const std::uint32_t limit = 100 * oc.rest_frames;
+  EXPECT_EQ(rest_length(c, ctx, view, limit), oc.rest_frames);  // ended by a (futile) probe
+  EXPECT_EQ(rest_length(c, ctx, view, limit), 2 * oc.rest_frames);
+  EXPECT_EQ(rest_length(c, ctx, view, limit), 4 * oc.rest_frames);
+  EXPECT_EQ(rest_length(c, ctx, view, limit), 8 * oc.rest_frames);
+  EXPECT_EQ(rest_length(c, ctx, view, limit), 8 * oc.rest_frames) << "capped at 2^max_rest_doublings";
+  // The turn that ends a rest doubles too: 8 x 5 = 40 degrees now, so 30 degrees rests on.
+  const float a = glm::radians(30.0f);
+  EXPECT_TRUE(
+      cull_once(c, ctx,
+                look_view(glm::vec3(0, 0, 12), glm::vec3(std::sin(a), 0, -std::cos(a)), 320, 180, 100.0f))
+          .rested);
+  const float b = glm::radians(75.0f);
+  EXPECT_FALSE(
+      cull_once(c, ctx,
+                look_view(glm::vec3(0, 0, 12), glm::vec3(std::sin(b), 0, -std::cos(b)), 320, 180, 100.0f))
+          .rested);
+}
+
+TEST(OcclusionRest, ACullingProbeStartsTheBackoffOver) {
+  // A wall hides three boxes from +z; looking the other way nothing is in view.
+  const Scene s = boxes({{glm::vec3(0, 0, 0), glm::vec3(4, 4, 0.2f)},
+                         {glm::vec3(0, 0, -3), glm::vec3(0.3f)},
+                         {glm::vec3(1, 1, -4), glm::vec3(0.3f)},
+                         {glm::vec3(-1, 0.5f, -5), glm::vec3(0.3f)}});
+  const Culler c = Culler::build(s, occlusion_config());
+  const OcclusionConfig& oc = c.config().occlusion;
+  CullContext ctx = c.make_context();
+  const View away = look_view(glm::vec3(0, 0, 8), glm::vec3(0, 0, 1), 320, 180, 100.0f);
+  const View wall = look_view(glm::vec3(0, 0, 8), glm::vec3(0, 0, -1), 320, 180, 100.0f);
+  const std::uint32_t limit = 100 * oc.rest_frames;
+  for (std::uint32_t k = 0; k < oc.futile_frames; ++k) ASSERT_FALSE(cull_once(c, ctx, away).rested);
+  EXPECT_EQ(rest_length(c, ctx, away, limit), oc.rest_frames);
+  EXPECT_EQ(rest_length(c, ctx, away, limit), 2 * oc.rest_frames);
+  // Turning to the wall probes (the turn is 180 degrees) and culls: the backoff starts over.
+  const Frame f = cull_once(c, ctx, wall);
+  EXPECT_FALSE(f.rested);
+  EXPECT_EQ(f.culled, 3u);
+  for (std::uint32_t k = 0; k < oc.futile_frames; ++k) ASSERT_FALSE(cull_once(c, ctx, away).rested);
+  EXPECT_EQ(rest_length(c, ctx, away, limit), oc.rest_frames);
+}
+
 TEST(OcclusionRest, NeverRestsWhereItCulls) {
   // A wall hides three small boxes behind it every frame.
   const Scene s = boxes({{glm::vec3(0, 0, 0), glm::vec3(4, 4, 0.2f)},

@@ -116,10 +116,14 @@ struct OcclusionConfig {
   /// every survivor at no cost; it probes (runs) again at once when the view direction turns by
   /// more than reprobe_degrees or the frustum survivors change by more than a quarter, and rests
   /// again after a probe that is futile too. 0 = never rests (every frame runs the stage).
+  /// Backoff: each futile probe after the first rest doubles both the rest and the turn that
+  /// ends it, up to 2^max_rest_doublings times (15 frames and 5 degrees, then 30 and 10, ... 240
+  /// and 80); a probe that culls more than futile_fraction starts over from rest_frames.
   std::uint32_t futile_frames{4};
   float futile_fraction{0.01f};                     ///< See futile_frames.
   std::uint32_t rest_frames{15};                    ///< See futile_frames.
   float reprobe_degrees{5.0f};                      ///< See futile_frames.
+  std::uint32_t max_rest_doublings{4};              ///< See futile_frames (at most 16).
   std::vector<std::uint32_t> designated_occluders;  ///< Object indices always drawn as occluders.
   /// NON-CONSERVATIVE when > 0: cull a unit when fewer than n of its occlusion-buffer pixels
   /// would be visible (a screen-size LOD threshold). Default 0 = conservative.
