@@ -289,6 +289,7 @@ RasterStatus OcclusionBuffer::resize(int width, int height, SimdLevel simd) {
   const std::size_t tiles = static_cast<std::size_t>(tiles_x_) * static_cast<std::size_t>(tiles_y_);
   inverse_depth_.assign(tiles * tile_pixels, 0.0f);
   tile_min_.assign(tiles, 0.0f);
+  tile_dirty_.assign(tiles, 0);
   union_winding_.assign(static_cast<std::size_t>(width + 1) * static_cast<std::size_t>(height), 0);
   union_dirty_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 0);
   union_bound_.assign(static_cast<std::size_t>(width) * static_cast<std::size_t>(height), 0.0f);
@@ -312,28 +313,29 @@ RasterStatus OcclusionBuffer::begin(float near, OcclusionProjection mode) {
   if (!(near > 0.0f) || !std::isfinite(near)) return RasterStatus::bad_argument;
   near_ = near, mode_ = mode;
   stats_ = {};
+  // Every tile clean (empty, its farthest pixel at 0): pixels are written when first drawn.
+  std::fill(tile_min_.begin(), tile_min_.end(), 0.0f);
+  std::fill(tile_dirty_.begin(), tile_dirty_.end(), std::uint8_t{0});
+  return RasterStatus::ok;
+}
+
+void OcclusionBuffer::clear_tile(std::size_t tile) noexcept {
   // In-screen pixels empty (0); pixels of the edge tiles beyond the requested size +inf, so that
   // they never lower a tile's minimum (queries never read them directly).
-  for (int ty = 0; ty < tiles_y_; ++ty) {
-    for (int tx = 0; tx < tiles_x_; ++tx) {
-      const std::size_t t =
-          static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
-      float* p = inverse_depth_.data() + t * tile_pixels;
-      const bool interior = (tx + 1) * tile_size <= width_ && (ty + 1) * tile_size <= height_;
-      if (interior) {
-        std::fill(p, p + tile_pixels, 0.0f);
-      } else {
-        for (int y = 0; y < tile_size; ++y) {
-          for (int x = 0; x < tile_size; ++x) {
-            const bool inside = tx * tile_size + x < width_ && ty * tile_size + y < height_;
-            p[y * tile_size + x] = inside ? 0.0f : inf;
-          }
-        }
+  const int tx = static_cast<int>(tile % static_cast<std::size_t>(tiles_x_));
+  const int ty = static_cast<int>(tile / static_cast<std::size_t>(tiles_x_));
+  float* p = inverse_depth_.data() + tile * tile_pixels;
+  if ((tx + 1) * tile_size <= width_ && (ty + 1) * tile_size <= height_) {
+    std::fill(p, p + tile_pixels, 0.0f);
+  } else {
+    for (int y = 0; y < tile_size; ++y) {
+      for (int x = 0; x < tile_size; ++x) {
+        const bool inside = tx * tile_size + x < width_ && ty * tile_size + y < height_;
+        p[y * tile_size + x] = inside ? 0.0f : inf;
       }
-      tile_min_[t] = 0.0f;
     }
   }
-  return RasterStatus::ok;
+  tile_dirty_[tile] = 1;
 }
 
 const glm::vec4& OcclusionBuffer::transformed(const glm::mat4& m, std::span<const glm::vec3> positions,
@@ -705,6 +707,7 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
       const double nearest_inv =
           std::max(plane_p * x_lo + plane_q * y_lo + plane_offset, static_cast<double>(tri.plane.floor));
       if (nearest_inv <= static_cast<double>(tile_min_[t])) continue;
+      touch_tile(t);
       tile_min_[t] =
           kernel(tri, active, tx * tile_size, ty * tile_size, inverse_depth_.data() + t * tile_pixels);
       ++stats_.tiles_touched;
@@ -731,9 +734,14 @@ std::uint32_t OcclusionBuffer::count_visible_pixels(const OcclusionRect& rect, f
       const std::size_t t =
           static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
       if (tile_min_[t] > threshold) continue;
-      const float* p = inverse_depth_.data() + t * tile_pixels;
       const int ya = std::max(y0 - ty * tile_size, 0), yb = std::min(y1 - ty * tile_size, tile_size - 1);
       const int xa = std::max(x0 - tx * tile_size, 0), xb = std::min(x1 - tx * tile_size, tile_size - 1);
+      if (tile_dirty_[t] == 0) {  // clean: every pixel of it is empty
+        open += static_cast<std::uint32_t>((yb - ya + 1) * (xb - xa + 1));
+        if (open >= limit) return limit;
+        continue;
+      }
+      const float* p = inverse_depth_.data() + t * tile_pixels;
       for (int y = ya; y <= yb; ++y) {
         for (int x = xa; x <= xb; ++x) {
           if (!(p[y * tile_size + x] > threshold) && ++open >= limit) return open;
@@ -755,6 +763,7 @@ float OcclusionBuffer::depth_at(int x, int y) const noexcept {
   if (x < 0 || y < 0 || x >= width_ || y >= height_) return inf;
   const std::size_t t = static_cast<std::size_t>(y / tile_size) * static_cast<std::size_t>(tiles_x_) +
                         static_cast<std::size_t>(x / tile_size);
+  if (tile_dirty_[t] == 0) return inf;
   const float iw =
       inverse_depth_[t * tile_pixels + static_cast<std::size_t>((y % tile_size) * tile_size + x % tile_size)];
   return iw > 0.0f ? 1.0f / iw : inf;
@@ -773,9 +782,10 @@ bool OcclusionBuffer::read_depth(std::span<float> out) const noexcept {
 
 std::size_t OcclusionBuffer::capacity_bytes() const noexcept {
   return inverse_depth_.capacity() * sizeof(float) + tile_min_.capacity() * sizeof(float) +
-         clip_.capacity() * sizeof(glm::vec4) + stamp_.capacity() * sizeof(std::uint32_t) +
-         union_winding_.capacity() * sizeof(std::int32_t) + union_dirty_.capacity() +
-         union_bound_.capacity() * sizeof(float) + union_screen_.capacity() * sizeof(glm::dvec2) +
+         tile_dirty_.capacity() + clip_.capacity() * sizeof(glm::vec4) +
+         stamp_.capacity() * sizeof(std::uint32_t) + union_winding_.capacity() * sizeof(std::int32_t) +
+         union_dirty_.capacity() + union_bound_.capacity() * sizeof(float) +
+         union_screen_.capacity() * sizeof(glm::dvec2) +
          union_screen_stamp_.capacity() * sizeof(std::uint32_t) + union_side_.capacity();
 }
 

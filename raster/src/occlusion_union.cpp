@@ -217,7 +217,15 @@ bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> 
       mark_contour(p, q);
     }
   }
-  // Pass 3: clean pixels covered at least once get their own bound.
+  // Pass 3: clean pixels covered at least once get their own bound (in tiles written empty
+  // first if this frame has not touched them yet).
+  const int tx0 = rx0 / tile_size, tx1 = rx1 / tile_size, ty0 = ry0 / tile_size, ty1 = ry1 / tile_size;
+  for (int ty = ty0; ty <= ty1; ++ty) {
+    for (int tx = tx0; tx <= tx1; ++tx) {
+      touch_tile(static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) +
+                 static_cast<std::size_t>(tx));
+    }
+  }
   std::uint64_t covered = 0;
   for (int y = ry0; y <= ry1; ++y) {
     const std::int32_t* winding = union_winding_.data() + static_cast<std::size_t>(y) * stride;
@@ -237,7 +245,6 @@ bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> 
     }
   }
   // Tile minima of the box's tiles.
-  const int tx0 = rx0 / tile_size, tx1 = rx1 / tile_size, ty0 = ry0 / tile_size, ty1 = ry1 / tile_size;
   for (int ty = ty0; ty <= ty1; ++ty) {
     for (int tx = tx0; tx <= tx1; ++tx) {
       const std::size_t tile =

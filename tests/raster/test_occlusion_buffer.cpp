@@ -412,6 +412,44 @@ TEST(OcclusionBuffer, RectTestsEqualAPerPixelLoop) {
   EXPECT_GT(hidden, 100);
 }
 
+// begin() empties every pixel (tiles are cleared lazily, when a frame first draws them): a frame
+// after a full-screen one reads exactly as a fresh buffer drawing the same occluders.
+TEST(OcclusionBuffer, BeginEmptiesEveryPixelOfTheLastFrame) {
+  const glm::mat4 vp = test_view_projection();
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  box_mesh(glm::vec3(-1.0f, -1.0f, -9.0f), glm::vec3(1.0f, 0.5f, -7.0f), p, idx);
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  const std::vector<glm::vec4> screen = {{-1e4f, -1e4f, 0, 3}, {1e4f, -1e4f, 0, 3}, {0, 1e4f, 0, 3}};
+  OcclusionBuffer reused, fresh;
+  ASSERT_EQ(reused.resize(100, 70), RasterStatus::ok);
+  ASSERT_EQ(fresh.resize(100, 70), RasterStatus::ok);
+  ASSERT_EQ(reused.begin(0.5f), RasterStatus::ok);
+  ASSERT_EQ(reused.draw_clip(screen), RasterStatus::ok);
+  ASSERT_LT(reused.depth_at(99, 69), 3.01f) << "the full-screen frame covers the last pixel";
+  ASSERT_EQ(reused.begin(0.5f), RasterStatus::ok);
+  const OcclusionRect all{0, 0, 99, 69};
+  EXPECT_EQ(reused.count_visible_pixels(all, 100.0f, 1u << 30), 100u * 70u);
+  for (int y = 0; y < 70; ++y) {
+    for (int x = 0; x < 100; ++x) ASSERT_EQ(reused.depth_at(x, y), inf) << x << "," << y;
+  }
+  ASSERT_EQ(fresh.begin(0.5f), RasterStatus::ok);
+  ASSERT_EQ(reused.draw(vp, p, idx, opp), RasterStatus::ok);
+  ASSERT_EQ(fresh.draw(vp, p, idx, opp), RasterStatus::ok);
+  std::vector<float> a(100 * 70), b(100 * 70);
+  ASSERT_TRUE(reused.read_depth(a));
+  ASSERT_TRUE(fresh.read_depth(b));
+  EXPECT_EQ(a, b);
+  std::size_t covered = 0;
+  for (float d : a) covered += d != inf;
+  EXPECT_GT(covered, 100u);
+  EXPECT_LT(covered, 100u * 70u / 2);
+  EXPECT_EQ(reused.count_visible_pixels(all, 100.0f, 1u << 30),
+            fresh.count_visible_pixels(all, 100.0f, 1u << 30));
+  EXPECT_EQ(reused.count_visible_pixels(all, 100.0f, 1u << 30), 100u * 70u - covered);
+}
+
 TEST(OcclusionBuffer, BadInputIsRefused) {
   OcclusionBuffer buf;
   EXPECT_EQ(buf.resize(0, 10), RasterStatus::bad_argument);

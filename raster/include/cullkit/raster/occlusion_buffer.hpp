@@ -209,6 +209,14 @@ class OcclusionBuffer {
   // relative_error: bound of each clip coordinate's relative error against the exact geometry.
   void draw_triangle(const glm::vec4* v, const glm::vec4* opposite, const bool* has_opposite,
                      double relative_error);
+  // Tiles are cleared lazily: begin() marks them all clean (empty), and a draw writes a tile's
+  // pixels empty the first time it touches it, so a frame pays for the tiles it draws, not for
+  // the whole buffer. Readers treat a clean tile as empty.
+  void touch_tile(std::size_t tile) noexcept {
+    if (tile_dirty_[tile] == 0) clear_tile(tile);
+  }
+  // Writes tile `tile`'s pixels empty (0; +inf beyond the requested size) and marks it dirty.
+  void clear_tile(std::size_t tile) noexcept;
   // The clip vertex i of the current draw, transformed on first use (stamped).
   const glm::vec4& transformed(const glm::mat4& m, std::span<const glm::vec3> positions, std::uint32_t i);
   // Union coverage of one draw (occlusion_union.cpp); `forced` skips the small-triangle test.
@@ -225,16 +233,17 @@ class OcclusionBuffer {
   // Inverse depth 1/D per pixel (0 = empty, +inf outside the requested size), tile-major: tile
   // (tx, ty) holds 64 floats, row-major inside. Larger = nearer, so draws combine with max.
   std::vector<float> inverse_depth_;
-  std::vector<float> tile_min_;       // per tile: minimum inverse depth (its farthest pixel)
-  std::vector<glm::vec4> clip_;       // scratch: transformed vertices of the current draw
-  std::vector<std::uint32_t> stamp_;  // per vertex: the draw that transformed it into clip_
+  std::vector<float> tile_min_;           // per tile: minimum inverse depth (its farthest pixel)
+  std::vector<std::uint8_t> tile_dirty_;  // per tile: its pixels were written this frame
+  std::vector<glm::vec4> clip_;           // scratch: transformed vertices of the current draw
+  std::vector<std::uint32_t> stamp_;      // per vertex: the draw that transformed it into clip_
   std::uint32_t draw_stamp_{0};
   // Union coverage scratch (occlusion_union.cpp): per row width + 1 winding deltas, per pixel a
   // contour flag, per tile the depth bound; sized by resize(), cleared per draw over its box.
   std::vector<std::int32_t> union_winding_;
   std::vector<std::uint8_t> union_dirty_;
-  std::vector<float> union_bound_;  // per pixel: 1 / farthest depth of the union triangles over it
-  std::vector<glm::dvec2> union_screen_;           // per vertex: screen position (pixels)
+  std::vector<float> union_bound_;        // per pixel: 1 / farthest depth of the union triangles over it
+  std::vector<glm::dvec2> union_screen_;  // per vertex: screen position (pixels)
   std::vector<std::uint32_t> union_screen_stamp_;  // per vertex: the draw that projected it
   std::vector<std::uint8_t> union_side_;           // per triangle: screen orientation
   OccluderDrawStats stats_;
