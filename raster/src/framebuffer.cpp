@@ -30,6 +30,8 @@ const char* to_string(RasterStatus status) noexcept {
       return "i/o error";
     case RasterStatus::not_in_frame:
       return "call outside begin()/end()";
+    case RasterStatus::declined:
+      return "declined (nothing drawn by design; draw the triangles instead)";
   }
   return "unknown";
 }

@@ -3,6 +3,7 @@
 // rectangle tests.
 #include "occlusion_prefilter.hpp"
 #include "occlusion_setup.hpp"
+#include "occlusion_setup_math.hpp"
 
 #include <cullkit/raster/depth_rasterizer.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
@@ -16,16 +17,25 @@
 namespace cullkit {
 namespace {
 
+using detail::abs_dot;
+using detail::cross;
+using detail::EdgeSetup;
+using detail::error_factor;
+using detail::float_eps;
+using detail::H3;
+using detail::make_edge;
+using detail::make_plane;
 using detail::OcclusionEdge;
 using detail::OcclusionPlane;
 using detail::OcclusionTriangle;
+using detail::PixelLine;
+using detail::PlaneSetup;
+using detail::to_float;
+using detail::to_float_plane;
+using detail::to_pixels;
 
 constexpr float inf = std::numeric_limits<float>::infinity();
 constexpr int tile_pixels = OcclusionBuffer::tile_size * OcclusionBuffer::tile_size;
-// Unit roundoff of float, and the safety factor on the float evaluation error bounds (a handful
-// of roundings per value, each bounded by eps times the magnitudes involved).
-constexpr double float_eps = 1.0 / 8388608.0;  // 2^-23
-constexpr double error_factor = 8.0;
 // Relative margin of the occludee test: hidden only when the occluder is nearer by this much.
 constexpr double occludee_margin = 1e-5;
 // Relative error of a drawn clip coordinate against the exact m * p: one rounding to float of
@@ -42,108 +52,6 @@ inline float ortho_encoded_w(float z_ndc, bool reversed) noexcept {
   const float t = reversed ? 1.0f - z_ndc : (z_ndc + 1.0f) * 0.5f;
   if (!(t < 3.5f)) return -1.0f;
   return 1.0f / (4.0f - t);
-}
-
-// A homogeneous 2D point (clip x, y, w) or line (a, b, c: a x_ndc + b y_ndc + c = 0), double.
-struct H3 {
-  double x, y, w;
-};
-inline H3 cross(const H3& p, const H3& q) noexcept {
-  return {p.y * q.w - p.w * q.y, p.w * q.x - p.x * q.w, p.x * q.y - p.y * q.x};
-}
-inline double dot(const H3& l, const H3& p) noexcept {
-  return l.x * p.x + l.y * p.y + l.w * p.w;
-}
-inline double abs_dot(const H3& l, const H3& p) noexcept {
-  return std::fabs(l.x * p.x) + std::fabs(l.y * p.y) + std::fabs(l.w * p.w);
-}
-
-// An affine function of pixel coordinates f = a px + b py + c (double) with the float margin
-// that bounds the kernels' evaluation error; c_in / c_out take the worst / best corner of a
-// pixel square, so c_in >= 0 proves the whole square inside, c_out < 0 the whole square outside.
-struct EdgeSetup {
-  double a, b, c_in, c_out;
-};
-
-// The NDC line l = (A, B, C) in pixel coordinates: x_ndc = 2 px / W - 1, y_ndc = 1 - 2 py / H.
-struct PixelLine {
-  double a, b, c;
-};
-PixelLine to_pixels(const H3& l, double W, double H) noexcept {
-  return {l.x * 2.0 / W, -l.y * 2.0 / H, l.w - l.x + l.y};
-}
-
-// `slack` (pixels) widens the pixel square by that much on every side (the edge is normalised,
-// |a| + |b| = 1): see the coverage slack of draw_triangle.
-EdgeSetup make_edge(PixelLine e, double extent_x, double extent_y, double slack) noexcept {
-  const double s = std::fabs(e.a) + std::fabs(e.b);
-  e.a /= s, e.b /= s, e.c /= s;
-  const double margin = error_factor * float_eps *
-                            (std::fabs(e.a) * extent_x + std::fabs(e.b) * extent_y + std::fabs(e.c) + 2.0) +
-                        slack;
-  return {e.a, e.b, e.c + std::min(e.a, 0.0) + std::min(e.b, 0.0) - margin,
-          e.c + std::max(e.a, 0.0) + std::max(e.b, 0.0) + margin};
-}
-
-OcclusionEdge to_float(const EdgeSetup& e) noexcept {
-  return {static_cast<float>(e.a), static_cast<float>(e.b), static_cast<float>(e.c_in)};
-}
-
-// Inverse depth over the plane of triangle (p0, p1, p2) (homogeneous clip vertices, w > 0 where
-// it is evaluated): with l_k = p_{k+1} x p_{k+2} and det = det[p0 p1 p2], a screen point p of
-// the triangle is the clip point s p with barycentrics s l_k . p / det summing to one, so
-// 1/s = (l0 + l1 + l2) . p / det (Olano and Greer, "Triangle scan conversion using 2D
-// homogeneous coordinates", 1997). The products of float inputs are exact in double; the error
-// bound below covers the remaining roundings, including those of det.
-struct PlaneSetup {
-  PixelLine f;   // inverse depth = f(px, py)
-  double error;  // bound of |computed - exact| of f over the buffer, before float margins
-  double det;    // det[p0 p1 p2]
-};
-bool make_plane(const H3& p0, const H3& p1, const H3& p2, double W, double H, double extent_x,
-                double extent_y, PlaneSetup& out) noexcept {
-  const H3 l0 = cross(p1, p2), l1 = cross(p2, p0), l2 = cross(p0, p1);
-  const double det = dot(l0, p0);
-  // |rounding of det| <= a few eps times the magnitudes of its terms.
-  const double det_terms = abs_dot(l0, p0) +
-                           std::fabs(p0.x) * (std::fabs(p1.y * p2.w) + std::fabs(p1.w * p2.y)) +
-                           std::fabs(p0.y) * (std::fabs(p1.w * p2.x) + std::fabs(p1.x * p2.w)) +
-                           std::fabs(p0.w) * (std::fabs(p1.x * p2.y) + std::fabs(p1.y * p2.x));
-  const double det_error = 4.0 * std::numeric_limits<double>::epsilon() * det_terms;
-  // Degenerate (or too close to it for a bounded relative error): nothing to draw.
-  if (!(std::fabs(det) > 1e9 * det_error) || !std::isfinite(det)) return false;
-  const H3 sum{l0.x + l1.x + l2.x, l0.y + l1.y + l2.y, l0.w + l1.w + l2.w};
-  PixelLine f = to_pixels(sum, W, H);
-  f.a /= det, f.b /= det, f.c /= det;
-  // Magnitude of the terms that were summed, in pixel space over the buffer, for the rounding
-  // bound of the coefficients (cancellation in the sums is then covered).
-  const auto terms = [&](const H3& l) {
-    const PixelLine t = to_pixels({std::fabs(l.x), std::fabs(l.y), std::fabs(l.w)}, W, H);
-    return std::fabs(t.a) * extent_x + std::fabs(t.b) * extent_y + std::fabs(l.w) + std::fabs(l.x) +
-           std::fabs(l.y);
-  };
-  const double magnitude = (terms(l0) + terms(l1) + terms(l2)) / std::fabs(det);
-  out.f = f;
-  out.error = 16.0 * std::numeric_limits<double>::epsilon() * magnitude;
-  out.det = det;
-  return std::isfinite(f.a) && std::isfinite(f.b) && std::isfinite(f.c) && std::isfinite(magnitude);
-}
-
-// The float lower bound of inverse depth over a pixel square from a plane: worst corner, minus
-// the float evaluation margin, the double error and a relative slack of `relative` times the
-// largest value it can take (`max_value`), never below `floor` (rounded down to float); over the
-// square widened by `slack` pixels on every side.
-OcclusionPlane to_float_plane(const PlaneSetup& ps, double floor, double max_value, double extent_x,
-                              double extent_y, double slack) noexcept {
-  const PixelLine& f = ps.f;
-  const double margin = error_factor * float_eps *
-                            (std::fabs(f.a) * extent_x + std::fabs(f.b) * extent_y + std::fabs(f.c) +
-                             std::fabs(f.a) + std::fabs(f.b)) +
-                        ps.error + 1e-9 * max_value + slack * (std::fabs(f.a) + std::fabs(f.b));
-  float floor_f = static_cast<float>(floor);
-  if (static_cast<double>(floor_f) > floor) floor_f = std::nextafter(floor_f, 0.0f);
-  return {static_cast<float>(f.a), static_cast<float>(f.b),
-          static_cast<float>(f.c + std::min(f.a, 0.0) + std::min(f.b, 0.0) - margin), floor_f};
 }
 
 // Pixel bounding box of the region where all `lines` (pixel coordinates) are >= 0 inside the

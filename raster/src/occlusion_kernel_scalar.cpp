@@ -46,6 +46,7 @@ inline V max(V a, V b) noexcept {
   return a.v > b.v ? a : b;
 }
 
+#include "occlusion_convex_kernel.hpp"
 #include "occlusion_tile_kernel.hpp"
 
 }  // namespace
@@ -53,6 +54,11 @@ inline V max(V a, V b) noexcept {
 float occlusion_tile_scalar(const OcclusionTriangle& tri, std::uint32_t active_edges, int x0, int y0,
                             float* tile) {
   return occlusion_tile<V>(tri, active_edges, x0, y0, tile);
+}
+
+float occlusion_convex_tile_scalar(const OcclusionConvex& cv, std::uint32_t active_edges, int x0, int y0,
+                                   float* tile) {
+  return occlusion_convex_tile<V>(cv, active_edges, x0, y0, tile);
 }
 
 }  // namespace cullkit::detail

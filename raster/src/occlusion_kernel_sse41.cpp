@@ -50,6 +50,7 @@ inline V max(V a, V b) noexcept {
   return {_mm_max_ps(a.v, b.v)};
 }
 
+#include "occlusion_convex_kernel.hpp"
 #include "occlusion_tile_kernel.hpp"
 
 }  // namespace
@@ -57,6 +58,11 @@ inline V max(V a, V b) noexcept {
 float occlusion_tile_sse41(const OcclusionTriangle& tri, std::uint32_t active_edges, int x0, int y0,
                            float* tile) {
   return occlusion_tile<V>(tri, active_edges, x0, y0, tile);
+}
+
+float occlusion_convex_tile_sse41(const OcclusionConvex& cv, std::uint32_t active_edges, int x0, int y0,
+                                  float* tile) {
+  return occlusion_convex_tile<V>(cv, active_edges, x0, y0, tile);
 }
 
 }  // namespace cullkit::detail

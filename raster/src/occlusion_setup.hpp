@@ -44,6 +44,35 @@ struct OcclusionTriangle {
   OcclusionPlane plane;
 };
 
+/// Most faces of a convex occluder that may face the eye, and most (front, back) face pairs.
+inline constexpr int occlusion_convex_max_fronts = 8;
+inline constexpr int occlusion_convex_max_edges = 16;
+
+/// A convex occluder set up for one view (OcclusionBuffer::draw_convex): a pixel square is
+/// covered when the smallest front plane value is > 0 and every edge (a front plane minus a back
+/// plane, normalised) is >= 0; its value is then max(the smallest front plane value, floor).
+struct OcclusionConvex {
+  int front_count{0};
+  OcclusionPlane front[occlusion_convex_max_fronts];  // lower bounds of 1/depth (floor unused)
+  int edge_count{0};
+  OcclusionEdge edge[occlusion_convex_max_edges];
+  float floor{0.0f};  // 1 / (farthest vertex depth), rounded down
+};
+
+/// Convex tile kernel: rasterises `cv` into one 8 x 8 tile at (x0, y0), testing only the edges
+/// whose bit is set in `active_edges`, combining with max into `tile`; returns the tile's new
+/// minimum inverse depth.
+using OcclusionConvexKernel = float (*)(const OcclusionConvex& cv, std::uint32_t active_edges, int x0, int y0,
+                                        float* tile);
+float occlusion_convex_tile_scalar(const OcclusionConvex& cv, std::uint32_t active_edges, int x0, int y0,
+                                   float* tile);
+float occlusion_convex_tile_sse41(const OcclusionConvex& cv, std::uint32_t active_edges, int x0, int y0,
+                                  float* tile);
+float occlusion_convex_tile_avx2(const OcclusionConvex& cv, std::uint32_t active_edges, int x0, int y0,
+                                 float* tile);
+float occlusion_convex_tile_avx512(const OcclusionConvex& cv, std::uint32_t active_edges, int x0, int y0,
+                                   float* tile);
+
 /// Tile kernel: rasterises `tri` into one 8 x 8 tile whose top-left pixel is (x0, y0), testing
 /// only the edges whose bit is set in `active_edges` (the others contain the whole tile), and
 /// combining with max into `tile` (64 inverse depths, row-major). Returns the tile's new

@@ -22,6 +22,7 @@ enum class RasterStatus : std::uint8_t {
   bad_argument,      ///< A parameter is out of its documented range.
   io_error,          ///< A file could not be written.
   not_in_frame,      ///< draw()/end() outside begin()...end().
+  declined,          ///< Nothing drawn by design (OcclusionBuffer::draw_convex: draw the triangles).
 };
 
 /// Human-readable name of a status ("ok", "size mismatch", ...).

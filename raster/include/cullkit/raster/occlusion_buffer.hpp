@@ -92,6 +92,20 @@ inline constexpr std::uint32_t opposite_inconsistent = 0x80000000u;
 [[nodiscard]] bool build_opposite_vertices(std::span<const std::uint32_t> indices,
                                            std::span<std::uint32_t> opposite);
 
+/// Prepares a mesh for OcclusionBuffer::draw_convex(): succeeds when the mesh is closed and
+/// consistently oriented once welded by exact position (every directed edge met once, and its
+/// reverse once), with no degenerate triangle, and convex (every vertex on or inside every face
+/// plane, decided exactly in integer arithmetic); then `vertices` receives the welded vertices and
+/// `planes` three indices into them per distinct face plane (one of its triangles, turned
+/// outward). False, with both outputs cleared, otherwise, and for meshes it cannot decide exactly
+/// (coordinates spanning more than 2^16 in magnitude between the smallest and largest non-zero
+/// one), more than 1024 triangles or 1024 welded vertices, or more than 32 distinct planes; such
+/// meshes are drawn as triangles. Allocates: build once per mesh, not per frame.
+[[nodiscard]] bool build_convex_occluder(std::span<const glm::vec3> positions,
+                                         std::span<const std::uint32_t> indices,
+                                         std::vector<glm::vec3>& vertices,
+                                         std::vector<std::uint32_t>& planes);
+
 /// Counters of the draws since the last clear() (accumulated).
 struct OccluderDrawStats {
   std::uint64_t triangles{0};      ///< Triangles submitted.
@@ -100,6 +114,7 @@ struct OccluderDrawStats {
   std::uint64_t tiles_touched{0};  ///< 8 x 8 tiles rasterised.
   std::uint64_t union_draws{0};    ///< Draws whose union coverage was resolved.
   std::uint64_t union_pixels{0};   ///< Pixels proven covered by union coverage.
+  std::uint64_t convex_draws{0};   ///< draw_convex() calls that drew.
 };
 
 /// Which coverage rules a draw applies (see the file comment).
@@ -180,6 +195,20 @@ class OcclusionBuffer {
                                   std::span<const std::uint32_t> indices,
                                   std::span<const std::uint32_t> opposite = {},
                                   OccluderCoverage coverage = OccluderCoverage::automatic);
+  /// Draws a convex occluder prepared by build_convex_occluder() (its `vertices` and `planes`,
+  /// model space) with clip = clip_from_model * (p, 1), perspective frames only: each pixel square
+  /// inside its projection is covered, with as depth bound the farthest depth over the square of
+  /// its entry face. Exact where per-triangle coverage leaves cracks (shared edges and vertices):
+  /// a view ray meets the solid exactly where its entry depth (the farthest of the front face
+  /// planes) is no farther than its exit depth (the nearest of the back face planes), a test of
+  /// affine functions of 1/depth, in double with the rounding bounded (docs/culling.md).
+  /// Returns declined (drawing nothing) when a vertex lies at or before the near plane, the
+  /// frame is orthographic, more than 8 faces face the eye or the projection is degenerate: draw
+  /// the mesh's triangles then. non_finite_input for a non-finite matrix, bad_index for planes
+  /// not a multiple of 3 or an index out of range. Allocates nothing.
+  [[nodiscard]] RasterStatus draw_convex(const glm::mat4& clip_from_model,
+                                         std::span<const glm::vec3> vertices,
+                                         std::span<const std::uint32_t> planes);
   /// Draws clip-space triangles (3 consecutive vertices each, no adjacency); vertices are encoded
   /// for the frame's mode first. Non-finite triangles are skipped (counted as rejected).
   [[nodiscard]] RasterStatus draw_clip(std::span<const glm::vec4> clip);

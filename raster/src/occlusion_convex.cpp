@@ -1,0 +1,193 @@
+// OcclusionBuffer::draw_convex(): a closed convex mesh drawn as one solid instead of triangle by
+// triangle, so no pixel is lost along its shared edges and vertices, and set up once instead of
+// once per triangle.
+//
+// Why it is conservative. Let K be the intersection of the inner half-spaces of every face plane
+// of a closed, consistently oriented mesh (build_convex_occluder checks both exactly). From a
+// point x inside K every ray leaves each face plane it meets from the inner side, so it crosses
+// the surface in one direction only; the winding number of x is then the crossing count along
+// any ray, the same for all rays, hence at least one (some ray meets the surface). In particular
+// the segment from x to the eye crosses the surface (the crossings lie in the mesh's bounding
+// box and the eye lies outside it: every vertex is beyond the near plane), so every point of K is
+// hidden, and so is every point behind K on a view ray. For a convex mesh K is the solid itself.
+//
+// Per screen point p, with s = 1/depth along the view ray and each plane's inverse depth
+// i_f(p) (affine in screen space, Olano and Greer 1997): the ray is inside a plane the eye lies
+// outside of (a front plane) for s <= i_f(p), and inside a plane the eye lies inside of (a back
+// plane) for s >= i_b(p); this holds for rays running away from or parallel to a plane too,
+// where i_f <= 0 or i_b <= 0. So the ray meets K exactly where min_f i_f(p) > 0 and
+// min_f i_f(p) >= i_b(p) for every back plane b, and enters it at s = min_f i_f(p). A pixel square
+// is covered when every affine difference i_f - i_b is >= 0 over the whole square (its worst
+// corner) and the front planes' lower bound is positive; its depth bound is the smallest front
+// lower bound over the square, never below 1/(farthest vertex depth) (K lies in the convex hull
+// of the vertices).
+//
+// Rounding: clip coordinates are computed in double from the float inputs and never rounded to
+// float, the planes' error bounds (make_plane) carry into the edges, and the float margins are
+// those of the triangle setup (occlusion_setup_math.hpp). Which side of a plane the eye lies on
+// comes from the sign of det[v0 v1 v2] of the plane's clip (x, y, w) vertices times the sign of
+// the determinant of the matrix's (x, y, w) rows: with the eye E mapped to (0, 0, 0), v_i =
+// L (P_i - E) and det[P0 - E, P1 - E, P2 - E] < 0 exactly when the eye lies outside.
+#include "occlusion_setup.hpp"
+#include "occlusion_setup_math.hpp"
+
+#include <cullkit/raster/depth_rasterizer.hpp>
+#include <cullkit/raster/occlusion_buffer.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace cullkit {
+namespace {
+
+using namespace detail;
+
+OcclusionConvexKernel pick_convex_kernel(SimdLevel level) noexcept {
+  switch (level) {
+    case SimdLevel::avx512:
+      return occlusion_convex_tile_avx512;
+    case SimdLevel::avx2:
+      return occlusion_convex_tile_avx2;
+    case SimdLevel::sse41:
+      return occlusion_convex_tile_sse41;
+    default:
+      return occlusion_convex_tile_scalar;
+  }
+}
+
+// The largest plane count draw_convex() sets up (build_convex_occluder keeps at most 32).
+constexpr std::size_t max_planes = 32;
+constexpr int tile_pixels = OcclusionBuffer::tile_size * OcclusionBuffer::tile_size;
+
+}  // namespace
+
+RasterStatus OcclusionBuffer::draw_convex(const glm::mat4& m, std::span<const glm::vec3> vertices,
+                                          std::span<const std::uint32_t> planes) {
+  for (int c = 0; c < 4; ++c) {
+    for (int r = 0; r < 4; ++r) {
+      if (!std::isfinite(m[c][r])) return RasterStatus::non_finite_input;
+    }
+  }
+  if (planes.size() % 3 != 0) return RasterStatus::bad_index;
+  for (const std::uint32_t i : planes) {
+    if (i >= vertices.size()) return RasterStatus::bad_index;
+  }
+  const std::size_t plane_count = planes.size() / 3;
+  if (mode_ != OcclusionProjection::perspective || plane_count < 4 || plane_count > max_planes ||
+      vertices.size() > 4096) {
+    return RasterStatus::declined;
+  }
+  const double W = width_, H = height_;
+  const double extent_x = tiles_x_ * tile_size, extent_y = tiles_y_ * tile_size;
+  const double near = static_cast<double>(near_) * (1.0 + 1e-6);
+  const glm::dmat4 dm(m);
+  // Every vertex beyond the near plane (then the eye lies outside the mesh's box), its depth
+  // range and its screen box.
+  double min_w = std::numeric_limits<double>::infinity(), max_w = 0.0;
+  double sx0 = std::numeric_limits<double>::infinity(), sy0 = sx0, sx1 = -sx0, sy1 = -sx0;
+  for (const glm::vec3& v : vertices) {
+    const glm::dvec4 c = dm * glm::dvec4(glm::dvec3(v), 1.0);
+    if (!(c.w >= near) || !std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.w)) {
+      return RasterStatus::declined;
+    }
+    min_w = std::min(min_w, c.w), max_w = std::max(max_w, c.w);
+    const double x = (c.x / c.w + 1.0) * 0.5 * W, y = (1.0 - c.y / c.w) * 0.5 * H;
+    sx0 = std::min(sx0, x), sx1 = std::max(sx1, x), sy0 = std::min(sy0, y), sy1 = std::max(sy1, y);
+  }
+  // Pixels the projection touches (one of margin); none on screen: nothing to draw.
+  const int px0 = std::max(0, static_cast<int>(std::floor(std::clamp(sx0, -2.0, W + 2.0))) - 1);
+  const int py0 = std::max(0, static_cast<int>(std::floor(std::clamp(sy0, -2.0, H + 2.0))) - 1);
+  const int px1 = std::min(width_ - 1, static_cast<int>(std::ceil(std::clamp(sx1, -2.0, W + 2.0))));
+  const int py1 = std::min(height_ - 1, static_cast<int>(std::ceil(std::clamp(sy1, -2.0, H + 2.0))));
+  if (px0 > px1 || py0 > py1) return RasterStatus::ok;
+  // Orientation of the matrix's (x, y, w) rows over model space (column-major m[col][row]).
+  const auto at = [&](int row, int col) { return dm[col][row]; };
+  const int rows[3] = {0, 1, 3};
+  const double det_l = at(rows[0], 0) * (at(rows[1], 1) * at(rows[2], 2) - at(rows[1], 2) * at(rows[2], 1)) -
+                       at(rows[0], 1) * (at(rows[1], 0) * at(rows[2], 2) - at(rows[1], 2) * at(rows[2], 0)) +
+                       at(rows[0], 2) * (at(rows[1], 0) * at(rows[2], 1) - at(rows[1], 1) * at(rows[2], 0));
+  if (!(std::fabs(det_l) > 0.0) || !std::isfinite(det_l)) return RasterStatus::declined;
+
+  PlaneSetup setup[max_planes];
+  bool front[max_planes];
+  int fronts = 0;
+  for (std::size_t k = 0; k < plane_count; ++k) {
+    H3 p[3];
+    for (int j = 0; j < 3; ++j) {
+      const glm::dvec4 c =
+          dm * glm::dvec4(glm::dvec3(vertices[planes[3 * k + static_cast<std::size_t>(j)]]), 1.0);
+      p[j] = {c.x, c.y, c.w};
+    }
+    // A plane seen edge-on has no inverse-depth function: leave the mesh to the triangles.
+    if (!make_plane(p[0], p[1], p[2], W, H, extent_x, extent_y, setup[k])) return RasterStatus::declined;
+    // The clip coordinates were rounded in double (not exact products): twice the bound.
+    setup[k].error *= 2.0;
+    front[k] = setup[k].det * det_l < 0.0;
+    fronts += front[k] ? 1 : 0;
+  }
+  if (fronts == 0 || fronts > occlusion_convex_max_fronts) return RasterStatus::declined;
+
+  OcclusionConvex cv;
+  EdgeSetup edges[occlusion_convex_max_edges];
+  for (std::size_t f = 0; f < plane_count; ++f) {
+    if (!front[f]) continue;
+    cv.front[cv.front_count++] = to_float_plane(setup[f], 0.0, 1.0 / near, extent_x, extent_y, 0.0);
+    for (std::size_t b = 0; b < plane_count; ++b) {
+      if (front[b]) continue;
+      // i_f - i_b >= 0 over the square: the ray is inside plane b where it enters.
+      PixelLine line{setup[f].f.a - setup[b].f.a, setup[f].f.b - setup[b].f.b, setup[f].f.c - setup[b].f.c};
+      const double error = setup[f].error + setup[b].error;
+      const double s = std::fabs(line.a) + std::fabs(line.b);
+      if (!(s > 1e-300 * std::fabs(line.c))) {
+        if (line.c - error > 0.0) continue;  // holds over the whole screen
+        return RasterStatus::declined;
+      }
+      if (cv.edge_count == occlusion_convex_max_edges) return RasterStatus::declined;
+      EdgeSetup e = make_edge(line, extent_x, extent_y, 0.0);
+      e.c_in -= error / s;
+      e.c_out += error / s;
+      edges[cv.edge_count] = e;
+      cv.edge[cv.edge_count++] = to_float(e);
+    }
+  }
+  float floor_f = static_cast<float>(1.0 / max_w);
+  if (static_cast<double>(floor_f) > 1.0 / max_w) floor_f = std::nextafter(floor_f, 0.0f);
+  cv.floor = floor_f;
+  ++stats_.convex_draws;
+
+  // Nothing it writes exceeds 1 / (nearest vertex depth): tiles already at least that near are
+  // skipped (the result is the same).
+  const double nearest_inv = 1.0 / min_w * (1.0 + 1e-6);
+  const OcclusionConvexKernel kernel = pick_convex_kernel(simd_);
+  constexpr double last = tile_size - 1;
+  double best_offset[occlusion_convex_max_edges], worst_offset[occlusion_convex_max_edges];
+  for (int i = 0; i < cv.edge_count; ++i) {
+    const EdgeSetup& e = edges[i];
+    best_offset[i] = std::max(e.a, 0.0) * last + std::max(e.b, 0.0) * last + e.c_out;
+    worst_offset[i] = std::min(e.a, 0.0) * last + std::min(e.b, 0.0) * last + e.c_in;
+  }
+  for (int ty = py0 / tile_size; ty <= py1 / tile_size; ++ty) {
+    const double y_lo = ty * tile_size;
+    for (int tx = px0 / tile_size; tx <= px1 / tile_size; ++tx) {
+      const std::size_t t =
+          static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+      if (nearest_inv <= static_cast<double>(tile_min_[t])) continue;
+      const double x_lo = tx * tile_size;
+      std::uint32_t active = 0, rejected = 0;
+      for (int i = 0; i < cv.edge_count; ++i) {
+        const double v = edges[i].a * x_lo + edges[i].b * y_lo;
+        rejected |= static_cast<std::uint32_t>(v + best_offset[i] < 0.0);
+        active |= static_cast<std::uint32_t>(!(v + worst_offset[i] >= 0.0)) << i;
+      }
+      if (rejected != 0) continue;
+      touch_tile(t);
+      tile_min_[t] =
+          kernel(cv, active, tx * tile_size, ty * tile_size, inverse_depth_.data() + t * tile_pixels);
+      ++stats_.tiles_touched;
+    }
+  }
+  return RasterStatus::ok;
+}
+
+}  // namespace cullkit

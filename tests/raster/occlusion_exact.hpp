@@ -1,0 +1,112 @@
+#pragma once
+// Shared helpers of the occlusion-buffer tests: exact (double) ray casts against clip-space
+// triangles, the conservativeness check of a drawn buffer against them, and a box mesh.
+#include <cullkit/raster/occlusion_buffer.hpp>
+
+#include <gtest/gtest.h>
+#include <glm/glm.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <limits>
+#include <vector>
+
+namespace cullkit {
+
+// Nearest clip w >= near at which the ray through NDC (xn, yn) meets clip-space triangle t
+// (barycentrics solved in double), or +inf.
+template <class Vec4>
+inline double ray_hit_w(const Vec4* t, double xn, double yn, double near) {
+  // sum l_k (x_k - xn w_k) = 0, sum l_k (y_k - yn w_k) = 0, sum l_k = 1.
+  double m[3][3], rhs[3] = {0, 0, 1};
+  for (int k = 0; k < 3; ++k) {
+    m[0][k] = t[k].x - xn * t[k].w;
+    m[1][k] = t[k].y - yn * t[k].w;
+    m[2][k] = 1.0;
+  }
+  const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
+                     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
+                     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+  if (std::fabs(det) < 1e-300) return std::numeric_limits<double>::infinity();
+  double l[3];
+  for (int c = 0; c < 3; ++c) {
+    double a[3][3];
+    std::memcpy(a, m, sizeof(a));
+    for (int r = 0; r < 3; ++r) a[r][c] = rhs[r];
+    l[c] = (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+            a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+            a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])) /
+           det;
+  }
+  if (l[0] < 0 || l[1] < 0 || l[2] < 0) return std::numeric_limits<double>::infinity();
+  const double w = l[0] * t[0].w + l[1] * t[1].w + l[2] * t[2].w;
+  return w >= near ? w : std::numeric_limits<double>::infinity();
+}
+
+// Checks every covered pixel at a 5 x 5 grid of points (corners included): the nearest exact hit
+// must exist and lie no farther than the stored depth. Returns the number of covered pixels.
+// Triangles wholly beyond the near plane are skipped for samples outside their screen box.
+template <class Vec4>
+inline int expect_conservative(const OcclusionBuffer& buf, const std::vector<Vec4>& tris, double near) {
+  const int W = buf.width(), H = buf.height();
+  struct Box {
+    double x0, y0, x1, y1;
+  };
+  std::vector<Box> boxes;
+  for (std::size_t t = 0; t < tris.size(); t += 3) {
+    Box b{-1e300, -1e300, 1e300, 1e300};
+    if (tris[t].w > near && tris[t + 1].w > near && tris[t + 2].w > near) {
+      b = {1e300, 1e300, -1e300, -1e300};
+      for (int k = 0; k < 3; ++k) {
+        const Vec4& c = tris[t + static_cast<std::size_t>(k)];
+        const double xn = static_cast<double>(c.x) / c.w, yn = static_cast<double>(c.y) / c.w;
+        b.x0 = std::min(b.x0, xn), b.x1 = std::max(b.x1, xn), b.y0 = std::min(b.y0, yn),
+        b.y1 = std::max(b.y1, yn);
+      }
+      b.x0 -= 1e-6, b.y0 -= 1e-6, b.x1 += 1e-6, b.y1 += 1e-6;
+    }
+    boxes.push_back(b);
+  }
+  int covered = 0;
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      const float d = buf.depth_at(x, y);
+      if (d == std::numeric_limits<float>::infinity()) continue;
+      ++covered;
+      for (int sy = 0; sy <= 4; ++sy) {
+        for (int sx = 0; sx <= 4; ++sx) {
+          const double px = x + sx / 4.0, py = y + sy / 4.0;
+          const double xn = px / W * 2.0 - 1.0, yn = 1.0 - py / H * 2.0;
+          double best = std::numeric_limits<double>::infinity();
+          for (std::size_t t = 0; t < tris.size(); t += 3) {
+            const Box& b = boxes[t / 3];
+            if (xn < b.x0 || xn > b.x1 || yn < b.y0 || yn > b.y1) continue;
+            best = std::min(best, ray_hit_w(&tris[t], xn, yn, near));
+          }
+          if (!(best <= static_cast<double>(d) * (1.0 + 1e-7))) {
+            ADD_FAILURE() << "pixel " << x << "," << y << " sample " << sx << "," << sy << " stored " << d
+                          << " nearest hit " << best;
+            return covered;
+          }
+        }
+      }
+    }
+  }
+  return covered;
+}
+
+// A box's 12 triangles (outward, counter-clockwise) and its 8 corners.
+inline void box_mesh(const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::vec3>& p,
+                     std::vector<std::uint32_t>& idx) {
+  const auto base = static_cast<std::uint32_t>(p.size());
+  for (int i = 0; i < 8; ++i) p.emplace_back(i & 1 ? hi.x : lo.x, i & 2 ? hi.y : lo.y, i & 4 ? hi.z : lo.z);
+  const std::uint32_t f[12][3] = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
+                                  {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
+  for (const auto& t : f) {
+    for (std::uint32_t k : t) idx.push_back(base + k);
+  }
+}
+
+}  // namespace cullkit
