@@ -119,6 +119,13 @@ void cluster_primitive(const Primitive& prim, std::uint32_t prim_index, const Cl
 void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
   u.prim_opposite_begin.clear();
   u.prim_opposite.clear();
+  u.prim_convex.clear();
+  u.convex_vertex_begin.assign(1, 0);
+  u.convex_plane_begin.assign(1, 0);
+  u.convex_vertices.clear();
+  u.convex_planes.clear();
+  std::vector<glm::vec3> convex_vertices;
+  std::vector<std::uint32_t> convex_planes;
   u.local_opposite.assign(u.local_indices.size(), no_opposite_vertex);
   for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
     const Mesh& mesh = scene.meshes[m];
@@ -126,7 +133,19 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
       const Primitive& prim = mesh.primitives[p];
       if (u.prim_tri_begin[u.mesh_prim_begin[m] + p] != no_index || prim.indices.size() % 3 != 0) {
         u.prim_opposite_begin.push_back(no_index);
+        u.prim_convex.push_back(no_index);
         continue;
+      }
+      // Closed convex primitives (boxes, most buildings) are drawn as one solid: one setup per
+      // instance instead of one per triangle, and no cracks at shared edges or vertices.
+      if (build_convex_occluder(prim.positions, prim.indices, convex_vertices, convex_planes)) {
+        u.prim_convex.push_back(static_cast<std::uint32_t>(u.convex_vertex_begin.size() - 1));
+        u.convex_vertices.insert(u.convex_vertices.end(), convex_vertices.begin(), convex_vertices.end());
+        u.convex_planes.insert(u.convex_planes.end(), convex_planes.begin(), convex_planes.end());
+        u.convex_vertex_begin.push_back(static_cast<std::uint32_t>(u.convex_vertices.size()));
+        u.convex_plane_begin.push_back(static_cast<std::uint32_t>(u.convex_planes.size()));
+      } else {
+        u.prim_convex.push_back(no_index);
       }
       const std::size_t at = u.prim_opposite.size();
       u.prim_opposite_begin.push_back(static_cast<std::uint32_t>(at));

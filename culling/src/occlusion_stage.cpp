@@ -103,6 +103,20 @@ void draw_object(OcclusionFrame& of, std::uint32_t o) {
     const Primitive& p = mesh.primitives[pi];
     if (p.triangle_count() > of.budget) return;
     of.budget -= p.triangle_count();
+    const std::uint32_t k = u.prim_convex[prim0 + pi];
+    if (k != no_index) {
+      // Drawn as one solid unless it reaches in front of the near plane (then as triangles).
+      const std::uint32_t v0 = u.convex_vertex_begin[k], v1 = u.convex_vertex_begin[k + 1];
+      const std::uint32_t q0 = u.convex_plane_begin[k], q1 = u.convex_plane_begin[k + 1];
+      const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
+      if (of.ctx.occlusion.draw_convex(
+              m, std::span<const glm::vec3>(u.convex_vertices.data() + v0, v1 - v0),
+              std::span<const std::uint32_t>(u.convex_planes.data() + q0, q1 - q0)) == RasterStatus::ok) {
+        of.charge((q1 - q0) / 3, tiles);  // one plane costs about what one triangle's setup does
+        of.f.stats->occluder_triangles += p.triangle_count();
+        continue;
+      }
+    }
     const std::uint32_t at = u.prim_opposite_begin[prim0 + pi];
     const std::span<const std::uint32_t> opposite =
         at == no_index ? std::span<const std::uint32_t>()
