@@ -5,9 +5,10 @@
 // Both builders run on TBB, so tbb::global_control caps both at the same thread count (arg 0: 1
 // or 2 threads). Each iteration builds with both, alternating which goes first so that neither
 // always runs on the other's warm caches; the counters are medians over the iterations: Mtri/s
-// of each and ours / Embree (> 1: ours builds faster). Same-run ratios stay meaningful on a loaded
-// machine where absolute times do not.
-// Run: bin/cullkit_bench --benchmark_filter=BuildRateVsEmbree
+// of each and ours / Embree (> 1: ours builds faster), and the SAH cost of our tree (ours_sah,
+// BvhConfig's default costs) so that a faster build is seen not to cost tree quality. Same-run ratios stay
+// meaningful on a loaded machine where absolute times do not. Run: bin/cullkit_bench
+// --benchmark_filter=BuildRateVsEmbree
 #include <cullkit/oracle/embree_scene.hpp>
 #include <cullkit/scene/gltf_loader.hpp>
 #include <cullkit/scene/scene_generators.hpp>
@@ -48,6 +49,7 @@ void BM_BuildRateVsEmbree(benchmark::State& state) {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
   std::size_t k = 0;
+  double sah = 0.0;
   for (auto _ : state) {
     double t_ours = 0.0, t_embree = 0.0;
     for (int pass = 0; pass < 2; ++pass) {
@@ -56,6 +58,7 @@ void BM_BuildRateVsEmbree(benchmark::State& state) {
         const Bvh bvh = Bvh::build(mesh);
         t_ours = seconds(t0);
         benchmark::DoNotOptimize(bvh.nodes().data());
+        sah = bvh.sah_cost();
       } else {
         const auto t0 = std::chrono::steady_clock::now();
         const EmbreeScene e = EmbreeScene::from_triangles(mesh.positions, mesh.indices);
@@ -72,6 +75,7 @@ void BM_BuildRateVsEmbree(benchmark::State& state) {
   state.counters["embree_Mtri_s"] = median(embree);
   state.counters["ours_over_embree"] = median(ratio);
   state.counters["threads"] = static_cast<double>(threads);
+  state.counters["ours_sah"] = sah;
   state.SetLabel(s.name + " " + std::to_string(mesh.triangle_count()) + " triangles");
 }
 BENCHMARK(BM_BuildRateVsEmbree)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);

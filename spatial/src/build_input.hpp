@@ -17,9 +17,9 @@ inline void check_count(const char* who, std::size_t n, const char* what = "prim
   }
 }
 
-/// Validated boxes and ids of box primitives.
-inline void boxes_from(const char* who, std::span<const BoxPrimitive> prims, std::vector<Aabb>& boxes,
-                       std::vector<PrimitiveId>& ids) {
+/// Validated boxes and ids of box primitives (into vectors of Aabb and PrimitiveId, any allocator).
+template <class Boxes, class Ids>
+void boxes_from(const char* who, std::span<const BoxPrimitive> prims, Boxes& boxes, Ids& ids) {
   check_count(who, prims.size());
   boxes.resize(prims.size());
   ids.resize(prims.size());
@@ -34,8 +34,8 @@ inline void boxes_from(const char* who, std::span<const BoxPrimitive> prims, std
 }
 
 /// Validated boxes (of the spheres) and ids of sphere primitives.
-inline void boxes_from(const char* who, std::span<const SpherePrimitive> prims, std::vector<Aabb>& boxes,
-                       std::vector<PrimitiveId>& ids) {
+template <class Boxes, class Ids>
+void boxes_from(const char* who, std::span<const SpherePrimitive> prims, Boxes& boxes, Ids& ids) {
   check_count(who, prims.size());
   boxes.resize(prims.size());
   ids.resize(prims.size());
@@ -72,8 +72,8 @@ inline void check_mesh(const char* who, const TriangleMeshView& mesh) {
 }
 
 /// Validated triangle boxes, ids = triangle index.
-inline void boxes_from(const char* who, const TriangleMeshView& mesh, std::vector<Aabb>& boxes,
-                       std::vector<PrimitiveId>& ids) {
+template <class Boxes, class Ids>
+void boxes_from(const char* who, const TriangleMeshView& mesh, Boxes& boxes, Ids& ids) {
   check_mesh(who, mesh);
   const std::size_t n = mesh.triangle_count();
   boxes.resize(n);

@@ -1,16 +1,13 @@
-// Binned-SAH BVH builder, refit and statistics. Determinism across thread counts: every node of
-// the subtree over reference range [b, e) is written to a slot computed from the range alone
-// (a binary tree over n references has at most 2n - 1 nodes), partitions are sequential and
-// bin reductions use only min/max and integer sums, so TBB's scheduling cannot change the tree.
-// A final sequential pass compacts the slots into preorder.
+// BVH build entry points, refit, update and statistics. The tree itself comes from the binned-SAH
+// builder (bvh_binned_sah_build.cpp); build_from() lays it out in preorder and the primitives in
+// leaf order, and derives the sphere / OBB volumes.
 #include <cullkit/spatial/bvh.hpp>
 
 #include "build_input.hpp"
+#include "bvh_binned_sah_build.hpp"
 
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
-#include <tbb/parallel_invoke.h>
-#include <tbb/parallel_reduce.h>
 
 #include <algorithm>
 #include <array>
@@ -19,184 +16,6 @@
 namespace cullkit {
 
 namespace {
-
-constexpr std::uint32_t max_bins = 64;
-constexpr std::uint32_t parallel_bin_threshold = 1u << 16;
-constexpr std::uint32_t parallel_split_threshold = 1u << 12;
-
-struct Bin {
-  Aabb box;
-  std::uint32_t count{0};
-};
-
-struct Binning {
-  Aabb node_box;
-  Aabb centroid_box;
-};
-
-struct TmpNode {
-  Aabb box;
-  std::uint32_t begin{0}, end{0};
-  std::uint32_t left{0}, right{0};
-  bool leaf{false};
-};
-
-struct Builder {
-  const BvhConfig& cfg;
-  const std::vector<Aabb>& boxes;
-  std::vector<glm::vec3> centroids;
-  std::vector<std::uint32_t> refs;
-  std::vector<TmpNode> tmp;
-
-  Builder(const BvhConfig& c, const std::vector<Aabb>& b) : cfg(c), boxes(b) {
-    const std::size_t n = boxes.size();
-    centroids.resize(n);
-    refs.resize(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      centroids[i] = boxes[i].center();
-      refs[i] = static_cast<std::uint32_t>(i);
-    }
-    tmp.resize(n == 0 ? 0 : 2 * n - 1);
-  }
-
-  Binning bounds_of(std::uint32_t b, std::uint32_t e) const {
-    auto body = [&](const tbb::blocked_range<std::uint32_t>& r, Binning acc) {
-      for (std::uint32_t i = r.begin(); i < r.end(); ++i) {
-        acc.node_box.expand(boxes[refs[i]]);
-        acc.centroid_box.expand(centroids[refs[i]]);
-      }
-      return acc;
-    };
-    if (e - b < parallel_bin_threshold) return body(tbb::blocked_range<std::uint32_t>(b, e), Binning{});
-    return tbb::parallel_reduce(tbb::blocked_range<std::uint32_t>(b, e, 8192), Binning{}, body,
-                                [](Binning x, const Binning& y) {
-                                  x.node_box.expand(y.node_box);
-                                  x.centroid_box.expand(y.centroid_box);
-                                  return x;
-                                });
-  }
-
-  using Bins = std::array<std::array<Bin, max_bins>, 3>;
-
-  Bins bin(std::uint32_t b, std::uint32_t e, const Aabb& cb, std::uint32_t k) const {
-    glm::vec3 scale(0.0f);
-    for (int a = 0; a < 3; ++a) {
-      const float ext = cb.max[a] - cb.min[a];
-      scale[a] = ext > 0.0f ? static_cast<float>(k) / ext : 0.0f;
-    }
-    auto body = [&](const tbb::blocked_range<std::uint32_t>& r, Bins acc) {
-      for (std::uint32_t i = r.begin(); i < r.end(); ++i) {
-        const std::uint32_t p = refs[i];
-        for (int a = 0; a < 3; ++a) {
-          const auto slot =
-              std::min(k - 1, static_cast<std::uint32_t>((centroids[p][a] - cb.min[a]) * scale[a]));
-          acc[a][slot].box.expand(boxes[p]);
-          ++acc[a][slot].count;
-        }
-      }
-      return acc;
-    };
-    if (e - b < parallel_bin_threshold) return body(tbb::blocked_range<std::uint32_t>(b, e), Bins{});
-    return tbb::parallel_reduce(tbb::blocked_range<std::uint32_t>(b, e, 8192), Bins{}, body,
-                                [k](Bins x, const Bins& y) {
-                                  for (int a = 0; a < 3; ++a) {
-                                    for (std::uint32_t s = 0; s < k; ++s) {
-                                      x[a][s].box.expand(y[a][s].box);
-                                      x[a][s].count += y[a][s].count;
-                                    }
-                                  }
-                                  return x;
-                                });
-  }
-
-  void make_leaf(std::uint32_t slot, const Aabb& box, std::uint32_t b, std::uint32_t e) {
-    TmpNode& t = tmp[slot];
-    t.box = box;
-    t.begin = b;
-    t.end = e;
-    t.leaf = true;
-  }
-
-  void build(std::uint32_t b, std::uint32_t e, std::uint32_t slot, std::uint32_t depth) {
-    const std::uint32_t n = e - b;
-    const Binning bounds = bounds_of(b, e);
-    if (n == 1 || depth >= cfg.max_depth) {
-      make_leaf(slot, bounds.node_box, b, e);
-      return;
-    }
-    const Aabb& cb = bounds.centroid_box;
-    const std::uint32_t k = std::clamp(cfg.bins, 4u, max_bins);
-    int best_axis = -1;
-    std::uint32_t best_split = 0;
-    float best_cost = std::numeric_limits<float>::infinity();
-    const bool splittable = cb.max.x > cb.min.x || cb.max.y > cb.min.y || cb.max.z > cb.min.z;
-    if (splittable) {
-      const Bins bins = bin(b, e, cb, k);
-      for (int a = 0; a < 3; ++a) {
-        if (!(cb.max[a] > cb.min[a])) continue;
-        std::array<float, max_bins> left_cost{};
-        Aabb acc;
-        std::uint32_t count = 0;
-        for (std::uint32_t s = 0; s + 1 < k; ++s) {
-          acc.expand(bins[a][s].box);
-          count += bins[a][s].count;
-          left_cost[s] = detail::area(acc) * static_cast<float>(count);
-        }
-        acc = Aabb{};
-        count = 0;
-        for (std::uint32_t s = k - 1; s >= 1; --s) {
-          acc.expand(bins[a][s].box);
-          count += bins[a][s].count;
-          const std::uint32_t left_count = n - count;
-          if (left_count == 0 || count == 0) continue;
-          const float cost = left_cost[s - 1] + detail::area(acc) * static_cast<float>(count);
-          if (cost < best_cost) {
-            best_cost = cost;
-            best_axis = a;
-            best_split = s;
-          }
-        }
-      }
-    }
-    const float node_area = detail::area(bounds.node_box);
-    const float leaf_cost = cfg.intersection_cost * static_cast<float>(n);
-    const float split_cost =
-        best_axis < 0
-            ? std::numeric_limits<float>::infinity()
-            : cfg.traversal_cost + cfg.intersection_cost * (node_area > 0.0f ? best_cost / node_area
-                                                                             : 0.5f * static_cast<float>(n));
-    if (n <= cfg.max_leaf_size && leaf_cost <= split_cost) {
-      make_leaf(slot, bounds.node_box, b, e);
-      return;
-    }
-    std::uint32_t m = b;
-    if (best_axis >= 0) {
-      const int a = best_axis;
-      const float scale = static_cast<float>(k) / (cb.max[a] - cb.min[a]);
-      const float lo = cb.min[a];
-      auto it = std::partition(refs.begin() + b, refs.begin() + e, [&](std::uint32_t p) {
-        return std::min(k - 1, static_cast<std::uint32_t>((centroids[p][a] - lo) * scale)) < best_split;
-      });
-      m = static_cast<std::uint32_t>(it - refs.begin());
-    }
-    if (m == b || m == e) m = b + n / 2;  // all centroids coincide: object median by position
-    TmpNode& t = tmp[slot];
-    t.box = bounds.node_box;
-    t.begin = b;
-    t.end = e;
-    t.leaf = false;
-    t.left = slot + 1;
-    t.right = slot + 2 * (m - b);
-    auto left = [&] { build(b, m, t.left, depth + 1); };
-    auto right = [&] { build(m, e, t.right, depth + 1); };
-    if (n >= parallel_split_threshold) {
-      tbb::parallel_invoke(left, right);
-    } else {
-      left();
-      right();
-    }
-  }
-};
 
 Sphere sphere_of_range(const Aabb& node_box, std::span<const Aabb> prims) {
   const glm::vec3 c = node_box.center();
@@ -284,7 +103,7 @@ Obb obb_of_children(const Obb& a, const Obb& b) {
 }  // namespace
 
 template <class Volume>
-void BasicBvh<Volume>::build_from(std::vector<Aabb> boxes, std::vector<PrimitiveId> ids) {
+void BasicBvh<Volume>::build_from(Array<Aabb> boxes, Array<PrimitiveId> ids) {
   nodes_.clear();
   ranges_.clear();
   volumes_.clear();
@@ -296,49 +115,35 @@ void BasicBvh<Volume>::build_from(std::vector<Aabb> boxes, std::vector<Primitive
   built_sah_ = 0.0;
   const std::size_t n = boxes.size();
   if (n == 0) return;
-  Builder builder(config_, boxes);
-  builder.build(0, static_cast<std::uint32_t>(n), 0, 0);
-  // Compact the slots into preorder: left child follows its parent, right child is patched.
-  nodes_.reserve(2 * n);
-  ranges_.reserve(2 * n);
-  parent_.reserve(2 * n);
-  struct Item {
-    std::uint32_t slot;
-    std::uint32_t patch;  // node whose right child this is (or none)
-    std::uint32_t parent;
-  };
+  const detail::BinnedSahBuild tree(boxes, config_);
+  const std::uint32_t count = tree.node_count();
+  nodes_.resize(count);
+  ranges_.resize(count);
+  parent_.resize(count);
   constexpr std::uint32_t none = 0xffffffffu;
-  std::vector<Item> stack;
-  stack.push_back({0u, none, none});
-  while (!stack.empty()) {
-    const Item it = stack.back();
-    stack.pop_back();
-    const TmpNode& t = builder.tmp[it.slot];
-    const auto index = static_cast<std::uint32_t>(nodes_.size());
-    if (it.patch != none) nodes_[it.patch].first = index;
-    BvhNode node;
-    node.box = t.box;
-    if (t.leaf) {
-      node.first = t.begin;
-      node.count = t.end - t.begin;
-    }
-    nodes_.push_back(node);
-    ranges_.push_back({t.begin, t.end});
-    parent_.push_back(it.parent);
-    if (!t.leaf) {
-      stack.push_back({t.right, index, index});
-      stack.push_back({t.left, none, index});
-    }
-  }
+  tree.for_each_preorder([&](std::uint32_t index, const BvhNode& node, std::uint32_t begin, std::uint32_t end,
+                             std::uint32_t parent, std::uint32_t right_of) {
+    nodes_[index] = node;
+    ranges_[index] = {begin, end};
+    parent_[index] = parent;
+    if (right_of != none) nodes_[right_of].first = index;
+  });
+  const std::span<const detail::BuildPrim> prims = tree.leaf_prims();
   ids_.resize(n);
-  bounds_.resize(n);
-  input_of_slot_ = builder.refs;
+  bounds_ = std::move(boxes);  // the builder has its own copy; reusing the memory saves a fresh array
+  input_of_slot_.resize(n);
   slot_of_input_.resize(n);
-  for (std::size_t s = 0; s < n; ++s) {
-    ids_[s] = ids[input_of_slot_[s]];
-    bounds_[s] = boxes[input_of_slot_[s]];
-    slot_of_input_[input_of_slot_[s]] = static_cast<std::uint32_t>(s);
-  }
+  tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 1u << 14),
+                    [&](const tbb::blocked_range<std::size_t>& r) {
+                      for (std::size_t s = r.begin(); s < r.end(); ++s) {
+                        const detail::BuildPrim& p = prims[s];
+                        ids_[s] = ids[p.index];
+                        bounds_[s].min = glm::vec3(p.lo[0], p.lo[1], p.lo[2]);
+                        bounds_[s].max = glm::vec3(p.hi[0], p.hi[1], p.hi[2]);
+                        input_of_slot_[s] = p.index;
+                        slot_of_input_[p.index] = static_cast<std::uint32_t>(s);
+                      }
+                    });
   compute_volumes();
   built_sah_ = sah_cost();
 }
@@ -378,8 +183,8 @@ BvhConfig clamped(BvhConfig config) noexcept {
 
 template <class Volume>
 BasicBvh<Volume> BasicBvh<Volume>::build(std::span<const BoxPrimitive> primitives, const BvhConfig& config) {
-  std::vector<Aabb> boxes;
-  std::vector<PrimitiveId> ids;
+  Array<Aabb> boxes;
+  Array<PrimitiveId> ids;
   detail::boxes_from("Bvh", primitives, boxes, ids);
   BasicBvh bvh;
   bvh.config_ = clamped(config);
@@ -390,8 +195,8 @@ BasicBvh<Volume> BasicBvh<Volume>::build(std::span<const BoxPrimitive> primitive
 template <class Volume>
 BasicBvh<Volume> BasicBvh<Volume>::build(std::span<const SpherePrimitive> primitives,
                                          const BvhConfig& config) {
-  std::vector<Aabb> boxes;
-  std::vector<PrimitiveId> ids;
+  Array<Aabb> boxes;
+  Array<PrimitiveId> ids;
   detail::boxes_from("Bvh", primitives, boxes, ids);
   BasicBvh bvh;
   bvh.config_ = clamped(config);
@@ -401,8 +206,8 @@ BasicBvh<Volume> BasicBvh<Volume>::build(std::span<const SpherePrimitive> primit
 
 template <class Volume>
 BasicBvh<Volume> BasicBvh<Volume>::build(const TriangleMeshView& mesh, const BvhConfig& config) {
-  std::vector<Aabb> boxes;
-  std::vector<PrimitiveId> ids;
+  Array<Aabb> boxes;
+  Array<PrimitiveId> ids;
   detail::boxes_from("Bvh", mesh, boxes, ids);
   BasicBvh bvh;
   bvh.config_ = clamped(config);
@@ -444,8 +249,8 @@ BvhUpdate BasicBvh<Volume>::update(std::span<const Aabb> bounds_by_input_index) 
 template <class Volume>
 void BasicBvh<Volume>::rebuild() {
   const std::size_t n = ids_.size();
-  std::vector<Aabb> boxes(n);
-  std::vector<PrimitiveId> ids(n);
+  Array<Aabb> boxes(n);
+  Array<PrimitiveId> ids(n);
   for (std::size_t s = 0; s < n; ++s) {
     boxes[input_of_slot_[s]] = bounds_[s];
     ids[input_of_slot_[s]] = ids_[s];

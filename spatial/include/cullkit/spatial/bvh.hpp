@@ -9,6 +9,7 @@
 // next node, its right child index is stored; a leaf holds a contiguous range of the primitive
 // arrays (ids and bounds in leaf order), so a subtree's primitives are one contiguous range too.
 #include <cullkit/scene/obb.hpp>
+#include <cullkit/spatial/detail/huge_page_allocator.hpp>
 #include <cullkit/spatial/detail/inline_stack.hpp>
 #include <cullkit/spatial/detail/ray_box.hpp>
 #include <cullkit/spatial/query.hpp>
@@ -136,7 +137,11 @@ class BasicBvh {
   struct Range {
     std::uint32_t begin, end;
   };
-  void build_from(std::vector<Aabb> boxes, std::vector<PrimitiveId> ids);
+  // The per-primitive and per-node arrays are on huge pages: a build fills ~100 MB of fresh memory
+  // on a million primitives, and faulting that in 4 KiB pages cost more than the build itself.
+  template <class T>
+  using Array = std::vector<T, detail::HugePageAllocator<T>>;
+  void build_from(Array<Aabb> boxes, Array<PrimitiveId> ids);
   void compute_volumes();
   [[nodiscard]] const Volume& volume(std::uint32_t n) const noexcept {
     if constexpr (std::is_same_v<Volume, Aabb>) {
@@ -147,14 +152,14 @@ class BasicBvh {
   }
 
   BvhConfig config_;
-  std::vector<BvhNode> nodes_;
-  std::vector<Range> ranges_;                 // primitive range of every node's subtree
-  std::vector<Volume> volumes_;               // only for Sphere / Obb
-  std::vector<PrimitiveId> ids_;              // leaf order
-  std::vector<Aabb> bounds_;                  // leaf order
-  std::vector<std::uint32_t> input_of_slot_;  // leaf slot -> build input index
-  std::vector<std::uint32_t> slot_of_input_;  // build input index -> leaf slot
-  std::vector<std::uint32_t> parent_;         // for statistics
+  Array<BvhNode> nodes_;
+  Array<Range> ranges_;                 // primitive range of every node's subtree
+  Array<Volume> volumes_;               // only for Sphere / Obb
+  Array<PrimitiveId> ids_;              // leaf order
+  Array<Aabb> bounds_;                  // leaf order
+  Array<std::uint32_t> input_of_slot_;  // leaf slot -> build input index
+  Array<std::uint32_t> slot_of_input_;  // build input index -> leaf slot
+  Array<std::uint32_t> parent_;         // for statistics
   double built_sah_{0.0};
 };
 
