@@ -87,7 +87,9 @@ Aabb union_of(std::span<const Aabb> p) {
   return u;
 }
 
-void expect_binned_sah_tree(const Bvh& bvh, std::size_t n) {
+// expect_leaf_checks: the input is dense enough that some leaves hold several primitives (so the
+// leaf rule is exercised, not only the split rule).
+void expect_binned_sah_tree(const Bvh& bvh, std::size_t n, bool expect_leaf_checks = false) {
   const BvhConfig& cfg = bvh.config();
   const auto nodes = bvh.nodes();
   const auto bounds = bvh.leaf_bounds();
@@ -133,7 +135,7 @@ void expect_binned_sah_tree(const Bvh& bvh, std::size_t n) {
     ++inner_checked;
   }
   EXPECT_GT(inner_checked, 0u);
-  if (n > 100) {
+  if (expect_leaf_checks) {
     EXPECT_GT(leaves_checked, 0u);
   }
 }
@@ -183,7 +185,7 @@ TEST(BvhBinnedSahBuild, LargeMeshTakesTheCheapestPlanesOnAnyThreadCount) {
     tbb::global_control limit(tbb::global_control::max_allowed_parallelism,
                               static_cast<std::size_t>(threads));
     const Bvh bvh = Bvh::build(prims);
-    expect_binned_sah_tree(bvh, prims.size());
+    expect_binned_sah_tree(bvh, prims.size(), true);
   }
 }
 
