@@ -309,6 +309,10 @@ RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3
 
 RasterStatus OcclusionBuffer::draw_clip(std::span<const glm::vec4> clip) {
   if (clip.size() % 3 != 0) return RasterStatus::bad_index;
+  if (mode_ == OcclusionProjection::perspective) {
+    draw_spans(clip);
+    return RasterStatus::ok;
+  }
   const bool none[3] = {false, false, false};
   std::size_t t = 0;
   // Batches of eight go through the float prefilter first (not at SimdLevel::scalar, the

@@ -1,7 +1,9 @@
 // The occlusion prefilter (raster/src/occlusion_prefilter.hpp) against the double-precision
 // reference: every triangle it rejects is one the reference rejects (drawn alone at
 // SimdLevel::scalar, which never prefilters, it touches no tile and counts as rejected), and
-// draw_clip gives bit-identical buffers and identical counters with and without it.
+// draw_clip gives bit-identical buffers and identical counters with and without it. draw_clip
+// prefilters orthographic draws only (perspective ones take the span fill), so the reference is
+// run orthographic, on the same screen triangles re-encoded.
 #include "../../raster/src/occlusion_prefilter.hpp"
 
 #include <cullkit/raster/occlusion_buffer.hpp>
@@ -59,7 +61,11 @@ TEST(OcclusionPrefilter, RejectsOnlyWhatTheReferenceRejects) {
     OcclusionBuffer ref;
     ASSERT_EQ(ref.resize(size.x, size.y, SimdLevel::scalar), RasterStatus::ok);
     ASSERT_EQ(ref.simd(), SimdLevel::scalar);
-    const double near = static_cast<double>(near_w) * (1.0 + 1e-6);
+    // Orthographic: the soup's z = w / 2 encodes to w' = 1 / 3.25, beyond the near plane 1/4.
+    const OcclusionProjection mode = OcclusionProjection::orthographic_standard;
+    std::vector<glm::vec4> encoded(tris.size());
+    for (std::size_t i = 0; i < tris.size(); ++i) encoded[i] = encode_occlusion_clip(tris[i], mode);
+    const double near = 0.25 * (1.0 + 1e-6);
     float nw = static_cast<float>(near);
     if (static_cast<double>(nw) < near) nw = std::nextafter(nw, 1.0f);
     const detail::OcclusionPrefilterParams params{0.5f * static_cast<float>(size.x),
@@ -67,12 +73,12 @@ TEST(OcclusionPrefilter, RejectsOnlyWhatTheReferenceRejects) {
     constexpr int lanes = detail::occlusion_prefilter_lanes;
     int prefiltered = 0, passed = 0, passed_drawn = 0;
     for (std::size_t t = 0; t + 3 * lanes <= tris.size(); t += 3 * lanes) {
-      const std::uint32_t base = detail::occlusion_prefilter(&tris[t], params);
+      const std::uint32_t base = detail::occlusion_prefilter(&encoded[t], params);
       if (cpu_has_avx2()) {
-        ASSERT_EQ(detail::occlusion_prefilter_avx2(&tris[t], params), base);
+        ASSERT_EQ(detail::occlusion_prefilter_avx2(&encoded[t], params), base);
       }
       for (int l = 0; l < lanes; ++l) {
-        ASSERT_EQ(ref.begin(near_w), RasterStatus::ok);
+        ASSERT_EQ(ref.begin(0.25f, mode), RasterStatus::ok);
         const std::size_t first = t + 3 * static_cast<std::size_t>(l);
         ASSERT_EQ(ref.draw_clip(std::span<const glm::vec4>(&tris[first], 3)), RasterStatus::ok);
         const bool rejected = ref.stats().rejected == 1 && ref.stats().tiles_touched == 0;

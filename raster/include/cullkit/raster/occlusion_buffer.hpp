@@ -246,6 +246,9 @@ class OcclusionBuffer {
   }
   // Writes tile `tile`'s pixels empty (0; +inf beyond the requested size) and marks it dirty.
   void clear_tile(std::size_t tile) noexcept;
+  // draw_clip's perspective path: the float span fill, the reference for what it does not take
+  // (occlusion_span_fill.cpp).
+  void draw_spans(std::span<const glm::vec4> clip);
   // The clip vertex i of the current draw, transformed on first use (stamped).
   const glm::vec4& transformed(const glm::mat4& m, std::span<const glm::vec3> positions, std::uint32_t i);
   // Union coverage of one draw (occlusion_union.cpp); `forced` skips the small-triangle test.

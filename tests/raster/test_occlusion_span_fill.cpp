@@ -1,0 +1,328 @@
+// The span fill of OcclusionBuffer::draw_clip (raster/src/occlusion_span_fill.hpp): its scalar,
+// SSE4.1 and AVX2 builds write identical bits, and every pixel it covers is a pixel square that
+// lies inside the exact triangle (double-precision rays through its corners and centre) with a
+// stored depth no nearer than the exact farthest point over the square. Random and adversarial
+// triangles: slivers, huge, near-crossing, axis-aligned edges on pixel corners, the guard band,
+// |x|, |y| = 1e10 and 3e38, non-finite.
+#include "../../raster/src/occlusion_span_fill.hpp"
+
+#include <cullkit/raster/occlusion_buffer.hpp>
+#include <cullkit/scene/cpu_features.hpp>
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <vector>
+
+namespace cullkit {
+namespace {
+
+constexpr float inf = std::numeric_limits<float>::infinity();
+constexpr float near_w = 0.5f;
+
+// View depth w of the exact hit of the ray through NDC (xn, yn) with clip triangle t, or +inf
+// when it misses or hits in front of the near plane (homogeneous: sum l_k (x_k - xn w_k) = 0,
+// sum l_k (y_k - yn w_k) = 0, sum l_k = 1, every l_k >= 0).
+double ray_hit_w(const glm::vec4* t, double xn, double yn, double near) {
+  double m[3][3];
+  for (int k = 0; k < 3; ++k) {
+    m[0][k] = static_cast<double>(t[k].x) - xn * t[k].w;
+    m[1][k] = static_cast<double>(t[k].y) - yn * t[k].w;
+    m[2][k] = 1.0;
+  }
+  const auto det3 = [](const double a[3][3]) {
+    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+           a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+           a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+  };
+  const double det = det3(m);
+  if (!(std::fabs(det) > 1e-300) || !std::isfinite(det)) return std::numeric_limits<double>::infinity();
+  double l[3];
+  for (int c = 0; c < 3; ++c) {
+    double a[3][3];
+    std::memcpy(a, m, sizeof(a));
+    for (int r = 0; r < 3; ++r) a[r][c] = r == 2 ? 1.0 : 0.0;
+    l[c] = det3(a) / det;
+  }
+  if (!(l[0] >= 0 && l[1] >= 0 && l[2] >= 0)) return std::numeric_limits<double>::infinity();
+  const double w = l[0] * t[0].w + l[1] * t[1].w + l[2] * t[2].w;
+  return w >= near ? w : std::numeric_limits<double>::infinity();
+}
+
+// Every covered pixel must be a square some single triangle covers at its four corners and its
+// centre (the covered region beyond the near plane is convex, so the corners are enough), with
+// the stored depth no nearer than that triangle's farthest corner (1/w is affine on screen). The
+// stored value is 1 / (inverse depth) rounded to float, hence the 2^-22 allowance. Returns the
+// covered pixel count.
+int expect_conservative(const OcclusionBuffer& buf, const std::vector<glm::vec4>& tris) {
+  const int W = buf.width(), H = buf.height();
+  int covered = 0;
+  for (int y = 0; y < H; ++y) {
+    for (int x = 0; x < W; ++x) {
+      const float d = buf.depth_at(x, y);
+      if (d == inf) continue;
+      ++covered;
+      bool explained = false;
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t t = 0; t < tris.size() && !explained; t += 3) {
+        double farthest = 0.0;
+        for (const auto& s :
+             {glm::dvec2(0, 0), glm::dvec2(1, 0), glm::dvec2(0, 1), glm::dvec2(1, 1), glm::dvec2(0.5, 0.5)}) {
+          const double xn = (x + s.x) / W * 2.0 - 1.0, yn = 1.0 - (y + s.y) / H * 2.0;
+          farthest = std::max(farthest, ray_hit_w(&tris[t], xn, yn, near_w));
+        }
+        best = std::min(best, farthest);
+        explained = farthest <= static_cast<double>(d) * (1.0 + 1.0 / 4194304.0);
+      }
+      if (!explained) {
+        ADD_FAILURE() << "pixel " << x << "," << y << " of " << W << "x" << H << " stored " << d
+                      << ", best triangle's farthest corner " << best;
+        return covered;
+      }
+    }
+  }
+  return covered;
+}
+
+// Triangles of every kind on a width x height screen (see the file comment), 3 vertices each.
+std::vector<glm::vec4> adversarial_soup(int count, int width, int height, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  const float fw = static_cast<float>(width), fh = static_cast<float>(height);
+  std::vector<glm::vec4> tris;
+  const auto to_clip = [&](float px, float py, float w) {
+    return glm::vec4((2.0f * px / fw - 1.0f) * w, (1.0f - 2.0f * py / fh) * w, 0.5f * w, w);
+  };
+  for (int t = 0; t < count; ++t) {
+    const float kind = u(rng);
+    glm::vec4 c[3];
+    float w[3];
+    for (float& x : w) x = 0.5f + 9.5f * u(rng);
+    if (kind < 0.15f) {
+      // Axis-aligned right triangle with vertices on pixel corners (flat and vertical edges).
+      const float x0 = std::floor(fw * u(rng)), y0 = std::floor(fh * u(rng));
+      const float sx = std::floor(40.0f * (u(rng) - 0.5f)), sy = std::floor(40.0f * (u(rng) - 0.5f));
+      c[0] = to_clip(x0, y0, w[0]), c[1] = to_clip(x0 + sx, y0, w[1]), c[2] = to_clip(x0, y0 + sy, w[2]);
+    } else if (kind < 0.3f) {
+      // Sliver: two vertices far apart, the third just off their line (under two pixels).
+      const float x0 = fw * u(rng), y0 = fh * u(rng), x1 = fw * u(rng), y1 = fh * u(rng);
+      const float len = std::hypot(x1 - x0, y1 - y0) + 1e-3f, off = 0.5f + 3.0f * u(rng);
+      const float mx = 0.5f * (x0 + x1) - (y1 - y0) / len * off,
+                  my = 0.5f * (y0 + y1) + (x1 - x0) / len * off;
+      c[0] = to_clip(x0, y0, w[0]), c[1] = to_clip(x1, y1, w[1]), c[2] = to_clip(mx, my, w[2]);
+    } else if (kind < 0.4f) {
+      // Huge, reaching into the guard band or beyond it.
+      const float reach = kind < 0.35f ? 4.0f : 60.0f;
+      for (int k = 0; k < 3; ++k) {
+        c[k] = to_clip(fw * (0.5f + reach * (u(rng) - 0.5f)), fh * (0.5f + reach * (u(rng) - 0.5f)), w[k]);
+      }
+    } else if (kind < 0.45f) {
+      // Near-crossing: a vertex in front of the near plane (or behind the eye).
+      for (int k = 0; k < 3; ++k) c[k] = to_clip(fw * u(rng), fh * u(rng), w[k]);
+      c[0].w = -1.0f + 1.4f * u(rng);
+    } else if (kind < 0.47f) {
+      // Enormous clip coordinates, and non-finite ones.
+      const float big = u(rng) < 0.5f ? 1e10f : 3e38f;
+      c[0] = {-big, -big, 0.0f, w[0]}, c[1] = {big, -big, 0.0f, w[1]}, c[2] = {0.0f, big, 0.0f, w[2]};
+      if (u(rng) < 0.3f) c[1].y = u(rng) < 0.5f ? std::numeric_limits<float>::quiet_NaN() : inf;
+    } else {
+      // Ordinary: a centre on or near the screen, sizes from a pixel to a third of the screen.
+      const float cx = fw * (1.2f * u(rng) - 0.1f), cy = fh * (1.2f * u(rng) - 0.1f);
+      const float size = std::pow(fw / 3.0f, u(rng));
+      for (int k = 0; k < 3; ++k) {
+        const float a = 6.2831853f * (static_cast<float>(k) / 3.0f + 0.3f * u(rng));
+        c[k] = to_clip(cx + size * std::cos(a), cy + size * std::sin(a), w[k]);
+      }
+    }
+    tris.insert(tris.end(), {c[0], c[1], c[2]});
+  }
+  return tris;
+}
+
+TEST(OcclusionSpanFill, SimdBuildsGiveIdenticalBits) {
+  for (const auto& size : {glm::ivec2(512, 256), glm::ivec2(203, 117), glm::ivec2(1920, 1080)}) {
+    // 2003 triangles: the last batch is partial.
+    const std::vector<glm::vec4> tris =
+        adversarial_soup(2003, size.x, size.y, 11u + static_cast<unsigned>(size.x));
+    std::vector<std::vector<float>> depth;
+    std::vector<OccluderDrawStats> stats;
+    for (SimdLevel level : {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2}) {
+      OcclusionBuffer buf;
+      ASSERT_EQ(buf.resize(size.x, size.y, level), RasterStatus::ok);
+      ASSERT_EQ(buf.begin(near_w), RasterStatus::ok);
+      ASSERT_EQ(buf.draw_clip(tris), RasterStatus::ok);
+      depth.emplace_back(static_cast<std::size_t>(size.x) * static_cast<std::size_t>(size.y));
+      ASSERT_TRUE(buf.read_depth(depth.back()));
+      stats.push_back(buf.stats());
+    }
+    for (std::size_t k = 1; k < depth.size(); ++k) {
+      EXPECT_EQ(std::memcmp(depth[0].data(), depth[k].data(), depth[0].size() * sizeof(float)), 0) << k;
+      EXPECT_EQ(stats[k].triangles, stats[0].triangles);
+      EXPECT_EQ(stats[k].rejected, stats[0].rejected);
+      EXPECT_EQ(stats[k].clipped, stats[0].clipped);
+      EXPECT_EQ(stats[k].tiles_touched, stats[0].tiles_touched);
+    }
+    EXPECT_EQ(stats[0].triangles, 2003u);
+    std::size_t covered = 0;
+    for (float d : depth[0]) covered += d != inf;
+    EXPECT_GT(covered, depth[0].size() / 4) << size.x;
+  }
+}
+
+TEST(OcclusionSpanFill, KernelBuildsAgreeOnEveryBatch) {
+  // The kernels called directly, batch by batch, on the same buffer state.
+  const int W = 203, H = 117, tiles_x = (W + 7) / 8, tiles_y = (H + 7) / 8;
+  const std::vector<glm::vec4> tris = adversarial_soup(800, W, H, 5u);
+  // Buffers start clean (unwritten garbage, dirty flags 0): the kernel clears what it touches.
+  std::vector<float> ref(static_cast<std::size_t>(tiles_x * tiles_y) * 64, -7.0f);
+  std::vector<float> ref_min(static_cast<std::size_t>(tiles_x * tiles_y), 0.0f);
+  std::vector<float> sse = ref, sse_min = ref_min, avx = ref, avx_min = ref_min;
+  std::vector<std::uint8_t> ref_dirty(ref_min.size(), 0), sse_dirty = ref_dirty, avx_dirty = ref_dirty;
+  const auto target = [&](std::vector<float>& d, std::vector<float>& m, std::vector<std::uint8_t>& dirty) {
+    return detail::OcclusionSpanFillTarget{d.data(), m.data(), dirty.data(), W, H, tiles_x, 0.5000006f};
+  };
+  for (std::size_t t = 0; t + 24 <= tris.size(); t += 24) {
+    const int count = 1 + static_cast<int>((t / 24) % 8);
+    const auto a = detail::occlusion_span_fill_scalar(&tris[t], count, target(ref, ref_min, ref_dirty));
+    if (cpu_has_sse41()) {
+      const auto b = detail::occlusion_span_fill_sse41(&tris[t], count, target(sse, sse_min, sse_dirty));
+      ASSERT_EQ(a.reference, b.reference);
+      ASSERT_EQ(a.rejected, b.rejected);
+      ASSERT_EQ(a.tiles_touched, b.tiles_touched);
+      ASSERT_EQ(std::memcmp(ref.data(), sse.data(), ref.size() * sizeof(float)), 0) << t;
+      ASSERT_EQ(std::memcmp(ref_min.data(), sse_min.data(), ref_min.size() * sizeof(float)), 0) << t;
+      ASSERT_EQ(ref_dirty, sse_dirty) << t;
+    }
+    if (cpu_has_avx2()) {
+      const auto b = detail::occlusion_span_fill_avx2(&tris[t], count, target(avx, avx_min, avx_dirty));
+      ASSERT_EQ(a.reference, b.reference);
+      ASSERT_EQ(a.rejected, b.rejected);
+      ASSERT_EQ(a.tiles_touched, b.tiles_touched);
+      ASSERT_EQ(std::memcmp(ref.data(), avx.data(), ref.size() * sizeof(float)), 0) << t;
+      ASSERT_EQ(std::memcmp(ref_min.data(), avx_min.data(), ref_min.size() * sizeof(float)), 0) << t;
+      ASSERT_EQ(ref_dirty, avx_dirty) << t;
+    }
+    EXPECT_LE(a.drawn + static_cast<std::uint32_t>(__builtin_popcount(a.reference)),
+              static_cast<std::uint32_t>(count));
+  }
+}
+
+TEST(OcclusionSpanFill, ConservativeAgainstExactGeometry) {
+  // One buffer per level reused frame after frame: begin() clears tiles lazily, so a tile this
+  // frame's draw touches first must not keep the previous frame's depths.
+  int covered = 0;
+  for (const auto& size : {glm::ivec2(64, 48), glm::ivec2(97, 33)}) {
+    OcclusionBuffer bufs[2];
+    ASSERT_EQ(bufs[0].resize(size.x, size.y, SimdLevel::scalar), RasterStatus::ok);
+    ASSERT_EQ(bufs[1].resize(size.x, size.y, SimdLevel::best), RasterStatus::ok);
+    for (unsigned round = 0; round < 40; ++round) {
+      const std::vector<glm::vec4> tris =
+          adversarial_soup(12, size.x, size.y, 100u * round + static_cast<unsigned>(size.x));
+      for (OcclusionBuffer& buf : bufs) {
+        ASSERT_EQ(buf.begin(near_w), RasterStatus::ok);
+        ASSERT_EQ(buf.draw_clip(tris), RasterStatus::ok);
+        covered += expect_conservative(buf, tris);
+        if (HasFailure()) return;
+      }
+    }
+  }
+  EXPECT_GT(covered, 20000);
+}
+
+TEST(OcclusionSpanFill, TightAgainstExactCoverage) {
+  // Single ordinary triangles: nearly every pixel square inside the exact triangle with 0.01 px to
+  // spare is covered, at a depth within 1e-4 of the exact farthest corner.
+  std::mt19937 rng(21);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  const int W = 160, H = 96;
+  long inside = 0, hit = 0, tight = 0;
+  for (int round = 0; round < 60; ++round) {
+    std::vector<glm::vec4> tri;
+    for (int k = 0; k < 3; ++k) {
+      const float w = 0.5f + 9.5f * u(rng);
+      tri.emplace_back((2.0f * u(rng) - 1.0f) * w, (2.0f * u(rng) - 1.0f) * w, 0.0f, w);
+    }
+    OcclusionBuffer buf;
+    ASSERT_EQ(buf.resize(W, H), RasterStatus::ok);
+    ASSERT_EQ(buf.begin(near_w), RasterStatus::ok);
+    ASSERT_EQ(buf.draw_clip(tri), RasterStatus::ok);
+    expect_conservative(buf, tri);
+    for (int y = 0; y < H; ++y) {
+      for (int x = 0; x < W; ++x) {
+        double farthest = 0.0;
+        for (const auto& s : {glm::dvec2(-0.01, -0.01), glm::dvec2(1.01, -0.01), glm::dvec2(-0.01, 1.01),
+                              glm::dvec2(1.01, 1.01)}) {
+          farthest = std::max(
+              farthest, ray_hit_w(tri.data(), (x + s.x) / W * 2.0 - 1.0, 1.0 - (y + s.y) / H * 2.0, 0.5));
+        }
+        if (farthest == std::numeric_limits<double>::infinity()) continue;
+        ++inside;
+        const float d = buf.depth_at(x, y);
+        hit += d != inf;
+        tight += static_cast<double>(d) <= farthest * (1.0 + 1e-4);
+      }
+    }
+  }
+  ASSERT_GT(inside, 20000);
+  EXPECT_GE(hit, inside * 999 / 1000) << hit << " of " << inside;
+  EXPECT_GE(tight, inside * 99 / 100) << tight << " of " << inside;
+}
+
+TEST(OcclusionSpanFill, PixelCornerTriangleCoversItsInterior) {
+  // A right triangle with vertices on pixel corners, (8, 8), (8 + n, 8), (8, 8 + n): the squares
+  // strictly inside (off the legs, i + j + 2 < n from the right angle) are covered, none crossing
+  // the hypotenuse (squares touching an edge may go either way: the margins are outward).
+  const int W = 64, H = 64, n = 40;
+  const auto clip = [&](float px, float py) {
+    return glm::vec4((2.0f * px / W - 1.0f) * 3.0f, (1.0f - 2.0f * py / H) * 3.0f, 0.0f, 3.0f);
+  };
+  const std::vector<glm::vec4> tri = {clip(8, 8), clip(8 + n, 8), clip(8, 8 + n)};
+  OcclusionBuffer buf;
+  ASSERT_EQ(buf.resize(W, H), RasterStatus::ok);
+  ASSERT_EQ(buf.begin(near_w), RasterStatus::ok);
+  ASSERT_EQ(buf.draw_clip(tri), RasterStatus::ok);
+  expect_conservative(buf, tri);
+  for (int j = 0; j < n; ++j) {
+    for (int i = 0; i < n; ++i) {
+      const float d = buf.depth_at(8 + i, 8 + j);
+      if (i > 0 && j > 0 && i + j + 2 < n) {
+        EXPECT_TRUE(d >= 3.0f && d < 3.0001f) << i << "," << j << ": " << d;
+      } else if (i + j + 2 > n) {
+        EXPECT_EQ(d, inf) << i << "," << j;
+      }
+    }
+  }
+  EXPECT_EQ(buf.depth_at(7, 8), inf);
+  EXPECT_EQ(buf.depth_at(8, 7), inf);
+}
+
+TEST(OcclusionSpanFill, LargeAndNonFiniteCoordinatesGoToTheReference) {
+  // Beyond the guard band or non-finite: the double-precision reference draws (or rejects) them,
+  // so a triangle with |x|, |y| = 1e10 or 3e38 around the viewport still fills it, a NaN one
+  // draws nothing, and the counters add up.
+  for (const float big : {1e10f, 3e38f}) {
+    const std::vector<glm::vec4> tris = {
+        {-big, -big, 0, 2}, {big, -big, 0, 2},        {0, big, 0, 2}, {0, 0, 0, 1}, {std::nanf(""), 0, 0, 1},
+        {0, 1, 0, 1},       {0, 0, std::nanf(""), 1}, {1, 0, 0, 1},   {0, 1, 0, 1}};
+    OcclusionBuffer buf;
+    ASSERT_EQ(buf.resize(128, 64), RasterStatus::ok);
+    ASSERT_EQ(buf.begin(near_w), RasterStatus::ok);
+    ASSERT_EQ(buf.draw_clip(tris), RasterStatus::ok);
+    int open = 0;
+    for (int y = 0; y < 64; ++y) {
+      for (int x = 0; x < 128; ++x) {
+        const float d = buf.depth_at(x, y);
+        open += !(d >= 2.0f && d < 2.001f);
+      }
+    }
+    EXPECT_EQ(open, 0) << big;
+    EXPECT_EQ(buf.stats().triangles, 3u);
+    EXPECT_EQ(buf.stats().rejected, 2u);
+  }
+}
+
+}  // namespace
+}  // namespace cullkit
