@@ -77,8 +77,8 @@ struct ClusterConfig {
 
 /// Occlusion-culling parameters.
 struct OcclusionConfig {
-  int width{512};                   ///< Occlusion buffer width, pixels (256..1024 typical).
-  int height{256};                  ///< Occlusion buffer height, pixels (128..512 typical).
+  int width{768};                   ///< Occlusion buffer width, pixels (256..1024 typical).
+  int height{384};                  ///< Occlusion buffer height, pixels (128..512 typical).
   std::uint32_t max_occluders{64};  ///< Occluders drawn before occludees are tested.
   float min_occluder_area{0.0f};    ///< Minimum projected area (fraction of screen) to occlude.
   /// Minimum projected rectangle area per triangle, in occlusion-buffer pixels, for a unit to be
