@@ -155,6 +155,10 @@ OcclusionSpanFillResult span_fill(const glm::vec4* v, int count, const Occlusion
       for (int tx = tx0; tx <= tx1; ++tx) {
         const std::size_t t = static_cast<std::size_t>(ty) * static_cast<std::size_t>(tg.tiles_x) +
                               static_cast<std::size_t>(tx);
+        // No row's span reaches this tile's columns (the corners of a slanted triangle's box),
+        // or the tile is nearer everywhere than the triangle can be: nothing would change.
+        const float x_lo = static_cast<float>(tx * 8);
+        if (bits(mand(le(start, V::splat(x_lo + 7.0f)), ge(end, V::splat(x_lo)))) == 0) continue;
         if (!(tg.tile_min[t] < lcap[l])) continue;
         float* tile = tg.inverse_depth + t * 64;
         const V xs = V::ramp(static_cast<float>(tx * 8));
@@ -171,7 +175,6 @@ OcclusionSpanFillResult span_fill(const glm::vec4* v, int count, const Occlusion
         const V px = plane_p * xs;
         V lowest = V::splat(__builtin_inff());
         // Every row's span holding the tile's eight columns: no masks (the same values).
-        const float x_lo = static_cast<float>(tx * 8);
         if (bits(mand(le(start, V::splat(x_lo)), ge(end, V::splat(x_lo + 7.0f)))) == 0xffu) {
           for (int row = 0; row < 8; ++row) {
             const V now = max(V::load(tile + 8 * row), max(px + V::splat(rq[row]), depth_floor));
