@@ -38,6 +38,7 @@
 #include <algorithm>
 #include <cstring>
 #include <limits>
+#include <numeric>
 #include <string>
 
 #if defined(__SSE2__) || defined(_M_X64)
@@ -320,7 +321,8 @@ class Builder {
     const std::uint32_t n = e - b;
     BuildPrim* src = in_other ? other_ : main_;
     if (n == 1 || depth >= cfg_.max_depth) return leaf(b, e, slot, in_other, x);
-    const Split split = find_split(src, b, e, x);
+    std::vector<std::uint32_t> block_lefts;  // parallel nodes: left primitives per block
+    const Split split = find_split(src, b, e, x, block_lefts);
     const float node_area = area(x.lo, x.hi);
     const float leaf_cost = cfg_.intersection_cost * static_cast<float>(n);
     const float split_cost =
@@ -336,7 +338,7 @@ class Builder {
     if (split.axis >= 0) {
       m = b + split.left_count;
       BuildPrim* dst = in_other ? main_ : other_;
-      partition(src, dst, b, e, m, split, x, left, right);
+      partition(src, dst, b, e, m, split, x, block_lefts, left, right);
       left.lo = split.left_lo;
       left.hi = split.left_hi;
       right.lo = split.right_lo;
@@ -408,8 +410,11 @@ class Builder {
 
   // Bins src[b, e) and returns the cheapest plane. Not inlined into build(): the bins (several
   // KiB) then live only in this frame, not in every frame of the recursion.
-  CULLKIT_NOINLINE Split find_split(const BuildPrim* src, std::uint32_t b, std::uint32_t e,
-                                    const Extent& x) const {
+  // Large nodes bin per fixed block and keep each block's counts, so that once the plane is
+  // chosen `block_lefts` gets every block's left count and the parallel partition needs no
+  // counting pass of its own.
+  CULLKIT_NOINLINE Split find_split(const BuildPrim* src, std::uint32_t b, std::uint32_t e, const Extent& x,
+                                    std::vector<std::uint32_t>& block_lefts) const {
     Split best;
     alignas(16) float clo[4], chi[4];
     store(clo, x.clo);
@@ -418,13 +423,24 @@ class Builder {
     const BinMap map(x, k_);
     if (e - b <= small_node_threshold) return find_split_small(src, b, e, map, clo, chi);
     Bins bins(k_);
+    std::vector<std::uint32_t> block_counts;  // [block][axis][bin]
+    const std::uint32_t blocks = (e - b + block_size - 1) / block_size;
     if (e - b < parallel_node_threshold) {
       bins.add(src, b, e, map);
     } else {
+      block_counts.resize(std::size_t{blocks} * 3 * k_);
       bins = tbb::parallel_reduce(
-          tbb::blocked_range<std::uint32_t>(b, e, block_size), Bins(k_),
+          tbb::blocked_range<std::uint32_t>(0, blocks, 1), Bins(k_),
           [&](const tbb::blocked_range<std::uint32_t>& r, Bins acc) {
-            acc.add(src, r.begin(), r.end(), map);
+            for (std::uint32_t j = r.begin(); j < r.end(); ++j) {
+              const std::uint32_t lo = b + j * block_size, hi = std::min(e, lo + block_size);
+              Bins local(k_);
+              local.add(src, lo, hi, map);
+              for (std::uint32_t a = 0; a < 3; ++a) {
+                std::copy(local.count[a], local.count[a] + k_, &block_counts[(std::size_t{j} * 3 + a) * k_]);
+              }
+              acc.merge(local);
+            }
             return acc;
           },
           [](Bins a, const Bins& c) {
@@ -478,6 +494,14 @@ class Builder {
       for (std::uint32_t s = 0; s < best.plane; ++s) {
         best.left_lo = vmin(best.left_lo, bins.lo[best.axis][s]);
         best.left_hi = vmax(best.left_hi, bins.hi[best.axis][s]);
+      }
+    }
+    if (best.axis >= 0 && !block_counts.empty()) {
+      block_lefts.resize(blocks);
+      for (std::uint32_t j = 0; j < blocks; ++j) {
+        const std::uint32_t* c =
+            &block_counts[(std::size_t{j} * 3 + static_cast<std::size_t>(best.axis)) * k_];
+        block_lefts[j] = std::accumulate(c, c + best.plane, 0u);
       }
     }
     return best;
@@ -549,11 +573,12 @@ class Builder {
   }
 
   // Stable partition of src[b, e) into dst[b, m) (bins below the plane) and dst[m, e), gathering
-  // the centroid bounds of both sides. Large ranges: fixed blocks count their left primitives,
-  // prefix sums give every block its two output offsets, then the blocks scatter in parallel;
-  // the output is exactly the sequential one.
+  // the centroid bounds of both sides. Large ranges: the binning's fixed blocks (`lefts`: their
+  // left counts) get their two output offsets from prefix sums and scatter in parallel; the
+  // output is exactly the sequential one.
   void partition(const BuildPrim* src, BuildPrim* dst, std::uint32_t b, std::uint32_t e, std::uint32_t m,
-                 const Split& split, const Extent& x, Extent& left, Extent& right) const {
+                 const Split& split, const Extent& x, const std::vector<std::uint32_t>& lefts, Extent& left,
+                 Extent& right) const {
     const BinMap map(x, k_);
     const auto axis = static_cast<std::size_t>(split.axis);
     const std::uint32_t plane = split.plane;
@@ -584,21 +609,6 @@ class Builder {
       return;
     }
     const std::uint32_t blocks = (n + block_size - 1) / block_size;
-    std::vector<std::uint32_t> lefts(blocks);
-    tbb::parallel_for(
-        tbb::blocked_range<std::uint32_t>(0, blocks, 1),
-        [&](const tbb::blocked_range<std::uint32_t>& r) {
-          for (std::uint32_t j = r.begin(); j < r.end(); ++j) {
-            const std::uint32_t lo = b + j * block_size, hi = std::min(e, lo + block_size);
-            std::uint32_t count = 0;
-            for (std::uint32_t i = lo; i < hi; ++i) {
-              V4 c;
-              count += goes_left(src[i], c) ? 1u : 0u;
-            }
-            lefts[j] = count;
-          }
-        },
-        tbb::simple_partitioner());
     std::vector<Extent> sides(2 * static_cast<std::size_t>(blocks));
     tbb::parallel_for(
         tbb::blocked_range<std::uint32_t>(0, blocks, 1),
