@@ -289,9 +289,10 @@ struct ProjectionFrame {
 
 // One object met by the hierarchical walk: tested (its clusters too), drawn as an occluder when
 // visible and large enough (or reaching in front of the near plane). Returns true when kept.
-bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32_t o) {
+// `box` is the object's world box (the walk passes the tree's leaf-order copy, read in order).
+bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32_t o, const Aabb& box) {
   const CullUnits& u = of.c.units;
-  const ProjectedBox r = proj(u.aabb[o]);
+  const ProjectedBox r = proj(box);
   const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
   // Off screen after rounding: kept, not tested (as in the flat path).
   if (r.offscreen) return true;
@@ -378,7 +379,7 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
       for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
         if (!(t.ex[i] >= 0.0f)) continue;  // emptied slot: its id is elsewhere now, or removed
         const std::uint32_t o = t.ids[i];
-        if (ctx.unit_state[o] == 1 && occlude_object(of, proj, o)) ctx.unit_state[o] = 2;
+        if (ctx.unit_state[o] == 1 && occlude_object(of, proj, o, t.leaf_box[i])) ctx.unit_state[o] = 2;
       }
       continue;
     }
@@ -397,7 +398,8 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
   // Survivors outside this tree (the BVH's moving tree and side list) lie under no stamped node:
   // each is tested on its own, against the buffer the walk filled.
   for (const std::uint32_t o : vs.survivors) {
-    if (ctx.unit_state[o] == 1 && !t.holds(o) && occlude_object(of, proj, o)) ctx.unit_state[o] = 2;
+    if (ctx.unit_state[o] == 1 && !t.holds(o) && occlude_object(of, proj, o, u.aabb[o]))
+      ctx.unit_state[o] = 2;
   }
   sc.objects_culled += compact_survivors(vs, [&](std::uint32_t o, bool) {
     const bool kept = ctx.unit_state[o] == 2;

@@ -9,8 +9,13 @@
 #include <cullkit/raster/occlusion_buffer.hpp>
 #include <cullkit/scene/clip_polygon.hpp>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
 #include <limits>
 
@@ -130,34 +135,65 @@ ProjectedBox project_box(const glm::mat4& vp, const Aabb& b, float near, int w, 
   const glm::dvec4 ex = m[0] * (static_cast<double>(b.max.x) - b.min.x);
   const glm::dvec4 ey = m[1] * (static_cast<double>(b.max.y) - b.min.y);
   const glm::dvec4 ez = m[2] * (static_cast<double>(b.max.z) - b.min.z);
-  // Eight-lane arrays with no early exit, so the compiler vectorises the loops.
+  // Corner i = base + (i & 1) ex + (i & 2) ey + (i & 4) ez, summed in that order: seven
+  // additions per coordinate build all eight.
+  const auto corners = [](double b, double x, double y, double z, double* c) {
+    c[0] = b, c[1] = b + x;
+    c[2] = c[0] + y, c[3] = c[1] + y;
+    for (int i = 0; i < 4; ++i) c[4 + i] = c[i] + z;
+  };
   double cx[8], cy[8], cw[8], d[8];
-  for (int i = 0; i < 8; ++i) {
-    const double mx = (i & 1) ? 1.0 : 0.0, my = (i & 2) ? 1.0 : 0.0, mz = (i & 4) ? 1.0 : 0.0;
-    cx[i] = base.x + mx * ex.x + my * ey.x + mz * ez.x;
-    cy[i] = base.y + mx * ex.y + my * ey.y + mz * ez.y;
-    cw[i] = base.w + mx * ex.w + my * ey.w + mz * ez.w;
-    d[i] = cw[i];
-  }
+  corners(base.x, ex.x, ey.x, ez.x, cx);
+  corners(base.y, ex.y, ey.y, ez.y, cy);
+  corners(base.w, ex.w, ey.w, ez.w, cw);
+  for (int i = 0; i < 8; ++i) d[i] = cw[i];
   if (mode != OcclusionProjection::perspective) {
     const bool reversed = mode == OcclusionProjection::orthographic_reversed;
-    for (int i = 0; i < 8; ++i) {
-      const double cz = base.z + ((i & 1) ? ex.z : 0.0) + ((i & 2) ? ey.z : 0.0) + ((i & 4) ? ez.z : 0.0);
-      d[i] = ortho_encoded_w(static_cast<float>(cz / cw[i]), reversed);
-    }
+    double cz[8];
+    corners(base.z, ex.z, ey.z, ez.z, cz);
+    for (int i = 0; i < 8; ++i) d[i] = ortho_encoded_w(static_cast<float>(cz[i] / cw[i]), reversed);
   }
   bool crosses = false;
   double nearest = std::numeric_limits<double>::infinity();
   double xmin = nearest, ymin = nearest, xmax = -nearest, ymax = -nearest;
   const double half_w = 0.5 * w, half_h = 0.5 * h;
-  for (int i = 0; i < 8; ++i) {
-    crosses |= !(cw[i] > 0.0) || !(d[i] > near);
-    nearest = std::min(nearest, d[i]);
-    const double sx = (cx[i] / cw[i] + 1.0) * half_w;
-    const double sy = (1.0 - cy[i] / cw[i]) * half_h;
-    xmin = std::min(xmin, sx), xmax = std::max(xmax, sx);
-    ymin = std::min(ymin, sy), ymax = std::max(ymax, sy);
+  // One division per corner (two roundings of x / w instead of one: far below the slack).
+#if defined(__SSE2__)
+  // Two corners per SSE2 vector (x86-64's baseline): the same operations as the loop below.
+  {
+    const __m128d zero = _mm_setzero_pd(), one = _mm_set1_pd(1.0), near2 = _mm_set1_pd(near);
+    const __m128d hw = _mm_set1_pd(half_w), hh = _mm_set1_pd(half_h);
+    __m128d bad = zero, lo_x = _mm_set1_pd(xmin), hi_x = _mm_set1_pd(xmax), lo_y = lo_x, hi_y = hi_x,
+            near_d = lo_x;
+    for (int i = 0; i < 8; i += 2) {
+      const __m128d vw = _mm_loadu_pd(cw + i), vd = _mm_loadu_pd(d + i);
+      // Not (w > 0 and d > near), NaN included.
+      bad = _mm_or_pd(bad, _mm_cmpngt_pd(vw, zero));
+      bad = _mm_or_pd(bad, _mm_cmpngt_pd(vd, near2));
+      near_d = _mm_min_pd(vd, near_d);
+      const __m128d inv = _mm_div_pd(one, vw);
+      const __m128d sx = _mm_mul_pd(_mm_add_pd(_mm_mul_pd(_mm_loadu_pd(cx + i), inv), one), hw);
+      const __m128d sy = _mm_mul_pd(_mm_sub_pd(one, _mm_mul_pd(_mm_loadu_pd(cy + i), inv)), hh);
+      lo_x = _mm_min_pd(sx, lo_x), hi_x = _mm_max_pd(sx, hi_x);
+      lo_y = _mm_min_pd(sy, lo_y), hi_y = _mm_max_pd(sy, hi_y);
+    }
+    const auto lane_min = [](__m128d v) { return _mm_cvtsd_f64(_mm_min_sd(v, _mm_unpackhi_pd(v, v))); };
+    const auto lane_max = [](__m128d v) { return _mm_cvtsd_f64(_mm_max_sd(v, _mm_unpackhi_pd(v, v))); };
+    crosses = _mm_movemask_pd(bad) != 0;
+    nearest = lane_min(near_d);
+    xmin = lane_min(lo_x), xmax = lane_max(hi_x), ymin = lane_min(lo_y), ymax = lane_max(hi_y);
   }
+#else
+  for (int i = 0; i < 8; ++i) {
+    crosses |= !(cw[i] > 0.0) | !(d[i] > near);
+    nearest = d[i] < nearest ? d[i] : nearest;
+    const double inv_w = 1.0 / cw[i];
+    const double sx = (cx[i] * inv_w + 1.0) * half_w;
+    const double sy = (1.0 - cy[i] * inv_w) * half_h;
+    xmin = sx < xmin ? sx : xmin, xmax = sx > xmax ? sx : xmax;
+    ymin = sy < ymin ? sy : ymin, ymax = sy > ymax ? sy : ymax;
+  }
+#endif
   if (crosses || !std::isfinite(xmin + xmax + ymin + ymax)) {
     r.crosses_near = true;
     return r;
@@ -165,7 +201,10 @@ ProjectedBox project_box(const glm::mat4& vp, const Aabb& b, float near, int w, 
   // Rounded down: never farther than the nearest corner (the occludee test's relative margin
   // covers the orthographic encoding's float rounding).
   r.nearest = static_cast<float>(nearest);
-  if (static_cast<double>(r.nearest) > nearest) r.nearest = std::nextafter(r.nearest, 0.0f);
+  // The next float towards zero of a positive finite float is the one whose bits are one less.
+  if (static_cast<double>(r.nearest) > nearest) {
+    r.nearest = std::bit_cast<float>(std::bit_cast<std::uint32_t>(r.nearest) - 1u);
+  }
   const double fw = w, fh = h;
   if (!(xmax >= 0.0 && ymax >= 0.0 && xmin < fw && ymin < fh)) {
     r.offscreen = true;
@@ -177,7 +216,10 @@ ProjectedBox project_box(const glm::mat4& vp, const Aabb& b, float near, int w, 
   // than the double rounding of the corners.
   const double slack = 1e-6 + 1e-12 * (std::fabs(xmin) + std::fabs(xmax) + std::fabs(ymin) + std::fabs(ymax));
   const auto pixel = [](double v, int limit) {
-    return static_cast<int>(std::floor(std::clamp(v, -1.0, static_cast<double>(limit))));
+    // floor() of a value clamped to [-1, limit], inline (the library call costs more than the rest).
+    const double c = std::clamp(v, -1.0, static_cast<double>(limit));
+    const int t = static_cast<int>(c);
+    return t - (c < static_cast<double>(t) ? 1 : 0);
   };
   r.rect.x0 = std::clamp(pixel(xmin - slack, w), 0, w - 1);
   r.rect.x1 = std::clamp(pixel(xmax + slack, w), 0, w - 1);
