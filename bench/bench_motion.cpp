@@ -134,6 +134,7 @@ void BM_MotionBvhSah(benchmark::State& state) {
       }
       BvhConfig bc;
       bc.max_leaf_size = cfg.leaf_size;
+      bc.intersection_cost = 0.125f;  // the culler's BVH builds with its leaf-box cost
       const double fresh = Bvh::build(prims, bc).sah_cost();
       state.counters["sah_vs_fresh_f" + std::to_string(f)] = us.sah_cost / fresh;
     }

@@ -75,12 +75,13 @@ void split_oversize_objects(std::vector<BoxPrimitive>& prims, std::vector<std::u
 
 }  // namespace
 
-void build_flat_bvh(std::span<const BoxPrimitive> prims, std::uint32_t leaf, const CullUnits& units,
-                    FlatBvh& out) {
+void build_flat_bvh(std::span<const BoxPrimitive> prims, std::uint32_t leaf,
+                    std::span<const std::uint32_t> object_triangles, std::size_t ids_total, FlatBvh& out) {
   out = FlatBvh{};
   if (prims.empty()) return;
   BvhConfig bc;
   bc.max_leaf_size = leaf;
+  bc.intersection_cost = FlatBvh::box_cost;
   Bvh bvh;
   try {
     bvh = Bvh::build(prims, bc);
@@ -88,7 +89,7 @@ void build_flat_bvh(std::span<const BoxPrimitive> prims, std::uint32_t leaf, con
     throw std::invalid_argument(std::string("building the bvh for culling failed: ") + e.what());
   }
   // The fast-path layout is all cull() reads: the index itself is not kept.
-  out.build(bvh, units.triangles, units.node.size());
+  out.build(bvh, object_triangles, ids_total);
 }
 
 std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits& units, DynamicState& dyn,
@@ -106,19 +107,10 @@ std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits
   }
   const std::uint32_t leaf = std::max<std::uint32_t>(1, config.leaf_size);
   if (config.structure == CullStructure::bvh) {
-    // Objects that moved recently go into the moving tree, the others into the static one.
-    std::vector<BoxPrimitive> moving;
-    std::size_t kept = 0;
-    for (const BoxPrimitive& p : prims) {
-      if (dyn.moved_recently(p.id)) {
-        moving.push_back(p);
-      } else {
-        prims[kept++] = p;
-      }
-    }
-    prims.resize(kept);
-    build_flat_bvh(prims, leaf, units, out.flat_bvh);
-    build_flat_bvh(moving, leaf, units, out.moving_bvh);
+    // Every object goes into the static tree (movers are refit there); the moving tree starts
+    // empty and takes the objects added until the next full build.
+    build_flat_bvh(prims, leaf, units.triangles, units.node.size(), out.flat_bvh);
+    out.moving_bvh = FlatBvh{};
     return out.flat_bvh.nodes.size();
   }
   if (prims.empty()) return 0;  // an empty scene keeps the empty variant: nothing to traverse

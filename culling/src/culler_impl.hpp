@@ -5,10 +5,12 @@
 #include <cullkit/spatial/bvh.hpp>
 #include <cullkit/spatial/query_scratch.hpp>
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
 #include <span>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -208,23 +210,25 @@ void for_each_spatial_buffer(Structures& s, F&& f);
 /// The BVH re-laid for the single-view frustum fast path (frustum_bvh.cpp): nodes as built,
 /// leaf-order ids and SoA boxes, subtree slot ranges, prefix sums of triangles in leaf order.
 struct FlatBvh {
+  /// SAH cost of testing one leaf box against a node visit's 1: leaves are classified eight boxes
+  /// per SIMD batch, so a box costs a fraction of a node (its test, stack push and pop).
+  static constexpr float box_cost = 0.125f;
   std::vector<BvhNode> nodes;
   std::vector<std::uint32_t> ids;
   std::vector<std::uint32_t> range_begin, range_end;  // per node: subtree leaf slots
   std::vector<float> cx, cy, cz, ex, ey, ez;          // leaf-order boxes (centre / half extent)
   std::vector<std::uint64_t> triangle_prefix;         // slots + 1
   std::vector<std::uint32_t> slot_of;                 // per object id: leaf slot or no_index
-  std::vector<Aabb> leaf_box;                         // leaf-order min/max boxes (what refit reads)
-  std::vector<std::uint32_t> leaf_of_slot;            // leaf node holding each slot
-  std::vector<std::uint8_t> node_dirty;               // per node: a box below changed since refit()
+  std::vector<std::uint8_t> slot_dirty;               // per slot: its object moved since refit()
   double weighted_area{-1.0};                         // SAH sum: weight x area over the nodes (< 0: not yet)
   std::uint32_t dead{0};  // emptied slots (objects removed or moved out): traversals skip them
   void build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles, std::size_t ids_total);
-  /// Writes object `id`'s box into its leaf slot (SoA) in place.
-  void set_box(std::uint32_t id, const Aabb& box) noexcept;
-  /// Empties the leaf slot of object `id` and forgets it (slot_of = no_index): a removed object,
-  /// or one that moved into the other tree. The slot's box can be seen by nothing, and range
-  /// emission skips it (negative extent).
+  /// Marks object `id`'s slot as moved: the next refit() reads its new world box. One byte
+  /// written (the slot's flags are few and hot), so a move costs no scattered box stores.
+  void mark_moved(std::uint32_t id) noexcept { slot_dirty[slot_of[id]] = 1; }
+  /// Empties the leaf slot of object `id` and forgets it (slot_of = no_index): a removed object.
+  /// The slot's box can be seen by nothing (negative SoA extent, written here), and range
+  /// emission skips it.
   void kill(std::uint32_t id) noexcept;
   /// True when object `id` has a live slot here.
   [[nodiscard]] bool holds(std::uint32_t id) const noexcept {
@@ -232,15 +236,16 @@ struct FlatBvh {
   }
   /// Live slots.
   [[nodiscard]] std::size_t live() const noexcept { return ids.size() - dead; }
-  /// Recomputes the boxes of the nodes above changed slots bottom-up (unions of the objects'
-  /// min/max boxes, as Bvh::build makes them); returns the SAH cost (traversal and intersection
-  /// cost 1, relative to the root's area), as Bvh::sah_cost().
-  double refit() noexcept;
+  /// Refit: rewrites the SoA boxes of moved slots from `boxes` (world boxes by object id) and
+  /// every node box bottom-up (unions of the objects' min/max boxes, as Bvh::build makes them);
+  /// returns the SAH cost (traversal cost 1, box_cost per leaf box, relative to the root's
+  /// area), as Bvh::sah_cost() computes it.
+  double refit(std::span<const Aabb> boxes) noexcept;
   /// Calls f on every array.
   template <class F>
   void for_each_buffer(F&& f) const {
     apply_to_each(f, nodes, ids, range_begin, range_end, cx, cy, cz, ex, ey, ez);
-    apply_to_each(f, triangle_prefix, slot_of, leaf_box, leaf_of_slot, node_dirty);
+    apply_to_each(f, triangle_prefix, slot_of, slot_dirty);
   }
 };
 /// What the fast path counted.
@@ -276,6 +281,8 @@ struct DynamicState {
   std::vector<std::uint32_t> removed_ids;  // ids removed since the last update()
   std::vector<std::uint32_t> free_ids;     // reusable ids
   std::vector<std::uint32_t> quarantine;   // removed ids the built structure still refers to
+  std::vector<std::uint32_t> held_ids;     // BVH: removed while a background build is in flight
+                                           // (its snapshot may hold them), reusable after its swap
   std::vector<std::uint8_t> detached;      // per id: ignore the built structure's entry
   std::uint32_t detached_count{0};
   std::vector<std::uint32_t> side;      // ids tested one by one beside the structure
@@ -291,7 +298,10 @@ struct DynamicState {
   std::uint32_t updates{0};        // update() calls that applied changes (move_stamp's clock)
   double bvh_built_sah{0.0};       // moving tree: FlatBvh::refit() cost right after its last build
   double bvh_sah{0.0};             // and after the last refit
-  bool bvh_built{false};           // BVH: rebuild_structure() ran (the trees exist, maybe empty)
+  double static_built_sah{0.0};    // static tree: the same two costs
+  double static_sah{0.0};
+  bool static_changed{false};  // a static-tree slot was moved or emptied since its last refit
+  bool bvh_built{false};       // BVH: rebuild_structure() ran (the trees exist, maybe empty)
   bool pending{false};
   bool clustered_any{false};
   /// Updates after its last move past which an object counts as settled: a full BVH rebuild puts
@@ -306,8 +316,32 @@ struct DynamicState {
   /// Calls f on every array.
   template <class F>
   void for_each_buffer(F&& f) const {
-    apply_to_each(f, state, move_stamp, moved, added, removed_ids, free_ids, quarantine);
+    apply_to_each(f, state, move_stamp, moved, added, removed_ids, free_ids, quarantine, held_ids);
     apply_to_each(f, detached, side, side_pos, tree_ref, occluder);
+  }
+};
+
+/// A full BVH rebuild on a worker thread (CullerConfig::background_rebuild; culler_objects.cpp).
+/// The worker reads only this object's snapshot and writes only `tree`, `built_sah` and `failed`,
+/// then sets `done` (release); update() reads them only after it sees `done` (acquire) and joins.
+/// Nothing else is shared: cull() never looks at it, so no lock is needed (the design a thread
+/// sanitizer would check: one writer, one hand-over through the flag).
+struct BackgroundBuild {
+  std::vector<BoxPrimitive> prims;       // snapshot: every live object's world box
+  std::vector<std::uint32_t> triangles;  // snapshot: triangles per id (the layout's prefix sums)
+  std::size_t ids_total{0};              // ids at the snapshot
+  std::uint32_t leaf{1};
+  std::uint32_t snapshot_update{0};  // DynamicState::updates when the snapshot was taken
+  FlatBvh tree;                      // the worker's result
+  double built_sah{0.0};             // its SAH cost as built
+  bool failed{false};                // the build threw (update() then rebuilds synchronously)
+  std::atomic<bool> done{false};
+  std::thread worker;
+  BackgroundBuild() = default;
+  BackgroundBuild(const BackgroundBuild&) = delete;
+  BackgroundBuild& operator=(const BackgroundBuild&) = delete;
+  ~BackgroundBuild() {
+    if (worker.joinable()) worker.join();  // a Culler destroyed mid-build waits for its worker
   }
 };
 
@@ -323,6 +357,7 @@ struct CullerImpl {
   PortalGraph portals;
   std::unique_ptr<SpatialStructures> spatial;
   DynamicState dyn;
+  std::unique_ptr<BackgroundBuild> background;  // BVH: the rebuild in flight, if any
   std::size_t structure_nodes{0};
   std::uint64_t total_triangles{0};  // over all objects (frustum counters derive culled = total - kept)
   double build_ms{0.0};
@@ -368,8 +403,8 @@ std::size_t build_spatial_structures(const CullerConfig& config, const CullUnits
                                      SpatialStructures& out);
 /// Builds a binned-SAH BVH over `prims` and lays it out as `out` (empty prims: an empty layout;
 /// culler_build.cpp). Throws std::invalid_argument on bad bounds.
-void build_flat_bvh(std::span<const BoxPrimitive> prims, std::uint32_t leaf, const CullUnits& units,
-                    FlatBvh& out);
+void build_flat_bvh(std::span<const BoxPrimitive> prims, std::uint32_t leaf,
+                    std::span<const std::uint32_t> object_triangles, std::size_t ids_total, FlatBvh& out);
 
 /// A narrowed frustum of the portal stage, linked per cell.
 struct PortalFrustum {

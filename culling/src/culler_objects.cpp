@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <system_error>
 #include <variant>
 
 namespace cullkit {
@@ -135,7 +136,10 @@ void apply_remove(CullerImpl& c, std::uint32_t o) {
     }
   } else if (st == CullStructure::bvh) {
     // Its slot is emptied (traversals skip it), so no structure refers to the id any more.
-    if (c.spatial->flat_bvh.holds(o)) c.spatial->flat_bvh.kill(o);
+    if (c.spatial->flat_bvh.holds(o)) {
+      c.spatial->flat_bvh.kill(o);
+      d.static_changed = true;
+    }
     if (c.spatial->moving_bvh.holds(o)) c.spatial->moving_bvh.kill(o);
   } else if (static_index(st)) {
     if (d.tree_ref[o] != no_index) {
@@ -156,6 +160,10 @@ void apply_remove(CullerImpl& c, std::uint32_t o) {
   d.occluder[o] = OccluderMesh{};
   if (referenced) {
     d.quarantine.push_back(o);
+  } else if (c.background) {
+    // The worker's snapshot may hold the id: not handed out again before its swap empties the slot.
+    d.state[o] = DynamicState::free_id;
+    d.held_ids.push_back(o);
   } else {
     release_id(c, o);
   }
@@ -165,8 +173,8 @@ void apply_remove(CullerImpl& c, std::uint32_t o) {
 void prefetch_move(const CullerImpl& c, std::uint32_t o) noexcept {
   __builtin_prefetch(&c.units.aabb[o], 1);
   if (c.config.structure == CullStructure::bvh) {
-    const FlatBvh& mb = c.spatial->moving_bvh;
-    if (o < mb.slot_of.size()) __builtin_prefetch(&mb.slot_of[o]);
+    const FlatBvh& fb = c.spatial->flat_bvh;
+    if (o < fb.slot_of.size()) __builtin_prefetch(&fb.slot_of[o]);
   }
 }
 
@@ -195,10 +203,15 @@ void apply_move(CullerImpl& c, std::uint32_t o, const Aabb& box) {
     // waits in the side list for the next rebuild of the moving tree.
     FlatBvh& mb = c.spatial->moving_bvh;
     if (mb.holds(o)) {
-      mb.set_box(o, u.aabb[o]);
+      mb.mark_moved(o);
       return;
     }
-    if (c.spatial->flat_bvh.holds(o)) c.spatial->flat_bvh.kill(o);
+    FlatBvh& fb = c.spatial->flat_bvh;
+    if (fb.holds(o)) {
+      fb.mark_moved(o);
+      d.static_changed = true;
+      return;
+    }
     if (d.bvh_built) side_add(d, o);
   } else if (static_index(st)) {
     if (d.tree_ref[o] == 0) {
@@ -254,8 +267,8 @@ void rebuild_moving_tree(CullerImpl& c) {
     if (!u.aabb[o].empty()) prims.push_back({o, u.aabb[o]});
   }
   d.side.clear();
-  build_flat_bvh(prims, std::max<std::uint32_t>(1, c.config.leaf_size), u, mb);
-  d.bvh_built_sah = d.bvh_sah = mb.refit();
+  build_flat_bvh(prims, std::max<std::uint32_t>(1, c.config.leaf_size), u.triangles, u.node.size(), mb);
+  d.bvh_built_sah = d.bvh_sah = mb.refit(u.aabb);
 }
 
 // Members of the moving tree and side list that have settled (not moved for settle_updates).
@@ -289,11 +302,115 @@ double bvh_sah_cost(const SpatialStructures& s) noexcept {
 
 }  // namespace
 
+void rebuild_structure(CullerImpl& c);
+
+namespace {
+
+// Starts a full BVH rebuild on a worker thread over a snapshot of every live object's box (the
+// update's own moves included). One at a time; the current trees stay in use until the swap.
+// Without a thread (std::system_error) it rebuilds synchronously. O(objects) copying here.
+void start_background_rebuild(CullerImpl& c) {
+  if (c.background) return;
+  const CullUnits& u = c.units;
+  const DynamicState& d = c.dyn;
+  auto job = std::make_unique<BackgroundBuild>();
+  job->prims.reserve(u.node.size());
+  for (std::uint32_t o = 0; o < u.node.size(); ++o) {
+    if (d.state[o] == DynamicState::live && !u.aabb[o].empty()) job->prims.push_back({o, u.aabb[o]});
+  }
+  job->triangles = u.triangles;
+  job->ids_total = u.node.size();
+  job->leaf = std::max<std::uint32_t>(1, c.config.leaf_size);
+  job->snapshot_update = d.updates;
+  BackgroundBuild* const j = job.get();
+  try {
+    job->worker = std::thread([j] {
+      // Touches only *j: the snapshot in, the tree out, then the hand-over flag.
+      try {
+        build_flat_bvh(j->prims, j->leaf, j->triangles, j->ids_total, j->tree);
+        j->built_sah = j->tree.refit({});  // no slot marked: node boxes and SAH sum as built
+      } catch (...) {
+        j->failed = true;
+      }
+      j->done.store(true, std::memory_order_release);
+    });
+  } catch (const std::system_error&) {
+    rebuild_structure(c);
+    return;
+  }
+  c.background = std::move(job);
+}
+
+// Swaps a finished background build in: the new static tree takes every object of the snapshot;
+// objects removed since are emptied from it (their held ids become reusable), objects moved since
+// are marked so that the refit below gives them their current boxes, and objects added since
+// (outside the snapshot) go to the side list. The old moving tree is dropped. A failed build is
+// redone synchronously (throwing as a build does).
+void install_background_rebuild(CullerImpl& c) {
+  std::unique_ptr<BackgroundBuild> job = std::move(c.background);
+  job->worker.join();
+  if (job->failed) {
+    rebuild_structure(c);
+    return;
+  }
+  DynamicState& d = c.dyn;
+  CullUnits& u = c.units;
+  SpatialStructures& s = *c.spatial;
+  FlatBvh& nt = job->tree;
+  const auto ids = static_cast<std::uint32_t>(u.node.size());
+  if (!nt.nodes.empty()) nt.slot_of.resize(ids, no_index);
+  for (const std::uint32_t o : d.held_ids) {
+    if (nt.holds(o)) nt.kill(o);
+    release_id(c, o);
+  }
+  d.held_ids.clear();
+  for (std::uint32_t o = 0; o < ids && o < job->ids_total; ++o) {
+    if (d.move_stamp[o] > job->snapshot_update && nt.holds(o)) nt.mark_moved(o);
+  }
+  // Objects in neither the new tree nor the snapshot: added since it was taken.
+  std::vector<std::uint32_t> outside;  // a rebuild may allocate
+  const FlatBvh& mb = s.moving_bvh;
+  for (std::size_t i = 0; i < mb.ids.size(); ++i) {
+    const std::uint32_t o = mb.ids[i];
+    if (mb.slot_of[o] == i && d.state[o] == DynamicState::live && !nt.holds(o)) outside.push_back(o);
+  }
+  for (const std::uint32_t o : d.side) {
+    d.side_pos[o] = no_index;
+    if (d.state[o] == DynamicState::live && !nt.holds(o)) outside.push_back(o);
+  }
+  d.side.clear();
+  s.flat_bvh = std::move(nt);
+  s.moving_bvh = FlatBvh{};
+  for (const std::uint32_t o : outside) side_add(d, o);
+  d.static_built_sah = job->built_sah;
+  d.static_sah = s.flat_bvh.refit(u.aabb);
+  d.static_changed = false;
+  d.bvh_built_sah = d.bvh_sah = 0.0;
+  c.structure_nodes = s.flat_bvh.nodes.size();
+  ++d.layout;  // contexts' per-node hints follow the new tree
+}
+
+// A full BVH rebuild: on the worker when configured, else here.
+void full_bvh_rebuild(CullerImpl& c, UpdateStats& st) {
+  if (c.config.background_rebuild) {
+    start_background_rebuild(c);
+    st.rebuilt = c.background == nullptr;  // true only when it fell back to a synchronous build
+  } else {
+    rebuild_structure(c);
+    st.rebuilt = true;
+  }
+}
+
+}  // namespace
+
 // Rebuilds the configured structure over every live object (not the graph: its hierarchy is the
 // scene's, kept with its side list).
 void rebuild_structure(CullerImpl& c) {
   DynamicState& d = c.dyn;
   SpatialStructures& s = *c.spatial;
+  c.background.reset();  // a build in flight is superseded (joined; its snapshot is older)
+  for (const std::uint32_t o : d.held_ids) release_id(c, o);
+  d.held_ids.clear();
   s.index = std::monostate{};
   s.overflow.clear();
   s.flat_bvh = FlatBvh{};
@@ -310,8 +427,9 @@ void rebuild_structure(CullerImpl& c) {
   d.quarantine.clear();
   if (c.config.structure == CullStructure::bvh) {
     d.bvh_built = true;
-    (void)s.flat_bvh.refit();  // sums its SAH weights (bvh_sah_cost() reads them)
-    d.bvh_built_sah = d.bvh_sah = s.moving_bvh.refit();
+    d.static_built_sah = d.static_sah = s.flat_bvh.refit(c.units.aabb);
+    d.bvh_built_sah = d.bvh_sah = s.moving_bvh.refit(c.units.aabb);
+    d.static_changed = false;
   }
   with_loose_tree(s, [&](const auto& tree) {
     for (std::uint32_t o = 0; o < d.tree_ref.size(); ++o) {
@@ -485,7 +603,9 @@ UpdateStats Culler::update() {
   detail::DynamicState& d = c.dyn;
   UpdateStats st;
   st.sah_ratio = 1.0;
-  if (!d.pending) {
+  const bool swap = c.background && c.background->done.load(std::memory_order_acquire);
+  if (!d.pending && !swap) {
+    st.rebuild_in_flight = c.background != nullptr;
     if (c.config.structure == CullStructure::bvh) {
       st.moving = static_cast<std::uint32_t>(c.spatial->moving_bvh.live() + d.side.size());
     }
@@ -527,27 +647,35 @@ UpdateStats Culler::update() {
   } else if (need_build) {
     detail::rebuild_structure(c);
     st.rebuilt = true;
+  } else if (structure == CullStructure::bvh && c.background &&
+             c.background->done.load(std::memory_order_acquire)) {
+    // The worker's tree replaces both trees, brought up to this update's boxes.
+    detail::install_background_rebuild(c);
+    st.rebuilt = true;
   } else if (structure == CullStructure::bvh) {
-    // Only the moving tree is refit; the static tree keeps its boxes (emptied slots included).
+    // Both trees are refit above their changed slots.
     detail::FlatBvh& fb = c.spatial->flat_bvh;
     detail::FlatBvh& mb = c.spatial->moving_bvh;
-    if (refit && !mb.nodes.empty()) d.bvh_sah = mb.refit();
-    st.sah_ratio = d.bvh_built_sah > 0.0 ? d.bvh_sah / d.bvh_built_sah : 1.0;
+    if (d.static_changed && !fb.nodes.empty()) d.static_sah = fb.refit(c.units.aabb);
+    d.static_changed = false;
+    if (refit && !mb.nodes.empty()) d.bvh_sah = mb.refit(c.units.aabb);
+    const double moving_ratio = d.bvh_built_sah > 0.0 ? d.bvh_sah / d.bvh_built_sah : 1.0;
+    const double static_ratio = d.static_built_sah > 0.0 ? d.static_sah / d.static_built_sah : 1.0;
     const std::size_t moving = mb.live() + d.side.size();
-    if (fb.dead > std::max<std::size_t>(64, fb.ids.size() / 16)) {
-      // Many objects left the static tree: rebuild both, settled objects back into the static one.
-      detail::rebuild_structure(c);
-      st.rebuilt = true;
-    } else if (st.sah_ratio > bvh_rebuild_factor || d.side.size() > std::max<std::size_t>(64, moving / 8) ||
+    if (static_ratio > bvh_rebuild_factor || fb.dead > std::max<std::size_t>(64, fb.ids.size() / 16)) {
+      // The static tree degraded under its movers or lost many removed objects: rebuild both trees
+      // into one static tree.
+      detail::full_bvh_rebuild(c, st);
+    } else if (moving_ratio > bvh_rebuild_factor || d.side.size() > std::max<std::size_t>(64, moving / 8) ||
                mb.dead > std::max<std::size_t>(64, mb.live() / 8)) {
       // Settled objects (added, or stopped moving) go back to the static tree once they are many
       // against both trees (a full rebuild costs every object).
       if (detail::settled_moving(c) > std::max({std::size_t{64}, moving / 2, d.state.size() / 64})) {
-        detail::rebuild_structure(c);
-      } else {
-        detail::rebuild_moving_tree(c);
+        detail::full_bvh_rebuild(c, st);
+      } else if (!c.background) {
+        detail::rebuild_moving_tree(c);  // (with a full rebuild in flight, its swap takes them)
+        st.rebuilt = true;
       }
-      st.rebuilt = true;
     }
   } else if (detail::loose_index(structure)) {
     // Objects outside the root's loose box are tested one by one: rebuild over the objects'
@@ -568,8 +696,10 @@ UpdateStats Culler::update() {
       st.rebuilt = true;
     }
   }
+  st.rebuild_in_flight = c.background != nullptr;
   if (structure == CullStructure::bvh) {
-    st.sah_ratio = d.bvh_built_sah > 0.0 ? d.bvh_sah / d.bvh_built_sah : 1.0;
+    st.sah_ratio = std::max(d.bvh_built_sah > 0.0 ? d.bvh_sah / d.bvh_built_sah : 1.0,
+                            d.static_built_sah > 0.0 ? d.static_sah / d.static_built_sah : 1.0);
     st.sah_cost = detail::bvh_sah_cost(*c.spatial);
     st.moving = static_cast<std::uint32_t>(c.spatial->moving_bvh.live() + d.side.size());
   }

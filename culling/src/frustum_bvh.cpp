@@ -30,15 +30,7 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
   slot_of.assign(ids_total, no_index);
   dead = 0;
   for (std::size_t i = 0; i < n; ++i) slot_of[ids[i]] = static_cast<std::uint32_t>(i);
-  leaf_box.assign(lb.begin(), lb.end());
-  leaf_of_slot.assign(n, 0);
-  for (std::size_t k = 0; k < nodes.size(); ++k) {
-    if (nodes[k].count == 0) continue;
-    for (std::uint32_t i = nodes[k].first; i < nodes[k].first + nodes[k].count; ++i) {
-      leaf_of_slot[i] = static_cast<std::uint32_t>(k);
-    }
-  }
-  node_dirty.assign(nodes.size(), 0);
+  slot_dirty.assign(n, 0);
   weighted_area = -1.0;  // summed on the first refit()
   // Subtree slot ranges: preorder, so a node's range ends where its last descendant's ends.
   // Children follow their parent, so a reverse sweep sees both children before the parent.
@@ -56,22 +48,13 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
   }
 }
 
-void FlatBvh::set_box(std::uint32_t id, const Aabb& box) noexcept {
-  const std::uint32_t i = slot_of[id];
-  const glm::vec3 c = box.center(), e = box.half_extents();
-  cx[i] = c.x, cy[i] = c.y, cz[i] = c.z, ex[i] = e.x, ey[i] = e.y, ez[i] = e.z;
-  leaf_box[i] = box;
-  node_dirty[leaf_of_slot[i]] = 1;
-}
-
 void FlatBvh::kill(std::uint32_t id) noexcept {
-  // A negative extent marks an empty box: the batch kernel reports it outside every frustum, and
-  // range emission skips it.
+  // A negative extent marks an empty box: the batch kernel reports it outside every frustum,
+  // range emission skips it, and refit() leaves it out of its leaf's box.
   const std::uint32_t i = slot_of[id];
   cx[i] = cy[i] = cz[i] = 0.0f;
   ex[i] = ey[i] = ez[i] = -1.0f;
-  leaf_box[i] = Aabb{};
-  node_dirty[leaf_of_slot[i]] = 1;
+  slot_dirty[i] = 1;
   slot_of[id] = no_index;
   ++dead;
 }
@@ -85,56 +68,55 @@ double surface_area(const Aabb& b) noexcept {
   return 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x);
 }
 
-// SAH weight of a node: its primitive count (leaf) or 1 (inner node).
+// SAH weight of a node: box_cost per primitive (leaf) or 1 (inner node), as Bvh::sah_cost().
 double sah_weight(const BvhNode& nd) noexcept {
-  return nd.count > 0 ? static_cast<double>(nd.count) : 1.0;
+  return nd.count > 0 ? static_cast<double>(FlatBvh::box_cost) * nd.count : 1.0;
 }
 
 }  // namespace
 
-double FlatBvh::refit() noexcept {
+double FlatBvh::refit(std::span<const Aabb> boxes) noexcept {
   if (nodes.empty()) return 0.0;
-  if (!(weighted_area >= 0.0)) {
-    // First call after build: the SAH sum over every node (kept up to date below).
-    weighted_area = 0.0;
-    for (const BvhNode& nd : nodes) weighted_area += sah_weight(nd) * surface_area(nd.box);
-  }
-  // Node boxes are unions of the objects' own min/max boxes (leaf_box), exactly as Bvh::build
-  // makes them, not of the SoA centre/extent copies, so a refit tree bounds what a fresh build
-  // bounds. Preorder: both children of node k have larger indices, so a reverse sweep refits
-  // bottom-up; only nodes with a changed box below are recomputed (the flags are cleared as the
-  // parent reads them), and the SAH sum follows their area changes (summed in a local: through
-  // the member, every node would wait on the previous node's store).
-  double wa = weighted_area;
+  // Node boxes are unions of the objects' own min/max boxes, exactly as Bvh::build makes them,
+  // not of the SoA centre/extent copies, so a refit tree bounds what a fresh build bounds.
+  // Preorder: both children of node k have larger indices, so a reverse sweep refits bottom-up
+  // and walks the slots and nodes downwards in memory. A leaf is recomputed only when one of its
+  // slots moved (its SoA boxes rewritten from the world boxes); inner nodes always, branch-free:
+  // with movers spread over the tree most of them lie above a moved slot, and an unpredictable
+  // per-node branch costs more than the union. The SAH sum is taken in the same sweep.
   BvhNode* const ns = nodes.data();
-  std::uint8_t* const dirty = node_dirty.data();
-  const Aabb* const boxes = leaf_box.data();
+  std::uint8_t* const dirty = slot_dirty.data();
+  const std::uint32_t* const id = ids.data();
+  double wa = 0.0;
   for (std::size_t k = nodes.size(); k-- > 0;) {
     BvhNode& nd = ns[k];
-    glm::vec3 lo, hi;
     if (nd.count > 0) {
-      if (dirty[k] == 0) continue;
-      lo = glm::vec3(std::numeric_limits<float>::infinity());
-      hi = glm::vec3(-std::numeric_limits<float>::infinity());
-      for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
-        lo = glm::min(lo, boxes[i].min);
-        hi = glm::max(hi, boxes[i].max);
+      const std::uint32_t s0 = nd.first, s1 = nd.first + nd.count;
+      std::uint32_t changed = 0;
+      for (std::uint32_t i = s0; i < s1; ++i) changed |= dirty[i];
+      if (changed != 0) {
+        glm::vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
+        for (std::uint32_t i = s0; i < s1; ++i) {
+          dirty[i] = 0;
+          if (ex[i] < 0.0f) continue;  // emptied slot (kill)
+          const Aabb& b = boxes[id[i]];
+          lo = glm::min(lo, b.min);
+          hi = glm::max(hi, b.max);
+          const glm::vec3 c = b.center(), e = b.half_extents();
+          cx[i] = c.x, cy[i] = c.y, cz[i] = c.z, ex[i] = e.x, ey[i] = e.y, ez[i] = e.z;
+        }
+        nd.box.min = lo;
+        nd.box.max = hi;
       }
     } else {
-      const std::uint32_t a = static_cast<std::uint32_t>(k) + 1u, b = nd.first;
-      if ((dirty[a] | dirty[b]) == 0) continue;
-      dirty[a] = dirty[b] = 0;
-      dirty[k] = 1;
-      lo = glm::min(ns[a].box.min, ns[b].box.min);
-      hi = glm::max(ns[a].box.max, ns[b].box.max);
+      const BvhNode& a = ns[k + 1];
+      const BvhNode& b = ns[nd.first];
+      nd.box.min = glm::min(a.box.min, b.box.min);
+      nd.box.max = glm::max(a.box.max, b.box.max);
     }
-    const double before = surface_area(nd.box);
-    nd.box.min = lo;
-    nd.box.max = hi;
-    wa += sah_weight(nd) * (surface_area(nd.box) - before);
+    wa += sah_weight(nd) * surface_area(nd.box);
   }
   weighted_area = wa;
-  dirty[0] = 0;
   const double root = surface_area(nodes[0].box);
   return root > 0.0 ? weighted_area / root : static_cast<double>(nodes.size());
 }

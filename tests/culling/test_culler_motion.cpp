@@ -394,10 +394,11 @@ TEST(CullerMotion, BvhSahStaysBounded) {
   (void)rebuilt;  // whether a rebuild was needed depends on the paths; both are valid
 }
 
-// The BVH's two trees: objects that move leave the static tree for the moving tree, objects
-// that stopped moving go back to the static tree at the next full rebuild, and through all of it
-// the BVH keeps every object a flat Culler given the same matrices keeps.
-TEST(CullerMotion, BvhMovingTreeTakesMoversAndReturnsSettledOnes) {
+// The BVH's two trees: objects that move stay in the static tree and are refit there, objects
+// added after the build wait in the side list and the moving tree, and a full rebuild puts them
+// into the static tree; through all of it the BVH keeps every object a flat Culler given the
+// same matrices keeps.
+TEST(CullerMotion, BvhRefitsMoversAndTakesAddedObjectsIntoTheStaticTree) {
   const char* spec = "gen:city:n=3000,seed=5,moving=0.1";
   Scene scene = open_scene(spec);
   const SceneMotion motion = generate_motion(scene, motion_params(spec));
@@ -410,7 +411,7 @@ TEST(CullerMotion, BvhMovingTreeTakesMoversAndReturnsSettledOnes) {
   CullContext bctx = bvh.make_context(), fctx = flat.make_context();
   const Aabb bounds = compute_stats(scene).bounds;
   std::mt19937 rng(5);
-  std::vector<CullReason> got(bvh.object_count()), ref(flat.object_count());
+  std::vector<CullReason> got, ref;
   std::size_t kept_total = 0;
   const auto move = [&](std::uint32_t o, const glm::mat4& w) {
     ASSERT_EQ(bvh.set_world(o, w), ObjectStatus::ok);
@@ -419,6 +420,8 @@ TEST(CullerMotion, BvhMovingTreeTakesMoversAndReturnsSettledOnes) {
   const auto step = [&] {
     const UpdateStats us = bvh.update();
     (void)flat.update();
+    got.assign(bvh.object_count(), CullReason::visible);
+    ref.assign(flat.object_count(), CullReason::visible);
     for (int v = 0; v < 3; ++v) {
       const View view = random_view(rng, bounds);
       EXPECT_EQ(bvh.cull(view, bctx, {got, {}}), CullStatus::ok);
@@ -431,38 +434,54 @@ TEST(CullerMotion, BvhMovingTreeTakesMoversAndReturnsSettledOnes) {
     }
     return us;
   };
-  // Phase A: the generated movers move; all of them end up in the moving tree.
+  // Phase A: the generated movers move; they stay in the static tree (nothing waits or is rebuilt
+  // while the refit tree stays within the factor).
   UpdateStats us;
   for (int f = 1; f <= 5; ++f) {
     motion.apply(scene.graph, 0.3 * f);
     scene.graph.update();
     for (const NodeId n : motion.nodes) move(bvh.object_of_node(n), scene.graph.world(n));
     us = step();
-    EXPECT_EQ(us.moving, motion.nodes.size()) << "frame " << f;
+    EXPECT_EQ(us.moving, 0u) << "frame " << f;
+    EXPECT_LE(us.sah_ratio, Culler::bvh_rebuild_factor) << "frame " << f;
   }
-  // Phase B: they stop; one other object keeps moving, in the side list (too few for a rebuild).
-  std::vector<std::uint32_t> others;
-  for (std::uint32_t o = 0; o < bvh.object_count(); ++o) {
-    if (std::find(motion.nodes.begin(), motion.nodes.end(), bvh.object_node(o)) == motion.nodes.end())
-      others.push_back(o);
+  // Phase B: 40 objects added (the same to both cullers), then moved: they wait in the side list
+  // (too few for a rebuild of the moving tree).
+  std::vector<std::uint32_t> added;
+  for (int a = 0; a < 40; ++a) {
+    ObjectDesc d;
+    d.local_bounds = Aabb{glm::vec3(-2.0f), glm::vec3(2.0f)};
+    const glm::vec3 at =
+        bounds.min + glm::vec3(0.02f * a, 0.5f, 1.0f - 0.02f * a) * (bounds.max - bounds.min);
+    d.world = glm::translate(glm::mat4(1.0f), at);
+    ObjectId ib = no_object, iff = no_object;
+    ASSERT_EQ(bvh.add_object(d, ib), ObjectStatus::ok);
+    ASSERT_EQ(flat.add_object(d, iff), ObjectStatus::ok);
+    ASSERT_EQ(ib, iff);
+    added.push_back(ib);
   }
-  ASSERT_GT(others.size(), 300u);
-  const std::uint32_t lone = others[0];
-  for (int f = 0; f < 70; ++f) {
-    move(lone, glm::translate(glm::mat4(1.0f), glm::vec3(0.1f * f, 0.0f, 0.0f)) * bvh.object_world(lone));
+  us = step();
+  EXPECT_EQ(us.added, 40u);
+  EXPECT_EQ(us.moving, 40u);
+  for (int f = 0; f < 5; ++f) {
+    for (const std::uint32_t o : added)
+      move(o, glm::translate(glm::mat4(1.0f), glm::vec3(0.0f, 0.0f, 3.0f)) * bvh.object_world(o));
     us = step();
-    EXPECT_FALSE(us.rebuilt) << "update " << f;
+    EXPECT_EQ(us.moving, 40u) << "update " << f;
   }
-  EXPECT_EQ(us.moving, motion.nodes.size() + 1);
-  // Phase C: 200 others move once: the static tree lost enough for a full rebuild, which puts
-  // the settled phase-A movers back into the static tree.
-  for (std::size_t k = 1; k <= 200; ++k) {
-    const std::uint32_t o = others[k];
-    move(o, glm::translate(glm::mat4(1.0f), glm::vec3(0.0f, 0.5f, 0.0f)) * bvh.object_world(o));
+  // Phase C: more than 1/16 of the static tree removed: a full rebuild puts the added objects
+  // into the static tree.
+  const std::size_t n = bvh.object_count() - added.size();
+  std::size_t removed = 0;
+  for (std::uint32_t o = 0; o < n && removed < n / 8; o += 3) {
+    if (std::find(added.begin(), added.end(), o) != added.end()) continue;
+    ASSERT_EQ(bvh.remove_object(o), ObjectStatus::ok);
+    ASSERT_EQ(flat.remove_object(o), ObjectStatus::ok);
+    ++removed;
   }
   us = step();
   EXPECT_TRUE(us.rebuilt);
-  EXPECT_EQ(us.moving, 201u) << "recent movers only";
+  EXPECT_EQ(us.moving, 0u) << "the added objects joined the static tree";
   EXPECT_GT(us.sah_cost, 0.0);
   EXPECT_GT(kept_total, 0u) << "vacuous: the views saw nothing";
 }

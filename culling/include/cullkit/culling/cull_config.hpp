@@ -147,6 +147,9 @@ struct CullerConfig {
   SimdLevel simd{SimdLevel::best};              ///< Kernels of the frustum batches and occlusion buffer.
   bool plane_coherency{true};                   ///< Test last frame's rejecting plane first.
   std::uint32_t leaf_size{8};                   ///< Objects per leaf for the spatial structures.
+  /// BVH: full rebuilds run on a worker thread owned by the Culler over a snapshot of the boxes,
+  /// the old trees refit and culled until update() swaps the new one in (see the update model).
+  bool background_rebuild{false};
 };
 
 }  // namespace cullkit

@@ -33,7 +33,8 @@
 // to check the matrix, so update() touches no per-id matrix); update() applies every recorded
 // change to the configured structure; then cull() may run on any threads. While changes wait for
 // update(), cull() returns CullStatus::update_pending: never a stale answer. What update() does,
-// on the calling thread (a rebuild's binned-SAH build also uses TBB's worker threads):
+// on the calling thread (a rebuild's binned-SAH build also uses TBB's worker threads; see the BVH
+// for the background rebuild):
 // - every moved object: its world box written; its clusters' boxes
 //   and spheres transformed from the mesh's shared local ones (conservative under any affine
 //   matrix, mirroring included); their normal cones transformed when the matrix is a
@@ -41,20 +42,31 @@
 //   backface-culled until a similarity matrix is set again); an object that moves leaves its
 //   portal cell (tested by the frustum stage only: conservative).
 // - flat: its SoA box rewritten; nothing more.
-// - BVH: two trees culled side by side. The static tree is built over the objects that did not
-//   move within the last 64 updates and is never refit: an object's first move empties its slot
-//   there (node boxes stay as built, still conservative; traversals skip the slot) and puts it
-//   in a side list tested one by one. The moving tree, a small BVH over the recent movers, is
-//   refit bottom-up in place every update that moved something (only nodes above changed
-//   slots; O(its nodes), independent of the static tree's size). The moving tree is rebuilt
-//   (binned SAH over its objects and the side list) when its SAH cost exceeds
-//   bvh_rebuild_factor (1.3) times its cost right after its last build, when the side list
-//   exceeds max(64, moving objects / 8) or its emptied slots max(64, its objects / 8). Both trees
-//   are rebuilt (settled objects back into the static tree) when the static tree's emptied slots
-//   exceed max(64, its slots / 16), or at a moving-tree rebuild when more than half its objects,
-//   and more than objects / 64, have settled. Objects added after the build join the side list (then the
-//   moving tree, until a full rebuild puts them in the static tree unless they move); removed ones empty
-//   their slot. All rebuilds run synchronously inside update().
+// - BVH: two trees culled side by side. The static tree is built over every live object and
+//   refit every update that moved or removed one of its objects: moved objects stay in their
+//   leaf slot (set_world() marks it; update() rewrites the marked slots' boxes and every node box
+//   bottom-up in one sweep, O(its nodes)), removed ones empty theirs. Movers are not split off
+//   into a tree of their own: one spread over the scene costs about half a fresh tree in SAH
+//   terms (1.6x in total), while the refit tree stays near 1.2x after 1,000 frames of 10% motion.
+//   Objects added after the build wait in a side list tested one by one and then in the moving
+//   tree, a small BVH refit the same way; it is rebuilt (binned SAH over its objects and the side
+//   list) when its SAH cost exceeds bvh_rebuild_factor (1.3) times its cost right after its last
+//   build, when the side list exceeds max(64, moving objects / 8) or its emptied slots max(64, its
+//   objects / 8). Both trees are rebuilt into one static tree when the static tree's SAH cost
+//   exceeds bvh_rebuild_factor times its cost right after its build, when its emptied slots exceed
+//   max(64, its slots / 16), or at a moving-tree rebuild when more than half its objects, and more
+//   than objects / 64, have not moved for 64 updates. Removed ids are reusable at once (their slot
+//   is empty). Rebuilds run inside update() unless CullerConfig::background_rebuild is set:
+//   then a full rebuild starts on a worker thread owned by the Culler (one std::thread per
+//   rebuild, joined at the swap or by the destructor) over a snapshot of every live object's box
+//   taken in update() (O(objects) copying there), and update() keeps refitting and culling the
+//   current trees until the worker is done. The first update() after that swaps the new tree in:
+//   objects moved since the snapshot are marked and refit to their current boxes in the same
+//   update, objects removed since are emptied from it (their ids are not handed out again until
+//   then), objects added since join the side list. The worker reads only its snapshot and writes
+//   only its result, handed over through an atomic flag (release / acquire): cull() never sees
+//   it, and nothing else is shared. UpdateStats::rebuild_in_flight reports it; rebuilt is set by
+//   the update that swaps. Moving-tree rebuilds (added objects only) stay synchronous.
 // - loose octree / quadtree: move, insert and remove per object, O(depth) each (a move that
 //   stays in its cell writes the box only); rebuilt once more than max(64, objects / 16) are
 //   outside the root's loose box.

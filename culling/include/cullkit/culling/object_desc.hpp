@@ -45,17 +45,19 @@ enum class ObjectStatus : std::uint8_t {
 
 /// What one Culler::update() did.
 struct UpdateStats {
-  std::uint32_t moved{0};    ///< Objects given a new matrix.
-  std::uint32_t added{0};    ///< Objects added.
-  std::uint32_t removed{0};  ///< Objects removed.
-  bool rebuilt{false};       ///< The structure (for the BVH: its moving tree or both trees) was rebuilt
-                             ///< (see the update model in culler.hpp).
-  std::uint32_t moving{0};   ///< BVH: objects in the moving tree or waiting for it (0 otherwise).
-  double sah_ratio{0.0};     ///< BVH: the moving tree's SAH cost now / right after its last build (1
-                             ///< otherwise, or without a moving tree).
-  double sah_cost{0.0};      ///< BVH: SAH cost now of both trees culled side by side (costs 1, relative
-                             ///< to the area of their roots' union; 0 otherwise).
-  double ms{0.0};            ///< Wall time of the update.
+  std::uint32_t moved{0};         ///< Objects given a new matrix.
+  std::uint32_t added{0};         ///< Objects added.
+  std::uint32_t removed{0};       ///< Objects removed.
+  bool rebuilt{false};            ///< The structure (for the BVH: its moving tree or both trees) was rebuilt
+                                  ///< (see the update model in culler.hpp).
+  std::uint32_t moving{0};        ///< BVH: objects in the moving tree or waiting for it (0 otherwise).
+  double sah_ratio{0.0};          ///< BVH: SAH cost now / right after its last build, the larger over the
+                                  ///< static and moving trees (1 otherwise).
+  double sah_cost{0.0};           ///< BVH: SAH cost now of both trees culled side by side (costs 1, relative
+                                  ///< to the area of their roots' union; 0 otherwise).
+  bool rebuild_in_flight{false};  ///< BVH, background_rebuild: a rebuild runs on the worker (the
+                                  ///< current trees are refit and culled meanwhile).
+  double ms{0.0};                 ///< Wall time of the update.
 };
 
 /// Name of an object status.
