@@ -597,6 +597,27 @@ ObjectStatus Culler::set_world(ObjectId id, const glm::mat4& world) {
   return ObjectStatus::ok;
 }
 
+ObjectStatus Culler::set_worlds(std::span<const ObjectId> ids, std::span<const glm::mat4> worlds) {
+  if (ids.size() != worlds.size()) return ObjectStatus::invalid_id;
+  const detail::CullerImpl& c = *impl_;
+  const std::size_t n = c.dyn.state.size();
+  constexpr std::size_t ahead = 8;
+  ObjectStatus first = ObjectStatus::ok;
+  for (std::size_t k = 0; k < ids.size(); ++k) {
+    if (k + ahead < ids.size()) {
+      const ObjectId p = ids[k + ahead];
+      if (p < n) {
+        __builtin_prefetch(&c.units.local_aabb[p]);
+        __builtin_prefetch(&c.units.world[p], 1);
+        __builtin_prefetch(&c.dyn.move_stamp[p], 1);
+      }
+    }
+    const ObjectStatus s = set_world(ids[k], worlds[k]);
+    if (s != ObjectStatus::ok && first == ObjectStatus::ok) first = s;
+  }
+  return first;
+}
+
 UpdateStats Culler::update() {
   const auto t0 = detail::Clock::now();
   detail::CullerImpl& c = *impl_;

@@ -368,6 +368,47 @@ TEST(CullerMotion, StatusesAndBadInput) {
   EXPECT_STREQ(to_string(ObjectStatus::invalid_id), "no live object has this id");
 }
 
+// set_worlds() is set_world() per pair: the same boxes and results; a refused pair (a bad id, a
+// NaN matrix) is reported while the others apply; spans of different sizes apply nothing.
+TEST(CullerMotion, SetWorldsMatchesSetWorldPerId) {
+  const char* spec = "gen:city:n=2000,seed=2,moving=0.1";
+  Scene scene = open_scene(spec);
+  const SceneMotion motion = generate_motion(scene, motion_params(spec));
+  CullerConfig cfg;
+  cfg.clusters.enabled = false;
+  Culler a = Culler::build(scene, cfg), b = Culler::build(scene, cfg);
+  motion.apply(scene.graph, 1.5);
+  scene.graph.update();
+  std::vector<ObjectId> ids;
+  std::vector<glm::mat4> worlds;
+  for (const NodeId n : motion.nodes) {
+    ids.push_back(a.object_of_node(n));
+    worlds.push_back(scene.graph.world(n));
+  }
+  ASSERT_GT(ids.size(), 20u);
+  const glm::mat4 before = b.object_world(ids[0]);
+  EXPECT_EQ(b.set_worlds(ids, std::span<const glm::mat4>(worlds).first(worlds.size() - 1)),
+            ObjectStatus::invalid_id);
+  EXPECT_EQ(b.object_world(ids[0]), before) << "a size mismatch applies nothing";
+  for (std::size_t k = 0; k < ids.size(); ++k) ASSERT_EQ(a.set_world(ids[k], worlds[k]), ObjectStatus::ok);
+  ASSERT_EQ(b.set_worlds(ids, worlds), ObjectStatus::ok);
+  (void)a.update();
+  (void)b.update();
+  for (std::uint32_t o = 0; o < a.object_count(); ++o) {
+    ASSERT_TRUE(same_box(a.object_bounds(o), b.object_bounds(o))) << "object " << o;
+  }
+  // A bad id and a NaN matrix among good pairs.
+  std::vector<ObjectId> mixed = {ids[1], 0xfffffff0u, ids[2], ids[3]};
+  std::vector<glm::mat4> mw = {worlds[1], worlds[1], glm::mat4(std::nanf("")), worlds[3]};
+  mw[0][3].x += 5.0f;
+  mw[3][3].z += 5.0f;
+  EXPECT_EQ(b.set_worlds(mixed, mw), ObjectStatus::invalid_id);
+  (void)b.update();
+  EXPECT_EQ(b.object_world(ids[1]), mw[0]);
+  EXPECT_EQ(b.object_world(ids[2]), worlds[2]) << "the NaN matrix was refused";
+  EXPECT_EQ(b.object_world(ids[3]), mw[3]);
+}
+
 // The BVH is refit every frame and rebuilt past the stated factor: after many frames of 10%
 // motion its SAH cost stays within that factor of its cost right after its last build.
 TEST(CullerMotion, BvhSahStaysBounded) {

@@ -209,6 +209,11 @@ class Culler {
   [[nodiscard]] ObjectStatus remove_object(ObjectId id);
   /// Gives a live object a new local-to-world matrix (takes effect at the next update()).
   [[nodiscard]] ObjectStatus set_world(ObjectId id, const glm::mat4& world);
+  /// set_world(ids[i], worlds[i]) for every i, fetching the per-id entries a few ids ahead (the
+  /// per-id arrays are larger than the caches, so one call per id waits on each miss in turn).
+  /// Returns ok, or the status of the first pair refused (the others are still applied);
+  /// invalid_id when the spans' sizes differ (nothing applied).
+  [[nodiscard]] ObjectStatus set_worlds(std::span<const ObjectId> ids, std::span<const glm::mat4> worlds);
   /// Applies every change recorded since the last update() to the structures: the per-frame
   /// entry point between an engine's simulation and its cull() calls (see the update model).
   UpdateStats update();
