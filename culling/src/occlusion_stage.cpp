@@ -379,7 +379,8 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
       for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
         if (!(t.ex[i] >= 0.0f)) continue;  // emptied slot: its id is elsewhere now, or removed
         const std::uint32_t o = t.ids[i];
-        if (ctx.unit_state[o] == 1 && occlude_object(of, proj, o, t.leaf_box[i])) ctx.unit_state[o] = 2;
+        // The object's own world box (the tree keeps no min/max copy: refit reads these).
+        if (ctx.unit_state[o] == 1 && occlude_object(of, proj, o, of.c.units.aabb[o])) ctx.unit_state[o] = 2;
       }
       continue;
     }
