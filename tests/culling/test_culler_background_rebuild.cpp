@@ -12,7 +12,9 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <test_data.hpp>
 
+#include <chrono>
 #include <random>
+#include <thread>
 #include <vector>
 
 namespace cullkit {
@@ -59,9 +61,25 @@ TEST(CullerBackgroundRebuild, ResultsEqualBruteForceWhileRebuildsAreInFlight) {
   };
   std::vector<CullReason> got, ref;
   std::size_t in_flight = 0, swaps = 0, visible_total = 0, moved_while_in_flight = 0;
+  bool last_in_flight = false;
   const int frames = 120 / test::sanitizer_divisor();
   for (int frame = 1; frame <= frames; ++frame) {
-    const bool flying = bvh.update().rebuild_in_flight;  // nothing pending: at most a swap
+    // A rebuild in flight since the last update() is swapped in by the next one, after this
+    // frame's moves (which it must then bring into the new tree). Every 10th frame first waits
+    // for the worker instead (update() with nothing pending swaps), since a loaded machine may
+    // otherwise keep one build in flight through the whole run.
+    bool flying = last_in_flight;
+    if (frame % 10 == 0) {
+      const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+      UpdateStats pre = bvh.update();
+      swaps += pre.rebuilt ? 1 : 0;
+      while (pre.rebuild_in_flight && std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(1));
+        pre = bvh.update();
+        swaps += pre.rebuilt ? 1 : 0;
+      }
+      flying = pre.rebuild_in_flight;
+    }
     const auto n = static_cast<std::uint32_t>(live.size());
     for (std::uint32_t o = 0; o < n; ++o) {
       if (!live[o] || u01(rng) > 0.2f) continue;
@@ -93,6 +111,7 @@ TEST(CullerBackgroundRebuild, ResultsEqualBruteForceWhileRebuildsAreInFlight) {
       world[id] = d.world;
     }
     const UpdateStats us = bvh.update();
+    last_in_flight = us.rebuild_in_flight;
     in_flight += us.rebuild_in_flight ? 1 : 0;
     swaps += us.rebuilt ? 1 : 0;
     // Brute force: a flat culler over the current objects, created afresh.
