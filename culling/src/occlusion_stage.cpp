@@ -22,6 +22,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <limits>
 
 namespace cullkit::detail {
@@ -376,11 +377,31 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
       continue;
     }
     if (nd.count > 0) {
+      // The leaf's survivors nearest first (a leaf holds several objects), so the near ones are
+      // drawn before the far ones are tested, as between subtrees.
+      struct Near {
+        float distance2;
+        std::uint32_t object;
+      };
+      Near order[64];
+      std::uint32_t n = 0;
       for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
         if (!(t.ex[i] >= 0.0f)) continue;  // emptied slot: its id is elsewhere now, or removed
         const std::uint32_t o = t.ids[i];
-        // The object's own world box (the tree keeps no min/max copy: refit reads these).
-        if (ctx.unit_state[o] == 1 && occlude_object(of, proj, o, of.c.units.aabb[o])) ctx.unit_state[o] = 2;
+        if (ctx.unit_state[o] != 1) continue;
+        if (n == std::size(order)) {  // a leaf larger than any the builder makes: in slot order
+          if (occlude_object(of, proj, o, u.aabb[o])) ctx.unit_state[o] = 2;
+          continue;
+        }
+        order[n++] = {distance2(u.aabb[o]), o};
+      }
+      std::sort(order, order + n, [](const Near& a, const Near& b) {
+        return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.object < b.object);
+      });
+      // Each object's own world box (the tree keeps no min/max copy: refit reads these).
+      for (std::uint32_t k = 0; k < n; ++k) {
+        if (occlude_object(of, proj, order[k].object, u.aabb[order[k].object]))
+          ctx.unit_state[order[k].object] = 2;
       }
       continue;
     }
