@@ -1,6 +1,7 @@
 #pragma once
 // Shared helpers of the occlusion-buffer tests: exact (double) ray casts against clip-space
 // triangles, the conservativeness check of a drawn buffer against them, and a box mesh.
+#include <cullkit/raster/camera.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
 
 #include <gtest/gtest.h>
@@ -15,34 +16,40 @@
 
 namespace cullkit {
 
-// Nearest clip w >= near at which the ray through NDC (xn, yn) meets clip-space triangle t
-// (barycentrics solved in double), or +inf.
+// View depth w of the exact hit of the ray through NDC (xn, yn) with clip triangle t, or +inf
+// when it misses or hits in front of the near plane (homogeneous: sum l_k (x_k - xn w_k) = 0,
+// sum l_k (y_k - yn w_k) = 0, sum l_k = 1, every l_k >= 0; barycentrics solved in double).
 template <class Vec4>
 inline double ray_hit_w(const Vec4* t, double xn, double yn, double near) {
-  // sum l_k (x_k - xn w_k) = 0, sum l_k (y_k - yn w_k) = 0, sum l_k = 1.
-  double m[3][3], rhs[3] = {0, 0, 1};
+  double m[3][3];
   for (int k = 0; k < 3; ++k) {
-    m[0][k] = t[k].x - xn * t[k].w;
-    m[1][k] = t[k].y - yn * t[k].w;
+    m[0][k] = static_cast<double>(t[k].x) - xn * t[k].w;
+    m[1][k] = static_cast<double>(t[k].y) - yn * t[k].w;
     m[2][k] = 1.0;
   }
-  const double det = m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) -
-                     m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) +
-                     m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
-  if (std::fabs(det) < 1e-300) return std::numeric_limits<double>::infinity();
+  const auto det3 = [](const double a[3][3]) {
+    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
+           a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+           a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
+  };
+  const double det = det3(m);
+  if (!(std::fabs(det) > 1e-300) || !std::isfinite(det)) return std::numeric_limits<double>::infinity();
   double l[3];
   for (int c = 0; c < 3; ++c) {
     double a[3][3];
     std::memcpy(a, m, sizeof(a));
-    for (int r = 0; r < 3; ++r) a[r][c] = rhs[r];
-    l[c] = (a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
-            a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
-            a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])) /
-           det;
+    for (int r = 0; r < 3; ++r) a[r][c] = r == 2 ? 1.0 : 0.0;
+    l[c] = det3(a) / det;
   }
-  if (l[0] < 0 || l[1] < 0 || l[2] < 0) return std::numeric_limits<double>::infinity();
+  if (!(l[0] >= 0 && l[1] >= 0 && l[2] >= 0)) return std::numeric_limits<double>::infinity();
   const double w = l[0] * t[0].w + l[1] * t[1].w + l[2] * t[2].w;
   return w >= near ? w : std::numeric_limits<double>::infinity();
+}
+
+// The occlusion tests' camera: 60 degrees, aspect 1.5, near 0.5, at the origin looking down -z.
+inline glm::mat4 test_view_projection() {
+  return perspective_matrix(glm::radians(60.0f), 1.5f, 0.5f, 100.0f, DepthConvention::standard) *
+         look_at_matrix(glm::vec3(0, 0, 0), glm::vec3(0, 0, -1), glm::vec3(0, 1, 0));
 }
 
 // Checks every covered pixel at a 5 x 5 grid of points (corners included): the nearest exact hit

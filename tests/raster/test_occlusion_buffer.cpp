@@ -21,11 +21,6 @@ namespace {
 
 constexpr float inf = std::numeric_limits<float>::infinity();
 
-glm::mat4 test_view_projection() {
-  return perspective_matrix(glm::radians(60.0f), 1.5f, 0.5f, 100.0f, DepthConvention::standard) *
-         look_at_matrix(glm::vec3(0, 0, 0), glm::vec3(0, 0, -1), glm::vec3(0, 1, 0));
-}
-
 // A closed sphere of `rings` x `segments` quads (poles as fans, the seam shared: every edge has
 // one consistently oriented neighbour), outward counter-clockwise.
 // Four random boxes and eight loose triangles (some crossing the near plane) in front of a camera

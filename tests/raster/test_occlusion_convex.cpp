@@ -24,11 +24,6 @@ namespace {
 
 constexpr float inf = std::numeric_limits<float>::infinity();
 
-glm::mat4 camera() {
-  return perspective_matrix(glm::radians(60.0f), 1.5f, 0.5f, 100.0f, DepthConvention::standard) *
-         look_at_matrix(glm::vec3(0, 0, 0), glm::vec3(0, 0, -1), glm::vec3(0, 1, 0));
-}
-
 // A box as exporters write it: four vertices of its own per face (24), two triangles per face,
 // outward counter-clockwise.
 void split_box(const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::vec3>& p,
@@ -193,8 +188,8 @@ TEST(ConvexOccluder, InwardMeshesAreTurnedOutward) {
   ASSERT_EQ(bb.resize(96, 64), RasterStatus::ok);
   ASSERT_EQ(ba.begin(0.5f), RasterStatus::ok);
   ASSERT_EQ(bb.begin(0.5f), RasterStatus::ok);
-  ASSERT_EQ(ba.draw_convex(camera(), a.vertices, a.planes), RasterStatus::ok);
-  ASSERT_EQ(bb.draw_convex(camera(), b.vertices, b.planes), RasterStatus::ok);
+  ASSERT_EQ(ba.draw_convex(test_view_projection(), a.vertices, a.planes), RasterStatus::ok);
+  ASSERT_EQ(bb.draw_convex(test_view_projection(), b.vertices, b.planes), RasterStatus::ok);
   std::vector<float> da(96 * 64), db(96 * 64);
   ASSERT_TRUE(ba.read_depth(da));
   ASSERT_TRUE(bb.read_depth(db));
@@ -203,7 +198,7 @@ TEST(ConvexOccluder, InwardMeshesAreTurnedOutward) {
 }
 
 TEST(OcclusionConvex, ConservativeAgainstExactRays) {
-  const glm::mat4 vp = camera();
+  const glm::mat4 vp = test_view_projection();
   const std::vector<Mesh> meshes = random_convex_meshes(3, 24);
   OcclusionBuffer all;
   ASSERT_EQ(all.resize(120, 80), RasterStatus::ok);
@@ -250,7 +245,7 @@ std::vector<glm::dvec2> hull(std::vector<glm::dvec2> pts) {
 }
 
 TEST(OcclusionConvex, CoversTheWholeSilhouetteInteriorAndMoreThanTriangles) {
-  const glm::mat4 vp = camera();
+  const glm::mat4 vp = test_view_projection();
   const int W = 120, H = 80;
   std::size_t convex_total = 0, triangle_total = 0, interior = 0;
   for (const Mesh& m : random_convex_meshes(5, 18)) {
@@ -303,7 +298,7 @@ TEST(OcclusionConvex, CoversTheWholeSilhouetteInteriorAndMoreThanTriangles) {
 }
 
 TEST(OcclusionConvex, KernelsGiveIdenticalBits) {
-  const glm::mat4 vp = camera();
+  const glm::mat4 vp = test_view_projection();
   const std::vector<Mesh> meshes = random_convex_meshes(9, 30);
   std::vector<SimdLevel> levels = {SimdLevel::scalar};
   if (cpu_has_sse41()) levels.push_back(SimdLevel::sse41);
@@ -331,23 +326,23 @@ TEST(OcclusionConvex, DeclinesWhatItCannotDrawExactly) {
   OcclusionBuffer buf;
   ASSERT_EQ(buf.resize(64, 48), RasterStatus::ok);
   ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
-  EXPECT_EQ(buf.draw_convex(camera(), c.vertices, c.planes), RasterStatus::declined);
+  EXPECT_EQ(buf.draw_convex(test_view_projection(), c.vertices, c.planes), RasterStatus::declined);
   EXPECT_EQ(buf.stats().convex_draws, 0u);
   EXPECT_EQ(buf.count_visible_pixels({0, 0, 63, 47}, 100.0f, 1u << 30), 64u * 48u) << "nothing drawn";
-  glm::mat4 bad = camera();
+  glm::mat4 bad = test_view_projection();
   bad[2][1] = std::nanf("");
   EXPECT_EQ(buf.draw_convex(bad, c.vertices, c.planes), RasterStatus::non_finite_input);
   std::vector<std::uint32_t> planes = c.planes;
   planes.back() = 100;
-  EXPECT_EQ(buf.draw_convex(camera(), c.vertices, planes), RasterStatus::bad_index);
+  EXPECT_EQ(buf.draw_convex(test_view_projection(), c.vertices, planes), RasterStatus::bad_index);
   planes.pop_back();
-  EXPECT_EQ(buf.draw_convex(camera(), c.vertices, planes), RasterStatus::bad_index);
+  EXPECT_EQ(buf.draw_convex(test_view_projection(), c.vertices, planes), RasterStatus::bad_index);
   // Orthographic frames are left to the triangles.
   ASSERT_EQ(buf.begin(0.25f, OcclusionProjection::orthographic_standard), RasterStatus::ok);
   Mesh far_box;
   box_mesh(glm::vec3(-1, -1, -6), glm::vec3(1, 1, -4), far_box.p, far_box.idx);
   const Prepared f = prepare(far_box);
-  EXPECT_EQ(buf.draw_convex(camera(), f.vertices, f.planes), RasterStatus::declined);
+  EXPECT_EQ(buf.draw_convex(test_view_projection(), f.vertices, f.planes), RasterStatus::declined);
 }
 
 }  // namespace

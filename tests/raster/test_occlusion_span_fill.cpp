@@ -11,6 +11,8 @@
 
 #include <gtest/gtest.h>
 
+#include "occlusion_exact.hpp"
+
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -22,35 +24,6 @@ namespace {
 
 constexpr float inf = std::numeric_limits<float>::infinity();
 constexpr float near_w = 0.5f;
-
-// View depth w of the exact hit of the ray through NDC (xn, yn) with clip triangle t, or +inf
-// when it misses or hits in front of the near plane (homogeneous: sum l_k (x_k - xn w_k) = 0,
-// sum l_k (y_k - yn w_k) = 0, sum l_k = 1, every l_k >= 0).
-double ray_hit_w(const glm::vec4* t, double xn, double yn, double near) {
-  double m[3][3];
-  for (int k = 0; k < 3; ++k) {
-    m[0][k] = static_cast<double>(t[k].x) - xn * t[k].w;
-    m[1][k] = static_cast<double>(t[k].y) - yn * t[k].w;
-    m[2][k] = 1.0;
-  }
-  const auto det3 = [](const double a[3][3]) {
-    return a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) -
-           a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
-           a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]);
-  };
-  const double det = det3(m);
-  if (!(std::fabs(det) > 1e-300) || !std::isfinite(det)) return std::numeric_limits<double>::infinity();
-  double l[3];
-  for (int c = 0; c < 3; ++c) {
-    double a[3][3];
-    std::memcpy(a, m, sizeof(a));
-    for (int r = 0; r < 3; ++r) a[r][c] = r == 2 ? 1.0 : 0.0;
-    l[c] = det3(a) / det;
-  }
-  if (!(l[0] >= 0 && l[1] >= 0 && l[2] >= 0)) return std::numeric_limits<double>::infinity();
-  const double w = l[0] * t[0].w + l[1] * t[1].w + l[2] * t[2].w;
-  return w >= near ? w : std::numeric_limits<double>::infinity();
-}
 
 // Every covered pixel must be a square some single triangle covers at its four corners and its
 // centre (the covered region beyond the near plane is convex, so the corners are enough), with
