@@ -7,8 +7,8 @@
 // point x inside K every ray leaves each face plane it meets from the inner side, so it crosses
 // the surface in one direction only; the winding number of x is then the crossing count along
 // any ray, the same for all rays, hence at least one (some ray meets the surface). In particular
-// the segment from x to the eye crosses the surface (the crossings lie in the mesh's bounding
-// box and the eye lies outside it: every vertex is beyond the near plane), so every point of K is
+// the segment from x to the eye crosses the surface (every crossing lies in the convex hull of
+// the vertices, which lies beyond the near plane, so in front of the eye), so every point of K is
 // hidden, and so is every point behind K on a view ray. For a convex mesh K is the solid itself.
 //
 // Per screen point p, with s = 1/depth along the view ray and each plane's inverse depth
@@ -82,7 +82,7 @@ RasterStatus OcclusionBuffer::draw_convex(const glm::mat4& m, std::span<const gl
   const double extent_x = tiles_x_ * tile_size, extent_y = tiles_y_ * tile_size;
   const double near = static_cast<double>(near_) * (1.0 + 1e-6);
   const glm::dmat4 dm(m);
-  // Every vertex beyond the near plane (then the eye lies outside the mesh's box), its depth
+  // Every vertex beyond the near plane (then so is the hull, and the eye lies outside it), its depth
   // range and its screen box.
   double min_w = std::numeric_limits<double>::infinity(), max_w = 0.0;
   double sx0 = std::numeric_limits<double>::infinity(), sy0 = sx0, sx1 = -sx0, sy1 = -sx0;
