@@ -3,10 +3,12 @@
 // camera the culling tests place by hand.
 #include <cullkit/culling/view.hpp>
 #include <cullkit/raster/camera.hpp>
+#include <cullkit/scene/aabb.hpp>
 
 #include <glm/glm.hpp>
 
 #include <cmath>
+#include <random>
 
 namespace cullkit {
 
@@ -18,6 +20,25 @@ inline View look_view(const glm::vec3& eye, const glm::vec3& dir, int w, int h, 
                      perspective_matrix(1.0f, float(w) / float(h), 0.1f, far), w, h);
   v.eye = eye;
   return v;
+}
+
+/// A random eye inside `bounds` (5 units up) and a unit view direction, drawn from `rng` in a fixed
+/// order, with the bounds' diagonal plus one (a far distance that sees all of them).
+struct RandomLook {
+  glm::vec3 eye;
+  glm::vec3 dir;
+  float diag;
+};
+inline RandomLook random_look(std::mt19937& rng, const Aabb& bounds) {
+  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
+  const glm::vec3 ext = bounds.max - bounds.min;
+  RandomLook r;
+  r.eye = bounds.min + glm::vec3(u01(rng), u01(rng), u01(rng)) * ext + glm::vec3(0, 5, 0);
+  glm::vec3 dir(u01(rng) * 2 - 1, u01(rng) * 0.8f - 0.5f, u01(rng) * 2 - 1);
+  if (glm::length(dir) < 1e-3f) dir = glm::vec3(0, 0, -1);
+  r.dir = glm::normalize(dir);
+  r.diag = glm::length(ext) + 1.0f;
+  return r;
 }
 
 }  // namespace cullkit

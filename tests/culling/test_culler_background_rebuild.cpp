@@ -9,8 +9,10 @@
 #include <cullkit/scene/scene_generators.hpp>
 
 #include <gtest/gtest.h>
+
 #include <glm/gtc/matrix_transform.hpp>
 #include <test_data.hpp>
+#include "look_view.hpp"
 
 #include <chrono>
 #include <random>
@@ -21,15 +23,9 @@ namespace cullkit {
 namespace {
 
 View random_view(std::mt19937& rng, const Aabb& bounds) {
-  std::uniform_real_distribution<float> u01(0.0f, 1.0f);
-  const glm::vec3 ext = bounds.max - bounds.min;
-  const glm::vec3 eye = bounds.min + glm::vec3(u01(rng), u01(rng), u01(rng)) * ext + glm::vec3(0, 5, 0);
-  glm::vec3 dir(u01(rng) * 2 - 1, u01(rng) * 0.8f - 0.5f, u01(rng) * 2 - 1);
-  if (glm::length(dir) < 1e-3f) dir = glm::vec3(0, 0, -1);
-  dir = glm::normalize(dir);
-  const float diag = glm::length(ext) + 1.0f;
-  return make_view(look_at_matrix(eye, eye + dir, glm::vec3(0, 1, 0)),
-                   perspective_matrix(glm::radians(60.0f), 16.0f / 9.0f, 0.5f, diag), 1280, 720);
+  const RandomLook l = random_look(rng, bounds);
+  return make_view(look_at_matrix(l.eye, l.eye + l.dir, glm::vec3(0, 1, 0)),
+                   perspective_matrix(glm::radians(60.0f), 16.0f / 9.0f, 0.5f, l.diag), 1280, 720);
 }
 
 // Moves a fifth of the objects to random places every frame (the static tree degrades past the

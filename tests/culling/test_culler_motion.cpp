@@ -13,8 +13,10 @@
 #include <cullkit/scene/scene_motion.hpp>
 
 #include <gtest/gtest.h>
+
 #include <glm/gtc/matrix_transform.hpp>
 #include <test_data.hpp>
+#include "look_view.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -30,17 +32,12 @@ constexpr CullStructure all_structures[] = {
     CullStructure::kdtree, CullStructure::bsp,   CullStructure::bvh};
 
 View random_view(std::mt19937& rng, const Aabb& bounds) {
+  const RandomLook l = random_look(rng, bounds);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f);
-  const glm::vec3 ext = bounds.max - bounds.min;
-  const glm::vec3 eye = bounds.min + glm::vec3(u01(rng), u01(rng), u01(rng)) * ext + glm::vec3(0, 5, 0);
-  glm::vec3 dir(u01(rng) * 2 - 1, u01(rng) * 0.8f - 0.5f, u01(rng) * 2 - 1);
-  if (glm::length(dir) < 1e-3f) dir = glm::vec3(0, 0, -1);
-  dir = glm::normalize(dir);
-  const float diag = glm::length(ext) + 1.0f;
-  View v = make_view(look_at_matrix(eye, eye + dir, glm::vec3(0, 1, 0)),
-                     perspective_matrix(0.5f + u01(rng), 4.0f / 3.0f, 0.1f, diag * (0.1f + 0.5f * u01(rng))),
-                     64, 48);
-  v.eye = eye;
+  View v = make_view(
+      look_at_matrix(l.eye, l.eye + l.dir, glm::vec3(0, 1, 0)),
+      perspective_matrix(0.5f + u01(rng), 4.0f / 3.0f, 0.1f, l.diag * (0.1f + 0.5f * u01(rng))), 64, 48);
+  v.eye = l.eye;
   return v;
 }
 
