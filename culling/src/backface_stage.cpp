@@ -1,27 +1,8 @@
 // The cluster backface stage: meshoptimizer normal cones, perspective and orthographic forms.
 #include "culler_impl.hpp"
+#include "normal_cone.hpp"
 
 namespace cullkit::detail {
-namespace {
-
-// Normal-cone test (meshoptimizer): every triangle of the cluster faces away from `eye` when
-// dot(normalize(apex - eye), axis) >= cutoff. A margin absorbs rounding.
-bool cluster_backfacing(const ClusterInfo& k, const glm::vec3& eye) noexcept {
-  if (!k.backface_safe || !(k.cone_cutoff < 0.999f)) return false;
-  const glm::vec3 d = k.cone_apex - eye;
-  const float len = glm::length(d);
-  if (!(len > 0.0f)) return false;
-  return glm::dot(d, k.cone_axis) >= (k.cone_cutoff + 1e-3f) * len;
-}
-
-// Orthographic form (meshoptimizer): with parallel view rays along unit `dir`, every triangle
-// faces away when dot(dir, axis) >= cutoff (same margin).
-bool cluster_backfacing_ortho(const ClusterInfo& k, const glm::vec3& dir) noexcept {
-  if (!k.backface_safe || !(k.cone_cutoff < 0.999f)) return false;
-  return glm::dot(dir, k.cone_axis) >= k.cone_cutoff + 1e-3f;
-}
-
-}  // namespace
 
 void run_backface_stage(const CullerImpl& c, ContextImpl&, StageFrame& f) {
   const CullUnits& u = c.units;
@@ -44,8 +25,9 @@ void run_backface_stage(const CullerImpl& c, ContextImpl&, StageFrame& f) {
       if (vs.cluster_reason[k] != CullReason::visible) continue;
       ++sc.clusters_tested;
       sc.triangles_tested += u.clusters[k].triangle_count;
-      const bool away = f.perspective ? cluster_backfacing(u.clusters[k], f.view->eye)
-                                      : cluster_backfacing_ortho(u.clusters[k], view_dir);
+      const ClusterInfo& ci = u.clusters[k];
+      const bool away = ci.backface_safe && (f.perspective ? cone_faces_away(ci, f.view->eye)
+                                                           : cone_faces_away_ortho(ci, view_dir));
       if (away) {
         vs.cluster_reason[k] = CullReason::backface;
         ++sc.clusters_culled;

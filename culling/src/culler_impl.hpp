@@ -543,6 +543,9 @@ void run_portal_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
 void run_backface_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
 /// Occlusion stage (occlusion_stage.cpp).
 void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f);
+// Culls the clusters of solid primitives wholly beyond the near plane whose normal cone faces
+// away: hidden by their own front faces (occlusion_self.cpp). Compacts the survivors.
+void cull_self_occluded(const CullerImpl& c, StageFrame& f);
 /// Culls object o at object level for `reason`: marks its clusters too.
 inline void cull_object(const CullerImpl& c, StageFrame& f, std::uint32_t o, CullReason reason) {
   f.objects[o] = reason;

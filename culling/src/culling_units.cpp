@@ -408,6 +408,7 @@ void build_units(const Scene& scene, const ClusterConfig& cfg, CullUnits& u) {
         ci.cone_cutoff = mb.cone_cutoff;
       }
       ci.backface_safe = prim.backface_safe && !prim.double_sided;
+      ci.solid = prim.solid;
       u.cluster_local.push_back(lc);
       push_soa(u.kcx, u.kcy, u.kcz, u.kex, u.key, u.kez, ci.aabb);
       u.clusters.push_back(ci);

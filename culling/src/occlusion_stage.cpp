@@ -586,6 +586,9 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   ViewScratch& vs = *f.scratch;
   ViewScratch::OcclusionRest& rest = vs.occlusion_rest;
   const glm::vec3 forward{f.frustum.planes[frustum_near_plane]};  // unit normal, into the view
+  // Self-occlusion needs no buffer: it runs on resting frames too, and its culls do not count
+  // towards the buffer's futility (a lone sphere would otherwise never let the buffer rest).
+  if (cfg.self_occlusion) cull_self_occluded(c, f);
   const std::size_t survivors = vs.survivors.size();
   // Futile probes beyond the first futile_frames: each doubles the rest and the turn that ends it.
   const auto doublings = [&] {
@@ -612,7 +615,8 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   run_occlusion_pass(c, ctx, f);
   if (cfg.futile_frames == 0) return;
   const auto culled = static_cast<double>(sc.objects_culled + sc.clusters_culled - culled_before);
-  const auto tested = static_cast<double>(sc.objects_tested + sc.clusters_tested);
+  // Units the pass met: those self-occlusion culled (all of culled_before) are left out.
+  const auto tested = static_cast<double>(sc.objects_tested + sc.clusters_tested - culled_before);
   rest.futile =
       culled <= static_cast<double>(cfg.futile_fraction) * tested ? std::min(rest.futile + 1, 1u << 30) : 0;
   if (rest.futile >= cfg.futile_frames) {

@@ -33,6 +33,7 @@ void take_snapshot(const Scene& scene, bool occlusion, SceneSnapshot& out) {
       b.base_color = a.base_color;
       b.closed = a.closed;
       b.backface_safe = a.backface_safe;
+      b.solid = a.solid;
     }
   }
 }

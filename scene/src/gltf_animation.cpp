@@ -108,7 +108,11 @@ class AnimationBuilder {
         d.mesh = scene_.add_mesh(std::move(copy));
       }
       // Deformation can fold a closed surface inside out: never backface culled (docs/animation.md).
-      for (Primitive& p : scene_.meshes[static_cast<std::size_t>(d.mesh)].primitives) p.backface_safe = false;
+      // Nor is it self-occluding (Primitive::solid): its rest-pose normal cones do not hold.
+      for (Primitive& p : scene_.meshes[static_cast<std::size_t>(d.mesh)].primitives) {
+        p.backface_safe = false;
+        p.solid = false;
+      }
       if (node.skin >= 0) {
         const auto it = skin_index.find(node.skin);
         if (it != skin_index.end()) {

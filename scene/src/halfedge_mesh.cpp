@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <numeric>
 
@@ -195,6 +196,38 @@ HalfedgeMesh HalfedgeMesh::build(std::span<const glm::vec3> positions,
       genus += twice_genus / 2;
     }
     if (orientable_counts) t.genus = genus;
+  }
+
+  // 6. Outward orientation: the signed volume sum of det[a b c] / 6 over each component's faces
+  // (relative to one of its vertices, in double) must be positive beyond its rounding, bounded by
+  // 1e-9 of the sum of the terms' magnitudes (each term is within about 1e-15 of them). A
+  // zero-volume closed mesh (two coincident faces back to back) is not outward.
+  if (t.closed && t.consistently_oriented && weld) {
+    std::vector<double> volume(id_bound, 0.0), magnitude(id_bound, 0.0);
+    std::vector<glm::dvec3> origin(id_bound, glm::dvec3(0.0));
+    std::vector<std::uint8_t> has_origin(id_bound, 0);
+    for (std::size_t f = 0; f < triangle_count; ++f) {
+      const std::uint32_t i0 = indices[f * 3], i1 = indices[f * 3 + 1], i2 = indices[f * 3 + 2];
+      if (i0 >= positions.size() || i1 >= positions.size() || i2 >= positions.size()) continue;
+      const std::uint32_t w0 = welded[i0], w1 = welded[i1], w2 = welded[i2];
+      if (w0 == w1 || w1 == w2 || w0 == w2) continue;  // skipped above too
+      const std::uint32_t r = components.find(w0);
+      if (!has_origin[r]) {
+        origin[r] = glm::dvec3(positions[i0]);
+        has_origin[r] = 1;
+      }
+      const glm::dvec3 a = glm::dvec3(positions[i0]) - origin[r], b = glm::dvec3(positions[i1]) - origin[r],
+                       c = glm::dvec3(positions[i2]) - origin[r];
+      const glm::dvec3 bc = glm::cross(b, c);
+      volume[r] += glm::dot(a, bc);
+      magnitude[r] += std::abs(a.x) * (std::abs(b.y * c.z) + std::abs(b.z * c.y)) +
+                      std::abs(a.y) * (std::abs(b.z * c.x) + std::abs(b.x * c.z)) +
+                      std::abs(a.z) * (std::abs(b.x * c.y) + std::abs(b.y * c.x));
+    }
+    t.outward = true;
+    for (std::uint32_t v = 0; v < id_bound; ++v) {
+      if (is_root[v] && !(volume[v] > 1e-9 * magnitude[v])) t.outward = false;
+    }
   }
   return m;
 }

@@ -92,6 +92,7 @@ void update_topology(Primitive& p) {
   const HalfedgeMesh he = HalfedgeMesh::build(p.positions, p.indices);
   const Topology& t = he.topology();
   p.closed = t.closed;
+  p.solid = t.outward;
   p.backface_safe = t.closed && t.consistently_oriented && !p.double_sided;
 }
 

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <functional>
+#include <limits>
 #include <map>
 #include <numeric>
 #include <set>
@@ -239,6 +240,46 @@ TEST(Halfedge, DegenerateAndOutOfRangeTrianglesAreSkipped) {
   EXPECT_EQ(empty.faces, 0u);
   EXPECT_FALSE(empty.closed);
   EXPECT_FALSE(empty.manifold);
+}
+
+TEST(Halfedge, OutwardNeedsEveryComponentToEncloseAPositiveVolume) {
+  const Primitive sphere = make_uv_sphere(1.0f, 16, 8);
+  EXPECT_TRUE(topo(sphere).outward);
+  EXPECT_TRUE(topo(make_torus(2.0f, 0.5f, 24, 12)).outward);
+  // Inside out: still closed and consistently oriented, not outward.
+  Primitive inverted = sphere;
+  for (std::size_t i = 0; i < inverted.indices.size(); i += 3)
+    std::swap(inverted.indices[i + 1], inverted.indices[i + 2]);
+  const Topology ti = topo(inverted);
+  EXPECT_TRUE(ti.closed && ti.consistently_oriented);
+  EXPECT_FALSE(ti.outward);
+  // Two components, the second inside out: each is consistent, the mesh is not outward.
+  Primitive two = sphere;
+  const auto base = static_cast<std::uint32_t>(two.positions.size());
+  for (const glm::vec3& v : sphere.positions) two.positions.push_back(v + glm::vec3(5.0f, 0.0f, 0.0f));
+  for (std::uint32_t i : inverted.indices) two.indices.push_back(i + base);
+  const Topology t2 = topo(two);
+  EXPECT_EQ(t2.components, 2u);
+  EXPECT_TRUE(t2.closed && t2.consistently_oriented);
+  EXPECT_FALSE(t2.outward);
+  // Both outward: outward, far from the origin too (the volume is taken about a vertex).
+  Primitive far = sphere;
+  for (glm::vec3& v : far.positions) v += glm::vec3(1e5f, -2e5f, 3e4f);
+  EXPECT_TRUE(topo(far).outward);
+  // Zero volume: a closed pair of coincident triangles back to back.
+  Primitive flat;
+  flat.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
+  flat.indices = {0, 1, 2, 0, 2, 1};
+  const Topology tf = topo(flat);
+  EXPECT_TRUE(tf.closed && tf.consistently_oriented);
+  EXPECT_FALSE(tf.outward);
+  // Open, or NaN positions: never outward.
+  Primitive open = sphere;
+  open.indices.resize(open.indices.size() - 3);
+  EXPECT_FALSE(topo(open).outward);
+  Primitive nan = sphere;
+  nan.positions[3].x = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_FALSE(topo(nan).outward);
 }
 
 }  // namespace

@@ -110,6 +110,11 @@ struct OcclusionConfig {
   /// union, so meshes of sub-pixel triangles occlude. Conservative; off = per-triangle rules only.
   bool union_coverage{true};
   float union_pixels_per_triangle{16.0f};  ///< See union_coverage.
+  /// Self-occlusion: a cluster of a closed, consistently oriented primitive (Primitive::solid,
+  /// either sidedness) whose object lies wholly beyond the near plane, and whose normal cone
+  /// proves every triangle back-facing, is culled as hidden by its own primitive's front faces
+  /// (conservative; docs/culling.md). Needs no buffer, so it also runs while the stage rests.
+  bool self_occlusion{true};
   /// Temporal rest, per view slot of a context (conservative: a resting stage culls nothing).
   /// After futile_frames consecutive frames in which the stage culled at most futile_fraction of
   /// the units (objects and clusters) it tested, it rests for up to rest_frames frames, keeping

@@ -148,6 +148,7 @@ struct ClusterInfo {
   glm::vec3 cone_axis{0.0f};        ///< World-space unit cone axis (mean outward normal).
   float cone_cutoff{1.0f};          ///< cos of the cone half-angle; >= 1 = cannot cull.
   bool backface_safe{false};        ///< The primitive is closed, oriented and single-sided.
+  bool solid{false};                ///< The primitive is closed and oriented (either sidedness).
 };
 
 class Culler;

@@ -22,6 +22,9 @@ struct Topology {
   int euler_characteristic{0};    ///< V - E + F.
   int genus{-1};                  ///< (2 - chi) / 2 per closed connected component sum; -1 if not closed.
   std::size_t components{0};      ///< Connected components.
+  /// Closed, consistently oriented, and every connected component bounds a clearly positive signed
+  /// volume (its face normals point out of the solid; false without positions).
+  bool outward{false};
 };
 
 /// Halfedge mesh: halfedge h goes from vertex origin(h) to origin(next(h)); twin(h) is the

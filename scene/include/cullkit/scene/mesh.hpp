@@ -20,6 +20,10 @@ struct Primitive {
   glm::vec4 base_color{0.8f, 0.8f, 0.8f, 1.0f};  ///< Material base colour (linear RGBA).
   bool closed{false};          ///< Set by update_topology(): closed 2-manifold (welded by position).
   bool backface_safe{false};   ///< closed && consistently oriented && !double_sided.
+  /// Closed, consistently oriented and outward (Topology::outward), either sidedness: seen from
+  /// outside, its back faces are hidden by its own front faces (the occlusion stage's
+  /// self-occlusion test).
+  bool solid{false};
 
   /// Number of triangles (indices.size() / 3).
   [[nodiscard]] std::size_t triangle_count() const noexcept { return indices.size() / 3; }
