@@ -4,12 +4,15 @@
 #include "culler_impl.hpp"
 
 #include <cullkit/raster/occlusion_buffer.hpp>
+#include <cullkit/scene/inner_box.hpp>
+#include <cullkit/scene/mesh_generators.hpp>
 #include <cullkit/spatial/bvh.hpp>
 
 #include <meshoptimizer.h>
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 #include <string>
 
@@ -127,6 +130,15 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
   std::vector<glm::vec3> convex_vertices;
   std::vector<std::uint32_t> convex_planes;
   u.local_opposite.assign(u.local_indices.size(), no_opposite_vertex);
+  u.mesh_inner_convex.assign(scene.meshes.size(), no_index);
+  const auto add_convex = [&] {
+    const auto k = static_cast<std::uint32_t>(u.convex_vertex_begin.size() - 1);
+    u.convex_vertices.insert(u.convex_vertices.end(), convex_vertices.begin(), convex_vertices.end());
+    u.convex_planes.insert(u.convex_planes.end(), convex_planes.begin(), convex_planes.end());
+    u.convex_vertex_begin.push_back(static_cast<std::uint32_t>(u.convex_vertices.size()));
+    u.convex_plane_begin.push_back(static_cast<std::uint32_t>(u.convex_planes.size()));
+    return k;
+  };
   for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
     const Mesh& mesh = scene.meshes[m];
     for (std::size_t p = 0; p < mesh.primitives.size(); ++p) {
@@ -139,11 +151,7 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
       // Closed convex primitives (boxes, most buildings) are drawn as one solid: one setup per
       // instance instead of one per triangle, and no cracks at shared edges or vertices.
       if (build_convex_occluder(prim.positions, prim.indices, convex_vertices, convex_planes)) {
-        u.prim_convex.push_back(static_cast<std::uint32_t>(u.convex_vertex_begin.size() - 1));
-        u.convex_vertices.insert(u.convex_vertices.end(), convex_vertices.begin(), convex_vertices.end());
-        u.convex_planes.insert(u.convex_planes.end(), convex_planes.begin(), convex_planes.end());
-        u.convex_vertex_begin.push_back(static_cast<std::uint32_t>(u.convex_vertices.size()));
-        u.convex_plane_begin.push_back(static_cast<std::uint32_t>(u.convex_planes.size()));
+        u.prim_convex.push_back(add_convex());
       } else {
         u.prim_convex.push_back(no_index);
       }
@@ -154,6 +162,23 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
           prim.indices, std::span<std::uint32_t>(u.prim_opposite.data() + at, prim.indices.size()));
     }
     const std::uint32_t lc0 = u.mesh_cluster_first[m], lc1 = u.mesh_cluster_first[m + 1];
+    // A clustered mesh's largest solid primitive gets a box inside it, drawn as one convex
+    // occluder (one setup where its thousands of sub-pixel triangles need a union draw).
+    const Primitive* solid = nullptr;
+    for (const Primitive& prim : mesh.primitives) {
+      if (prim.solid && (solid == nullptr || prim.triangle_count() > solid->triangle_count())) solid = &prim;
+    }
+    if (lc0 < lc1 && solid != nullptr) {
+      if (const std::optional<Aabb> box = inner_box(solid->positions, solid->indices)) {
+        // The unit box's corners mapped to the box's own float corners (no rounding).
+        Primitive proxy = make_box(glm::vec3(1.0f));
+        for (glm::vec3& p : proxy.positions)
+          p = glm::mix(box->min, box->max, glm::greaterThan(p, glm::vec3(0.0f)));
+        if (build_convex_occluder(proxy.positions, proxy.indices, convex_vertices, convex_planes)) {
+          u.mesh_inner_convex[m] = add_convex();
+        }
+      }
+    }
     for (std::uint32_t lc = lc0; lc < lc1;) {
       std::uint32_t end = lc + 1;
       while (end < lc1 && u.local_primitive[end] == u.local_primitive[lc]) ++end;

@@ -133,6 +133,31 @@ void draw_object(OcclusionFrame& of, std::uint32_t o) {
   of.ctx.occluder_objects.push_back(o);  // reserved for every object: never reallocates
 }
 
+// Draws clustered object o's inner box (CullUnits::mesh_inner_convex) as a convex occluder when
+// its projected box `r` lies wholly beyond the near plane: the eye is then outside the mesh's
+// bounding box, where a point of winding number zero sees nothing behind the inner box
+// (inner_box.hpp). Charged its planes, like any convex occluder; not counted as a drawn object
+// (its clusters are still drawn, or not, on their own merits).
+void draw_inner_box(OcclusionFrame& of, std::uint32_t o, const ProjectedBox& r) {
+  const CullUnits& u = of.c.units;
+  const std::int32_t mi = u.object_mesh[o];
+  if (mi < 0 || r.crosses_near || r.offscreen || !of.c.config.occlusion.inner_boxes) return;
+  const std::uint32_t k = u.mesh_inner_convex[static_cast<std::size_t>(mi)];
+  const std::uint32_t v0 = k == no_index ? 0 : u.convex_vertex_begin[k];
+  const std::uint32_t q0 = k == no_index ? 0 : u.convex_plane_begin[k];
+  if (k == no_index || !of.paying((u.convex_plane_begin[k + 1] - q0) / 3)) return;
+  const std::uint32_t v1 = u.convex_vertex_begin[k + 1], q1 = u.convex_plane_begin[k + 1];
+  const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
+  if (of.ctx.occlusion.draw_convex(of.f.view->view_projection * u.world[o],
+                                   std::span<const glm::vec3>(u.convex_vertices.data() + v0, v1 - v0),
+                                   std::span<const std::uint32_t>(u.convex_planes.data() + q0, q1 - q0)) ==
+      RasterStatus::ok) {
+    of.charge((q1 - q0) / 3, tiles);
+    of.f.stats->occluder_triangles += 12;
+    ++of.f.stats->occluders_drawn;
+  }
+}
+
 void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
   const CullUnits& u = of.c.units;
   const ClusterInfo& ci = u.clusters[k];
@@ -306,8 +331,10 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
     if (r.crosses_near ? of.paying(u.triangles[o]) : worth_drawing(of, o, r.area)) draw_unit(of, o);
     return true;
   }
-  // Clusters front to back (a clustered object is often a whole level): those reaching in front
-  // of the near plane are drawn first, the others tested in depth order and drawn when visible.
+  // Its inner box first, for its own back clusters and what lies behind it. Then the clusters
+  // front to back (a clustered object is often a whole level): those reaching in front of the
+  // near plane are drawn first, the others tested in depth order and drawn when visible.
+  draw_inner_box(of, o, r);
   ContextImpl& ctx = of.ctx;
   bool any = false;
   ctx.occludees.clear();
@@ -509,8 +536,13 @@ void run_occlusion_pass(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
     }
   }
   sort_front_to_back(ctx);
-  // Initial occluders: designated, last frame's visible set, then the largest on screen.
+  // Initial occluders: designated, last frame's visible set, the inner boxes of clustered
+  // objects (a few planes each), then the largest units on screen.
   draw_initial_occluders(of);
+  for (std::uint32_t o : vs.survivors) {
+    if (cfg.inner_boxes && u.cluster_begin[o] != u.cluster_begin[o + 1])
+      draw_inner_box(of, o, project_box(vp, u.aabb[o], near_depth, w, h, mode));
+  }
   const std::size_t k_first = std::min<std::size_t>(ctx.candidates.size(), cfg.max_occluders);
   if (k_first > 0) {
     // Largest projected area first (key = -area).

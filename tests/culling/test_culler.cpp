@@ -257,6 +257,7 @@ TEST(Culler, DenseMeshesOccludeByUnionCoverage) {
     CullerConfig cfg;
     cfg.stages = CullStage::frustum | CullStage::occlusion;
     cfg.occlusion.union_coverage = union_coverage;
+    cfg.occlusion.inner_boxes = false;  // the sphere's inner box would hide the boxes too
     const Culler c = Culler::build(scene, cfg);
     CullContext ctx = c.make_context();
     std::vector<CullReason> out(c.object_count());

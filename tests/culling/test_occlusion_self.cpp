@@ -1,7 +1,9 @@
-// The occlusion stage's self-occlusion test (OcclusionConfig::self_occlusion): the clusters of a
-// closed, oriented primitive that it culls are hidden by the same primitive's front faces, checked
-// per triangle against exact ray casts in double; and it stays off where the argument fails (the
-// eye inside, the near plane cutting the object, an open mesh, a deformed mesh).
+// The occlusion stage's use of closed meshes. Self-occlusion (OcclusionConfig::self_occlusion): the
+// clusters of a closed, oriented primitive that it culls are hidden by the same primitive's front
+// faces, checked per triangle against exact ray casts in double; it stays off where the argument
+// fails (the eye inside, the near plane cutting the object, open, flipped or inside-out meshes).
+// Inner boxes (OcclusionConfig::inner_boxes): a dense sphere hides boxes behind it by its inner
+// box alone, and nothing from inside.
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/camera.hpp>
 #include <cullkit/scene/mesh.hpp>
@@ -44,6 +46,7 @@ Culler self_only_culler(const Scene& scene, bool self_occlusion = true) {
   cfg.occlusion.max_occluders = 0;
   cfg.occlusion.futile_frames = 0;
   cfg.occlusion.self_occlusion = self_occlusion;
+  cfg.occlusion.inner_boxes = false;
   return Culler::build(scene, cfg);
 }
 
@@ -209,6 +212,47 @@ TEST(OcclusionSelf, OffWhereTheArgumentFails) {
     update_topology(flipped);
     ASSERT_FALSE(flipped.solid);
     EXPECT_EQ(cull(self_only_culler(sphere_scene(flipped)), outside).culled, 0u);
+  }
+}
+
+TEST(OcclusionInnerBox, ADenseSphereHidesWhatIsBehindItsInnerBox) {
+  // 16k sub-pixel triangles: without union coverage only the inner box can occlude.
+  Scene scene;
+  Mesh sphere;
+  sphere.primitives.push_back(make_uv_sphere(1.0f, 128, 64));
+  sphere.primitives[0].double_sided = true;
+  update_topology(sphere.primitives[0]);
+  const std::int32_t si = scene.add_mesh(std::move(sphere));
+  (void)scene.graph.add_node(invalid_node, "sphere", LocalTransform{}, si);
+  Mesh box;
+  box.primitives.push_back(make_box(glm::vec3(0.05f)));
+  const std::int32_t bi = scene.add_mesh(std::move(box));
+  const glm::vec3 behind[] = {{0.0f, 0.0f, -2.5f}, {0.2f, 0.15f, -2.0f}, {-0.2f, 0.1f, -3.0f}};
+  for (const glm::vec3& p : behind) {
+    LocalTransform t;
+    t.translation = p;
+    (void)scene.graph.add_node(invalid_node, "box", t, bi);
+  }
+  scene.graph.update_all();
+  for (const bool inner_boxes : {false, true}) {
+    CullerConfig cfg;
+    cfg.stages = CullStage::frustum | CullStage::occlusion;
+    cfg.occlusion.union_coverage = false;
+    cfg.occlusion.inner_boxes = inner_boxes;
+    const Culler c = Culler::build(scene, cfg);
+    CullContext ctx = c.make_context();
+    std::vector<CullReason> out(c.object_count());
+    const View outside = look_view(glm::vec3(0, 0, 6), glm::vec3(0, 0, -1), 640, 360, 100.0f);
+    ASSERT_EQ(c.cull(outside, ctx, {out, {}}), CullStatus::ok);
+    EXPECT_EQ(out[0], CullReason::visible);
+    for (std::size_t o = 1; o < out.size(); ++o) {
+      EXPECT_EQ(out[o], inner_boxes ? CullReason::occlusion : CullReason::visible) << "box " << o;
+    }
+    // From inside the sphere nothing is hidden (its box reaches in front of the near plane).
+    ASSERT_EQ(c.cull(look_view(glm::vec3(0, 0, 0.5f), glm::vec3(0, 0, -1), 640, 360, 100.0f), ctx, {out, {}}),
+              CullStatus::ok);
+    for (std::size_t o = 1; o < out.size(); ++o)
+      EXPECT_EQ(out[o], CullReason::visible) << "inside, box " << o;
   }
 }
 

@@ -115,6 +115,11 @@ struct OcclusionConfig {
   /// proves every triangle back-facing, is culled as hidden by its own primitive's front faces
   /// (conservative; docs/culling.md). Needs no buffer, so it also runs while the stage rests.
   bool self_occlusion{true};
+  /// Inner boxes: a clustered object whose mesh has a box inside its largest solid primitive
+  /// (inner_box(), found at build) draws that box as a convex occluder when the object's box lies
+  /// wholly beyond the near plane (the eye is then outside the mesh). A few planes instead of a
+  /// union draw of thousands of triangles (conservative; docs/culling.md).
+  bool inner_boxes{true};
   /// Temporal rest, per view slot of a context (conservative: a resting stage culls nothing).
   /// After futile_frames consecutive frames in which the stage culled at most futile_fraction of
   /// the units (objects and clusters) it tested, it rests for up to rest_frames frames, keeping
