@@ -80,10 +80,12 @@ struct CullUnits {
       prim_opposite_begin;  // per (mesh, primitive) like prim_tri_begin; no_index = clustered
   std::vector<std::uint32_t> prim_opposite;
   std::vector<std::uint32_t> local_opposite;
-  // Convex occluders (OcclusionBuffer::draw_convex) of unclustered closed convex primitives:
-  // per (mesh, primitive) an index k or no_index; occluder k's vertices and plane triples are
-  // [convex_*_begin[k], convex_*_begin[k + 1]).
+  // Convex occluders (OcclusionBuffer::draw_convex) of unclustered closed convex primitives, or
+  // of primitives made of separate convex parts (build_convex_parts): per (mesh, primitive) the
+  // first occluder k or no_index, and the count of its occluders k, k + 1, ...; occluder k's
+  // vertices and plane triples are [convex_*_begin[k], convex_*_begin[k + 1]).
   std::vector<std::uint32_t> prim_convex;
+  std::vector<std::uint32_t> prim_convex_parts;
   std::vector<std::uint32_t> convex_vertex_begin;
   std::vector<std::uint32_t> convex_plane_begin;
   std::vector<glm::vec3> convex_vertices;
@@ -117,8 +119,8 @@ struct CullUnits {
     apply_to_each(f, kcx, kcy, kcz, kex, key, kez);
     apply_to_each(f, mesh_prim_begin, prim_tri_begin, tri_cluster, mesh_cluster_first, local_primitive);
     apply_to_each(f, prim_opposite_begin, prim_opposite, local_opposite);
-    apply_to_each(f, prim_convex, convex_vertex_begin, convex_plane_begin, convex_vertices, convex_planes,
-                  mesh_inner_convex);
+    apply_to_each(f, prim_convex, prim_convex_parts, convex_vertex_begin, convex_plane_begin, convex_vertices,
+                  convex_planes, mesh_inner_convex);
     apply_to_each(f, local_vertex_begin, local_vertices, local_cone, local_cluster_aabb,
                   local_cluster_sphere);
     for_each_object_soa_buffer(f);

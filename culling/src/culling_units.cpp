@@ -123,22 +123,23 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
   u.prim_opposite_begin.clear();
   u.prim_opposite.clear();
   u.prim_convex.clear();
+  u.prim_convex_parts.clear();
   u.convex_vertex_begin.assign(1, 0);
   u.convex_plane_begin.assign(1, 0);
   u.convex_vertices.clear();
   u.convex_planes.clear();
   std::vector<glm::vec3> convex_vertices;
-  std::vector<std::uint32_t> convex_planes;
-  u.local_opposite.assign(u.local_indices.size(), no_opposite_vertex);
-  u.mesh_inner_convex.assign(scene.meshes.size(), no_index);
-  const auto add_convex = [&] {
-    const auto k = static_cast<std::uint32_t>(u.convex_vertex_begin.size() - 1);
-    u.convex_vertices.insert(u.convex_vertices.end(), convex_vertices.begin(), convex_vertices.end());
-    u.convex_planes.insert(u.convex_planes.end(), convex_planes.begin(), convex_planes.end());
+  std::vector<std::uint32_t> convex_planes, part_vertex_begin, part_plane_begin;
+  // Appends one convex occluder: `vertices[v0, v1)` with plane triples `planes[q0, q1)`.
+  const auto add_convex = [&](std::uint32_t v0, std::uint32_t v1, std::uint32_t q0, std::uint32_t q1) {
+    u.convex_vertices.insert(u.convex_vertices.end(), convex_vertices.begin() + v0,
+                             convex_vertices.begin() + v1);
+    u.convex_planes.insert(u.convex_planes.end(), convex_planes.begin() + q0, convex_planes.begin() + q1);
     u.convex_vertex_begin.push_back(static_cast<std::uint32_t>(u.convex_vertices.size()));
     u.convex_plane_begin.push_back(static_cast<std::uint32_t>(u.convex_planes.size()));
-    return k;
   };
+  u.local_opposite.assign(u.local_indices.size(), no_opposite_vertex);
+  u.mesh_inner_convex.assign(scene.meshes.size(), no_index);
   for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
     const Mesh& mesh = scene.meshes[m];
     for (std::size_t p = 0; p < mesh.primitives.size(); ++p) {
@@ -146,14 +147,30 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
       if (u.prim_tri_begin[u.mesh_prim_begin[m] + p] != no_index || prim.indices.size() % 3 != 0) {
         u.prim_opposite_begin.push_back(no_index);
         u.prim_convex.push_back(no_index);
+        u.prim_convex_parts.push_back(0);
         continue;
       }
       // Closed convex primitives (boxes, most buildings) are drawn as one solid: one setup per
-      // instance instead of one per triangle, and no cracks at shared edges or vertices.
+      // instance instead of one per triangle, and no cracks at shared edges or vertices; a
+      // primitive of separate convex solids (a tower with a setback) as one solid per part.
+      const auto first = static_cast<std::uint32_t>(u.convex_vertex_begin.size() - 1);
       if (build_convex_occluder(prim.positions, prim.indices, convex_vertices, convex_planes)) {
-        u.prim_convex.push_back(add_convex());
+        u.prim_convex.push_back(first);
+        u.prim_convex_parts.push_back(1);
+        add_convex(0, static_cast<std::uint32_t>(convex_vertices.size()), 0,
+                   static_cast<std::uint32_t>(convex_planes.size()));
+      } else if (build_convex_parts(prim.positions, prim.indices, convex_vertices, convex_planes,
+                                    part_vertex_begin, part_plane_begin)) {
+        const std::size_t parts = part_vertex_begin.size() - 1;
+        u.prim_convex.push_back(first);
+        u.prim_convex_parts.push_back(static_cast<std::uint32_t>(parts));
+        for (std::size_t i = 0; i < parts; ++i) {
+          add_convex(part_vertex_begin[i], part_vertex_begin[i + 1], part_plane_begin[i],
+                     part_plane_begin[i + 1]);
+        }
       } else {
         u.prim_convex.push_back(no_index);
+        u.prim_convex_parts.push_back(0);
       }
       const std::size_t at = u.prim_opposite.size();
       u.prim_opposite_begin.push_back(static_cast<std::uint32_t>(at));
@@ -175,7 +192,9 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
         for (glm::vec3& p : proxy.positions)
           p = glm::mix(box->min, box->max, glm::greaterThan(p, glm::vec3(0.0f)));
         if (build_convex_occluder(proxy.positions, proxy.indices, convex_vertices, convex_planes)) {
-          u.mesh_inner_convex[m] = add_convex();
+          u.mesh_inner_convex[m] = static_cast<std::uint32_t>(u.convex_vertex_begin.size() - 1);
+          add_convex(0, static_cast<std::uint32_t>(convex_vertices.size()), 0,
+                     static_cast<std::uint32_t>(convex_planes.size()));
         }
       }
     }

@@ -78,6 +78,27 @@ struct OcclusionFrame {
   }
 };
 
+// Draws primitive `prim` (a (mesh, primitive) index) as its convex occluders, when it has them:
+// false when it has none or one declined (it reaches in front of the near plane), so that its
+// triangles are drawn instead (parts drawn already stay: each is conservative on its own).
+bool draw_convex_parts(OcclusionFrame& of, const glm::mat4& m, std::uint32_t prim) {
+  const CullUnits& u = of.c.units;
+  const std::uint32_t k0 = u.prim_convex[prim];
+  if (k0 == no_index) return false;
+  for (std::uint32_t k = k0; k < k0 + u.prim_convex_parts[prim]; ++k) {
+    const std::uint32_t v0 = u.convex_vertex_begin[k], v1 = u.convex_vertex_begin[k + 1];
+    const std::uint32_t q0 = u.convex_plane_begin[k], q1 = u.convex_plane_begin[k + 1];
+    const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
+    if (of.ctx.occlusion.draw_convex(m, std::span<const glm::vec3>(u.convex_vertices.data() + v0, v1 - v0),
+                                     std::span<const std::uint32_t>(u.convex_planes.data() + q0, q1 - q0)) !=
+        RasterStatus::ok) {
+      return false;
+    }
+    of.charge((q1 - q0) / 3, tiles);  // one plane costs about what one triangle's setup does
+  }
+  return true;
+}
+
 void draw_object(OcclusionFrame& of, std::uint32_t o) {
   const Scene& scene = *of.c.scene;
   const CullUnits& u = of.c.units;
@@ -104,19 +125,9 @@ void draw_object(OcclusionFrame& of, std::uint32_t o) {
     const Primitive& p = mesh.primitives[pi];
     if (p.triangle_count() > of.budget) return;
     of.budget -= p.triangle_count();
-    const std::uint32_t k = u.prim_convex[prim0 + pi];
-    if (k != no_index) {
-      // Drawn as one solid unless it reaches in front of the near plane (then as triangles).
-      const std::uint32_t v0 = u.convex_vertex_begin[k], v1 = u.convex_vertex_begin[k + 1];
-      const std::uint32_t q0 = u.convex_plane_begin[k], q1 = u.convex_plane_begin[k + 1];
-      const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
-      if (of.ctx.occlusion.draw_convex(
-              m, std::span<const glm::vec3>(u.convex_vertices.data() + v0, v1 - v0),
-              std::span<const std::uint32_t>(u.convex_planes.data() + q0, q1 - q0)) == RasterStatus::ok) {
-        of.charge((q1 - q0) / 3, tiles);  // one plane costs about what one triangle's setup does
-        of.f.stats->occluder_triangles += p.triangle_count();
-        continue;
-      }
+    if (draw_convex_parts(of, m, prim0 + static_cast<std::uint32_t>(pi))) {
+      of.f.stats->occluder_triangles += p.triangle_count();
+      continue;
     }
     const std::uint32_t at = u.prim_opposite_begin[prim0 + pi];
     const std::span<const std::uint32_t> opposite =

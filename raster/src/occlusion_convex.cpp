@@ -24,7 +24,9 @@
 //
 // Rounding: clip coordinates are computed in double from the float inputs and never rounded to
 // float, the planes' error bounds (make_plane) carry into the edges, and the float margins are
-// those of the triangle setup (occlusion_setup_math.hpp). Which side of a plane the eye lies on
+// those of the triangle setup (occlusion_setup_math.hpp). Each plane is set up from one vertex and
+// two edge vectors transformed as model-space differences (make_plane_from_edges), so a small far
+// face keeps a bounded relative error instead of being declined. Which side of a plane the eye lies on
 // comes from the sign of det[v0 v1 v2] of the plane's clip (x, y, w) vertices times the sign of
 // the determinant of the matrix's (x, y, w) rows: with the eye E mapped to (0, 0, 0), v_i =
 // L (P_i - E) and det[P0 - E, P1 - E, P2 - E] < 0 exactly when the eye lies outside.
@@ -112,16 +114,31 @@ RasterStatus OcclusionBuffer::draw_convex(const glm::mat4& m, std::span<const gl
   PlaneSetup setup[max_planes];
   bool front[max_planes];
   int fronts = 0;
-  for (std::size_t k = 0; k < plane_count; ++k) {
-    H3 p[3];
-    for (int j = 0; j < 3; ++j) {
-      const glm::dvec4 c =
-          dm * glm::dvec4(glm::dvec3(vertices[planes[3 * k + static_cast<std::size_t>(j)]]), 1.0);
-      p[j] = {c.x, c.y, c.w};
+  // The (x, y, w) rows of the matrix and of its absolute values, for the planes' clip vertex,
+  // edge vectors and the magnitudes their rounding is bounded by.
+  const auto row_of = [&](const glm::dvec3& v, double t, bool absolute) {
+    H3 r{0.0, 0.0, 0.0};
+    double* out[3] = {&r.x, &r.y, &r.w};
+    for (int i = 0; i < 3; ++i) {
+      const auto mm = [&](int col) { return absolute ? std::fabs(at(rows[i], col)) : at(rows[i], col); };
+      *out[i] = mm(0) * v.x + mm(1) * v.y + mm(2) * v.z + mm(3) * t;
     }
+    return r;
+  };
+  for (std::size_t k = 0; k < plane_count; ++k) {
+    // The plane from its first vertex and the model-space edges to the other two (see
+    // make_plane_from_edges: a small far face is as well conditioned as a near one).
+    const glm::dvec3 v0(vertices[planes[3 * k]]);
+    const glm::dvec3 d1 = glm::dvec3(vertices[planes[3 * k + 1]]) - v0;
+    const glm::dvec3 d2 = glm::dvec3(vertices[planes[3 * k + 2]]) - v0;
+    const H3 p0 = row_of(v0, 1.0, false), e1 = row_of(d1, 0.0, false), e2 = row_of(d2, 0.0, false);
+    const H3 p0_mag = row_of(glm::abs(v0), 1.0, true);
+    const H3 e1_mag = row_of(glm::abs(d1), 0.0, true), e2_mag = row_of(glm::abs(d2), 0.0, true);
     // A plane seen edge-on has no inverse-depth function: leave the mesh to the triangles.
-    if (!make_plane(p[0], p[1], p[2], W, H, extent_x, extent_y, setup[k])) return RasterStatus::declined;
-    // The clip coordinates were rounded in double (not exact products): twice the bound.
+    if (!make_plane_from_edges(p0, e1, e2, p0_mag, e1_mag, e2_mag, W, H, extent_x, extent_y, setup[k])) {
+      return RasterStatus::declined;
+    }
+    // Twice the bound, as a margin on the input roundings' analysis.
     setup[k].error *= 2.0;
     front[k] = setup[k].det * det_l < 0.0;
     fronts += front[k] ? 1 : 0;

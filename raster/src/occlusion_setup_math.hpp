@@ -102,6 +102,41 @@ inline bool make_plane(const H3& p0, const H3& p1, const H3& p2, double W, doubl
   return std::isfinite(f.a) && std::isfinite(f.b) && std::isfinite(f.c) && std::isfinite(magnitude);
 }
 
+// The same plane from one clip vertex p0 and two clip edge vectors e1 = p1 - p0, e2 = p2 - p0
+// computed as the matrix's linear part times model-space differences (draw_convex): since
+// l0 + l1 + l2 = e1 x e2 and det[p0 p1 p2] = p0 . (e1 x e2), nothing of the size of the distance
+// cancels. make_plane()'s conditioning grows with (distance / face size)^2 and refuses the faces
+// of a small far solid; here it depends on the viewing angle only. p0_mag, e1_mag, e2_mag bound
+// per component the sums of the absolute products each was computed from; the inputs' own
+// roundings (a few units in the last place of those sums) are in the error bound.
+inline bool make_plane_from_edges(const H3& p0, const H3& e1, const H3& e2, const H3& p0_mag,
+                                  const H3& e1_mag, const H3& e2_mag, double W, double H, double extent_x,
+                                  double extent_y, PlaneSetup& out) noexcept {
+  constexpr double u = std::numeric_limits<double>::epsilon() * 0.5;  // unit roundoff 2^-53
+  const H3 n = cross(e1, e2);
+  const double det = dot(n, p0);
+  // |n - exact| <= 16 u n_mag per component (inputs within 5 u of their magnitudes, products
+  // and the difference rounded); |det - exact| <= 32 u p0_mag . n_mag (inputs within 4 u and
+  // 16 u, three products and two sums rounded), both with room to spare.
+  const H3 n_mag{e1_mag.y * e2_mag.w + e1_mag.w * e2_mag.y, e1_mag.w * e2_mag.x + e1_mag.x * e2_mag.w,
+                 e1_mag.x * e2_mag.y + e1_mag.y * e2_mag.x};
+  const double det_error = 32.0 * u * (p0_mag.x * n_mag.x + p0_mag.y * n_mag.y + p0_mag.w * n_mag.w);
+  // Degenerate (or too close to it for a bounded relative error): as make_plane(), the relative
+  // error of det stays below 1e-9 (covered by to_float_plane's relative slack).
+  if (!(std::fabs(det) > 1e9 * det_error) || !std::isfinite(det) || !std::isfinite(det_error)) return false;
+  PixelLine f = to_pixels(n, W, H);
+  f.a /= det, f.b /= det, f.c /= det;
+  // Bound of |n . s| over the buffer from n_mag, in pixel space (as make_plane's terms()).
+  const PixelLine t = to_pixels(n_mag, W, H);
+  const double magnitude =
+      (std::fabs(t.a) * extent_x + std::fabs(t.b) * extent_y + n_mag.w + n_mag.x + n_mag.y) / std::fabs(det);
+  out.f = f;
+  // 16 u from n, the rest for to_pixels, the division and the evaluation in double.
+  out.error = 64.0 * u * magnitude;
+  out.det = det;
+  return std::isfinite(f.a) && std::isfinite(f.b) && std::isfinite(f.c) && std::isfinite(magnitude);
+}
+
 // The float lower bound of inverse depth over a pixel square from a plane: worst corner, minus
 // the float evaluation margin, the double error and a relative slack of `relative` times the
 // largest value it can take (`max_value`), never below `floor` (rounded down to float); over the

@@ -106,6 +106,19 @@ inline constexpr std::uint32_t opposite_inconsistent = 0x80000000u;
                                          std::vector<glm::vec3>& vertices,
                                          std::vector<std::uint32_t>& planes);
 
+/// Prepares a mesh of several separate closed convex solids (e.g. stacked boxes in one primitive)
+/// for draw_convex(), one occluder per connected part (triangles joined through vertices at the
+/// same exact position): succeeds when there are 2 to 16 parts and build_convex_occluder()
+/// accepts every one; part i's vertices are [vertex_begin[i], vertex_begin[i + 1]) of
+/// `vertices`, its plane triples [plane_begin[i], plane_begin[i + 1]) of `planes`, indexing that
+/// part's vertices. False, with every output cleared (the begins to {0}), otherwise, and for
+/// indices out of range or non-finite positions. Allocates: build once per mesh, not per frame.
+[[nodiscard]] bool build_convex_parts(std::span<const glm::vec3> positions,
+                                      std::span<const std::uint32_t> indices,
+                                      std::vector<glm::vec3>& vertices, std::vector<std::uint32_t>& planes,
+                                      std::vector<std::uint32_t>& vertex_begin,
+                                      std::vector<std::uint32_t>& plane_begin);
+
 /// Counters of the draws since the last clear() (accumulated).
 struct OccluderDrawStats {
   std::uint64_t triangles{0};      ///< Triangles submitted.
