@@ -696,11 +696,30 @@ std::uint32_t OcclusionBuffer::count_visible_pixels(const OcclusionRect& rect, f
         continue;
       }
       const float* p = inverse_depth_.data() + t * tile_pixels;
+#if defined(__SSE2__)
+      // A row of the tile as two 4-lane compares, the columns outside [xa, xb] masked off: the
+      // same count as the loop below (!(v > threshold) is open, NaN included).
+      static_assert(tile_size == 8);
+      const __m128 th = _mm_set1_ps(threshold);
+      const unsigned columns = (0xffu >> (7 - (xb - xa))) << xa;
+      for (int y = ya; y <= yb; ++y) {
+        const float* row = p + y * tile_size;
+        const unsigned m = static_cast<unsigned>(_mm_movemask_ps(_mm_cmpngt_ps(_mm_loadu_ps(row), th))) |
+                           static_cast<unsigned>(_mm_movemask_ps(_mm_cmpngt_ps(_mm_loadu_ps(row + 4), th)))
+                               << 4;
+        // Bits set in a byte from two nibbles (std::popcount is a library call on baseline x86-64).
+        constexpr std::uint8_t nibble_bits[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+        const unsigned bits = m & columns;
+        open += static_cast<std::uint32_t>(nibble_bits[bits & 15u] + nibble_bits[bits >> 4]);
+        if (open >= limit) return limit;
+      }
+#else
       for (int y = ya; y <= yb; ++y) {
         for (int x = xa; x <= xb; ++x) {
           if (!(p[y * tile_size + x] > threshold) && ++open >= limit) return open;
         }
       }
+#endif
     }
   }
   return open;

@@ -40,6 +40,10 @@
 #include <cmath>
 #include <limits>
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace cullkit {
 namespace {
 
@@ -178,25 +182,53 @@ RasterStatus OcclusionBuffer::draw_convex(const glm::mat4& m, std::span<const gl
   const double nearest_inv = 1.0 / min_w * (1.0 + 1e-6);
   const OcclusionConvexKernel kernel = pick_convex_kernel(simd_);
   constexpr double last = tile_size - 1;
-  double best_offset[occlusion_convex_max_edges], worst_offset[occlusion_convex_max_edges];
-  for (int i = 0; i < cv.edge_count; ++i) {
+  // Per edge, in lanes of two (SSE2, x86-64's baseline; an odd count padded with an edge that
+  // neither rejects nor is active: a = b = 0, offsets 1): the tile's lower-left value
+  // a x_lo + b y_lo, plus the best corner's offset (< 0: every pixel square outside) and the
+  // worst corner's (not >= 0: the kernel tests the edge per pixel). The same operations per
+  // edge as a scalar loop, so the same classification.
+  alignas(16) double edge_a[occlusion_convex_max_edges], edge_b[occlusion_convex_max_edges];
+  alignas(16) double best_offset[occlusion_convex_max_edges], worst_offset[occlusion_convex_max_edges];
+  const int lanes = (cv.edge_count + 1) & ~1;
+  for (int i = 0; i < lanes; ++i) {
+    if (i == cv.edge_count) {
+      edge_a[i] = edge_b[i] = 0.0, best_offset[i] = worst_offset[i] = 1.0;
+      continue;
+    }
     const EdgeSetup& e = edges[i];
+    edge_a[i] = e.a, edge_b[i] = e.b;
     best_offset[i] = std::max(e.a, 0.0) * last + std::max(e.b, 0.0) * last + e.c_out;
     worst_offset[i] = std::min(e.a, 0.0) * last + std::min(e.b, 0.0) * last + e.c_in;
   }
   for (int ty = py0 / tile_size; ty <= py1 / tile_size; ++ty) {
     const double y_lo = ty * tile_size;
+#if defined(__SSE2__)
+    __m128d row_b[occlusion_convex_max_edges / 2];
+    for (int i = 0; i < lanes; i += 2) row_b[i / 2] = _mm_mul_pd(_mm_load_pd(edge_b + i), _mm_set1_pd(y_lo));
+#endif
     for (int tx = px0 / tile_size; tx <= px1 / tile_size; ++tx) {
       const std::size_t t =
           static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
       if (nearest_inv <= static_cast<double>(tile_min_[t])) continue;
       const double x_lo = tx * tile_size;
       std::uint32_t active = 0, rejected = 0;
-      for (int i = 0; i < cv.edge_count; ++i) {
-        const double v = edges[i].a * x_lo + edges[i].b * y_lo;
+#if defined(__SSE2__)
+      const __m128d x = _mm_set1_pd(x_lo), zero = _mm_setzero_pd();
+      for (int i = 0; i < lanes; i += 2) {
+        const __m128d v = _mm_add_pd(_mm_mul_pd(_mm_load_pd(edge_a + i), x), row_b[i / 2]);
+        rejected |= static_cast<std::uint32_t>(
+            _mm_movemask_pd(_mm_cmplt_pd(_mm_add_pd(v, _mm_load_pd(best_offset + i)), zero)));
+        active |= static_cast<std::uint32_t>(
+                      _mm_movemask_pd(_mm_cmpnge_pd(_mm_add_pd(v, _mm_load_pd(worst_offset + i)), zero)))
+                  << i;
+      }
+#else
+      for (int i = 0; i < lanes; ++i) {
+        const double v = edge_a[i] * x_lo + edge_b[i] * y_lo;
         rejected |= static_cast<std::uint32_t>(v + best_offset[i] < 0.0);
         active |= static_cast<std::uint32_t>(!(v + worst_offset[i] >= 0.0)) << i;
       }
+#endif
       if (rejected != 0) continue;
       touch_tile(t);
       tile_min_[t] =
