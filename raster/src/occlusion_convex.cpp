@@ -98,7 +98,9 @@ RasterStatus OcclusionBuffer::draw_convex(const glm::mat4& m, std::span<const gl
       return RasterStatus::declined;
     }
     min_w = std::min(min_w, c.w), max_w = std::max(max_w, c.w);
-    const double x = (c.x / c.w + 1.0) * 0.5 * W, y = (1.0 - c.y / c.w) * 0.5 * H;
+    // One division (the pixel box below has a pixel of margin for the extra rounding).
+    const double inv_w = 1.0 / c.w;
+    const double x = (c.x * inv_w + 1.0) * 0.5 * W, y = (1.0 - c.y * inv_w) * 0.5 * H;
     sx0 = std::min(sx0, x), sx1 = std::max(sx1, x), sy0 = std::min(sy0, y), sy1 = std::max(sy1, y);
   }
   // Pixels the projection touches (one of margin); none on screen: nothing to draw.

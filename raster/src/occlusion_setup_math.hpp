@@ -124,14 +124,18 @@ inline bool make_plane_from_edges(const H3& p0, const H3& e1, const H3& e2, cons
   // Degenerate (or too close to it for a bounded relative error): as make_plane(), the relative
   // error of det stays below 1e-9 (covered by to_float_plane's relative slack).
   if (!(std::fabs(det) > 1e9 * det_error) || !std::isfinite(det) || !std::isfinite(det_error)) return false;
+  // One division: the reciprocal's rounding is one more unit in the last place of f.
+  const double inv_det = 1.0 / det;
   PixelLine f = to_pixels(n, W, H);
-  f.a /= det, f.b /= det, f.c /= det;
+  f.a *= inv_det, f.b *= inv_det, f.c *= inv_det;
   // Bound of |n . s| over the buffer from n_mag, in pixel space (as make_plane's terms()).
   const PixelLine t = to_pixels(n_mag, W, H);
   const double magnitude =
-      (std::fabs(t.a) * extent_x + std::fabs(t.b) * extent_y + n_mag.w + n_mag.x + n_mag.y) / std::fabs(det);
+      (std::fabs(t.a) * extent_x + std::fabs(t.b) * extent_y + n_mag.w + n_mag.x + n_mag.y) *
+      std::fabs(inv_det);
   out.f = f;
-  // 16 u from n, the rest for to_pixels, the division and the evaluation in double.
+  // 16 u from n, the rest for to_pixels, the reciprocal and products and the evaluation in
+  // double (magnitude itself is within a few u: far inside the factor).
   out.error = 64.0 * u * magnitude;
   out.det = det;
   return std::isfinite(f.a) && std::isfinite(f.b) && std::isfinite(f.c) && std::isfinite(magnitude);
