@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "look_view.hpp"
+#include "test_scenes.hpp"
 
 #include <cmath>
 #include <limits>
@@ -237,22 +238,9 @@ namespace {
 TEST(Culler, DenseMeshesOccludeByUnionCoverage) {
   // A clustered sphere of 16k triangles of under a pixel each hides small boxes behind it only
   // by union coverage (no triangle with its neighbours encloses a buffer pixel).
-  Scene scene;
-  Mesh sphere;
-  sphere.primitives.push_back(make_uv_sphere(1.0f, 128, 64));
-  const std::int32_t si = scene.add_mesh(std::move(sphere));
-  (void)scene.graph.add_node(invalid_node, "sphere", LocalTransform{}, si);
-  Mesh box;
-  box.primitives.push_back(make_box(glm::vec3(0.1f)));
-  const std::int32_t bi = scene.add_mesh(std::move(box));
   const glm::vec3 behind[] = {
       {0.0f, 0.0f, -2.5f}, {0.25f, 0.2f, -2.0f}, {-0.3f, 0.1f, -3.0f}, {0.1f, -0.3f, -2.2f}};
-  for (const glm::vec3& p : behind) {
-    LocalTransform t;
-    t.translation = p;
-    (void)scene.graph.add_node(invalid_node, "box", t, bi);
-  }
-  scene.graph.update_all();
+  const Scene scene = test::mesh_and_boxes(make_uv_sphere(1.0f, 128, 64), 0.1f, behind);
   for (const bool union_coverage : {false, true}) {
     CullerConfig cfg;
     cfg.stages = CullStage::frustum | CullStage::occlusion;

@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "look_view.hpp"
+#include "test_scenes.hpp"
 
 #include <glm/gtc/quaternion.hpp>
 
@@ -54,15 +55,7 @@ std::vector<std::vector<CullReason>> cull_all(const Culler& c, CullContext& ctx,
   return out;
 }
 
-Scene one_mesh_scene(Primitive prim, const LocalTransform& t = {}) {
-  Scene s;
-  Mesh m;
-  m.primitives.push_back(std::move(prim));
-  const std::int32_t mi = s.add_mesh(std::move(m));
-  (void)s.graph.add_node(invalid_node, "thing", t, mi);
-  s.graph.update_all();
-  return s;
-}
+using test::one_mesh_scene;
 
 // The message of the std::invalid_argument Culler::build throws ("" when it does not throw).
 std::string build_error(const Scene& scene, const CullerConfig& cfg = {}) {

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "look_view.hpp"
+#include "test_scenes.hpp"
 
 #include <cmath>
 #include <optional>
@@ -29,13 +30,7 @@ Primitive double_sided_sphere() {
 }
 
 Scene sphere_scene(Primitive p, const LocalTransform& t = {}) {
-  Scene s;
-  Mesh m;
-  m.primitives.push_back(std::move(p));
-  const std::int32_t mi = s.add_mesh(std::move(m));
-  (void)s.graph.add_node(invalid_node, "sphere", t, mi);
-  s.graph.update_all();
-  return s;
+  return test::one_mesh_scene(std::move(p), t);
 }
 
 // The culler with only self-occlusion able to cull: no occluder is ever drawn.
@@ -217,23 +212,11 @@ TEST(OcclusionSelf, OffWhereTheArgumentFails) {
 
 TEST(OcclusionInnerBox, ADenseSphereHidesWhatIsBehindItsInnerBox) {
   // 16k sub-pixel triangles: without union coverage only the inner box can occlude.
-  Scene scene;
-  Mesh sphere;
-  sphere.primitives.push_back(make_uv_sphere(1.0f, 128, 64));
-  sphere.primitives[0].double_sided = true;
-  update_topology(sphere.primitives[0]);
-  const std::int32_t si = scene.add_mesh(std::move(sphere));
-  (void)scene.graph.add_node(invalid_node, "sphere", LocalTransform{}, si);
-  Mesh box;
-  box.primitives.push_back(make_box(glm::vec3(0.05f)));
-  const std::int32_t bi = scene.add_mesh(std::move(box));
+  Primitive sphere = make_uv_sphere(1.0f, 128, 64);
+  sphere.double_sided = true;
+  update_topology(sphere);
   const glm::vec3 behind[] = {{0.0f, 0.0f, -2.5f}, {0.2f, 0.15f, -2.0f}, {-0.2f, 0.1f, -3.0f}};
-  for (const glm::vec3& p : behind) {
-    LocalTransform t;
-    t.translation = p;
-    (void)scene.graph.add_node(invalid_node, "box", t, bi);
-  }
-  scene.graph.update_all();
+  const Scene scene = test::mesh_and_boxes(std::move(sphere), 0.05f, behind);
   for (const bool inner_boxes : {false, true}) {
     CullerConfig cfg;
     cfg.stages = CullStage::frustum | CullStage::occlusion;
