@@ -3,6 +3,7 @@
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
 #include <cullkit/spatial/bvh.hpp>
+#include <cullkit/spatial/detail/huge_page_allocator.hpp>
 #include <cullkit/spatial/query_scratch.hpp>
 
 #include <atomic>
@@ -51,9 +52,12 @@ struct CullUnits {
   std::vector<NodeId> node;                   // object -> scene node
   std::vector<std::int32_t> object_mesh;      // object -> mesh index
   std::vector<std::uint32_t> object_of_node;  // node -> object or no_index
-  std::vector<Aabb> aabb;                     // world box as of the last update()
-  std::vector<Aabb> local_aabb;               // local box (mesh bounds or ObjectDesc::local_bounds)
-  std::vector<glm::mat4> world;               // local-to-world matrix as of the last set_world()
+  // The per-id arrays that set_world() and update() reach at random (one entry per mover) sit on
+  // huge pages (fewer TLB misses); the matrices are cache-line aligned, so that each is one line
+  // that set_worlds() writes with streaming stores.
+  std::vector<Aabb, HugePageAllocator<Aabb>> aabb;             // world box as of the last update()
+  std::vector<Aabb, HugePageAllocator<Aabb>> local_aabb;       // local box (mesh or ObjectDesc bounds)
+  std::vector<glm::mat4, HugePageAllocator<glm::mat4>> world;  // local-to-world, as of the last set_world()
   std::vector<float> cx, cy, cz, ex, ey, ez;  // SoA of aabb (centre / half extent); kept current by
                                               // update() for the flat structure only (its traversal)
   std::vector<std::uint32_t> triangles;       // per object
@@ -225,13 +229,21 @@ struct FlatBvh {
   std::vector<float> cx, cy, cz, ex, ey, ez;          // leaf-order boxes (centre / half extent)
   std::vector<std::uint64_t> triangle_prefix;         // slots + 1
   std::vector<std::uint32_t> slot_of;                 // per object id: leaf slot or no_index
+  std::vector<Aabb> slot_box;                         // per slot: its object's world box (min/max)
   std::vector<std::uint8_t> slot_dirty;               // per slot: its object moved since refit()
+  std::vector<std::uint32_t> leaf_nodes;              // leaf node indices (refit's first pass)
+  std::vector<std::uint32_t> inner_nodes;             // inner node indices, descending (second pass)
   double weighted_area{-1.0};                         // SAH sum: weight x area over the nodes (< 0: not yet)
   std::uint32_t dead{0};  // emptied slots (objects removed or moved out): traversals skip them
   void build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles, std::size_t ids_total);
-  /// Marks object `id`'s slot as moved: the next refit() reads its new world box. One byte
-  /// written (the slot's flags are few and hot), so a move costs no scattered box stores.
-  void mark_moved(std::uint32_t id) noexcept { slot_dirty[slot_of[id]] = 1; }
+  /// Marks object `id`'s slot as moved to world box `box`: the box goes to the slot's leaf-order
+  /// copy (one store the update loop can fetch ahead), so refit() reads boxes in slot order
+  /// instead of gathering them by id.
+  void mark_moved(std::uint32_t id, const Aabb& box) noexcept {
+    const std::uint32_t s = slot_of[id];
+    slot_box[s] = box;
+    slot_dirty[s] = 1;
+  }
   /// Empties the leaf slot of object `id` and forgets it (slot_of = no_index): a removed object.
   /// The slot's box can be seen by nothing (negative SoA extent, written here), and range
   /// emission skips it.
@@ -242,16 +254,16 @@ struct FlatBvh {
   }
   /// Live slots.
   [[nodiscard]] std::size_t live() const noexcept { return ids.size() - dead; }
-  /// Refit: rewrites the SoA boxes of moved slots from `boxes` (world boxes by object id) and
-  /// every node box bottom-up (unions of the objects' min/max boxes, as Bvh::build makes them);
-  /// returns the SAH cost (traversal cost 1, box_cost per leaf box, relative to the root's
-  /// area), as Bvh::sah_cost() computes it.
-  double refit(std::span<const Aabb> boxes) noexcept;
+  /// Refit: rewrites the SoA boxes of moved slots from their slot boxes and every node box
+  /// bottom-up (unions of the objects' min/max boxes, as Bvh::build makes them); returns the SAH
+  /// cost (traversal cost 1, box_cost per leaf box, relative to the root's area), as
+  /// Bvh::sah_cost() computes it (node areas in float, summed in double).
+  double refit() noexcept;
   /// Calls f on every array.
   template <class F>
   void for_each_buffer(F&& f) const {
     apply_to_each(f, nodes, ids, range_begin, range_end, cx, cy, cz, ex, ey, ez);
-    apply_to_each(f, triangle_prefix, slot_of, slot_dirty);
+    apply_to_each(f, triangle_prefix, slot_of, slot_box, slot_dirty, leaf_nodes, inner_nodes);
   }
 };
 /// What the fast path counted.

@@ -10,6 +10,10 @@
 #include <system_error>
 #include <variant>
 
+#if defined(__SSE2__) || defined(_M_X64)
+#include <emmintrin.h>
+#endif
+
 namespace cullkit {
 namespace detail {
 namespace {
@@ -25,7 +29,8 @@ bool finite_matrix(const glm::mat4& m) noexcept {
 
 // True when `world` maps `local` to a finite box (so transform() cannot overflow float) and its
 // last row is finite: each row's |t| + reach * sum |m| stays below 1e38 (NaN fails the test).
-// add_object() checks with it; set_world() checks the world box it computes instead.
+// add_object() checks with it; set_world() checks the world box it computes instead
+// (transform_finite).
 bool maps_finite(const Aabb& local, const glm::mat4& world) noexcept {
   const glm::vec3 l = glm::max(glm::max(glm::abs(local.min), glm::abs(local.max)), glm::vec3(1.0f));
   const float reach = std::max(std::max(l.x, l.y), l.z);
@@ -34,11 +39,6 @@ bool maps_finite(const Aabb& local, const glm::mat4& world) noexcept {
                     reach * (std::fabs(world[0][r]) + std::fabs(world[1][r]) + std::fabs(world[2][r]));
     if (!(s < 1e38f)) return false;
   }
-  return std::isfinite(world[0][3]) && std::isfinite(world[1][3]) && std::isfinite(world[2][3]) &&
-         std::isfinite(world[3][3]);
-}
-
-bool finite_last_row(const glm::mat4& world) noexcept {
   return std::isfinite(world[0][3]) && std::isfinite(world[1][3]) && std::isfinite(world[2][3]) &&
          std::isfinite(world[3][3]);
 }
@@ -169,12 +169,24 @@ void apply_remove(CullerImpl& c, std::uint32_t o) {
   }
 }
 
-// Asks for the cache lines apply_move() will write and read for object o.
+// Asks for the cache lines apply_move() will read first for object o (its static-tree slot).
+void prefetch_slot(const CullerImpl& c, std::uint32_t o) noexcept {
+  if (c.config.structure == CullStructure::bvh) {
+    const FlatBvh& fb = c.spatial->flat_bvh;
+    if (o < fb.slot_of.size()) __builtin_prefetch(&fb.slot_of[o]);
+  }
+}
+
+// Asks for the cache lines apply_move() will write for object o: its world box and, its slot
+// index being fetched by prefetch_slot() a few moves earlier, the slot's box and flag.
 void prefetch_move(const CullerImpl& c, std::uint32_t o) noexcept {
   __builtin_prefetch(&c.units.aabb[o], 1);
   if (c.config.structure == CullStructure::bvh) {
     const FlatBvh& fb = c.spatial->flat_bvh;
-    if (o < fb.slot_of.size()) __builtin_prefetch(&fb.slot_of[o]);
+    if (o < fb.slot_of.size() && fb.slot_of[o] != no_index) {
+      __builtin_prefetch(&fb.slot_box[fb.slot_of[o]], 1);
+      __builtin_prefetch(&fb.slot_dirty[fb.slot_of[o]], 1);
+    }
   }
 }
 
@@ -203,12 +215,12 @@ void apply_move(CullerImpl& c, std::uint32_t o, const Aabb& box) {
     // waits in the side list for the next rebuild of the moving tree.
     FlatBvh& mb = c.spatial->moving_bvh;
     if (mb.holds(o)) {
-      mb.mark_moved(o);
+      mb.mark_moved(o, box);
       return;
     }
     FlatBvh& fb = c.spatial->flat_bvh;
     if (fb.holds(o)) {
-      fb.mark_moved(o);
+      fb.mark_moved(o, box);
       d.static_changed = true;
       return;
     }
@@ -268,7 +280,7 @@ void rebuild_moving_tree(CullerImpl& c) {
   }
   d.side.clear();
   build_flat_bvh(prims, std::max<std::uint32_t>(1, c.config.leaf_size), u.triangles, u.node.size(), mb);
-  d.bvh_built_sah = d.bvh_sah = mb.refit(u.aabb);
+  d.bvh_built_sah = d.bvh_sah = mb.refit();
 }
 
 // Members of the moving tree and side list that have settled (not moved for settle_updates).
@@ -328,7 +340,7 @@ void start_background_rebuild(CullerImpl& c) {
       // Touches only *j: the snapshot in, the tree out, then the hand-over flag.
       try {
         build_flat_bvh(j->prims, j->leaf, j->triangles, j->ids_total, j->tree);
-        j->built_sah = j->tree.refit({});  // no slot marked: node boxes and SAH sum as built
+        j->built_sah = j->tree.refit();  // no slot marked: node boxes and SAH sum as built
       } catch (...) {
         j->failed = true;
       }
@@ -365,7 +377,7 @@ void install_background_rebuild(CullerImpl& c) {
   }
   d.held_ids.clear();
   for (std::uint32_t o = 0; o < ids && o < job->ids_total; ++o) {
-    if (d.move_stamp[o] > job->snapshot_update && nt.holds(o)) nt.mark_moved(o);
+    if (d.move_stamp[o] > job->snapshot_update && nt.holds(o)) nt.mark_moved(o, u.aabb[o]);
   }
   // Objects in neither the new tree nor the snapshot: added since it was taken.
   std::vector<std::uint32_t> outside;  // a rebuild may allocate
@@ -383,7 +395,7 @@ void install_background_rebuild(CullerImpl& c) {
   s.moving_bvh = FlatBvh{};
   for (const std::uint32_t o : outside) side_add(d, o);
   d.static_built_sah = job->built_sah;
-  d.static_sah = s.flat_bvh.refit(u.aabb);
+  d.static_sah = s.flat_bvh.refit();
   d.static_changed = false;
   d.bvh_built_sah = d.bvh_sah = 0.0;
   c.structure_nodes = s.flat_bvh.nodes.size();
@@ -427,8 +439,8 @@ void rebuild_structure(CullerImpl& c) {
   d.quarantine.clear();
   if (c.config.structure == CullStructure::bvh) {
     d.bvh_built = true;
-    d.static_built_sah = d.static_sah = s.flat_bvh.refit(c.units.aabb);
-    d.bvh_built_sah = d.bvh_sah = s.moving_bvh.refit(c.units.aabb);
+    d.static_built_sah = d.static_sah = s.flat_bvh.refit();
+    d.bvh_built_sah = d.bvh_sah = s.moving_bvh.refit();
     d.static_changed = false;
   }
   with_loose_tree(s, [&](const auto& tree) {
@@ -581,15 +593,40 @@ ObjectStatus Culler::remove_object(ObjectId id) {
   return ObjectStatus::ok;
 }
 
-ObjectStatus Culler::set_world(ObjectId id, const glm::mat4& world) {
-  detail::CullerImpl& c = *impl_;
-  detail::DynamicState& d = c.dyn;
-  if (id >= d.state.size() || d.state[id] != detail::DynamicState::live) return ObjectStatus::invalid_id;
-  // The world box, computed here where the local box is read anyway; a matrix that makes it
-  // non-finite (NaN, infinity, float overflow) is refused.
-  const Aabb box = transform(c.units.local_aabb[id], world);
-  if (!detail::finite_box(box) || !detail::finite_last_row(world)) return ObjectStatus::non_finite;
-  c.units.world[id] = world;
+namespace detail {
+namespace {
+
+// Copies a matrix into a cache-line-aligned slot with streaming stores: the whole line is
+// written, so it is not read first (set_worlds() scatters one per mover over an array larger
+// than the caches, and nothing in update() reads it back for an object without clusters).
+// The caller fences (_mm_sfence) before another thread may read the slot.
+void stream_matrix(glm::mat4& dst, const glm::mat4& src) noexcept {
+#if defined(__SSE2__) || defined(_M_X64)
+  float* const d = &dst[0][0];
+  const float* const s = &src[0][0];
+  for (int c = 0; c < 4; ++c) _mm_stream_ps(d + 4 * c, _mm_loadu_ps(s + 4 * c));
+#else
+  dst = src;
+#endif
+}
+
+}  // namespace
+
+// set_world() and set_worlds(): the matrix checked and the world box computed (transform_finite:
+// the same transform() a fresh build applies, so a moved object is culled exactly as a fresh
+// build would cull it), the move recorded. A matrix that makes the box non-finite (NaN,
+// infinity, float overflow) is refused.
+template <bool Streaming>
+ObjectStatus record_world(CullerImpl& c, ObjectId id, const glm::mat4& world) noexcept {
+  DynamicState& d = c.dyn;
+  if (id >= d.state.size() || d.state[id] != DynamicState::live) return ObjectStatus::invalid_id;
+  Aabb box;
+  if (!transform_finite(c.units.local_aabb[id], world, box)) return ObjectStatus::non_finite;
+  if constexpr (Streaming) {
+    stream_matrix(c.units.world[id], world);
+  } else {
+    c.units.world[id] = world;
+  }
   const bool first = d.move_stamp[id] != d.updates + 1;
   d.move_stamp[id] = d.updates + 1;               // applied by the next update()
   d.moved.push_back({id, first ? 1u : 0u, box});  // reserved one per id (repeats may grow it)
@@ -597,9 +634,15 @@ ObjectStatus Culler::set_world(ObjectId id, const glm::mat4& world) {
   return ObjectStatus::ok;
 }
 
+}  // namespace detail
+
+ObjectStatus Culler::set_world(ObjectId id, const glm::mat4& world) {
+  return detail::record_world<false>(*impl_, id, world);
+}
+
 ObjectStatus Culler::set_worlds(std::span<const ObjectId> ids, std::span<const glm::mat4> worlds) {
   if (ids.size() != worlds.size()) return ObjectStatus::invalid_id;
-  const detail::CullerImpl& c = *impl_;
+  detail::CullerImpl& c = *impl_;
   const std::size_t n = c.dyn.state.size();
   constexpr std::size_t ahead = 8;
   ObjectStatus first = ObjectStatus::ok;
@@ -608,13 +651,15 @@ ObjectStatus Culler::set_worlds(std::span<const ObjectId> ids, std::span<const g
       const ObjectId p = ids[k + ahead];
       if (p < n) {
         __builtin_prefetch(&c.units.local_aabb[p]);
-        __builtin_prefetch(&c.units.world[p], 1);
         __builtin_prefetch(&c.dyn.move_stamp[p], 1);
       }
     }
-    const ObjectStatus s = set_world(ids[k], worlds[k]);
+    const ObjectStatus s = detail::record_world<true>(c, ids[k], worlds[k]);
     if (s != ObjectStatus::ok && first == ObjectStatus::ok) first = s;
   }
+#if defined(__SSE2__) || defined(_M_X64)
+  _mm_sfence();  // the streamed matrices are ordered before whatever hands the Culler on
+#endif
   return first;
 }
 
@@ -647,6 +692,7 @@ UpdateStats Culler::update() {
   constexpr std::size_t ahead = 8;
   const std::size_t moves = d.moved.size();
   for (std::size_t k = 0; k < moves; ++k) {
+    if (k + 2 * ahead < moves) detail::prefetch_slot(c, d.moved[k + 2 * ahead].id);
     if (k + ahead < moves) detail::prefetch_move(c, d.moved[k + ahead].id);
     const detail::DynamicState::PendingMove& m = d.moved[k];
     if (d.state[m.id] != detail::DynamicState::live) continue;
@@ -677,9 +723,9 @@ UpdateStats Culler::update() {
     // Both trees are refit above their changed slots.
     detail::FlatBvh& fb = c.spatial->flat_bvh;
     detail::FlatBvh& mb = c.spatial->moving_bvh;
-    if (d.static_changed && !fb.nodes.empty()) d.static_sah = fb.refit(c.units.aabb);
+    if (d.static_changed && !fb.nodes.empty()) d.static_sah = fb.refit();
     d.static_changed = false;
-    if (refit && !mb.nodes.empty()) d.bvh_sah = mb.refit(c.units.aabb);
+    if (refit && !mb.nodes.empty()) d.bvh_sah = mb.refit();
     const double moving_ratio = d.bvh_built_sah > 0.0 ? d.bvh_sah / d.bvh_built_sah : 1.0;
     const double static_ratio = d.static_built_sah > 0.0 ? d.static_sah / d.static_built_sah : 1.0;
     const std::size_t moving = mb.live() + d.side.size();

@@ -30,7 +30,18 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
   slot_of.assign(ids_total, no_index);
   dead = 0;
   for (std::size_t i = 0; i < n; ++i) slot_of[ids[i]] = static_cast<std::uint32_t>(i);
+  slot_box.assign(lb.begin(), lb.end());
   slot_dirty.assign(n, 0);
+  // refit() refits the leaves first, then the inner nodes in descending (bottom-up) order, so
+  // neither pass branches on the node kind.
+  leaf_nodes.clear();
+  inner_nodes.clear();
+  for (std::size_t k = 0; k < nodes.size(); ++k) {
+    if (nodes[k].count > 0) leaf_nodes.push_back(static_cast<std::uint32_t>(k));
+  }
+  for (std::size_t k = nodes.size(); k-- > 0;) {
+    if (nodes[k].count == 0) inner_nodes.push_back(static_cast<std::uint32_t>(k));
+  }
   weighted_area = -1.0;  // summed on the first refit()
   // Subtree slot ranges: preorder, so a node's range ends where its last descendant's ends.
   // Children follow their parent, so a reverse sweep sees both children before the parent.
@@ -54,6 +65,7 @@ void FlatBvh::kill(std::uint32_t id) noexcept {
   const std::uint32_t i = slot_of[id];
   cx[i] = cy[i] = cz[i] = 0.0f;
   ex[i] = ey[i] = ez[i] = -1.0f;
+  slot_box[i] = Aabb{};  // empty: adds nothing to its leaf's union
   slot_dirty[i] = 1;
   slot_of[id] = no_index;
   ++dead;
@@ -61,62 +73,70 @@ void FlatBvh::kill(std::uint32_t id) noexcept {
 
 namespace {
 
-// Surface area 2(xy + yz + zx) in double, 0 for an empty box.
+// Surface area 2(xy + yz + zx) in double, 0 for an empty box (the root's, once per refit).
 double surface_area(const Aabb& b) noexcept {
   if (b.empty()) return 0.0;
   const glm::dvec3 d = glm::dvec3(b.max) - glm::dvec3(b.min);
   return 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x);
 }
 
-// SAH weight of a node: box_cost per primitive (leaf) or 1 (inner node), as Bvh::sah_cost().
-double sah_weight(const BvhNode& nd) noexcept {
-  return nd.count > 0 ? static_cast<double>(FlatBvh::box_cost) * nd.count : 1.0;
+// Half the surface area in float, 0 for an empty box: the per-node SAH term. Float keeps the
+// sweep cheap; the sum over the nodes is taken in double, so the cost is within ~1e-6 relative
+// of the double recomputation (it only drives the rebuild factor and UpdateStats).
+float half_area(const Aabb& b) noexcept {
+  const glm::vec3 d = b.max - b.min;
+  return b.empty() ? 0.0f : d.x * d.y + d.y * d.z + d.z * d.x;
 }
 
 }  // namespace
 
-double FlatBvh::refit(std::span<const Aabb> boxes) noexcept {
+double FlatBvh::refit() noexcept {
   if (nodes.empty()) return 0.0;
-  // Node boxes are unions of the objects' own min/max boxes, exactly as Bvh::build makes them,
-  // not of the SoA centre/extent copies, so a refit tree bounds what a fresh build bounds.
-  // Preorder: both children of node k have larger indices, so a reverse sweep refits bottom-up
-  // and walks the slots and nodes downwards in memory. A leaf is recomputed only when one of its
-  // slots moved (its SoA boxes rewritten from the world boxes); inner nodes always, branch-free:
-  // with movers spread over the tree most of them lie above a moved slot, and an unpredictable
-  // per-node branch costs more than the union. The SAH sum is taken in the same sweep.
+  // Node boxes are unions of the objects' own min/max boxes (slot_box, leaf order), exactly as
+  // Bvh::build makes them, not of the SoA centre/extent copies, so a refit tree bounds what a
+  // fresh build bounds. Two passes, neither branching on the node kind: the leaves (a leaf is
+  // recomputed only when one of its slots moved, reading its slots' boxes in memory order, and
+  // rewriting the moved slots' SoA copies for the fast path), then the inner nodes in descending
+  // index order (preorder: both children of node k have larger indices, so this is bottom-up),
+  // always, branch-free: with movers spread over the tree most of them lie above a moved slot,
+  // and an unpredictable per-node branch costs more than the union. The SAH sum is taken in the
+  // same passes.
   BvhNode* const ns = nodes.data();
   std::uint8_t* const dirty = slot_dirty.data();
-  const std::uint32_t* const id = ids.data();
-  double wa = 0.0;
-  for (std::size_t k = nodes.size(); k-- > 0;) {
+  const Aabb* const sb = slot_box.data();
+  double leaf_area = 0.0, inner_area = 0.0;
+  for (const std::uint32_t k : leaf_nodes) {
     BvhNode& nd = ns[k];
-    if (nd.count > 0) {
-      const std::uint32_t s0 = nd.first, s1 = nd.first + nd.count;
-      std::uint32_t changed = 0;
-      for (std::uint32_t i = s0; i < s1; ++i) changed |= dirty[i];
-      if (changed != 0) {
-        glm::vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
-        for (std::uint32_t i = s0; i < s1; ++i) {
-          dirty[i] = 0;
-          if (ex[i] < 0.0f) continue;  // emptied slot (kill)
-          const Aabb& b = boxes[id[i]];
-          lo = glm::min(lo, b.min);
-          hi = glm::max(hi, b.max);
-          const glm::vec3 c = b.center(), e = b.half_extents();
-          cx[i] = c.x, cy[i] = c.y, cz[i] = c.z, ex[i] = e.x, ey[i] = e.y, ez[i] = e.z;
-        }
-        nd.box.min = lo;
-        nd.box.max = hi;
+    const std::uint32_t s0 = nd.first, s1 = nd.first + nd.count;
+    std::uint32_t changed = 0;
+    for (std::uint32_t i = s0; i < s1; ++i) changed |= dirty[i];
+    if (changed != 0) {
+      // Emptied slots hold the empty box (+inf, -inf): the union skips them without a test.
+      glm::vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
+      for (std::uint32_t i = s0; i < s1; ++i) {
+        const Aabb& b = sb[i];
+        lo = glm::min(lo, b.min);
+        hi = glm::max(hi, b.max);
+        if (dirty[i] == 0) continue;
+        dirty[i] = 0;
+        if (b.empty()) continue;  // emptied slot: kill() wrote its SoA marker
+        const glm::vec3 c = b.center(), e = b.half_extents();
+        cx[i] = c.x, cy[i] = c.y, cz[i] = c.z, ex[i] = e.x, ey[i] = e.y, ez[i] = e.z;
       }
-    } else {
-      const BvhNode& a = ns[k + 1];
-      const BvhNode& b = ns[nd.first];
-      nd.box.min = glm::min(a.box.min, b.box.min);
-      nd.box.max = glm::max(a.box.max, b.box.max);
+      nd.box.min = lo;
+      nd.box.max = hi;
     }
-    wa += sah_weight(nd) * surface_area(nd.box);
+    leaf_area += static_cast<double>(half_area(nd.box)) * nd.count;
   }
-  weighted_area = wa;
+  for (const std::uint32_t k : inner_nodes) {
+    BvhNode& nd = ns[k];
+    const BvhNode& a = ns[k + 1];
+    const BvhNode& b = ns[nd.first];
+    nd.box.min = glm::min(a.box.min, b.box.min);
+    nd.box.max = glm::max(a.box.max, b.box.max);
+    inner_area += static_cast<double>(half_area(nd.box));
+  }
+  weighted_area = 2.0 * (inner_area + static_cast<double>(FlatBvh::box_cost) * leaf_area);
   const double root = surface_area(nodes[0].box);
   return root > 0.0 ? weighted_area / root : static_cast<double>(nodes.size());
 }

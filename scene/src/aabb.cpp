@@ -4,6 +4,10 @@
 #include <cmath>
 #include <limits>
 
+#if defined(__SSE2__) || defined(_M_X64)
+#include <emmintrin.h>
+#endif
+
 namespace cullkit {
 
 namespace {
@@ -60,6 +64,62 @@ Aabb merge(std::span<const Aabb> boxes) noexcept {
   return r;
 }
 
+#if defined(__SSE2__) || defined(_M_X64)
+
+namespace {
+
+// Arvo's sums on SSE registers, one matrix column per register (lanes x, y, z, w; w is the last
+// row, computed alongside and dropped). The same operations in the same order as the scalar
+// version below, lane by lane: minps(a, b) is a < b ? a : b and maxps(b, a) is a < b ? b : a
+// (both return their second operand when unordered), so the results are bit-identical.
+// `finite` receives the matrix's and the result's finiteness (one NaN test over all lanes).
+inline Aabb transform_sse(const Aabb& box, const glm::mat4& affine, bool& finite) noexcept {
+  const __m128 sign = _mm_set1_ps(-0.0f);
+  const __m128 c3 = _mm_loadu_ps(&affine[3][0]);
+  __m128 lo = c3, hi = c3;
+  __m128 magnitude = _mm_andnot_ps(sign, c3);
+  // x - x is 0 for a finite x and NaN for NaN or infinity: their sum tests every entry at once.
+  __m128 nan_test = _mm_sub_ps(c3, c3);
+  for (int j = 0; j < 3; ++j) {
+    const __m128 col = _mm_loadu_ps(&affine[j][0]);
+    nan_test = _mm_add_ps(nan_test, _mm_sub_ps(col, col));
+    const __m128 a = _mm_mul_ps(col, _mm_set1_ps(box.min[j]));
+    const __m128 b = _mm_mul_ps(col, _mm_set1_ps(box.max[j]));
+    lo = _mm_add_ps(lo, _mm_min_ps(a, b));
+    hi = _mm_add_ps(hi, _mm_max_ps(b, a));
+    magnitude = _mm_add_ps(magnitude, _mm_max_ps(_mm_andnot_ps(sign, a), _mm_andnot_ps(sign, b)));
+  }
+  const __m128 pad = _mm_mul_ps(magnitude, _mm_set1_ps(0x1p-20f));
+  lo = _mm_sub_ps(lo, pad);
+  hi = _mm_add_ps(hi, pad);
+  // The result's w lane (the last row's sums) is dropped, so only x, y and z must be finite.
+  const __m128 box_test = _mm_add_ps(_mm_sub_ps(lo, lo), _mm_sub_ps(hi, hi));
+  const __m128 zero = _mm_setzero_ps();
+  finite = _mm_movemask_ps(_mm_cmpeq_ps(nan_test, zero)) == 0xf &&
+           (_mm_movemask_ps(_mm_cmpeq_ps(box_test, zero)) & 0x7) == 0x7;
+  alignas(16) float l[4], h[4];
+  _mm_store_ps(l, lo);
+  _mm_store_ps(h, hi);
+  return Aabb{glm::vec3(l[0], l[1], l[2]), glm::vec3(h[0], h[1], h[2])};
+}
+
+}  // namespace
+
+Aabb transform(const Aabb& box, const glm::mat4& affine) noexcept {
+  if (box.empty()) return Aabb{};
+  bool finite;
+  return transform_sse(box, affine, finite);
+}
+
+bool transform_finite(const Aabb& box, const glm::mat4& affine, Aabb& out) noexcept {
+  if (box.empty()) return false;
+  bool finite;
+  out = transform_sse(box, affine, finite);
+  return finite;
+}
+
+#else
+
 Aabb transform(const Aabb& box, const glm::mat4& affine) noexcept {
   if (box.empty()) return Aabb{};
   // Arvo (Graphics Gems, 1990): each output coordinate is a sum of independent terms
@@ -95,6 +155,20 @@ Aabb transform(const Aabb& box, const glm::mat4& affine) noexcept {
   const glm::vec3 pad = magnitude * 0x1p-20f;
   return Aabb{lo - pad, hi + pad};
 }
+
+bool transform_finite(const Aabb& box, const glm::mat4& affine, Aabb& out) noexcept {
+  if (box.empty()) return false;
+  for (int c = 0; c < 4; ++c) {
+    for (int r = 0; r < 4; ++r) {
+      if (!std::isfinite(affine[c][r])) return false;
+    }
+  }
+  out = transform(box, affine);
+  return std::isfinite(out.min.x) && std::isfinite(out.min.y) && std::isfinite(out.min.z) &&
+         std::isfinite(out.max.x) && std::isfinite(out.max.y) && std::isfinite(out.max.z);
+}
+
+#endif
 
 bool contains(const Aabb& box, const glm::vec3& p) noexcept {
   return box.min.x <= p.x && p.x <= box.max.x && box.min.y <= p.y && p.y <= box.max.y && box.min.z <= p.z &&

@@ -11,6 +11,7 @@
 #include <cullkit/raster/camera.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 #include <cullkit/scene/scene_motion.hpp>
+#include <cullkit/spatial/bvh.hpp>
 
 #include <gtest/gtest.h>
 
@@ -430,6 +431,54 @@ TEST(CullerMotion, BvhSahStaysBounded) {
     }
   }
   (void)rebuilt;  // whether a rebuild was needed depends on the paths; both are valid
+}
+
+// The BVH refit over moved slots: the static root is exactly the union of every object's world
+// box after each frame of motion (min/max unions are exact, so no tolerance), and with the
+// objects back at their built places the refit SAH cost is a fresh binned-SAH build's, as
+// Bvh::sah_cost() computes it in double (the refit sums float node areas in double).
+TEST(CullerMotion, BvhRefitIsExactAndItsSahMatchesAFreshBuild) {
+  const char* spec = "gen:city:n=3000,seed=4,moving=0.1";
+  Scene scene = open_scene(spec);
+  const SceneMotion motion = generate_motion(scene, motion_params(spec));
+  CullerConfig cfg;
+  cfg.clusters.enabled = false;
+  Culler culler = Culler::build(scene, cfg);
+  std::vector<ObjectId> ids;
+  for (const NodeId n : motion.nodes) ids.push_back(culler.object_of_node(n));
+  ASSERT_GT(ids.size(), 100u);
+  std::vector<glm::mat4> worlds(ids.size());
+  const auto root_matches_union = [&](int frame) {
+    Aabb all;
+    for (std::uint32_t o = 0; o < culler.object_count(); ++o) all.expand(culler.object_bounds(o));
+    std::vector<StructureNode> nodes;
+    culler.structure_nodes(0, nodes);
+    ASSERT_FALSE(nodes.empty());
+    EXPECT_TRUE(same_box(nodes[0].box, all)) << "frame " << frame;
+  };
+  for (int frame = 1; frame <= 30; ++frame) {
+    motion.apply(scene.graph, frame / 10.0);
+    scene.graph.update();
+    for (std::size_t k = 0; k < ids.size(); ++k) worlds[k] = scene.graph.world(motion.nodes[k]);
+    ASSERT_EQ(culler.set_worlds(ids, worlds), ObjectStatus::ok);
+    const UpdateStats us = culler.update();
+    ASSERT_FALSE(us.rebuilt) << "the test wants a refit tree";
+    root_matches_union(frame);
+  }
+  motion.apply(scene.graph, 0.0);
+  scene.graph.update();
+  for (std::size_t k = 0; k < ids.size(); ++k) worlds[k] = scene.graph.world(motion.nodes[k]);
+  ASSERT_EQ(culler.set_worlds(ids, worlds), ObjectStatus::ok);
+  const UpdateStats us = culler.update();
+  ASSERT_FALSE(us.rebuilt);
+  root_matches_union(0);
+  std::vector<BoxPrimitive> prims;
+  for (std::uint32_t o = 0; o < culler.object_count(); ++o) prims.push_back({o, culler.object_bounds(o)});
+  BvhConfig bc;
+  bc.max_leaf_size = cfg.leaf_size;
+  bc.intersection_cost = 0.125f;  // the culler's leaf-box cost
+  const double fresh = Bvh::build(prims, bc).sah_cost();
+  EXPECT_NEAR(us.sah_cost, fresh, 1e-5 * fresh);
 }
 
 // The BVH's two trees: objects that move stay in the static tree and are refit there, objects

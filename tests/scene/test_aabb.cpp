@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <random>
 #include <vector>
@@ -169,6 +171,59 @@ TEST(Aabb, ArvoTransformIsTightAndRoundsOutward) {
       EXPECT_TRUE(cullkit::contains(t, glm::vec3(m * glm::vec4(p, 1.0f)))) << iter;
     }
   }
+}
+
+// transform_finite() gives transform()'s box bit for bit and refuses exactly the inputs whose
+// box is not finite: a NaN or infinite entry anywhere in the matrix (the last row included), a
+// result that overflows float, an empty box.
+TEST(Aabb, TransformFiniteMatchesTransformAndRefusesNonFinite) {
+  std::mt19937 rng(8);
+  const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+  const auto same_bits = [](const Aabb& a, const Aabb& b) {
+    for (int k = 0; k < 3; ++k) {
+      if (std::bit_cast<std::uint32_t>(a.min[k]) != std::bit_cast<std::uint32_t>(b.min[k])) return false;
+      if (std::bit_cast<std::uint32_t>(a.max[k]) != std::bit_cast<std::uint32_t>(b.max[k])) return false;
+    }
+    return true;
+  };
+  for (int iter = 0; iter < 2000; ++iter) {
+    const auto pts = random_points(rng, 2, 4.0f, glm::vec3(iter % 5) * (iter % 3 == 0 ? 1e4f : 1.0f));
+    Aabb box = cullkit::aabb_from_points(pts);
+    if (iter % 10 == 0) box.max.x = box.min.x;  // Zero extent.
+    glm::mat4 m = random_affine(rng, iter % 2 == 0);
+    Aabb out;
+    ASSERT_TRUE(cullkit::transform_finite(box, m, out)) << iter;
+    const Aabb ref = cullkit::transform(box, m);
+    EXPECT_TRUE(same_bits(out, ref)) << iter;
+    // The scalar definition (Arvo's sums, then the outward pad), evaluated here independently.
+    for (int i = 0; i < 3; ++i) {
+      float lo = m[3][i], hi = m[3][i], mag = std::fabs(m[3][i]);
+      for (int j = 0; j < 3; ++j) {
+        const float a = m[j][i] * box.min[j], b = m[j][i] * box.max[j];
+        lo += a < b ? a : b;
+        hi += a < b ? b : a;
+        mag += std::max(std::fabs(a), std::fabs(b));
+      }
+      const volatile float pad = mag * 0x1p-20f;  // volatile: no fused multiply-add
+      EXPECT_EQ(ref.min[i], lo - pad) << iter;
+      EXPECT_EQ(ref.max[i], hi + pad) << iter;
+    }
+    // Any one non-finite entry is refused.
+    glm::mat4 bad = m;
+    bad[iter % 4][(iter / 4) % 4] = iter % 2 == 0 ? nan : -inf;
+    EXPECT_FALSE(cullkit::transform_finite(box, bad, out)) << iter;
+  }
+  Aabb out;
+  EXPECT_FALSE(cullkit::transform_finite(Aabb{}, glm::mat4(1.0f), out));
+  const Aabb unit{glm::vec3(-1.0f), glm::vec3(1.0f)};
+  glm::mat4 big(1.0f);
+  big[0][0] = big[1][0] = 3e38f;
+  EXPECT_FALSE(cullkit::transform_finite(unit, big, out)) << "x sums to 6e38: overflows float";
+  glm::mat4 far(1.0f);
+  far[3] = glm::vec4(3.4e38f, 0.0f, 0.0f, 1.0f);
+  EXPECT_FALSE(cullkit::transform_finite(Aabb{glm::vec3(0.0f), glm::vec3(1e38f)}, far, out))
+      << "the translation plus the reach overflows float";
+  EXPECT_TRUE(cullkit::transform_finite(unit, glm::mat4(1e30f), out));
 }
 
 TEST(Aabb, OverlapsMatchesIntervalAndSampleBruteForce) {
