@@ -53,8 +53,7 @@ struct CullUnits {
   std::vector<std::int32_t> object_mesh;      // object -> mesh index
   std::vector<std::uint32_t> object_of_node;  // node -> object or no_index
   // The per-id arrays that set_world() and update() reach at random (one entry per mover) sit on
-  // huge pages (fewer TLB misses); the matrices are cache-line aligned, so that each is one line
-  // that set_worlds() writes with streaming stores.
+  // huge pages (fewer TLB misses); the matrices are cache-line aligned, so that each is one line.
   std::vector<Aabb, HugePageAllocator<Aabb>> aabb;             // world box as of the last update()
   std::vector<Aabb, HugePageAllocator<Aabb>> local_aabb;       // local box (mesh or ObjectDesc bounds)
   std::vector<glm::mat4, HugePageAllocator<glm::mat4>> world;  // local-to-world, as of the last set_world()
@@ -230,19 +229,23 @@ struct FlatBvh {
   std::vector<std::uint64_t> triangle_prefix;         // slots + 1
   std::vector<std::uint32_t> slot_of;                 // per object id: leaf slot or no_index
   std::vector<Aabb> slot_box;                         // per slot: its object's world box (min/max)
-  std::vector<std::uint8_t> slot_dirty;               // per slot: its object moved since refit()
-  std::vector<std::uint32_t> leaf_nodes;              // leaf node indices (refit's first pass)
+  std::vector<std::uint32_t> leaf_of_slot;            // per slot: its leaf's ordinal in leaf_nodes
+  std::vector<std::uint64_t> leaf_dirty;              // bit per leaf ordinal: a slot moved since refit()
+  std::vector<std::uint32_t> leaf_nodes;              // leaf node indices, ascending (refit's first pass)
   std::vector<std::uint32_t> inner_nodes;             // inner node indices, descending (second pass)
+  std::vector<double> leaf_share;                     // per leaf ordinal: count x half area (SAH)
+  double leaf_area{0.0};                              // sum of leaf_share, kept by refit()
   double weighted_area{-1.0};                         // SAH sum: weight x area over the nodes (< 0: not yet)
   std::uint32_t dead{0};  // emptied slots (objects removed or moved out): traversals skip them
   void build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles, std::size_t ids_total);
   /// Marks object `id`'s slot as moved to world box `box`: the box goes to the slot's leaf-order
-  /// copy (one store the update loop can fetch ahead), so refit() reads boxes in slot order
-  /// instead of gathering them by id.
+  /// copy (a store the update loop fetches ahead) and its leaf is flagged, so refit() reads boxes in slot
+  /// order instead of gathering them by id.
   void mark_moved(std::uint32_t id, const Aabb& box) noexcept {
     const std::uint32_t s = slot_of[id];
     slot_box[s] = box;
-    slot_dirty[s] = 1;
+    const std::uint32_t leaf = leaf_of_slot[s];
+    leaf_dirty[leaf >> 6] |= std::uint64_t{1} << (leaf & 63u);
   }
   /// Empties the leaf slot of object `id` and forgets it (slot_of = no_index): a removed object.
   /// The slot's box can be seen by nothing (negative SoA extent, written here), and range
@@ -254,16 +257,17 @@ struct FlatBvh {
   }
   /// Live slots.
   [[nodiscard]] std::size_t live() const noexcept { return ids.size() - dead; }
-  /// Refit: rewrites the SoA boxes of moved slots from their slot boxes and every node box
-  /// bottom-up (unions of the objects' min/max boxes, as Bvh::build makes them); returns the SAH
-  /// cost (traversal cost 1, box_cost per leaf box, relative to the root's area), as
-  /// Bvh::sah_cost() computes it (node areas in float, summed in double).
+  /// Refit: rewrites the SoA boxes of the moved slots' leaves from their slot boxes and every
+  /// node box bottom-up (unions of the objects' min/max boxes, as Bvh::build makes them);
+  /// returns the SAH cost (traversal cost 1, box_cost per leaf box, relative to the root's
+  /// area), as Bvh::sah_cost() computes it (node areas in float, summed in double).
   double refit() noexcept;
   /// Calls f on every array.
   template <class F>
   void for_each_buffer(F&& f) const {
     apply_to_each(f, nodes, ids, range_begin, range_end, cx, cy, cz, ex, ey, ez);
-    apply_to_each(f, triangle_prefix, slot_of, slot_box, slot_dirty, leaf_nodes, inner_nodes);
+    apply_to_each(f, triangle_prefix, slot_of, slot_box, leaf_of_slot, leaf_dirty, leaf_nodes, inner_nodes,
+                  leaf_share);
   }
 };
 /// What the fast path counted.

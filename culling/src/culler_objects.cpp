@@ -10,10 +10,6 @@
 #include <system_error>
 #include <variant>
 
-#if defined(__SSE2__) || defined(_M_X64)
-#include <emmintrin.h>
-#endif
-
 namespace cullkit {
 namespace detail {
 namespace {
@@ -106,8 +102,8 @@ bool loose_index(CullStructure s) noexcept {
 }
 
 // Runs f(tree) on the loose octree or quadtree (nothing for other structures).
-template <class F>
-void with_loose_tree(SpatialStructures& s, F&& f) {
+template <class Structures, class F>
+void with_loose_tree(Structures& s, F&& f) {
   if (auto* t = std::get_if<LooseOctree>(&s.index)) f(*t);
   if (auto* t = std::get_if<LooseQuadtree>(&s.index)) f(*t);
 }
@@ -169,24 +165,30 @@ void apply_remove(CullerImpl& c, std::uint32_t o) {
   }
 }
 
-// Asks for the cache lines apply_move() will read first for object o (its static-tree slot).
+// Asks for the cache lines apply_move() will read first for object o: its static-tree slot
+// (BVH) or its loose-tree handle.
 void prefetch_slot(const CullerImpl& c, std::uint32_t o) noexcept {
   if (c.config.structure == CullStructure::bvh) {
     const FlatBvh& fb = c.spatial->flat_bvh;
     if (o < fb.slot_of.size()) __builtin_prefetch(&fb.slot_of[o]);
+  } else if (loose_index(c.config.structure)) {
+    __builtin_prefetch(&c.dyn.tree_ref[o]);
   }
 }
 
 // Asks for the cache lines apply_move() will write for object o: its world box and, its slot
-// index being fetched by prefetch_slot() a few moves earlier, the slot's box and flag.
+// index being fetched by prefetch_slot() a few moves earlier, the slot's box and leaf.
 void prefetch_move(const CullerImpl& c, std::uint32_t o) noexcept {
   __builtin_prefetch(&c.units.aabb[o], 1);
   if (c.config.structure == CullStructure::bvh) {
     const FlatBvh& fb = c.spatial->flat_bvh;
     if (o < fb.slot_of.size() && fb.slot_of[o] != no_index) {
       __builtin_prefetch(&fb.slot_box[fb.slot_of[o]], 1);
-      __builtin_prefetch(&fb.slot_dirty[fb.slot_of[o]], 1);
+      __builtin_prefetch(&fb.leaf_of_slot[fb.slot_of[o]]);
     }
+  } else if (loose_index(c.config.structure)) {
+    const std::uint32_t h = c.dyn.tree_ref[o];
+    if (h != no_index) with_loose_tree(*c.spatial, [&](const auto& tree) { tree.prefetch(h); });
   }
 }
 
@@ -596,37 +598,16 @@ ObjectStatus Culler::remove_object(ObjectId id) {
 namespace detail {
 namespace {
 
-// Copies a matrix into a cache-line-aligned slot with streaming stores: the whole line is
-// written, so it is not read first (set_worlds() scatters one per mover over an array larger
-// than the caches, and nothing in update() reads it back for an object without clusters).
-// The caller fences (_mm_sfence) before another thread may read the slot.
-void stream_matrix(glm::mat4& dst, const glm::mat4& src) noexcept {
-#if defined(__SSE2__) || defined(_M_X64)
-  float* const d = &dst[0][0];
-  const float* const s = &src[0][0];
-  for (int c = 0; c < 4; ++c) _mm_stream_ps(d + 4 * c, _mm_loadu_ps(s + 4 * c));
-#else
-  dst = src;
-#endif
-}
-
-}  // namespace
-
 // set_world() and set_worlds(): the matrix checked and the world box computed (transform_finite:
 // the same transform() a fresh build applies, so a moved object is culled exactly as a fresh
 // build would cull it), the move recorded. A matrix that makes the box non-finite (NaN,
 // infinity, float overflow) is refused.
-template <bool Streaming>
 ObjectStatus record_world(CullerImpl& c, ObjectId id, const glm::mat4& world) noexcept {
   DynamicState& d = c.dyn;
   if (id >= d.state.size() || d.state[id] != DynamicState::live) return ObjectStatus::invalid_id;
   Aabb box;
   if (!transform_finite(c.units.local_aabb[id], world, box)) return ObjectStatus::non_finite;
-  if constexpr (Streaming) {
-    stream_matrix(c.units.world[id], world);
-  } else {
-    c.units.world[id] = world;
-  }
+  c.units.world[id] = world;  // one cache line (HugePageAllocator aligns the array to lines)
   const bool first = d.move_stamp[id] != d.updates + 1;
   d.move_stamp[id] = d.updates + 1;               // applied by the next update()
   d.moved.push_back({id, first ? 1u : 0u, box});  // reserved one per id (repeats may grow it)
@@ -634,10 +615,11 @@ ObjectStatus record_world(CullerImpl& c, ObjectId id, const glm::mat4& world) no
   return ObjectStatus::ok;
 }
 
+}  // namespace
 }  // namespace detail
 
 ObjectStatus Culler::set_world(ObjectId id, const glm::mat4& world) {
-  return detail::record_world<false>(*impl_, id, world);
+  return detail::record_world(*impl_, id, world);
 }
 
 ObjectStatus Culler::set_worlds(std::span<const ObjectId> ids, std::span<const glm::mat4> worlds) {
@@ -652,14 +634,12 @@ ObjectStatus Culler::set_worlds(std::span<const ObjectId> ids, std::span<const g
       if (p < n) {
         __builtin_prefetch(&c.units.local_aabb[p]);
         __builtin_prefetch(&c.dyn.move_stamp[p], 1);
+        __builtin_prefetch(&c.units.world[p], 1);
       }
     }
-    const ObjectStatus s = detail::record_world<true>(c, ids[k], worlds[k]);
+    const ObjectStatus s = detail::record_world(c, ids[k], worlds[k]);
     if (s != ObjectStatus::ok && first == ObjectStatus::ok) first = s;
   }
-#if defined(__SSE2__) || defined(_M_X64)
-  _mm_sfence();  // the streamed matrices are ordered before whatever hands the Culler on
-#endif
   return first;
 }
 

@@ -13,6 +13,25 @@
 
 namespace cullkit::detail {
 
+namespace {
+
+// Surface area 2(xy + yz + zx) in double, 0 for an empty box (the root's, once per refit).
+double surface_area(const Aabb& b) noexcept {
+  if (b.empty()) return 0.0;
+  const glm::dvec3 d = glm::dvec3(b.max) - glm::dvec3(b.min);
+  return 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x);
+}
+
+// Half the surface area in float, 0 for an empty box: the per-node SAH term. Float keeps the
+// sweep cheap; the sum over the nodes is taken in double, so the cost is within ~1e-6 relative
+// of the double recomputation (it only drives the rebuild factor and UpdateStats).
+float half_area(const Aabb& b) noexcept {
+  const glm::vec3 d = b.max - b.min;
+  return b.empty() ? 0.0f : d.x * d.y + d.y * d.z + d.z * d.x;
+}
+
+}  // namespace
+
 void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles, std::size_t ids_total) {
   const std::span<const BvhNode> ns = bvh.nodes();
   const std::span<const PrimitiveId> lid = bvh.leaf_ids();
@@ -31,13 +50,24 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
   dead = 0;
   for (std::size_t i = 0; i < n; ++i) slot_of[ids[i]] = static_cast<std::uint32_t>(i);
   slot_box.assign(lb.begin(), lb.end());
-  slot_dirty.assign(n, 0);
-  // refit() refits the leaves first, then the inner nodes in descending (bottom-up) order, so
-  // neither pass branches on the node kind.
+  // refit() refits the flagged leaves first, then the inner nodes in descending (bottom-up)
+  // order, so neither pass branches on the node kind.
   leaf_nodes.clear();
   inner_nodes.clear();
+  leaf_of_slot.assign(n, 0);
   for (std::size_t k = 0; k < nodes.size(); ++k) {
-    if (nodes[k].count > 0) leaf_nodes.push_back(static_cast<std::uint32_t>(k));
+    if (nodes[k].count == 0) continue;
+    const auto leaf = static_cast<std::uint32_t>(leaf_nodes.size());
+    for (std::uint32_t i = nodes[k].first; i < nodes[k].first + nodes[k].count; ++i) leaf_of_slot[i] = leaf;
+    leaf_nodes.push_back(static_cast<std::uint32_t>(k));
+  }
+  leaf_dirty.assign((leaf_nodes.size() + 63) / 64, 0);
+  leaf_share.resize(leaf_nodes.size());
+  leaf_area = 0.0;
+  for (std::size_t j = 0; j < leaf_nodes.size(); ++j) {
+    const BvhNode& nd = nodes[leaf_nodes[j]];
+    leaf_share[j] = static_cast<double>(half_area(nd.box)) * nd.count;
+    leaf_area += leaf_share[j];
   }
   for (std::size_t k = nodes.size(); k-- > 0;) {
     if (nodes[k].count == 0) inner_nodes.push_back(static_cast<std::uint32_t>(k));
@@ -66,68 +96,58 @@ void FlatBvh::kill(std::uint32_t id) noexcept {
   cx[i] = cy[i] = cz[i] = 0.0f;
   ex[i] = ey[i] = ez[i] = -1.0f;
   slot_box[i] = Aabb{};  // empty: adds nothing to its leaf's union
-  slot_dirty[i] = 1;
+  const std::uint32_t leaf = leaf_of_slot[i];
+  leaf_dirty[leaf >> 6] |= std::uint64_t{1} << (leaf & 63u);
   slot_of[id] = no_index;
   ++dead;
 }
-
-namespace {
-
-// Surface area 2(xy + yz + zx) in double, 0 for an empty box (the root's, once per refit).
-double surface_area(const Aabb& b) noexcept {
-  if (b.empty()) return 0.0;
-  const glm::dvec3 d = glm::dvec3(b.max) - glm::dvec3(b.min);
-  return 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x);
-}
-
-// Half the surface area in float, 0 for an empty box: the per-node SAH term. Float keeps the
-// sweep cheap; the sum over the nodes is taken in double, so the cost is within ~1e-6 relative
-// of the double recomputation (it only drives the rebuild factor and UpdateStats).
-float half_area(const Aabb& b) noexcept {
-  const glm::vec3 d = b.max - b.min;
-  return b.empty() ? 0.0f : d.x * d.y + d.y * d.z + d.z * d.x;
-}
-
-}  // namespace
 
 double FlatBvh::refit() noexcept {
   if (nodes.empty()) return 0.0;
   // Node boxes are unions of the objects' own min/max boxes (slot_box, leaf order), exactly as
   // Bvh::build makes them, not of the SoA centre/extent copies, so a refit tree bounds what a
-  // fresh build bounds. Two passes, neither branching on the node kind: the leaves (a leaf is
-  // recomputed only when one of its slots moved, reading its slots' boxes in memory order, and
-  // rewriting the moved slots' SoA copies for the fast path), then the inner nodes in descending
-  // index order (preorder: both children of node k have larger indices, so this is bottom-up),
-  // always, branch-free: with movers spread over the tree most of them lie above a moved slot,
-  // and an unpredictable per-node branch costs more than the union. The SAH sum is taken in the
-  // same passes.
+  // fresh build bounds. Two passes, neither branching on the node kind. First the leaves whose
+  // bit is set (one bit per leaf, found 64 at a time with a count of trailing zeros, so
+  // unchanged leaves cost neither a load nor a mispredicted branch, and flagged ones are
+  // visited in memory order): the box from its slots' boxes, and the SoA copies of all its
+  // slots rewritten from them (the same values for the slots that did not move). Then the inner
+  // nodes in descending index order (preorder: both children of node k have larger indices, so
+  // this is bottom-up), always, branch-free: with movers spread over the tree most of them lie
+  // above a moved slot, and an unpredictable per-node branch costs more than the union. The
+  // SAH sum is taken in the same passes: unchanged leaves keep their share of it (leaf_share).
   BvhNode* const ns = nodes.data();
-  std::uint8_t* const dirty = slot_dirty.data();
   const Aabb* const sb = slot_box.data();
-  double leaf_area = 0.0, inner_area = 0.0;
-  for (const std::uint32_t k : leaf_nodes) {
-    BvhNode& nd = ns[k];
-    const std::uint32_t s0 = nd.first, s1 = nd.first + nd.count;
-    std::uint32_t changed = 0;
-    for (std::uint32_t i = s0; i < s1; ++i) changed |= dirty[i];
-    if (changed != 0) {
+  double leaf_sum = leaf_area;
+  for (std::size_t w = 0; w < leaf_dirty.size(); ++w) {
+    std::uint64_t bits = leaf_dirty[w];
+    leaf_dirty[w] = 0;
+    while (bits != 0) {
+      const std::size_t leaf = w * 64 + static_cast<std::size_t>(__builtin_ctzll(bits));
+      bits &= bits - 1;
+      BvhNode& nd = ns[leaf_nodes[leaf]];
+      leaf_sum -= leaf_share[leaf];
       // Emptied slots hold the empty box (+inf, -inf): the union skips them without a test.
       glm::vec3 lo(std::numeric_limits<float>::infinity()), hi(-std::numeric_limits<float>::infinity());
-      for (std::uint32_t i = s0; i < s1; ++i) {
+      for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
         const Aabb& b = sb[i];
         lo = glm::min(lo, b.min);
         hi = glm::max(hi, b.max);
-        if (dirty[i] == 0) continue;
-        dirty[i] = 0;
-        if (b.empty()) continue;  // emptied slot: kill() wrote its SoA marker
+        if (b.empty()) {
+          cx[i] = cy[i] = cz[i] = 0.0f;  // the emptied-slot marker kill() wrote
+          ex[i] = ey[i] = ez[i] = -1.0f;
+          continue;
+        }
         const glm::vec3 c = b.center(), e = b.half_extents();
         cx[i] = c.x, cy[i] = c.y, cz[i] = c.z, ex[i] = e.x, ey[i] = e.y, ez[i] = e.z;
       }
       nd.box.min = lo;
       nd.box.max = hi;
+      leaf_share[leaf] = static_cast<double>(half_area(nd.box)) * nd.count;
+      leaf_sum += leaf_share[leaf];
     }
-    leaf_area += static_cast<double>(half_area(nd.box)) * nd.count;
   }
+  leaf_area = leaf_sum;
+  double inner_area = 0.0;
   for (const std::uint32_t k : inner_nodes) {
     BvhNode& nd = ns[k];
     const BvhNode& a = ns[k + 1];
@@ -136,7 +156,7 @@ double FlatBvh::refit() noexcept {
     nd.box.max = glm::max(a.box.max, b.box.max);
     inner_area += static_cast<double>(half_area(nd.box));
   }
-  weighted_area = 2.0 * (inner_area + static_cast<double>(FlatBvh::box_cost) * leaf_area);
+  weighted_area = 2.0 * (inner_area + static_cast<double>(FlatBvh::box_cost) * leaf_sum);
   const double root = surface_area(nodes[0].box);
   return root > 0.0 ? weighted_area / root : static_cast<double>(nodes.size());
 }
