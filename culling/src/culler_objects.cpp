@@ -5,6 +5,8 @@
 #include "culler_impl.hpp"
 #include "spatial_structures.hpp"
 
+#include <cullkit/scene/aabb_transform_finite.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <system_error>
@@ -102,8 +104,8 @@ bool loose_index(CullStructure s) noexcept {
 }
 
 // Runs f(tree) on the loose octree or quadtree (nothing for other structures).
-template <class Structures, class F>
-void with_loose_tree(Structures& s, F&& f) {
+template <class F>
+void with_loose_tree(SpatialStructures& s, F&& f) {
   if (auto* t = std::get_if<LooseOctree>(&s.index)) f(*t);
   if (auto* t = std::get_if<LooseQuadtree>(&s.index)) f(*t);
 }
@@ -165,14 +167,11 @@ void apply_remove(CullerImpl& c, std::uint32_t o) {
   }
 }
 
-// Asks for the cache lines apply_move() will read first for object o: its static-tree slot
-// (BVH) or its loose-tree handle.
+// Asks for the cache line apply_move() will read first for object o: its static-tree slot.
 void prefetch_slot(const CullerImpl& c, std::uint32_t o) noexcept {
   if (c.config.structure == CullStructure::bvh) {
     const FlatBvh& fb = c.spatial->flat_bvh;
     if (o < fb.slot_of.size()) __builtin_prefetch(&fb.slot_of[o]);
-  } else if (loose_index(c.config.structure)) {
-    __builtin_prefetch(&c.dyn.tree_ref[o]);
   }
 }
 
@@ -186,9 +185,6 @@ void prefetch_move(const CullerImpl& c, std::uint32_t o) noexcept {
       __builtin_prefetch(&fb.slot_box[fb.slot_of[o]], 1);
       __builtin_prefetch(&fb.leaf_of_slot[fb.slot_of[o]]);
     }
-  } else if (loose_index(c.config.structure)) {
-    const std::uint32_t h = c.dyn.tree_ref[o];
-    if (h != no_index) with_loose_tree(*c.spatial, [&](const auto& tree) { tree.prefetch(h); });
   }
 }
 

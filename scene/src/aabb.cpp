@@ -1,5 +1,6 @@
 // Axis-aligned boxes: exact construction, merging, Arvo transformation and distance queries.
 #include <cullkit/scene/aabb.hpp>
+#include <cullkit/scene/aabb_transform_finite.hpp>
 
 #include <cmath>
 #include <limits>

@@ -1,6 +1,7 @@
 // AABB construction, merging, Arvo transformation, containment, overlap and distance, each
 // checked against brute force on seeded random and degenerate inputs.
 #include <cullkit/scene/aabb.hpp>
+#include <cullkit/scene/aabb_transform_finite.hpp>
 #include <cullkit/scene/obb.hpp>
 
 #include <gtest/gtest.h>

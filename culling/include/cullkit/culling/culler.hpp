@@ -44,8 +44,9 @@
 // - flat: its SoA box rewritten; nothing more.
 // - BVH: two trees culled side by side. The static tree is built over every live object and
 //   refit every update that moved or removed one of its objects: moved objects stay in their
-//   leaf slot (set_world() marks it; update() rewrites the marked slots' boxes and every node box
-//   bottom-up in one sweep, O(its nodes)), removed ones empty theirs. Movers are not split off
+//   leaf slot (update() writes the new box into the slot's leaf-order copy and flags its leaf;
+//   the refit then recomputes only the flagged leaves, with their slots' fast-path boxes, and
+//   every inner node box bottom-up, O(flagged leaves + inner nodes)), removed ones empty theirs. Movers are not split off
 //   into a tree of their own: one spread over the scene costs about half a fresh tree in SAH
 //   terms (1.6x in total), while the refit tree stays near 1.2x after 1,000 frames of 10% motion.
 //   Objects added after the build wait in a side list tested one by one and then in the moving

@@ -51,10 +51,6 @@ struct Aabb {
 /// sum_j max|m_ij * x_j|) so it also holds every box corner or inner point transformed in float
 /// (conservative; tight to ~1e-6 relative). Empty stays empty; the last row is ignored (affine).
 [[nodiscard]] Aabb transform(const Aabb& box, const glm::mat4& affine) noexcept;
-/// transform(box, affine) into `out`, true when every matrix entry and the result are finite
-/// (false for an empty box, a NaN or infinite entry, or a result that overflows float; `out` is
-/// then unspecified). The engine update path's check, taken in the same pass as the transform.
-[[nodiscard]] bool transform_finite(const Aabb& box, const glm::mat4& affine, Aabb& out) noexcept;
 /// True when p lies in the closed box.
 [[nodiscard]] bool contains(const Aabb& box, const glm::vec3& p) noexcept;
 /// True when b lies entirely inside a (closed). An empty b is inside any box; a NaN b is not.

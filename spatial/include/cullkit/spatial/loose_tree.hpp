@@ -147,14 +147,6 @@ class LooseTree {
     return UpdateStatus::ok;
   }
 
-  /// Asks for the cache lines move(handle) reads and writes first (the object's cell index and
-  /// bounds): callers moving many scattered objects issue it a few moves ahead. Any handle below
-  /// the slot count is accepted; others are ignored.
-  void prefetch(ObjectHandle handle) const noexcept {
-    if (handle >= obj_node_.size()) return;
-    __builtin_prefetch(&obj_node_[handle]);
-    __builtin_prefetch(&obj_bounds_[handle], 1);
-  }
   /// True when `handle` is a live object.
   [[nodiscard]] bool alive(ObjectHandle handle) const noexcept {
     return handle < obj_node_.size() && obj_node_[handle] != dead;
