@@ -239,8 +239,8 @@ struct FlatBvh {
   std::uint32_t dead{0};  // emptied slots (objects removed or moved out): traversals skip them
   void build(const Bvh& bvh, std::span<const std::uint32_t> object_triangles, std::size_t ids_total);
   /// Marks object `id`'s slot as moved to world box `box`: the box goes to the slot's leaf-order
-  /// copy (a store the update loop fetches ahead) and its leaf is flagged, so refit() reads boxes in slot
-  /// order instead of gathering them by id.
+  /// copy (a store the update loop fetches ahead) and its leaf is flagged, so refit() reads
+  /// boxes in slot order instead of gathering them by id.
   void mark_moved(std::uint32_t id, const Aabb& box) noexcept {
     const std::uint32_t s = slot_of[id];
     slot_box[s] = box;

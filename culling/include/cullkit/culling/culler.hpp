@@ -46,9 +46,10 @@
 //   refit every update that moved or removed one of its objects: moved objects stay in their
 //   leaf slot (update() writes the new box into the slot's leaf-order copy and flags its leaf;
 //   the refit then recomputes only the flagged leaves, with their slots' fast-path boxes, and
-//   every inner node box bottom-up, O(flagged leaves + inner nodes)), removed ones empty theirs. Movers are not split off
-//   into a tree of their own: one spread over the scene costs about half a fresh tree in SAH
-//   terms (1.6x in total), while the refit tree stays near 1.2x after 1,000 frames of 10% motion.
+//   every inner node box bottom-up, O(flagged leaves + inner nodes)), removed ones empty theirs.
+//   Movers are not split off into a tree of their own: one spread over the scene costs about
+//   half a fresh tree in SAH terms (1.6x in total), while the refit tree stays near 1.2x after
+//   1,000 frames of 10% motion.
 //   Objects added after the build wait in a side list tested one by one and then in the moving
 //   tree, a small BVH refit the same way; it is rebuilt (binned SAH over its objects and the side
 //   list) when its SAH cost exceeds bvh_rebuild_factor (1.3) times its cost right after its last
