@@ -260,7 +260,7 @@ struct FlatBvh {
   /// Refit: rewrites the SoA boxes of the moved slots' leaves from their slot boxes and every
   /// node box bottom-up (unions of the objects' min/max boxes, as Bvh::build makes them);
   /// returns the SAH cost (traversal cost 1, box_cost per leaf box, relative to the root's
-  /// area), as Bvh::sah_cost() computes it (node areas in float, summed in double).
+  /// area), as Bvh::sah_cost() computes it (in double).
   double refit() noexcept;
   /// Calls f on every array.
   template <class F>

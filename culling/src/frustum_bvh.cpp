@@ -15,19 +15,12 @@ namespace cullkit::detail {
 
 namespace {
 
-// Surface area 2(xy + yz + zx) in double, 0 for an empty box (the root's, once per refit).
-double surface_area(const Aabb& b) noexcept {
+// Half the surface area in double, 0 for an empty box: the per-node SAH term (double, so that
+// no finite box overflows; the refit is bound by memory traffic, not by this arithmetic).
+double half_area(const Aabb& b) noexcept {
   if (b.empty()) return 0.0;
   const glm::dvec3 d = glm::dvec3(b.max) - glm::dvec3(b.min);
-  return 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x);
-}
-
-// Half the surface area in float, 0 for an empty box: the per-node SAH term. Float keeps the
-// sweep cheap; the sum over the nodes is taken in double, so the cost is within ~1e-6 relative
-// of the double recomputation (it only drives the rebuild factor and UpdateStats).
-float half_area(const Aabb& b) noexcept {
-  const glm::vec3 d = b.max - b.min;
-  return b.empty() ? 0.0f : d.x * d.y + d.y * d.z + d.z * d.x;
+  return d.x * d.y + d.y * d.z + d.z * d.x;
 }
 
 }  // namespace
@@ -66,7 +59,7 @@ void FlatBvh::build(const Bvh& bvh, std::span<const std::uint32_t> object_triang
   leaf_area = 0.0;
   for (std::size_t j = 0; j < leaf_nodes.size(); ++j) {
     const BvhNode& nd = nodes[leaf_nodes[j]];
-    leaf_share[j] = static_cast<double>(half_area(nd.box)) * nd.count;
+    leaf_share[j] = half_area(nd.box) * nd.count;
     leaf_area += leaf_share[j];
   }
   for (std::size_t k = nodes.size(); k-- > 0;) {
@@ -142,7 +135,7 @@ double FlatBvh::refit() noexcept {
       }
       nd.box.min = lo;
       nd.box.max = hi;
-      leaf_share[leaf] = static_cast<double>(half_area(nd.box)) * nd.count;
+      leaf_share[leaf] = half_area(nd.box) * nd.count;
       leaf_sum += leaf_share[leaf];
     }
   }
@@ -154,10 +147,10 @@ double FlatBvh::refit() noexcept {
     const BvhNode& b = ns[nd.first];
     nd.box.min = glm::min(a.box.min, b.box.min);
     nd.box.max = glm::max(a.box.max, b.box.max);
-    inner_area += static_cast<double>(half_area(nd.box));
+    inner_area += half_area(nd.box);
   }
   weighted_area = 2.0 * (inner_area + static_cast<double>(FlatBvh::box_cost) * leaf_sum);
-  const double root = surface_area(nodes[0].box);
+  const double root = 2.0 * half_area(nodes[0].box);
   return root > 0.0 ? weighted_area / root : static_cast<double>(nodes.size());
 }
 

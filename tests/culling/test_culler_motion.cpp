@@ -436,7 +436,7 @@ TEST(CullerMotion, BvhSahStaysBounded) {
 // The BVH refit over moved slots: the static root is exactly the union of every object's world
 // box after each frame of motion (min/max unions are exact, so no tolerance), and with the
 // objects back at their built places the refit SAH cost is a fresh binned-SAH build's, as
-// Bvh::sah_cost() computes it in double (the refit sums float node areas in double).
+// Bvh::sah_cost() computes it in double (the refit keeps each leaf's share between refits).
 TEST(CullerMotion, BvhRefitIsExactAndItsSahMatchesAFreshBuild) {
   const char* spec = "gen:city:n=3000,seed=4,moving=0.1";
   Scene scene = open_scene(spec);
