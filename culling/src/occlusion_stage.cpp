@@ -144,6 +144,12 @@ void draw_object(OcclusionFrame& of, std::uint32_t o) {
   of.ctx.occluder_objects.push_back(o);  // reserved for every object: never reallocates
 }
 
+// The convex occluder of object o's inner box (CullUnits::mesh_inner_convex), or no_index.
+std::uint32_t inner_box_of(const CullUnits& u, std::uint32_t o) noexcept {
+  const std::int32_t mi = u.object_mesh[o];
+  return mi < 0 ? no_index : u.mesh_inner_convex[static_cast<std::size_t>(mi)];
+}
+
 // Draws clustered object o's inner box (CullUnits::mesh_inner_convex) as a convex occluder when
 // its projected box `r` lies wholly beyond the near plane: the eye is then outside the mesh's
 // bounding box, where a point of winding number zero sees nothing behind the inner box
@@ -151,13 +157,11 @@ void draw_object(OcclusionFrame& of, std::uint32_t o) {
 // (its clusters are still drawn, or not, on their own merits).
 void draw_inner_box(OcclusionFrame& of, std::uint32_t o, const ProjectedBox& r) {
   const CullUnits& u = of.c.units;
-  const std::int32_t mi = u.object_mesh[o];
-  if (mi < 0 || r.crosses_near || r.offscreen || !of.c.config.occlusion.inner_boxes) return;
-  const std::uint32_t k = u.mesh_inner_convex[static_cast<std::size_t>(mi)];
-  const std::uint32_t v0 = k == no_index ? 0 : u.convex_vertex_begin[k];
-  const std::uint32_t q0 = k == no_index ? 0 : u.convex_plane_begin[k];
-  if (k == no_index || !of.paying((u.convex_plane_begin[k + 1] - q0) / 3)) return;
-  const std::uint32_t v1 = u.convex_vertex_begin[k + 1], q1 = u.convex_plane_begin[k + 1];
+  const std::uint32_t k = inner_box_of(u, o);
+  if (k == no_index || r.crosses_near || r.offscreen || !of.c.config.occlusion.inner_boxes) return;
+  const std::uint32_t v0 = u.convex_vertex_begin[k], v1 = u.convex_vertex_begin[k + 1];
+  const std::uint32_t q0 = u.convex_plane_begin[k], q1 = u.convex_plane_begin[k + 1];
+  if (!of.paying((q1 - q0) / 3)) return;
   const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
   if (of.ctx.occlusion.draw_convex(of.f.view->view_projection * u.world[o],
                                    std::span<const glm::vec3>(u.convex_vertices.data() + v0, v1 - v0),
@@ -551,7 +555,7 @@ void run_occlusion_pass(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   // objects (a few planes each), then the largest units on screen.
   draw_initial_occluders(of);
   for (std::uint32_t o : vs.survivors) {
-    if (cfg.inner_boxes && u.cluster_begin[o] != u.cluster_begin[o + 1])
+    if (cfg.inner_boxes && inner_box_of(u, o) != no_index)
       draw_inner_box(of, o, project_box(vp, u.aabb[o], near_depth, w, h, mode));
   }
   const std::size_t k_first = std::min<std::size_t>(ctx.candidates.size(), cfg.max_occluders);

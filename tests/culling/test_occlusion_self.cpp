@@ -12,16 +12,16 @@
 #include <gtest/gtest.h>
 
 #include "look_view.hpp"
+#include "ray_triangle_double.hpp"
 #include "test_scenes.hpp"
 
 #include <cmath>
-#include <optional>
 #include <vector>
 
 namespace cullkit {
 namespace {
 
-// A double-sided sphere (so the backface stage would never touch it) of 32 x 16 quads: clustered.
+// A double-sided sphere (so the backface stage would never touch it) of 48 x 24 quads: clustered.
 Primitive double_sided_sphere() {
   Primitive p = make_uv_sphere(1.0f, 48, 24);
   p.double_sided = true;
@@ -43,21 +43,6 @@ Culler self_only_culler(const Scene& scene, bool self_occlusion = true) {
   cfg.occlusion.self_occlusion = self_occlusion;
   cfg.occlusion.inner_boxes = false;
   return Culler::build(scene, cfg);
-}
-
-// Nearest hit parameter of the ray o + t d (t > 0) with triangle abc (Moller-Trumbore, double).
-std::optional<double> ray_hit(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& a,
-                              const glm::dvec3& b, const glm::dvec3& c) {
-  const glm::dvec3 e1 = b - a, e2 = c - a, p = glm::cross(d, e2);
-  const double det = glm::dot(e1, p);
-  if (std::fabs(det) < 1e-300) return std::nullopt;
-  const glm::dvec3 s = o - a;
-  const double u = glm::dot(s, p) / det;
-  const glm::dvec3 q = glm::cross(s, e1);
-  const double v = glm::dot(d, q) / det;
-  if (u < 0.0 || v < 0.0 || u + v > 1.0) return std::nullopt;
-  const double t = glm::dot(e2, q) / det;
-  return t > 0.0 ? std::optional<double>(t) : std::nullopt;
 }
 
 struct Frame {
@@ -100,8 +85,7 @@ std::size_t expect_culled_triangles_hidden(const Culler& c, const Frame& f, cons
       bool hidden = false;
       for (std::size_t s = 0; s < p.triangle_count() && !hidden; ++s) {
         if (s == t || !(glm::dot(outward(s), corner(s, 0) - eye) < 0.0)) continue;
-        const std::optional<double> hit = ray_hit(eye, d, corner(s, 0), corner(s, 1), corner(s, 2));
-        hidden = hit && *hit < 1.0 - 1e-9;
+        hidden = test::ray_triangle(eye, d, corner(s, 0), corner(s, 1), corner(s, 2)) < 1.0 - 1e-9;
       }
       EXPECT_TRUE(hidden) << "culled triangle " << t << " is seen from the eye";
     }

@@ -7,6 +7,8 @@
 
 #include <gtest/gtest.h>
 
+#include "ray_triangle_double.hpp"
+
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -22,15 +24,7 @@ int crossings(const Primitive& m, const glm::dvec3& p, const glm::dvec3& d) {
   for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
     const glm::dvec3 a(m.positions[m.indices[t]]), b(m.positions[m.indices[t + 1]]),
         c(m.positions[m.indices[t + 2]]);
-    const glm::dvec3 e1 = b - a, e2 = c - a, q = glm::cross(d, e2);
-    const double det = glm::dot(e1, q);
-    if (std::fabs(det) < 1e-300) continue;
-    const glm::dvec3 s = p - a;
-    const double u = glm::dot(s, q) / det;
-    const glm::dvec3 r = glm::cross(s, e1);
-    const double v = glm::dot(d, r) / det;
-    if (u < 0.0 || v < 0.0 || u + v > 1.0) continue;
-    if (glm::dot(e2, r) / det > 0.0) ++n;
+    if (std::isfinite(test::ray_triangle(p, d, a, b, c))) ++n;
   }
   return n;
 }

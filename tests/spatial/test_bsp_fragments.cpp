@@ -9,6 +9,7 @@
 #include <cullkit/spatial/build_error.hpp>
 #include <cullkit/spatial/triangle_intersector.hpp>
 
+#include "ray_triangle_double.hpp"
 #include "spatial_test_support.hpp"
 #include "test_data.hpp"
 
@@ -53,22 +54,7 @@ Soup random_soup(std::size_t n, std::uint32_t seed, float extent = 10.0f, float 
   return s;
 }
 
-// Two-sided ray/triangle test in double (Moller-Trumbore): t > 0 or +infinity.
-double ray_triangle(const glm::dvec3& o, const glm::dvec3& d, const glm::dvec3& a, const glm::dvec3& b,
-                    const glm::dvec3& c) {
-  const glm::dvec3 e1 = b - a, e2 = c - a;
-  const glm::dvec3 p = glm::cross(d, e2);
-  const double det = glm::dot(e1, p);
-  if (det == 0.0) return std::numeric_limits<double>::infinity();
-  const glm::dvec3 s = o - a;
-  const double u = glm::dot(s, p) / det;
-  if (u < 0.0 || u > 1.0) return std::numeric_limits<double>::infinity();
-  const glm::dvec3 q = glm::cross(s, e1);
-  const double v = glm::dot(d, q) / det;
-  if (v < 0.0 || u + v > 1.0) return std::numeric_limits<double>::infinity();
-  const double t = glm::dot(e2, q) / det;
-  return t > 0.0 ? t : std::numeric_limits<double>::infinity();
-}
+using test::ray_triangle;
 
 double ray_triangle(const glm::dvec3& o, const glm::dvec3& d, const std::array<glm::vec3, 3>& v) {
   return ray_triangle(o, d, glm::dvec3(v[0]), glm::dvec3(v[1]), glm::dvec3(v[2]));
