@@ -1,12 +1,14 @@
 # Test executables: every tests/<module>/test_*.cpp is one executable and one ctest entry
 # (fast under the sanitizers), linked with all of cullkit and GoogleTest.
+# NEEDS_CLI: the test runs the built `cullkit` program, so it gets CULLKIT_CLI_PATH and builds
+# after cullkit_cli; the others do not wait for the CLI (building one test stays small).
 function(cullkit_add_test name)
-  cmake_parse_arguments(T "" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "NEEDS_CLI" "TIMEOUT" "SOURCES;LIBS" ${ARGN})
   cullkit_add_executable(${name} SOURCES ${T_SOURCES} LIBS ${T_LIBS} GTest::gtest_main)
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR}/tests/common)
   target_compile_definitions(${name} PRIVATE CULLKIT_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     CULLKIT_BINARY_DIR="${CMAKE_BINARY_DIR}")
-  if(TARGET cullkit_cli)
+  if(T_NEEDS_CLI AND TARGET cullkit_cli)
     target_compile_definitions(${name} PRIVATE CULLKIT_CLI_PATH="$<TARGET_FILE:cullkit_cli>")
     add_dependencies(${name} cullkit_cli)
   endif()
@@ -26,7 +28,16 @@ foreach(dir scene spatial raster culling oracle tools)
         continue()
       endif()
     endif()
-    cullkit_add_test(${dir}_${stem} SOURCES ${src} LIBS cullkit::cullkit)
+    # A test needs the CLI when it names CULLKIT_CLI_PATH or runs it through tools/cli_util.hpp
+    # (without the definition such a test does not compile, so a missed one cannot pass silently;
+    # re-read when the file changes: CMake reconfigures, well under a second).
+    file(READ ${src} test_text)
+    set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${src})
+    set(needs_cli "")
+    if(test_text MATCHES "CULLKIT_CLI_PATH|cli_util\\.hpp")
+      set(needs_cli NEEDS_CLI)
+    endif()
+    cullkit_add_test(${dir}_${stem} ${needs_cli} SOURCES ${src} LIBS cullkit::cullkit)
     if(dir STREQUAL "tools")
       # The CLI tests decode the PNGs the program writes (stb_image, Debian's libstb).
       target_link_libraries(${dir}_${stem} PRIVATE PkgConfig::STB)
