@@ -6,7 +6,7 @@
 //   --benchmark_report_aggregates_only=true (medians; the ratio to BruteForce is the speed-up).
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <benchmark/benchmark.h>
 

@@ -25,8 +25,8 @@
 #include <cullkit/culling/frustum.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/raster/framebuffer.hpp>  // RasterStatus
-#include <cullkit/scene/scene_generators.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>

@@ -17,7 +17,7 @@
 //   --benchmark_report_aggregates_only=true
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 #include <cullkit/scene/scene_motion.hpp>
 #include <cullkit/spatial/bvh.hpp>
 

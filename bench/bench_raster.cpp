@@ -3,7 +3,7 @@
 // 4x anti-aliased frame of the largest shared scene (ms).
 #include <cullkit/raster/depth_rasterizer.hpp>
 #include <cullkit/raster/renderer.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>

@@ -16,7 +16,7 @@
 // it cullkit is still timed and glref_ms / ratio are absent. $CULLKIT_GLREF_OUT=DIR writes both
 // pictures of each scene there (cullkit_<scene>.png, glref_<scene>.png).
 #include <cullkit/raster/renderer.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>

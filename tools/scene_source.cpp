@@ -2,7 +2,7 @@
 #include "scene_source.hpp"
 
 #include <cullkit/scene/load_error.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <filesystem>
 #include <stdexcept>

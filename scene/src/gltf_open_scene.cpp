@@ -1,5 +1,6 @@
 // open_scene(): a generator spec or a glTF file (part of cullkit::gltf, since it loads glTF).
 #include <cullkit/scene/gltf_loader.hpp>
+#include <cullkit/scene/open_scene.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 
 #include <filesystem>

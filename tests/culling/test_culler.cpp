@@ -3,7 +3,7 @@
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/camera.hpp>
 #include <cullkit/scene/mesh_generators.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <gtest/gtest.h>
 

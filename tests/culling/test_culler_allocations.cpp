@@ -5,6 +5,7 @@
 // conventions. (Its own executable: the replaced operators apply to the whole binary.)
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/camera.hpp>
+#include <cullkit/scene/open_scene.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 #include <cullkit/scene/scene_motion.hpp>
 

@@ -6,7 +6,7 @@
 // handed out twice. Also: destroying or moving a Culler with a rebuild in flight.
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/camera.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <gtest/gtest.h>
 

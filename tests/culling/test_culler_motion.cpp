@@ -9,7 +9,7 @@
 // the generated motion's determinism.
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/camera.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 #include <cullkit/scene/scene_motion.hpp>
 #include <cullkit/spatial/bvh.hpp>
 

@@ -6,7 +6,7 @@
 // traversal equals single views, and scratch does not grow after the first frame.
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/camera.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <gtest/gtest.h>
 #include <test_data.hpp>

@@ -2,7 +2,7 @@
 // Embree oracle, at object and cluster level, agree with the culler's own per-unit reasons, obey
 // H <= S and C <= H without false culls, and are not vacuous (the occlusion stage does cull).
 #include <cullkit/oracle/occlusion_meter.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <gtest/gtest.h>
 

@@ -5,7 +5,7 @@
 #include <cullkit/oracle/embree_scene.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/scene/mesh_generators.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <gtest/gtest.h>
 

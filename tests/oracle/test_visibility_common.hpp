@@ -4,8 +4,8 @@
 // clusters) and prints tightness per configuration.
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
+#include <cullkit/scene/open_scene.hpp>
 #include <cullkit/scene/scene.hpp>
-#include <cullkit/scene/scene_generators.hpp>
 
 #include <gtest/gtest.h>
 
@@ -41,8 +41,9 @@ inline std::vector<SweepCase> standard_cases(bool with_portals) {
   add("frustum/graph-obb", CullStage::frustum, CullStructure::graph, GraphVolume::obb);
   add("frustum/bvh", CullStage::frustum, CullStructure::bvh);
   add("frustum+backface/bvh", CullStage::frustum | CullStage::backface, CullStructure::bvh);
-  add("frustum+occlusion/bvh", CullStage::frustum | CullStage::occlusion, CullStructure::bvh);  // hierarchical
-  add("all/bvh", CullStage::all, CullStructure::bvh);  // hierarchical after portal and backface
+  // Hierarchical occlusion; then the same after portal and backface.
+  add("frustum+occlusion/bvh", CullStage::frustum | CullStage::occlusion, CullStructure::bvh);
+  add("all/bvh", CullStage::all, CullStructure::bvh);
   add("occlusion/flat", CullStage::occlusion, CullStructure::flat);
   add("all/graph-aabb", CullStage::all, CullStructure::graph);
   if (with_portals) {

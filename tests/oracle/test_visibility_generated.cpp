@@ -1,5 +1,7 @@
 // Zero false culls against the Embree oracle on generated city, rooms and scatter scenes, every
 // structure and stage; tightness printed.
+#include <cullkit/scene/open_scene.hpp>
+
 #include "test_visibility_common.hpp"
 
 namespace cullkit {

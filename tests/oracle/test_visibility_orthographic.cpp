@@ -2,6 +2,7 @@
 // w' = 1 / (4 - t)) and the cluster backface stage (cones against the view direction) run in
 // orthographic projections too, with zero false culls, and they do cull (not vacuous).
 #include <cullkit/raster/camera.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <array>
 #include <cmath>

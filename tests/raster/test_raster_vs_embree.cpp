@@ -1,12 +1,12 @@
 // Depth of the rasterizer against Embree rays through pixel centres: clipping cases with raw
 // triangles, and every shared scene from seeded views (contract in <cullkit/oracle/raster_check.hpp>).
 #include <cullkit/oracle/embree_scene.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <gtest/gtest.h>
 
-#include "raster_test_util.hpp"
 #include <cullkit/oracle/raster_check.hpp>
+#include "raster_test_util.hpp"
 #include "test_data.hpp"
 
 #include <nlohmann/json.hpp>

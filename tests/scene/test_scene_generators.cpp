@@ -1,6 +1,7 @@
 // Generated scenes: determinism, object counts, bounds, the rooms' cells and portals, and spec
 // parsing errors.
 #include <cullkit/scene/load_error.hpp>
+#include <cullkit/scene/open_scene.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 
 #include <gtest/gtest.h>

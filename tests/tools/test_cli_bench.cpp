@@ -4,7 +4,7 @@
 #include "test_data.hpp"
 
 #include <cullkit/culling/culler.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // `cullkit validate`: JSON fields, zero false culls on a generated scene, usage errors.
 #include <cullkit/raster/camera.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <gtest/gtest.h>
 #include <glm/glm.hpp>

@@ -3,7 +3,7 @@
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/camera.hpp>
 #include <cullkit/scene/gltf_loader.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <cstdio>
 #include <vector>

@@ -42,8 +42,5 @@ struct ScatterParams {
 /// `n` = objects, `seed`, `clustered=1`, ...). Throws LoadError on a bad spec or a count outside
 /// [1, 1,000,000].
 [[nodiscard]] Scene generate_scene(std::string_view spec);
-/// Opens "gen:NAME:..." through generate_scene() and anything else as a glTF file (defined in
-/// cullkit::gltf, the glTF component: link it, or cullkit::cullkit, to call this).
-[[nodiscard]] Scene open_scene(std::string_view source);
 
 }  // namespace cullkit
