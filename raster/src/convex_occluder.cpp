@@ -6,13 +6,12 @@
 // orientation determinant below fits a signed 128-bit integer (differences < 2^41, cross products
 // < 2^83, plane offsets and tests < 2^126).
 #include <cullkit/raster/occlusion_buffer.hpp>
+#include <cullkit/scene/weld.hpp>
 
 #include <algorithm>
-#include <array>
 #include <climits>
 #include <cmath>
 #include <cstdint>
-#include <utility>
 #include <vector>
 
 namespace cullkit {
@@ -29,7 +28,6 @@ constexpr int max_exponent_span = 16;
 
 struct IntPoint {
   std::int64_t x, y, z;
-  auto operator<=>(const IntPoint&) const = default;
 };
 
 struct IntPlane {
@@ -78,21 +76,16 @@ bool build_convex_occluder(std::span<const glm::vec3> positions, std::span<const
     return static_cast<std::int64_t>(std::ldexp(static_cast<double>(c), shift));
   };
 
-  // Weld by exact position (-0 and +0 alike: both scale to 0).
-  std::vector<std::pair<IntPoint, std::uint32_t>> keyed(indices.size());
-  for (std::size_t k = 0; k < indices.size(); ++k) {
-    const glm::vec3& p = positions[indices[k]];
-    keyed[k] = {{to_int(p.x), to_int(p.y), to_int(p.z)}, static_cast<std::uint32_t>(k)};
-  }
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<std::uint32_t> welded(indices.size());
-  std::vector<IntPoint> points;
-  for (std::size_t k = 0; k < keyed.size(); ++k) {
-    if (k == 0 || keyed[k].first != keyed[k - 1].first) {
-      points.push_back(keyed[k].first);
-      vertices.push_back(positions[indices[keyed[k].second]]);
-    }
-    welded[keyed[k].second] = static_cast<std::uint32_t>(points.size() - 1);
+  // Weld by exact position. Scaling by 2^shift is exact and order-preserving on these floats, so
+  // two corners have equal integer points exactly when their floats are equal (-0 and +0 alike:
+  // both scale to 0), and the value order of weld_corners() is the integer points' order.
+  std::vector<std::uint32_t> welded, first;
+  if (!weld_corners(positions, indices, welded, first)) return false;
+  std::vector<IntPoint> points(first.size());
+  for (std::size_t w = 0; w < first.size(); ++w) {
+    const glm::vec3& p = positions[indices[first[w]]];
+    points[w] = {to_int(p.x), to_int(p.y), to_int(p.z)};
+    vertices.push_back(p);
   }
   const auto fail = [&] {
     vertices.clear();

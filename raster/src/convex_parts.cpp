@@ -4,12 +4,12 @@
 // occlusion_convex.cpp: every point of a closed convex part is hidden, whatever else is drawn),
 // and it costs one setup per part instead of one per triangle.
 #include <cullkit/raster/occlusion_buffer.hpp>
+#include <cullkit/scene/union_find.hpp>
+#include <cullkit/scene/weld.hpp>
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdint>
-#include <numeric>
 #include <vector>
 
 namespace cullkit {
@@ -17,15 +17,6 @@ namespace {
 
 // More parts than this and the per-part setups cost about what the triangles do.
 constexpr std::size_t max_parts = 16;
-
-// Union-find root with path halving.
-std::uint32_t root(std::vector<std::uint32_t>& parent, std::uint32_t i) noexcept {
-  while (parent[i] != i) {
-    parent[i] = parent[parent[i]];
-    i = parent[i];
-  }
-  return i;
-}
 
 }  // namespace
 
@@ -43,25 +34,18 @@ bool build_convex_parts(std::span<const glm::vec3> positions, std::span<const st
     const glm::vec3& p = positions[i];
     if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) return false;
   }
-  // Weld by exact position, as build_convex_occluder() does (+ 0.0f turns -0 into +0), so that
-  // parts joined only through duplicated vertices (split normals) stay one part.
-  std::vector<std::pair<std::array<float, 3>, std::uint32_t>> keyed(indices.size());
-  for (std::size_t k = 0; k < indices.size(); ++k) {
-    const glm::vec3& p = positions[indices[k]];
-    keyed[k] = {{p.x + 0.0f, p.y + 0.0f, p.z + 0.0f}, static_cast<std::uint32_t>(k)};
-  }
-  std::sort(keyed.begin(), keyed.end());
-  std::vector<std::uint32_t> parent(triangles);
-  std::iota(parent.begin(), parent.end(), 0u);
-  for (std::size_t k = 1; k < keyed.size(); ++k) {
-    if (keyed[k].first != keyed[k - 1].first) continue;
-    const std::uint32_t a = root(parent, keyed[k].second / 3), b = root(parent, keyed[k - 1].second / 3);
-    if (a != b) parent[std::max(a, b)] = std::min(a, b);
-  }
+  // Weld by exact position, as build_convex_occluder() does, so that parts joined only through
+  // duplicated vertices (split normals) stay one part: every corner's triangle joins the
+  // triangle of the first corner at the same position.
+  std::vector<std::uint32_t> welded, first;
+  if (!weld_corners(positions, indices, welded, first)) return false;
+  DisjointSets sets(triangles);
+  for (std::size_t k = 0; k < indices.size(); ++k)
+    sets.unite(static_cast<std::uint32_t>(k / 3), first[welded[k]] / 3);
   // Parts in the order of their first triangle; each part's triangles keep their order.
   std::vector<std::uint32_t> part_of(triangles), part_roots;
   for (std::uint32_t t = 0; t < triangles; ++t) {
-    const std::uint32_t r = root(parent, t);
+    const std::uint32_t r = sets.find(t);
     const auto it = std::find(part_roots.begin(), part_roots.end(), r);
     if (it == part_roots.end()) {
       if (part_roots.size() == max_parts) return false;

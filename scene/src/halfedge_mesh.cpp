@@ -1,62 +1,14 @@
 // Halfedge construction and topology analysis. Everything is sort-based (no hashing) so the result
 // is deterministic and O(n log n) in the number of triangles.
 #include <cullkit/scene/halfedge_mesh.hpp>
+#include <cullkit/scene/union_find.hpp>
+#include <cullkit/scene/weld.hpp>
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
-#include <cstring>
 #include <numeric>
 
 namespace cullkit {
-
-namespace {
-
-/// Union-find with path halving.
-class DisjointSets {
- public:
-  explicit DisjointSets(std::size_t n) : parent_(n) { std::iota(parent_.begin(), parent_.end(), 0u); }
-  std::uint32_t find(std::uint32_t x) noexcept {
-    while (parent_[x] != x) {
-      parent_[x] = parent_[parent_[x]];
-      x = parent_[x];
-    }
-    return x;
-  }
-  void unite(std::uint32_t a, std::uint32_t b) noexcept {
-    a = find(a);
-    b = find(b);
-    if (a != b) parent_[std::max(a, b)] = std::min(a, b);
-  }
-
- private:
-  std::vector<std::uint32_t> parent_;
-};
-
-/// Bit pattern of a coordinate with -0 folded onto +0 so that welding treats them as equal.
-std::uint32_t weld_bits(float v) noexcept {
-  return std::bit_cast<std::uint32_t>(v == 0.0f ? 0.0f : v);
-}
-
-/// Maps every input vertex to a welded id (equal exact positions share an id); returns the count.
-std::uint32_t weld_by_position(std::span<const glm::vec3> positions, std::vector<std::uint32_t>& welded) {
-  std::vector<std::uint32_t> order(positions.size());
-  std::iota(order.begin(), order.end(), 0u);
-  auto key = [&](std::uint32_t i) {
-    const glm::vec3& p = positions[i];
-    return std::array<std::uint32_t, 3>{weld_bits(p.x), weld_bits(p.y), weld_bits(p.z)};
-  };
-  std::sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
-  welded.assign(positions.size(), 0);
-  std::uint32_t next = 0;
-  for (std::size_t i = 0; i < order.size(); ++i) {
-    if (i > 0 && key(order[i]) != key(order[i - 1])) ++next;
-    welded[order[i]] = next;
-  }
-  return order.empty() ? 0 : next + 1;
-}
-
-}  // namespace
 
 HalfedgeMesh HalfedgeMesh::build(std::span<const glm::vec3> positions,
                                  std::span<const std::uint32_t> indices) {
@@ -69,7 +21,9 @@ HalfedgeMesh HalfedgeMesh::build(std::span<const glm::vec3> positions,
   std::vector<std::uint32_t> raw_ids;  // sorted distinct indices when not welding
   const bool weld = !positions.empty();
   if (weld) {
-    id_bound = weld_by_position(positions, welded);
+    std::vector<std::uint32_t> first;
+    if (!weld_points(positions, welded, first)) return m;  // 2^32 or more vertices: no surface
+    id_bound = static_cast<std::uint32_t>(first.size());
   } else {
     // Compact the raw indices (they may be sparse or huge) to 0..distinct-1.
     std::vector<std::uint32_t> distinct(indices.begin(), indices.end());
