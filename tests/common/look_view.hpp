@@ -1,6 +1,6 @@
 #pragma once
 // Test support (not installed): a perspective View looking from an eye along a direction, the
-// camera the culling tests place by hand.
+// camera the culling tests place by hand, and the random cameras of the motion tests.
 #include <cullkit/culling/view.hpp>
 #include <cullkit/raster/camera.hpp>
 #include <cullkit/scene/aabb.hpp>
@@ -39,6 +39,13 @@ inline RandomLook random_look(std::mt19937& rng, const Aabb& bounds) {
   r.dir = glm::normalize(dir);
   r.diag = glm::length(ext) + 1.0f;
   return r;
+}
+
+/// A w x h perspective View of a RandomLook: up +y, vertical field of view `fovy` radians,
+/// aspect w / h, the given near and far distances (eye from the view matrix, as make_view()).
+inline View random_look_view(const RandomLook& l, float fovy, float near, float far, int w, int h) {
+  return make_view(look_at_matrix(l.eye, l.eye + l.dir, glm::vec3(0, 1, 0)),
+                   perspective_matrix(fovy, float(w) / float(h), near, far), w, h);
 }
 
 }  // namespace cullkit

@@ -24,8 +24,7 @@ namespace {
 
 View random_view(std::mt19937& rng, const Aabb& bounds) {
   const RandomLook l = random_look(rng, bounds);
-  return make_view(look_at_matrix(l.eye, l.eye + l.dir, glm::vec3(0, 1, 0)),
-                   perspective_matrix(glm::radians(60.0f), 16.0f / 9.0f, 0.5f, l.diag), 1280, 720);
+  return random_look_view(l, glm::radians(60.0f), 0.5f, l.diag, 1280, 720);
 }
 
 // Moves a fifth of the objects to random places every frame (the static tree degrades past the

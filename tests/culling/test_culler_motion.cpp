@@ -32,12 +32,13 @@ constexpr CullStructure all_structures[] = {
     CullStructure::flat,   CullStructure::graph, CullStructure::octree, CullStructure::quadtree,
     CullStructure::kdtree, CullStructure::bsp,   CullStructure::bvh};
 
+// A small view with a random field of view and far plane (the far distance drawn first).
 View random_view(std::mt19937& rng, const Aabb& bounds) {
   const RandomLook l = random_look(rng, bounds);
   std::uniform_real_distribution<float> u01(0.0f, 1.0f);
-  View v = make_view(
-      look_at_matrix(l.eye, l.eye + l.dir, glm::vec3(0, 1, 0)),
-      perspective_matrix(0.5f + u01(rng), 4.0f / 3.0f, 0.1f, l.diag * (0.1f + 0.5f * u01(rng))), 64, 48);
+  const float far = l.diag * (0.1f + 0.5f * u01(rng));
+  const float fovy = 0.5f + u01(rng);
+  View v = random_look_view(l, fovy, 0.1f, far, 64, 48);
   v.eye = l.eye;
   return v;
 }

@@ -11,8 +11,9 @@
 
 #include <gtest/gtest.h>
 
+#include "simd_identical.hpp"
+
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <random>
 #include <vector>
@@ -106,27 +107,14 @@ TEST(OcclusionPrefilter, DrawClipIsIdenticalWithAndWithoutIt) {
     const float near = size.z == 0 ? near_w : 0.25f;
     const std::vector<glm::vec4> tris =
         threshold_soup(20001, size.x, size.y, 3u + static_cast<unsigned>(size.y));
-    std::vector<std::vector<float>> depth;
-    std::vector<OccluderDrawStats> stats;
-    for (SimdLevel level : {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2, SimdLevel::avx512}) {
-      OcclusionBuffer buf;
-      ASSERT_EQ(buf.resize(size.x, size.y, level), RasterStatus::ok);
-      ASSERT_EQ(buf.begin(near, mode), RasterStatus::ok);
-      ASSERT_EQ(buf.draw_clip(tris), RasterStatus::ok);
-      depth.emplace_back(static_cast<std::size_t>(size.x) * static_cast<std::size_t>(size.y));
-      ASSERT_TRUE(buf.read_depth(depth.back()));
-      stats.push_back(buf.stats());
-    }
-    for (std::size_t k = 1; k < depth.size(); ++k) {
-      EXPECT_EQ(std::memcmp(depth[0].data(), depth[k].data(), depth[0].size() * sizeof(float)), 0) << k;
-      EXPECT_EQ(stats[k].triangles, stats[0].triangles);
-      EXPECT_EQ(stats[k].rejected, stats[0].rejected);
-      EXPECT_EQ(stats[k].clipped, stats[0].clipped);
-      EXPECT_EQ(stats[k].tiles_touched, stats[0].tiles_touched);
-    }
-    EXPECT_EQ(stats[0].triangles, 20001u);
+    std::vector<float> depth;
+    OccluderDrawStats stats;
+    ASSERT_NO_FATAL_FAILURE(test::expect_identical_at_levels(
+        tris, glm::ivec2(size), near, mode,
+        {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2, SimdLevel::avx512}, depth, stats));
+    EXPECT_EQ(stats.triangles, 20001u);
     std::size_t covered = 0;
-    for (float d : depth[0]) covered += d != std::numeric_limits<float>::infinity();
+    for (float d : depth) covered += d != std::numeric_limits<float>::infinity();
     EXPECT_GT(covered, 1000u);
   }
 }

@@ -12,6 +12,7 @@
 #include <gtest/gtest.h>
 
 #include "occlusion_exact.hpp"
+#include "simd_identical.hpp"
 
 #include <cmath>
 #include <cstring>
@@ -120,28 +121,15 @@ TEST(OcclusionSpanFill, SimdBuildsGiveIdenticalBits) {
     // 2003 triangles: the last batch is partial.
     const std::vector<glm::vec4> tris =
         adversarial_soup(2003, size.x, size.y, 11u + static_cast<unsigned>(size.x));
-    std::vector<std::vector<float>> depth;
-    std::vector<OccluderDrawStats> stats;
-    for (SimdLevel level : {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2}) {
-      OcclusionBuffer buf;
-      ASSERT_EQ(buf.resize(size.x, size.y, level), RasterStatus::ok);
-      ASSERT_EQ(buf.begin(near_w), RasterStatus::ok);
-      ASSERT_EQ(buf.draw_clip(tris), RasterStatus::ok);
-      depth.emplace_back(static_cast<std::size_t>(size.x) * static_cast<std::size_t>(size.y));
-      ASSERT_TRUE(buf.read_depth(depth.back()));
-      stats.push_back(buf.stats());
-    }
-    for (std::size_t k = 1; k < depth.size(); ++k) {
-      EXPECT_EQ(std::memcmp(depth[0].data(), depth[k].data(), depth[0].size() * sizeof(float)), 0) << k;
-      EXPECT_EQ(stats[k].triangles, stats[0].triangles);
-      EXPECT_EQ(stats[k].rejected, stats[0].rejected);
-      EXPECT_EQ(stats[k].clipped, stats[0].clipped);
-      EXPECT_EQ(stats[k].tiles_touched, stats[0].tiles_touched);
-    }
-    EXPECT_EQ(stats[0].triangles, 2003u);
+    std::vector<float> depth;
+    OccluderDrawStats stats;
+    ASSERT_NO_FATAL_FAILURE(test::expect_identical_at_levels(
+        tris, size, near_w, OcclusionProjection::perspective,
+        {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2}, depth, stats));
+    EXPECT_EQ(stats.triangles, 2003u);
     std::size_t covered = 0;
-    for (float d : depth[0]) covered += d != inf;
-    EXPECT_GT(covered, depth[0].size() / 4) << size.x;
+    for (float d : depth) covered += d != inf;
+    EXPECT_GT(covered, depth.size() / 4) << size.x;
   }
 }
 
