@@ -4,6 +4,7 @@
 #include "occlusion_prefilter.hpp"
 #include "occlusion_setup.hpp"
 #include "occlusion_setup_math.hpp"
+#include "occlusion_tile_clear.hpp"
 
 #include <cullkit/raster/depth_rasterizer.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
@@ -270,21 +271,12 @@ RasterStatus OcclusionBuffer::begin(float near, OcclusionProjection mode) {
 }
 
 void OcclusionBuffer::clear_tile(std::size_t tile) noexcept {
-  // In-screen pixels empty (0); pixels of the edge tiles beyond the requested size +inf, so that
-  // they never lower a tile's minimum (queries never read them directly).
+  // In-screen pixels empty (0), those of edge tiles beyond the requested size +inf (queries
+  // never read them directly); the span-fill kernels clear with the same function.
+  static_assert(tile_size == 8 && tile_pixels == 64, "clear_tile_pixels() writes 8 x 8 tiles");
   const int tx = static_cast<int>(tile % static_cast<std::size_t>(tiles_x_));
   const int ty = static_cast<int>(tile / static_cast<std::size_t>(tiles_x_));
-  float* p = inverse_depth_.data() + tile * tile_pixels;
-  if ((tx + 1) * tile_size <= width_ && (ty + 1) * tile_size <= height_) {
-    std::fill(p, p + tile_pixels, 0.0f);
-  } else {
-    for (int y = 0; y < tile_size; ++y) {
-      for (int x = 0; x < tile_size; ++x) {
-        const bool inside = tx * tile_size + x < width_ && ty * tile_size + y < height_;
-        p[y * tile_size + x] = inside ? 0.0f : inf;
-      }
-    }
-  }
+  detail::clear_tile_pixels(inverse_depth_.data() + tile * tile_pixels, tx, ty, width_, height_);
   tile_dirty_[tile] = 1;
 }
 

@@ -22,6 +22,8 @@
 // kernel body (occlusion_span_fill_kernel.hpp) is compiled once per instruction set over a lane
 // type with IEEE float operations only (no FMA, raster builds with -ffp-contract=off), so every
 // build writes the same bits.
+#include "occlusion_tile_clear.hpp"
+
 #include <glm/glm.hpp>
 
 #include <cstdint>

@@ -163,13 +163,9 @@ OcclusionSpanFillResult span_fill(const glm::vec4* v, int count, const Occlusion
         float* tile = tg.inverse_depth + t * 64;
         const V xs = V::ramp(static_cast<float>(tx * 8));
         if (tg.tile_dirty[t] == 0) {
-          // First write of the frame to this tile (begin() clears lazily): empty (0) inside the
-          // buffer, +inf beyond its requested size, as OcclusionBuffer::clear_tile writes it.
-          const M inside_x = lt(xs, V::splat(W));
-          for (int row = 0; row < 8; ++row) {
-            const M inside = mand(inside_x, lt(V::splat(static_cast<float>(ty * 8 + row)), V::splat(H)));
-            select(inside, zero, V::splat(__builtin_inff())).store(tile + 8 * row);
-          }
+          // First write of the frame to this tile (begin() clears lazily), as
+          // OcclusionBuffer::clear_tile writes it.
+          clear_tile_pixels(tile, tx, ty, tg.width, tg.height);
           tg.tile_dirty[t] = 1;
         }
         const V px = plane_p * xs;
