@@ -17,6 +17,7 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 #include <test_data.hpp>
+#include "box_in_view.hpp"
 #include "look_view.hpp"
 
 #include <algorithm>
@@ -41,24 +42,6 @@ View random_view(std::mt19937& rng, const Aabb& bounds) {
   View v = random_look_view(l, fovy, 0.1f, far, 64, 48);
   v.eye = l.eye;
   return v;
-}
-
-// A point of the box strictly inside the clip volume proves the box is visible (5^3 lattice).
-bool box_definitely_visible(const View& view, const Aabb& box) {
-  if (box.empty()) return false;
-  const float zmin = ndc_z_min(view.depth);
-  for (int i = 0; i < 5; ++i) {
-    for (int j = 0; j < 5; ++j) {
-      for (int k = 0; k < 5; ++k) {
-        const glm::vec3 p = box.min + glm::vec3(float(i), float(j), float(k)) / 4.0f * (box.max - box.min);
-        const glm::vec4 c = view.view_projection * glm::vec4(p, 1.0f);
-        if (!(c.w > 0.0f)) continue;
-        const float m = 0.999f * c.w;
-        if (std::fabs(c.x) < m && std::fabs(c.y) < m && c.z < m && c.z > zmin * m) return true;
-      }
-    }
-  }
-  return false;
 }
 
 bool same_box(const Aabb& a, const Aabb& b) {
@@ -189,7 +172,7 @@ void run_motion(CullStructure structure, const char* spec, int frames, int views
         visible_total += fresh_kept;
         if (!kept) {
           ASSERT_FALSE(fresh_kept) << "culls object " << o << " that a fresh build keeps, frame " << frame;
-          ASSERT_FALSE(box_definitely_visible(view, transform(truth.local[o], truth.world[o])))
+          ASSERT_FALSE(test::box_definitely_visible(view, transform(truth.local[o], truth.world[o])))
               << "culls object " << o << " with a point in the view volume, frame " << frame;
         } else if (!fresh_kept) {
           ++extra;

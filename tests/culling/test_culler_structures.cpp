@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 #include <test_data.hpp>
 
+#include "box_in_view.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -51,27 +53,6 @@ View random_view(std::mt19937& rng, const Aabb& bounds, int index) {
   View v = make_view(look_at_matrix(eye, eye + dir, up), proj, 64, 48);
   v.eye = eye;
   return v;
-}
-
-// Independent reference: a point of the box strictly inside the clip volume (with a small margin
-// against rounding) proves that the box intersects the view volume. Samples a 5x5x5 lattice of
-// the box, which includes its corners and centre.
-bool box_definitely_visible(const View& view, const Aabb& box) {
-  if (box.empty()) return false;
-  const float zmin = ndc_z_min(view.depth);
-  for (int i = 0; i < 5; ++i) {
-    for (int j = 0; j < 5; ++j) {
-      for (int k = 0; k < 5; ++k) {
-        const glm::vec3 t(float(i) / 4.0f, float(j) / 4.0f, float(k) / 4.0f);
-        const glm::vec3 p = box.min + t * (box.max - box.min);
-        const glm::vec4 c = view.view_projection * glm::vec4(p, 1.0f);
-        if (!(c.w > 0.0f)) continue;
-        const float m = 0.999f * c.w;
-        if (std::fabs(c.x) < m && std::fabs(c.y) < m && c.z < m && c.z > zmin * m) return true;
-      }
-    }
-  }
-  return false;
 }
 
 struct SceneCase {
@@ -122,7 +103,7 @@ TEST(CullerStructures, NeverCullsWhatFlatOrBruteForceKeeps) {
       ASSERT_EQ(flat.cull(view, flat_ctx, {ref, {}}), CullStatus::ok);
       std::vector<char> must_see(n, 0);
       for (std::uint32_t o = 0; o < n; ++o) {
-        must_see[o] = box_definitely_visible(view, flat.object_bounds(o)) ? 1 : 0;
+        must_see[o] = test::box_definitely_visible(view, flat.object_bounds(o)) ? 1 : 0;
         // The brute-force reference itself is conservative.
         if (must_see[o]) {
           const Aabb& b = flat.object_bounds(o);
