@@ -140,6 +140,19 @@ struct Image {
   }
 };
 
+/// Pixels whose colour (RGB) differs between two images of the same size, from row `first_row`
+/// down (the CLI's counter text above row 120 holds timings that differ from run to run); the
+/// sum of the sizes when the sizes differ.
+inline std::size_t differing_pixels(const Image& a, const Image& b, int first_row = 120) {
+  if (a.rgba.size() != b.rgba.size()) return a.rgba.size() + b.rgba.size();
+  std::size_t n = 0;
+  for (std::size_t i = static_cast<std::size_t>(first_row) * 4u * static_cast<std::size_t>(a.width);
+       i + 3 < a.rgba.size(); i += 4) {
+    n += a.rgba[i] != b.rgba[i] || a.rgba[i + 1] != b.rgba[i + 1] || a.rgba[i + 2] != b.rgba[i + 2];
+  }
+  return n;
+}
+
 /// Decodes a PNG fully with stb_image (fails the test when it cannot).
 inline Image decode_png(const std::filesystem::path& p) {
   Image img;

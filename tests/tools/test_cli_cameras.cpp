@@ -164,16 +164,6 @@ TEST(CliCameras, ValidateBenchAndDemoUseTheCamera) {
   EXPECT_NE(r.out.find(eye), std::string::npos) << r.out;
 }
 
-// Pixels whose colour differs, below the counter text (timings differ from run to run).
-std::size_t differing_pixels(const cullkit::test::Image& a, const cullkit::test::Image& b) {
-  if (a.rgba.size() != b.rgba.size()) return a.rgba.size() + b.rgba.size();
-  std::size_t n = 0;
-  for (std::size_t i = 120u * 4u * static_cast<std::size_t>(a.width); i + 3 < a.rgba.size(); i += 4) {
-    n += a.rgba[i] != b.rgba[i] || a.rgba[i + 1] != b.rgba[i + 1] || a.rgba[i + 2] != b.rgba[i + 2];
-  }
-  return n;
-}
-
 // The default bird's-eye view of a city scaled to about 9e6 m across looks like the unscaled one
 // (it used to fail: its look-at target, 1 m below the eye, collapsed onto the eye in float).
 TEST(CliCameras, BirdsEyeViewAtAnyScale) {

@@ -102,17 +102,6 @@ TEST(CliRender, ExplicitCameraViewsAndStructures) {
   EXPECT_EQ(png_size(png), std::make_pair(256, 160));
 }
 
-// Pixels whose colour differs between two images of the same size, below row 120: the counter
-// text above it holds timings that differ from run to run.
-std::size_t differing_pixels(const cullkit::test::Image& a, const cullkit::test::Image& b) {
-  if (a.rgba.size() != b.rgba.size()) return a.rgba.size() + b.rgba.size();
-  std::size_t n = 0;
-  for (std::size_t i = 120u * 4u * static_cast<std::size_t>(a.width); i + 3 < a.rgba.size(); i += 4) {
-    n += a.rgba[i] != b.rgba[i] || a.rgba[i + 1] != b.rgba[i + 1] || a.rgba[i + 2] != b.rgba[i + 2];
-  }
-  return n;
-}
-
 // The bird's-eye `cells` overlay draws the index's nodes, and `occluders` the occluders the
 // occlusion stage drew: each changes the picture exactly when there is something to draw.
 TEST(CliRender, CellsAndOccluderOverlaysChangeThePicture) {
