@@ -3,6 +3,7 @@
 #include <cullkit/scene/mesh_generators.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 
+#include "generator_mesh.hpp"
 #include "generator_random.hpp"
 
 #include <algorithm>
@@ -31,14 +32,6 @@ Primitive make_setback_tower() {
   return base;
 }
 
-Mesh single(std::string name, Primitive p, glm::vec4 colour) {
-  p.base_color = colour;
-  Mesh m;
-  m.name = std::move(name);
-  m.primitives.push_back(std::move(p));
-  return m;
-}
-
 }  // namespace
 
 Scene generate_city(const CityParams& params) {
@@ -57,11 +50,12 @@ Scene generate_city(const CityParams& params) {
   // Unit box with its base at y = 0 so that scale.y is the building height.
   Primitive unit = make_box(glm::vec3(0.5f));
   for (glm::vec3& p : unit.positions) p.y += 0.5f;
-  const std::int32_t box = scene.add_mesh(single("building", unit, {0.75f, 0.72f, 0.68f, 1.0f}));
-  const std::int32_t tower =
-      scene.add_mesh(single("tower", make_setback_tower(), {0.6f, 0.66f, 0.75f, 1.0f}));
-  const std::int32_t ground_mesh =
-      scene.add_mesh(single("ground", make_box(glm::vec3(0.5f)), {0.3f, 0.3f, 0.32f, 1.0f}));
+  const std::int32_t box =
+      scene.add_mesh(detail::single_primitive_mesh("building", unit, {0.75f, 0.72f, 0.68f, 1.0f}));
+  const std::int32_t tower = scene.add_mesh(
+      detail::single_primitive_mesh("tower", make_setback_tower(), {0.6f, 0.66f, 0.75f, 1.0f}));
+  const std::int32_t ground_mesh = scene.add_mesh(
+      detail::single_primitive_mesh("ground", make_box(glm::vec3(0.5f)), {0.3f, 0.3f, 0.32f, 1.0f}));
 
   const std::size_t n = params.objects;
   const auto side = static_cast<std::size_t>(std::ceil(std::sqrt(static_cast<double>(n))));

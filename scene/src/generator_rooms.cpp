@@ -5,6 +5,7 @@
 #include <cullkit/scene/mesh_generators.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 
+#include "generator_mesh.hpp"
 #include "generator_random.hpp"
 
 #include <algorithm>
@@ -18,14 +19,6 @@
 namespace cullkit {
 
 namespace {
-
-Mesh single(std::string name, Primitive p, glm::vec4 colour) {
-  p.base_color = colour;
-  Mesh m;
-  m.name = std::move(name);
-  m.primitives.push_back(std::move(p));
-  return m;
-}
 
 void append(Primitive& dst, Primitive src, glm::vec3 offset) {
   const auto base = static_cast<std::uint32_t>(dst.positions.size());
@@ -156,14 +149,18 @@ Scene generate_rooms(const RoomsParams& params) {
   Scene scene;
   Primitive unit = make_box(glm::vec3(0.5f));
   for (glm::vec3& p : unit.positions) p += glm::vec3(0.5f);  // unit cube [0,1]^3: scale = size
-  const std::int32_t wall_mesh = scene.add_mesh(single("wall", unit, {0.85f, 0.83f, 0.78f, 1.0f}));
+  const std::int32_t wall_mesh =
+      scene.add_mesh(detail::single_primitive_mesh("wall", unit, {0.85f, 0.83f, 0.78f, 1.0f}));
   Primitive crate = make_box(glm::vec3(0.5f));
   for (glm::vec3& p : crate.positions) p.y += 0.5f;
-  const std::int32_t cabinet_mesh = scene.add_mesh(single("cabinet", crate, {0.55f, 0.4f, 0.3f, 1.0f}));
-  const std::int32_t table_mesh = scene.add_mesh(single("table", make_table(), {0.6f, 0.45f, 0.3f, 1.0f}));
+  const std::int32_t cabinet_mesh =
+      scene.add_mesh(detail::single_primitive_mesh("cabinet", crate, {0.55f, 0.4f, 0.3f, 1.0f}));
+  const std::int32_t table_mesh =
+      scene.add_mesh(detail::single_primitive_mesh("table", make_table(), {0.6f, 0.45f, 0.3f, 1.0f}));
   Primitive ball = make_uv_sphere(0.5f, 12, 6);
   for (glm::vec3& p : ball.positions) p.y += 0.5f;
-  const std::int32_t lamp_mesh = scene.add_mesh(single("lamp", ball, {0.95f, 0.9f, 0.6f, 1.0f}));
+  const std::int32_t lamp_mesh =
+      scene.add_mesh(detail::single_primitive_mesh("lamp", ball, {0.95f, 0.9f, 0.6f, 1.0f}));
 
   scene.graph.reserve(params.objects + R + 1);
   scene.cells.resize(R);

@@ -4,6 +4,7 @@
 #include <cullkit/scene/mesh_generators.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 
+#include "generator_mesh.hpp"
 #include "generator_random.hpp"
 
 #include <algorithm>
@@ -14,14 +15,6 @@
 namespace cullkit {
 
 namespace {
-
-Mesh single(std::string name, Primitive p, glm::vec4 colour) {
-  p.base_color = colour;
-  Mesh m;
-  m.name = std::move(name);
-  m.primitives.push_back(std::move(p));
-  return m;
-}
 
 struct Instance {
   glm::vec3 position;
@@ -47,12 +40,15 @@ Scene generate_scatter(const ScatterParams& params) {
 
   Scene scene;
   std::int32_t meshes[4];
-  meshes[0] = scene.add_mesh(single("sphere", make_uv_sphere(0.5f, 16, 8), {0.8f, 0.3f, 0.3f, 1.0f}));
-  meshes[1] = scene.add_mesh(single("torus", make_torus(0.4f, 0.12f, 24, 12), {0.3f, 0.7f, 0.3f, 1.0f}));
-  meshes[2] = scene.add_mesh(single("box", make_box(glm::vec3(0.35f)), {0.3f, 0.4f, 0.8f, 1.0f}));
+  meshes[0] = scene.add_mesh(
+      detail::single_primitive_mesh("sphere", make_uv_sphere(0.5f, 16, 8), {0.8f, 0.3f, 0.3f, 1.0f}));
+  meshes[1] = scene.add_mesh(
+      detail::single_primitive_mesh("torus", make_torus(0.4f, 0.12f, 24, 12), {0.3f, 0.7f, 0.3f, 1.0f}));
+  meshes[2] = scene.add_mesh(
+      detail::single_primitive_mesh("box", make_box(glm::vec3(0.35f)), {0.3f, 0.4f, 0.8f, 1.0f}));
   Primitive ico = make_platonic(PlatonicSolid::icosahedron);
   for (glm::vec3& p : ico.positions) p *= 0.5f;
-  meshes[3] = scene.add_mesh(single("icosahedron", ico, {0.8f, 0.7f, 0.2f, 1.0f}));
+  meshes[3] = scene.add_mesh(detail::single_primitive_mesh("icosahedron", ico, {0.8f, 0.7f, 0.2f, 1.0f}));
 
   // Cluster centres (clustered mode): about 500 objects per cluster, sigma 2-8% of the cube.
   struct Cluster {
