@@ -99,6 +99,21 @@ inline CliResult run_cli(const std::string& args, const TempDir& dir) {
   return r;
 }
 
+/// Runs `cullkit ARGS` with stdout read through a pipe and stderr dropped (no scratch files;
+/// `err` stays empty).
+inline CliResult run_cli_stdout(const std::string& args) {
+  const std::string cmd = std::string("'") + CULLKIT_CLI_PATH + "' " + args + " 2>/dev/null";
+  CliResult r;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  if (pipe == nullptr) return r;
+  char buf[4096];
+  std::size_t n = 0;
+  while ((n = std::fread(buf, 1, sizeof buf, pipe)) > 0) r.out.append(buf, n);
+  const int status = pclose(pipe);
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
 /// Number of lines in a string (a final line without '\n' counts).
 inline std::size_t line_count(const std::string& s) {
   std::size_t n = 0;

@@ -2,36 +2,21 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "cli_util.hpp"
 #include "test_data.hpp"
 
-#include <sys/wait.h>
-
-#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(CULLKIT_CLI_PATH) + " " + args + " 2>/dev/null";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  char buf[4096];
-  while (std::fgets(buf, sizeof buf, p) != nullptr) out += buf;
-  const int status = pclose(p);
-  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
-}
+using cullkit::test::run_cli_stdout;
 
 TEST(CliRaster, FillRateJson) {
   CULLKIT_REQUIRE_SHARED_DATA(data);
-  const auto r =
-      run("raster " + (data / "bench" / "tri-large-10k.f32").string() + " --size 256x128 --threads 1 --json");
+  const auto r = run_cli_stdout("raster " + (data / "bench" / "tri-large-10k.f32").string() +
+                                " --size 256x128 --threads 1 --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["triangles"], 10000);
@@ -44,8 +29,8 @@ TEST(CliRaster, FillRateJson) {
 
 TEST(CliRaster, OcclusionFillRateJson) {
   CULLKIT_REQUIRE_SHARED_DATA(data);
-  const auto r =
-      run("raster " + (data / "bench" / "tri-large-10k.f32").string() + " --size 256x128 --occlusion --json");
+  const auto r = run_cli_stdout("raster " + (data / "bench" / "tri-large-10k.f32").string() +
+                                " --size 256x128 --occlusion --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["triangles"], 10000);
@@ -53,9 +38,10 @@ TEST(CliRaster, OcclusionFillRateJson) {
   EXPECT_EQ(j["threads"], 1);
   EXPECT_GT(j["mtris_per_s"].get<double>(), 0.0);
   // The occlusion buffer's side limit is a usage error.
-  EXPECT_EQ(
-      run("raster " + (data / "bench" / "tri-large-10k.f32").string() + " --size 5000x64 --occlusion").code,
-      2);
+  EXPECT_EQ(run_cli_stdout("raster " + (data / "bench" / "tri-large-10k.f32").string() +
+                           " --size 5000x64 --occlusion")
+                .code,
+            2);
 }
 
 TEST(CliRaster, FillRateWorksWithoutSharedData) {
@@ -66,13 +52,13 @@ TEST(CliRaster, FillRateWorksWithoutSharedData) {
     const float v[24] = {-1, -1, 0, 1, 1, -1, 0, 1, 1, 1, 0, 1, -1, -1, 0, 1, 1, 1, 0, 1, -1, 1, 0, 1};
     f.write(reinterpret_cast<const char*>(v), sizeof v);
   }
-  const auto r = run("raster " + path.string() + " --size 64x32 --json");
+  const auto r = run_cli_stdout("raster " + path.string() + " --size 64x32 --json");
   ASSERT_EQ(r.code, 0) << r.out;
   EXPECT_EQ(nlohmann::json::parse(r.out)["triangles"], 2);
 }
 
 TEST(CliRaster, CompareEmbreeJson) {
-  const auto r = run("raster gen:city:n=40,seed=2 --compare-embree --views 2 --size 96x64 --json");
+  const auto r = run_cli_stdout("raster gen:city:n=40,seed=2 --compare-embree --views 2 --size 96x64 --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["views"], 2);
@@ -83,15 +69,15 @@ TEST(CliRaster, CompareEmbreeJson) {
 }
 
 TEST(CliRaster, ExitCodes) {
-  EXPECT_EQ(run("raster /nonexistent/file.f32 --size 64x64").code, 1);
+  EXPECT_EQ(run_cli_stdout("raster /nonexistent/file.f32 --size 64x64").code, 1);
   const auto bad = std::filesystem::temp_directory_path() / "cullkit_cli_raster_bad.f32";
   {
     std::ofstream f(bad, std::ios::binary);
     f << "12345";
   }
-  EXPECT_EQ(run("raster " + bad.string()).code, 1);
-  EXPECT_EQ(run("raster " + bad.string() + " --size 0x10").code, 2);
-  EXPECT_EQ(run("raster").code, 2);
+  EXPECT_EQ(run_cli_stdout("raster " + bad.string()).code, 1);
+  EXPECT_EQ(run_cli_stdout("raster " + bad.string() + " --size 0x10").code, 2);
+  EXPECT_EQ(run_cli_stdout("raster").code, 2);
 }
 
 }  // namespace

@@ -6,38 +6,23 @@
 #include <glm/glm.hpp>
 #include <nlohmann/json.hpp>
 
+#include "cli_util.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
-#include <array>
-#include <cstdio>
-#include <memory>
 #include <string>
-
-#include <sys/wait.h>
 
 namespace {
 
-struct Result {
-  int code;
-  std::string out;
-};
-
-Result run(const std::string& args) {
-  const std::string cmd = std::string(CULLKIT_CLI_PATH) + " " + args + " 2>/dev/null";
-  std::unique_ptr<FILE, int (*)(FILE*)> pipe(popen(cmd.c_str(), "r"), pclose);
-  std::string out;
-  std::array<char, 4096> buf{};
-  while (fgets(buf.data(), static_cast<int>(buf.size()), pipe.get()) != nullptr) out += buf.data();
-  const int status = pclose(pipe.release());
-  return {WEXITSTATUS(status), out};
-}
+using Result = cullkit::test::CliResult;
+using cullkit::test::run_cli_stdout;
 
 TEST(CliValidate, JsonFieldsAndNoFalseCulls) {
-  const Result r =
-      run("validate gen:rooms:n=300,seed=2 --views 12 --seed 3 --size 64x48 --cull "
-          "frustum,portal,occlusion,backface --structure graph --json");
+  const Result r = run_cli_stdout(
+      "validate gen:rooms:n=300,seed=2 --views 12 --seed 3 --size 64x48 --cull "
+      "frustum,portal,occlusion,backface --structure graph --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   ASSERT_TRUE(j.contains("per_view"));
@@ -63,8 +48,8 @@ TEST(CliValidate, JsonFieldsAndNoFalseCulls) {
 // reported one and the node lists against the culling invariants, and the nodes of a file
 // written by `cullkit gen` against the same scene loaded from that file.
 TEST(CliValidate, JsonCameraAndNodesPerView) {
-  const Result r =
-      run("validate gen:city:n=300,seed=4 --views 6 --seed 2 --size 80x60 --cull frustum,occlusion --json");
+  const Result r = run_cli_stdout(
+      "validate gen:city:n=300,seed=4 --views 6 --seed 2 --size 80x60 --cull frustum,occlusion --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["node_indices"], "cullkit gen");
@@ -99,8 +84,9 @@ TEST(CliValidate, JsonCameraAndNodesPerView) {
 
 TEST(CliValidate, NodeIndicesFollowTheGltfFile) {
   const std::string file = std::string(CULLKIT_BINARY_DIR) + "/validate-nodes.glb";
-  ASSERT_EQ(run("gen rooms:n=200,seed=5 --out '" + file + "'").code, 0);
-  const Result r = run("validate '" + file + "' --views 4 --size 64x48 --cull frustum,portal --json");
+  ASSERT_EQ(run_cli_stdout("gen rooms:n=200,seed=5 --out '" + file + "'").code, 0);
+  const Result r =
+      run_cli_stdout("validate '" + file + "' --views 4 --size 64x48 --cull frustum,portal --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["node_indices"], "gltf");
@@ -120,7 +106,8 @@ TEST(CliValidate, NodeIndicesFollowTheGltfFile) {
   EXPECT_GT(total, 0u);
   // The generated scene and the file hold the same objects: where a view is the same, the
   // oracle sees the same glTF nodes in both.
-  const Result g = run("validate gen:rooms:n=200,seed=5 --views 4 --size 64x48 --cull frustum,portal --json");
+  const Result g =
+      run_cli_stdout("validate gen:rooms:n=200,seed=5 --views 4 --size 64x48 --cull frustum,portal --json");
   ASSERT_EQ(g.code, 0);
   const nlohmann::json gj = nlohmann::json::parse(g.out);
   std::size_t same_views = 0;
@@ -185,8 +172,8 @@ std::pair<Share, Share> check_shares(const nlohmann::json& j) {
 }
 
 TEST(CliValidate, OcclusionShareObjects) {
-  const Result r =
-      run("validate gen:city:n=1500,seed=3 --views 12 --seed 2 --size 96x64 --cull frustum,occlusion --json");
+  const Result r = run_cli_stdout(
+      "validate gen:city:n=1500,seed=3 --views 12 --seed 2 --size 96x64 --cull frustum,occlusion --json");
   ASSERT_EQ(r.code, 0) << r.out;
   const nlohmann::json j = nlohmann::json::parse(r.out);
   const auto [objects, clusters] = check_shares(j);
@@ -204,10 +191,10 @@ TEST(CliValidate, OcclusionShareObjects) {
 }
 
 TEST(CliValidate, OcclusionShareClusters) {
-  const Result r =
-      run("validate gen:scatter:n=600,seed=9,clustered=1 --views 10 --seed 4 --size 96x64 --cull "
-          "frustum,occlusion "
-          "--json");
+  const Result r = run_cli_stdout(
+      "validate gen:scatter:n=600,seed=9,clustered=1 --views 10 --seed 4 --size 96x64 --cull "
+      "frustum,occlusion "
+      "--json");
   ASSERT_EQ(r.code, 0) << r.out;
   const auto [objects, clusters] = check_shares(nlohmann::json::parse(r.out));
   EXPECT_GT(clusters.survivors, 0);
@@ -217,14 +204,15 @@ TEST(CliValidate, OcclusionShareClusters) {
 }
 
 TEST(CliValidate, UsageErrors) {
-  EXPECT_EQ(run("validate gen:city:n=50 --cull frustum,bogus").code, 2);
-  EXPECT_EQ(run("validate gen:city:n=50 --structure nonsense").code, 2);
-  EXPECT_EQ(run("validate gen:city:n=50 --size 0x5").code, 2);
-  EXPECT_EQ(run("validate /nonexistent/file.gltf").code, 1);
+  EXPECT_EQ(run_cli_stdout("validate gen:city:n=50 --cull frustum,bogus").code, 2);
+  EXPECT_EQ(run_cli_stdout("validate gen:city:n=50 --structure nonsense").code, 2);
+  EXPECT_EQ(run_cli_stdout("validate gen:city:n=50 --size 0x5").code, 2);
+  EXPECT_EQ(run_cli_stdout("validate /nonexistent/file.gltf").code, 1);
 }
 
 TEST(CliValidate, TextOutput) {
-  const Result r = run("validate gen:city:n=200,seed=1 --views 4 --size 48x32 --cull frustum,occlusion");
+  const Result r =
+      run_cli_stdout("validate gen:city:n=200,seed=1 --views 4 --size 48x32 --cull frustum,occlusion");
   EXPECT_EQ(r.code, 0);
   EXPECT_NE(r.out.find("total:"), std::string::npos);
   EXPECT_NE(r.out.find("false_culls 0"), std::string::npos);
