@@ -2,6 +2,7 @@
 // Internal state of Culler and CullContext (not installed).
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
+#include <cullkit/scene/obb.hpp>
 #include <cullkit/spatial/bvh.hpp>
 #include <cullkit/spatial/detail/huge_page_allocator.hpp>
 #include <cullkit/spatial/query_scratch.hpp>
@@ -109,6 +110,7 @@ struct CullUnits {
   std::vector<LocalCone> local_cone;
   std::vector<Aabb> local_cluster_aabb;      // per local cluster: box of its vertices
   std::vector<Sphere> local_cluster_sphere;  // per local cluster: sphere about that box's centre
+  std::vector<Obb> local_cluster_obb;        // per local cluster: oriented box of its vertices
 
   [[nodiscard]] AabbSoaView object_soa() const noexcept { return {cx, cy, cz, ex, ey, ez}; }
   [[nodiscard]] AabbSoaView cluster_soa() const noexcept { return {kcx, kcy, kcz, kex, key, kez}; }
@@ -124,8 +126,8 @@ struct CullUnits {
     apply_to_each(f, prim_opposite_begin, prim_opposite, local_opposite);
     apply_to_each(f, prim_convex, prim_convex_parts, convex_vertex_begin, convex_plane_begin, convex_vertices,
                   convex_planes, mesh_inner_convex);
-    apply_to_each(f, local_vertex_begin, local_vertices, local_cone, local_cluster_aabb,
-                  local_cluster_sphere);
+    apply_to_each(f, local_vertex_begin, local_vertices, local_cone, local_cluster_aabb, local_cluster_sphere,
+                  local_cluster_obb);
     for_each_object_soa_buffer(f);
   }
   /// Calls f on the object SoA arrays (the flat structure's whole traversal data).

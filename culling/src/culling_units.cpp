@@ -217,7 +217,9 @@ void build_local_cluster_data(const Scene& scene, CullUnits& u) {
   u.local_cone.clear();
   u.local_cluster_aabb.clear();
   u.local_cluster_sphere.clear();
+  u.local_cluster_obb.clear();
   std::vector<std::uint32_t> distinct;
+  std::vector<glm::vec3> points;
   for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
     const Mesh& mesh = scene.meshes[m];
     for (std::uint32_t lc = u.mesh_cluster_first[m]; lc < u.mesh_cluster_first[m + 1]; ++lc) {
@@ -244,6 +246,11 @@ void build_local_cluster_data(const Scene& scene, CullUnits& u) {
         r2 = std::max(r2, glm::dot(d, d));
       }
       u.local_cluster_aabb.push_back(box);
+      // An oriented box for the footprint occludee test: a cluster is a patch of surface, so its
+      // normal cone's axis (the mean normal) is the natural thin axis.
+      points.clear();
+      for (const std::uint32_t vi : distinct) points.push_back(prim.positions[vi]);
+      u.local_cluster_obb.push_back(obb_around_axis(points, u.local_cone.back().axis));
       u.local_cluster_sphere.push_back(Sphere{c, std::sqrt(r2) * (1.0f + 1e-6f) + 1e-6f * glm::length(c)});
     }
   }

@@ -24,6 +24,7 @@
 #include <cmath>
 #include <iterator>
 #include <limits>
+#include <optional>
 
 namespace cullkit::detail {
 namespace {
@@ -308,13 +309,41 @@ void draw_initial_occluders(OcclusionFrame& of) {
   }
 }
 
-// Culls cluster k for occlusion (it was visible so far).
-void cull_cluster(OcclusionFrame& of, std::uint32_t k) {
-  ++of.hidden;
+// Culls cluster k for occlusion (it was visible so far). `pays`: the cull counts towards the
+// occluders' pay rule. Footprint culls do not: they refine the test, not the buffer, and crediting
+// them let MetalRoughSpheresNoTextures draw 40% more occluder triangles per view (19k -> 27k, 2x
+// the time) for a third of the extra clusters they hide (measured).
+void cull_cluster(OcclusionFrame& of, std::uint32_t k, bool pays = true) {
+  of.hidden += pays ? 1u : 0u;
   StageCounters& sc = of.f.stats->occlusion;
   of.f.scratch->cluster_reason[k] = CullReason::occlusion;
   ++sc.clusters_culled;
   sc.triangles_culled += of.c.units.clusters[k].triangle_count;
+}
+
+// Footprint tests (OcclusionConfig::footprint_tests), for a unit its rectangle did not prove
+// hidden: false when the exact projection of its oriented box is hidden. An object's box is its
+// local box under its world matrix (its world box is that box's axis-aligned hull); a cluster's is
+// the oriented box of its vertices under its object's matrix.
+bool object_footprint_visible(const OcclusionFrame& of, std::uint32_t o) {
+  if (!of.c.config.occlusion.footprint_tests) return true;
+  const CullUnits& u = of.c.units;
+  const std::optional<Parallelepiped> box = padded_image(u.local_aabb[o], u.world[o]);
+  return !box || of.ctx.occlusion.parallelepiped_visible(of.f.view->view_projection, *box);
+}
+
+bool cluster_footprint_visible(const OcclusionFrame& of, std::uint32_t k) {
+  if (!of.c.config.occlusion.footprint_tests) return true;
+  const CullUnits& u = of.c.units;
+  const std::optional<Parallelepiped> box =
+      padded_image(u.local_cluster_obb[u.cluster_local[k]], u.world[u.clusters[k].object]);
+  return !box || of.ctx.occlusion.parallelepiped_visible(of.f.view->view_projection, *box);
+}
+
+// Whether a unit that its rectangle did not prove hidden may be visible on its footprint.
+bool footprint_visible(const OcclusionFrame& of, std::uint32_t unit) {
+  return (unit & cluster_flag) != 0 ? cluster_footprint_visible(of, unit & ~cluster_flag)
+                                    : object_footprint_visible(of, unit);
 }
 
 // The view's projection state shared by the tests of one frame.
@@ -337,10 +366,10 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
   const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
   // Off screen after rounding: kept, not tested (as in the flat path).
   if (r.offscreen) return true;
-  const bool visible = r.crosses_near || of.ctx.occlusion.rect_visible(r.rect, r.nearest);
-  if (!visible) {
-    ++of.hidden;
-    return false;  // its clusters are culled with it
+  const bool rect_visible = r.crosses_near || of.ctx.occlusion.rect_visible(r.rect, r.nearest);
+  if (!rect_visible || (!r.crosses_near && !object_footprint_visible(of, o))) {
+    of.hidden += rect_visible ? 0u : 1u;  // as cull_cluster(): footprint culls do not pay
+    return false;                         // its clusters are culled with it
   }
   if (k0 == k1) {
     if (r.crosses_near ? of.paying(u.triangles[o]) : worth_drawing(of, o, r.area)) draw_unit(of, o);
@@ -366,8 +395,9 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
   sort_front_to_back(ctx);
   for (const ContextImpl::Occludee& q : ctx.occludees) {
     const std::uint32_t k = q.unit & ~cluster_flag;
-    if (!ctx.occlusion.rect_visible(OcclusionRect{q.x0, q.y0, q.x1, q.y1}, q.key)) {
-      cull_cluster(of, k);
+    const bool rect_hidden = !ctx.occlusion.rect_visible(OcclusionRect{q.x0, q.y0, q.x1, q.y1}, q.key);
+    if (rect_hidden || !cluster_footprint_visible(of, k)) {
+      cull_cluster(of, k, rect_hidden);
       continue;
     }
     any = true;
@@ -582,15 +612,15 @@ void run_occlusion_pass(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
       const std::uint32_t id = unit & ~cluster_flag;
       const OcclusionRect rect{r.x0, r.y0, r.x1, r.y1};
       // NON-CONSERVATIVE when fragment_threshold > 0 (opt-in): fewer open pixels than that cull.
-      const bool occluded = cfg.fragment_threshold > 0
-                                ? ctx.occlusion.count_visible_pixels(rect, r.key, cfg.fragment_threshold) <
-                                      cfg.fragment_threshold
-                                : !ctx.occlusion.rect_visible(rect, r.key);
-      if (occluded) {
+      const bool rect_hidden = cfg.fragment_threshold > 0
+                                   ? ctx.occlusion.count_visible_pixels(rect, r.key, cfg.fragment_threshold) <
+                                         cfg.fragment_threshold
+                                   : !ctx.occlusion.rect_visible(rect, r.key);
+      if (rect_hidden || (cfg.fragment_threshold == 0 && !footprint_visible(of, unit))) {
         if (is_cluster) {
-          cull_cluster(of, id);
+          cull_cluster(of, id, rect_hidden);
         } else {
-          ++of.hidden;
+          of.hidden += rect_hidden ? 1u : 0u;  // as cull_cluster(): footprint culls do not pay
           f.objects[id] = CullReason::occlusion;
         }
         continue;

@@ -717,6 +717,35 @@ std::uint32_t OcclusionBuffer::count_visible_pixels(const OcclusionRect& rect, f
   return open;
 }
 
+bool OcclusionBuffer::find_visible_pixel(const OcclusionRect& rect, float nearest, int& x,
+                                         int& y) const noexcept {
+  const int x0 = std::max(rect.x0, 0), y0 = std::max(rect.y0, 0);
+  const int x1 = std::min(rect.x1, width_ - 1), y1 = std::min(rect.y1, height_ - 1);
+  if (x1 < x0 || y1 < y0) return false;
+  x = x0, y = y0;
+  if (!(nearest > 0.0f)) return true;
+  const float threshold = static_cast<float>(1.0 / static_cast<double>(nearest) * (1.0 + occludee_margin));
+  for (int ty = y0 / tile_size; ty <= y1 / tile_size; ++ty) {
+    for (int tx = x0 / tile_size; tx <= x1 / tile_size; ++tx) {
+      const std::size_t t =
+          static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+      if (tile_min_[t] > threshold) continue;
+      const int ya = std::max(y0 - ty * tile_size, 0), yb = std::min(y1 - ty * tile_size, tile_size - 1);
+      const int xa = std::max(x0 - tx * tile_size, 0), xb = std::min(x1 - tx * tile_size, tile_size - 1);
+      const float* p = inverse_depth_.data() + t * tile_pixels;
+      for (int py = ya; py <= yb; ++py) {
+        for (int px = xa; px <= xb; ++px) {
+          if (tile_dirty_[t] == 0 || !(p[py * tile_size + px] > threshold)) {
+            x = tx * tile_size + px, y = ty * tile_size + py;
+            return true;
+          }
+        }
+      }
+    }
+  }
+  return false;
+}
+
 bool OcclusionBuffer::box_visible(const glm::mat4& clip_from_world, const Aabb& box) const noexcept {
   const ProjectedBox pb = project_box(clip_from_world, box, near_, width_, height_, mode_);
   if (pb.crosses_near) return true;

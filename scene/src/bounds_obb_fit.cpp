@@ -473,6 +473,22 @@ Obb obb_from_points(std::span<const glm::vec3> points) {
   return fit_points(points, {}, Effort::full);
 }
 
+Obb obb_around_axis(std::span<const glm::vec3> points, const glm::vec3& axis) {
+  const glm::dvec3 u(axis);
+  if (!(glm::dot(u, u) > 0.0) || !std::isfinite(glm::dot(u, u))) return fit_points(points, {}, Effort::fast);
+  if (points.empty()) return Obb{};
+  if (!all_finite(points)) return nan_obb();
+  // Relative to the mean, as fit_points works: well conditioned for far-away sets.
+  glm::dvec3 mean(0.0);
+  for (const glm::vec3& p : points) mean += glm::dvec3(p);
+  mean /= static_cast<double>(points.size());
+  std::vector<glm::dvec3> s;
+  s.reserve(points.size());
+  for (const glm::vec3& p : points) s.push_back(glm::dvec3(p) - mean);
+  Scratch scratch;
+  return fit_to_axes(points, orthonormalize(best_around_axis(s, u, scratch).axes));
+}
+
 Obb merge(const Obb& a, const Obb& b) {
   if (a.empty()) return b;
   if (b.empty()) return a;

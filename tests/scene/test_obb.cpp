@@ -397,4 +397,39 @@ TEST(Obb, ToAabbAndFromAabb) {
   EXPECT_TRUE(cullkit::obb_from_aabb(cullkit::Aabb{}).empty());
 }
 
+TEST(Obb, AroundAxisHoldsThePointsKeepsTheAxisAndIsThinOnAPatch) {
+  std::mt19937 rng(29);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  for (int iter = 0; iter < 500; ++iter) {
+    // A gently curved patch of a sphere of radius 5 around `axis`, far from the origin.
+    const glm::mat3 r = random_rotation(rng);
+    const glm::vec3 axis = r[2], offset = glm::vec3(u(rng), u(rng), u(rng)) * 1e4f;
+    std::vector<glm::vec3> pts;
+    for (int i = 0; i < 48; ++i) {
+      const float a = u(rng) * 0.3f, b = u(rng) * 0.3f;
+      pts.push_back(offset + 5.0f * glm::normalize(r * glm::vec3(a, b, 1.0f)));
+    }
+    const Obb box = cullkit::obb_around_axis(pts, axis * 3.0f);  // any length
+    for (const glm::vec3& p : pts) ASSERT_TRUE(cullkit::contains(box, p));
+    float along = -1.0f;
+    for (int k = 0; k < 3; ++k) {
+      if (std::fabs(glm::dot(box.axes[k], axis)) > 0.9999f) along = box.half_extents[k];
+    }
+    ASSERT_GE(along, 0.0f) << "no axis along the given one";
+    EXPECT_LT(along, 0.21f);  // half the patch's sagitta: 5 (1 - 1 / sqrt(1.18)) / 2 = 0.199
+    // Never larger than the box on the same axis with the PCA frame around it would be by much:
+    // the exact rectangle is at most the area of any other rectangle around that axis.
+    const Obb full = cullkit::obb_from_points(pts);
+    EXPECT_LE(box.volume(), full.volume() * 1.5f + 1e-3f);
+  }
+  // A zero axis falls back (still holds the points); NaN gives the NaN box; empty, empty.
+  const std::vector<glm::vec3> pts = {{0, 0, 0}, {1, 0, 0}, {0, 2, 0}, {0, 0, 3}};
+  const Obb fallback = cullkit::obb_around_axis(pts, glm::vec3(0.0f));
+  for (const glm::vec3& p : pts) EXPECT_TRUE(cullkit::contains(fallback, p));
+  std::vector<glm::vec3> bad = pts;
+  bad[1].y = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_TRUE(cullkit::obb_around_axis(bad, glm::vec3(0, 0, 1)).empty());
+  EXPECT_TRUE(cullkit::obb_around_axis({}, glm::vec3(0, 0, 1)).empty());
+}
+
 }  // namespace

@@ -120,6 +120,12 @@ struct OcclusionConfig {
   /// wholly beyond the near plane (the eye is then outside the mesh). A few planes instead of a
   /// union draw of thousands of triangles (conservative; docs/culling.md).
   bool inner_boxes{true};
+  /// Footprint tests: an object or cluster that its projected rectangle does not prove hidden is
+  /// tested again on the exact projection of its oriented box (OcclusionBuffer::
+  /// parallelepiped_visible): an object's local box under its world matrix, a cluster's oriented
+  /// box fitted to its vertices at build. A slab seen at an angle covers a fraction of its
+  /// rectangle. Conservative (boxes padded for rounding; docs/culling.md); perspective views only.
+  bool footprint_tests{true};
   /// Temporal rest, per view slot of a context (conservative: a resting stage culls nothing).
   /// After futile_frames consecutive frames in which the stage culled at most futile_fraction of
   /// the units (objects and clusters) it tested, it rests for up to rest_frames frames, keeping

@@ -45,6 +45,7 @@
 #include <cullkit/raster/framebuffer.hpp>
 #include <cullkit/raster/raster_types.hpp>
 #include <cullkit/scene/aabb.hpp>
+#include <cullkit/scene/parallelepiped.hpp>
 
 #include <glm/glm.hpp>
 
@@ -236,6 +237,14 @@ class OcclusionBuffer {
   /// for a box crossing the near plane.
   [[nodiscard]] bool box_visible(const glm::mat4& clip_from_world, const Aabb& box) const noexcept;
 
+  /// False when the box (world space; padded_image() pads a placed box for float rounding) is
+  /// proven hidden: every pixel its exact projection touches, row by row, holds a depth nearer
+  /// than its nearest corner. Tighter than box_visible() on a rectangle (a thin or rotated box
+  /// covers a fraction of its rectangle). True when it may be visible, always for a corner at or
+  /// before the near plane and for orthographic frames. Corners are projected in double.
+  [[nodiscard]] bool parallelepiped_visible(const glm::mat4& clip_from_world,
+                                            const Parallelepiped& box) const noexcept;
+
   /// Farthest occluder depth of pixel (x, y): +infinity when empty or outside the buffer.
   [[nodiscard]] float depth_at(int x, int y) const noexcept;
   /// Copies the depth row-major into `out` (width * height floats); false on a size mismatch.
@@ -246,6 +255,9 @@ class OcclusionBuffer {
   [[nodiscard]] std::size_t capacity_bytes() const noexcept;
 
  private:
+  // The first pixel of `rect` (tiles in row order) not proven hidden at depth `nearest`, as
+  // count_visible_pixels() decides; false when there is none.
+  bool find_visible_pixel(const OcclusionRect& rect, float nearest, int& x, int& y) const noexcept;
   // Clips, sets up and rasterises one triangle of encoded clip vertices; opposite[i] is the
   // neighbour's vertex across edge i where has_opposite[i].
   // relative_error: bound of each clip coordinate's relative error against the exact geometry.

@@ -36,6 +36,12 @@ struct Obb {
 /// a side on a hull edge). Every input point passes contains() exactly. Non-finite input gives
 /// a NaN box (empty() true). O(n) passes plus a search on <= ~50 working points (0.1-0.2 ms).
 [[nodiscard]] Obb obb_from_points(std::span<const glm::vec3> points);
+/// The smallest OBB of a point set with one axis along `axis` (any length): the exact
+/// minimum-area rectangle of the points projected on the perpendicular plane (2D hull and
+/// rotating calipers), O(n log n) with no orientation search, for many small sets (a cluster's
+/// box about its mean normal). A zero or non-finite axis falls back to the PCA and exact-rectangle
+/// candidates. The same containment guarantee and non-finite handling as obb_from_points.
+[[nodiscard]] Obb obb_around_axis(std::span<const glm::vec3> points, const glm::vec3& axis);
 /// OBB of OBBs: a tight OBB of all their corners (fast search: the inputs' axes, PCA and their
 /// exact 2D rectangles; no local search). Empty inputs are ignored. Encloses both exactly.
 [[nodiscard]] Obb merge(const Obb& a, const Obb& b);

@@ -1,0 +1,107 @@
+// Occludee test on a box's exact footprint: OcclusionBuffer::parallelepiped_visible(). A box's
+// projection is the convex hull of its eight projected corners, often far smaller than its
+// bounding rectangle (a thin slab seen at an angle, a rotated box); testing only the pixels the
+// hull touches proves more boxes hidden at no risk.
+#include <cullkit/raster/occlusion_buffer.hpp>
+
+#include <algorithm>
+#include <array>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace cullkit {
+namespace {
+
+// Margin in pixels added on each side of every row span and row band: far above the double
+// rounding of the projected corners (~1e-12 px on a 4096-pixel buffer), so the spans hold every
+// pixel the exact projection touches.
+constexpr double span_slack = 1e-6;
+
+// floor() of v clamped to [lo - 1, hi + 1] (no libm call; v finite).
+int floor_clamped(double v, int lo, int hi) noexcept {
+  const double c = std::clamp(v, static_cast<double>(lo) - 1.0, static_cast<double>(hi) + 1.0);
+  const int t = static_cast<int>(c);
+  return t - (c < static_cast<double>(t) ? 1 : 0);
+}
+
+}  // namespace
+
+bool OcclusionBuffer::parallelepiped_visible(const glm::mat4& clip_from_world,
+                                             const Parallelepiped& box) const noexcept {
+  // Orthographic frames keep their rectangle tests only (the footprint needs w as depth).
+  if (mode_ != OcclusionProjection::perspective || width_ <= 0 || height_ <= 0) return true;
+  const glm::dmat4 m(clip_from_world);
+  const glm::dvec4 c = m * glm::dvec4(box.centre, 1.0);
+  const glm::dvec4 e[3] = {m * glm::dvec4(box.half_edges[0], 0.0), m * glm::dvec4(box.half_edges[1], 0.0),
+                           m * glm::dvec4(box.half_edges[2], 0.0)};
+  // Corner i = centre + sum_k (bit k of i ? +1 : -1) e_k, in clip space, then on screen.
+  std::array<double, 8> sx{}, sy{};
+  double nearest = std::numeric_limits<double>::infinity();
+  double xmin = nearest, ymin = nearest, xmax = -nearest, ymax = -nearest;
+  const double half_w = 0.5 * width_, half_h = 0.5 * height_;
+  for (int i = 0; i < 8; ++i) {
+    glm::dvec4 p = c;
+    for (int k = 0; k < 3; ++k) p += ((i >> k) & 1) != 0 ? e[k] : -e[k];
+    // Not beyond the near plane (NaN included): never hidden.
+    if (!(p.w > static_cast<double>(near_))) return true;
+    nearest = std::min(nearest, p.w);
+    sx[static_cast<std::size_t>(i)] = (p.x / p.w + 1.0) * half_w;
+    sy[static_cast<std::size_t>(i)] = (1.0 - p.y / p.w) * half_h;
+    xmin = std::min(xmin, sx[static_cast<std::size_t>(i)]),
+    xmax = std::max(xmax, sx[static_cast<std::size_t>(i)]);
+    ymin = std::min(ymin, sy[static_cast<std::size_t>(i)]),
+    ymax = std::max(ymax, sy[static_cast<std::size_t>(i)]);
+  }
+  if (!std::isfinite(xmin + xmax + ymin + ymax)) return true;
+  if (!(xmax >= 0.0 && ymax >= 0.0 && xmin < width_ && ymin < height_)) return false;  // off screen
+  // The nearest corner, rounded down to float (never farther).
+  float near_f = static_cast<float>(nearest);
+  if (static_cast<double>(near_f) > nearest)
+    near_f = std::bit_cast<float>(std::bit_cast<std::uint32_t>(near_f) - 1u);
+  const OcclusionRect rect{std::max(floor_clamped(xmin - span_slack, 0, width_ - 1), 0),
+                           std::max(floor_clamped(ymin - span_slack, 0, height_ - 1), 0),
+                           std::min(floor_clamped(xmax + span_slack, 0, width_ - 1), width_ - 1),
+                           std::min(floor_clamped(ymax + span_slack, 0, height_ - 1), height_ - 1)};
+  // The pixels of row y the projection touches: the x range of the box's twelve projected edges
+  // clipped to the band [y, y + 1]. The hull's boundary lies on those edges and every edge lies in
+  // the hull, so that range is the hull's own. False when the projection misses the row.
+  const auto row_span = [&](int y, OcclusionRect& row) {
+    const double b0 = y - span_slack, b1 = y + 1 + span_slack;
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (int i = 0; i < 8; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        const int j = i | (1 << k);
+        if (j == i) continue;
+        double ax = sx[static_cast<std::size_t>(i)], ay = sy[static_cast<std::size_t>(i)];
+        double bx = sx[static_cast<std::size_t>(j)], by = sy[static_cast<std::size_t>(j)];
+        if (ay > by) std::swap(ax, bx), std::swap(ay, by);
+        if (by < b0 || ay > b1) continue;
+        if (by - ay > 0.0) {
+          const double slope = (bx - ax) / (by - ay);
+          const double xa = ax + slope * (std::max(ay, b0) - ay), xb = ax + slope * (std::min(by, b1) - ay);
+          lo = std::min({lo, xa, xb}), hi = std::max({hi, xa, xb});
+        } else {
+          lo = std::min({lo, ax, bx}), hi = std::max({hi, ax, bx});
+        }
+      }
+    }
+    if (!(lo <= hi)) return false;
+    row = OcclusionRect{std::max(floor_clamped(lo - span_slack, 0, width_ - 1), rect.x0), y,
+                        std::min(floor_clamped(hi + span_slack, 0, width_ - 1), rect.x1), y};
+    return row.x0 <= row.x1;
+  };
+  // The whole rectangle first: hidden at tile level, or a first open pixel. A visible box most
+  // often shows that pixel inside its footprint too, which ends the test at one row.
+  int open_x = 0, open_y = 0;
+  if (!find_visible_pixel(rect, near_f, open_x, open_y)) return false;
+  OcclusionRect row;
+  if (row_span(open_y, row) && open_x >= row.x0 && open_x <= row.x1) return true;
+  for (int y = rect.y0; y <= rect.y1; ++y) {
+    if (row_span(y, row) && rect_visible(row, near_f)) return true;
+  }
+  return false;
+}
+
+}  // namespace cullkit
