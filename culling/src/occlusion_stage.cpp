@@ -328,7 +328,13 @@ void cull_cluster(OcclusionFrame& of, std::uint32_t k, bool pays = true) {
 bool object_footprint_visible(const OcclusionFrame& of, std::uint32_t o) {
   if (!of.c.config.occlusion.footprint_tests) return true;
   const CullUnits& u = of.c.units;
-  const std::optional<Parallelepiped> box = padded_image(u.local_aabb[o], u.world[o]);
+  // An unrotated object's box is its world box: its footprint trims only the rectangle's corners
+  // (city 10k: 0.4% more buildings culled for 10% more time), so it is not tested again.
+  const glm::mat4& m = u.world[o];
+  if (m[0].y == 0.0f && m[0].z == 0.0f && m[1].x == 0.0f && m[1].z == 0.0f && m[2].x == 0.0f &&
+      m[2].y == 0.0f)
+    return true;
+  const std::optional<Parallelepiped> box = padded_image(u.local_aabb[o], m);
   return !box || of.ctx.occlusion.parallelepiped_visible(of.f.view->view_projection, *box);
 }
 

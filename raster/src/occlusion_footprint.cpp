@@ -92,8 +92,17 @@ bool OcclusionBuffer::parallelepiped_visible(const glm::mat4& clip_from_world,
                         std::min(floor_clamped(hi + span_slack, 0, width_ - 1), rect.x1), y};
     return row.x0 <= row.x1;
   };
-  // The whole rectangle first: hidden at tile level, or a first open pixel. A visible box most
-  // often shows that pixel inside its footprint too, which ends the test at one row.
+  // Quick answers first. The pixel under the projected centre lies in the footprint (the centre
+  // is inside the box): open there, the box is visible. Then the whole rectangle: hidden at tile
+  // level, or a first open pixel, which for a visible box often lies in its footprint too.
+  const glm::dvec4 cc = c;
+  if (cc.w > 0.0) {
+    const double cx = (cc.x / cc.w + 1.0) * half_w, cy = (1.0 - cc.y / cc.w) * half_h;
+    if (cx >= 0.0 && cy >= 0.0 && cx < width_ && cy < height_) {
+      const int px = static_cast<int>(cx), py = static_cast<int>(cy);
+      if (rect_visible(OcclusionRect{px, py, px, py}, near_f)) return true;
+    }
+  }
   int open_x = 0, open_y = 0;
   if (!find_visible_pixel(rect, near_f, open_x, open_y)) return false;
   OcclusionRect row;

@@ -122,7 +122,7 @@ struct OcclusionConfig {
   bool inner_boxes{true};
   /// Footprint tests: an object or cluster that its projected rectangle does not prove hidden is
   /// tested again on the exact projection of its oriented box (OcclusionBuffer::
-  /// parallelepiped_visible): an object's local box under its world matrix, a cluster's oriented
+  /// parallelepiped_visible): a rotated object's local box under its world matrix, a cluster's oriented
   /// box fitted to its vertices at build. A slab seen at an angle covers a fraction of its
   /// rectangle. Conservative (boxes padded for rounding; docs/culling.md); perspective views only.
   bool footprint_tests{true};
