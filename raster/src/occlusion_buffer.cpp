@@ -665,85 +665,106 @@ bool OcclusionBuffer::rect_visible(const OcclusionRect& rect, float nearest) con
   return count_visible_pixels(rect, nearest, 1) > 0;
 }
 
+namespace {
+
+// Inverse-depth threshold of an occludee test at depth `nearest` (> 0): a pixel hides the occludee
+// when its stored inverse depth exceeds it.
+float occludee_threshold(float nearest) noexcept {
+  return static_cast<float>(1.0 / static_cast<double>(nearest) * (1.0 + occludee_margin));
+}
+
+// The part of `rect` (clamped to the width x height buffer) in each tile that the tile's minimum
+// does not prove hidden at `threshold`, tiles in row order: calls f(t, xa, xb, ya, yb) with the
+// part's tile-local bounds until it returns true, and returns whether it did.
+template <class F>
+bool for_open_tiles(const OcclusionRect& rect, int width, int height, int tiles_x,
+                    const std::vector<float>& tile_min, float threshold, F&& f) {
+  constexpr int ts = OcclusionBuffer::tile_size;
+  const int x0 = std::max(rect.x0, 0), y0 = std::max(rect.y0, 0);
+  const int x1 = std::min(rect.x1, width - 1), y1 = std::min(rect.y1, height - 1);
+  for (int ty = y0 / ts; ty <= y1 / ts && y0 <= y1; ++ty) {
+    for (int tx = x0 / ts; tx <= x1 / ts && x0 <= x1; ++tx) {
+      const std::size_t t =
+          static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x) + static_cast<std::size_t>(tx);
+      if (tile_min[t] > threshold) continue;
+      const int ya = std::max(y0 - ty * ts, 0), yb = std::min(y1 - ty * ts, ts - 1);
+      const int xa = std::max(x0 - tx * ts, 0), xb = std::min(x1 - tx * ts, ts - 1);
+      if (f(t, xa, xb, ya, yb)) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace
+
 std::uint32_t OcclusionBuffer::count_visible_pixels(const OcclusionRect& rect, float nearest,
                                                     std::uint32_t limit) const noexcept {
   if (limit == 0) return 0;
-  const int x0 = std::max(rect.x0, 0), y0 = std::max(rect.y0, 0);
-  const int x1 = std::min(rect.x1, width_ - 1), y1 = std::min(rect.y1, height_ - 1);
-  if (x1 < x0 || y1 < y0) return 0;
+  if (std::max(rect.x0, 0) > std::min(rect.x1, width_ - 1) ||
+      std::max(rect.y0, 0) > std::min(rect.y1, height_ - 1))
+    return 0;
   // Hidden at a pixel when its stored inverse depth exceeds the occludee's by the margin.
   if (!(nearest > 0.0f)) return limit;
-  const float threshold = static_cast<float>(1.0 / static_cast<double>(nearest) * (1.0 + occludee_margin));
+  const float threshold = occludee_threshold(nearest);
   std::uint32_t open = 0;
-  for (int ty = y0 / tile_size; ty <= y1 / tile_size; ++ty) {
-    for (int tx = x0 / tile_size; tx <= x1 / tile_size; ++tx) {
-      const std::size_t t =
-          static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
-      if (tile_min_[t] > threshold) continue;
-      const int ya = std::max(y0 - ty * tile_size, 0), yb = std::min(y1 - ty * tile_size, tile_size - 1);
-      const int xa = std::max(x0 - tx * tile_size, 0), xb = std::min(x1 - tx * tile_size, tile_size - 1);
-      if (tile_dirty_[t] == 0) {  // clean: every pixel of it is empty
-        open += static_cast<std::uint32_t>((yb - ya + 1) * (xb - xa + 1));
-        if (open >= limit) return limit;
-        continue;
-      }
-      const float* p = inverse_depth_.data() + t * tile_pixels;
-#if defined(__SSE2__)
-      // A row of the tile as two 4-lane compares, the columns outside [xa, xb] masked off: the
-      // same count as the loop below (!(v > threshold) is open, NaN included).
-      static_assert(tile_size == 8);
-      const __m128 th = _mm_set1_ps(threshold);
-      const unsigned columns = (0xffu >> (7 - (xb - xa))) << xa;
-      for (int y = ya; y <= yb; ++y) {
-        const float* row = p + y * tile_size;
-        const unsigned m = static_cast<unsigned>(_mm_movemask_ps(_mm_cmpngt_ps(_mm_loadu_ps(row), th))) |
-                           static_cast<unsigned>(_mm_movemask_ps(_mm_cmpngt_ps(_mm_loadu_ps(row + 4), th)))
-                               << 4;
-        // Bits set in a byte from two nibbles (std::popcount is a library call on baseline x86-64).
-        constexpr std::uint8_t nibble_bits[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
-        const unsigned bits = m & columns;
-        open += static_cast<std::uint32_t>(nibble_bits[bits & 15u] + nibble_bits[bits >> 4]);
-        if (open >= limit) return limit;
-      }
-#else
-      for (int y = ya; y <= yb; ++y) {
-        for (int x = xa; x <= xb; ++x) {
-          if (!(p[y * tile_size + x] > threshold) && ++open >= limit) return open;
+  (void)for_open_tiles(
+      rect, width_, height_, tiles_x_, tile_min_, threshold,
+      [&](std::size_t t, int xa, int xb, int ya, int yb) {
+        if (tile_dirty_[t] == 0) {  // clean: every pixel of it is empty
+          open += static_cast<std::uint32_t>((yb - ya + 1) * (xb - xa + 1));
+          return open >= limit;
         }
-      }
+        const float* p = inverse_depth_.data() + t * tile_pixels;
+#if defined(__SSE2__)
+        // A row of the tile as two 4-lane compares, the columns outside [xa, xb] masked off: the
+        // same count as the loop below (!(v > threshold) is open, NaN included).
+        static_assert(tile_size == 8);
+        const __m128 th = _mm_set1_ps(threshold);
+        const unsigned columns = (0xffu >> (7 - (xb - xa))) << xa;
+        for (int y = ya; y <= yb; ++y) {
+          const float* row = p + y * tile_size;
+          const unsigned m = static_cast<unsigned>(_mm_movemask_ps(_mm_cmpngt_ps(_mm_loadu_ps(row), th))) |
+                             static_cast<unsigned>(_mm_movemask_ps(_mm_cmpngt_ps(_mm_loadu_ps(row + 4), th)))
+                                 << 4;
+          // Bits set in a byte from two nibbles (std::popcount is a library call on baseline x86-64).
+          constexpr std::uint8_t nibble_bits[16] = {0, 1, 1, 2, 1, 2, 2, 3, 1, 2, 2, 3, 2, 3, 3, 4};
+          const unsigned bits = m & columns;
+          open += static_cast<std::uint32_t>(nibble_bits[bits & 15u] + nibble_bits[bits >> 4]);
+          if (open >= limit) return true;
+        }
+#else
+        for (int y = ya; y <= yb; ++y) {
+          for (int x = xa; x <= xb; ++x) {
+            if (!(p[y * tile_size + x] > threshold) && ++open >= limit) return true;
+          }
+        }
 #endif
-    }
-  }
-  return open;
+        return false;
+      });
+  return std::min(open, limit);
 }
 
 bool OcclusionBuffer::find_visible_pixel(const OcclusionRect& rect, float nearest, int& x,
                                          int& y) const noexcept {
-  const int x0 = std::max(rect.x0, 0), y0 = std::max(rect.y0, 0);
-  const int x1 = std::min(rect.x1, width_ - 1), y1 = std::min(rect.y1, height_ - 1);
-  if (x1 < x0 || y1 < y0) return false;
-  x = x0, y = y0;
+  x = std::max(rect.x0, 0), y = std::max(rect.y0, 0);
+  if (x > std::min(rect.x1, width_ - 1) || y > std::min(rect.y1, height_ - 1)) return false;
   if (!(nearest > 0.0f)) return true;
-  const float threshold = static_cast<float>(1.0 / static_cast<double>(nearest) * (1.0 + occludee_margin));
-  for (int ty = y0 / tile_size; ty <= y1 / tile_size; ++ty) {
-    for (int tx = x0 / tile_size; tx <= x1 / tile_size; ++tx) {
-      const std::size_t t =
-          static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
-      if (tile_min_[t] > threshold) continue;
-      const int ya = std::max(y0 - ty * tile_size, 0), yb = std::min(y1 - ty * tile_size, tile_size - 1);
-      const int xa = std::max(x0 - tx * tile_size, 0), xb = std::min(x1 - tx * tile_size, tile_size - 1);
-      const float* p = inverse_depth_.data() + t * tile_pixels;
-      for (int py = ya; py <= yb; ++py) {
-        for (int px = xa; px <= xb; ++px) {
-          if (tile_dirty_[t] == 0 || !(p[py * tile_size + px] > threshold)) {
-            x = tx * tile_size + px, y = ty * tile_size + py;
-            return true;
-          }
-        }
-      }
-    }
-  }
-  return false;
+  const float threshold = occludee_threshold(nearest);
+  return for_open_tiles(rect, width_, height_, tiles_x_, tile_min_, threshold,
+                        [&](std::size_t t, int xa, int xb, int ya, int yb) {
+                          const float* p = inverse_depth_.data() + t * tile_pixels;
+                          const int tx = static_cast<int>(t % static_cast<std::size_t>(tiles_x_)),
+                                    ty = static_cast<int>(t / static_cast<std::size_t>(tiles_x_));
+                          for (int py = ya; py <= yb; ++py) {
+                            for (int px = xa; px <= xb; ++px) {
+                              if (tile_dirty_[t] == 0 || !(p[py * tile_size + px] > threshold)) {
+                                x = tx * tile_size + px, y = ty * tile_size + py;
+                                return true;
+                              }
+                            }
+                          }
+                          return false;
+                        });
 }
 
 bool OcclusionBuffer::box_visible(const glm::mat4& clip_from_world, const Aabb& box) const noexcept {

@@ -90,6 +90,14 @@ void draw_occluders(OcclusionBuffer& buf, const glm::mat4& vp, std::mt19937& rng
   ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
 }
 
+// Draws the quad a b c d (two triangles sharing the diagonal a c, with their neighbour table).
+void draw_quad(OcclusionBuffer& buf, const glm::mat4& vp, const std::vector<glm::vec3>& quad) {
+  const std::vector<std::uint32_t> idx = {0, 1, 2, 0, 2, 3};
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  ASSERT_EQ(buf.draw(vp, quad, idx, opp), RasterStatus::ok);
+}
+
 TEST(OcclusionFootprint, HiddenBoxesAreHiddenEverywhereAndTheRectangleNeverProvesMore) {
   const glm::mat4 vp = test_view_projection();
   std::mt19937 rng(11);
@@ -128,10 +136,7 @@ TEST(OcclusionFootprint, ThinDiagonalSlabBehindABandIsHiddenThoughItsRectangleIs
   const std::vector<glm::vec3> p = {
       -6.0f * d - 0.6f * n + glm::vec3(0, 0, -4), 6.0f * d - 0.6f * n + glm::vec3(0, 0, -4),
       6.0f * d + 0.6f * n + glm::vec3(0, 0, -4), -6.0f * d + 0.6f * n + glm::vec3(0, 0, -4)};
-  const std::vector<std::uint32_t> idx = {0, 1, 2, 0, 2, 3};
-  std::vector<std::uint32_t> opp(idx.size());
-  ASSERT_TRUE(build_opposite_vertices(idx, opp));
-  ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
+  draw_quad(buf, vp, p);
   // A thin slab along the same diagonal at depth 8 (twice as far, so its screen extent halves).
   Parallelepiped slab;
   slab.centre = glm::dvec3(0.0, 0.0, -8.0);
@@ -151,10 +156,7 @@ TEST(OcclusionFootprint, NearPlaneOrthographicAndNonFiniteBoxesAreNeverHidden) {
   ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
   // A screen-filling wall at depth 2.
   const std::vector<glm::vec3> wall = {{-50, -50, -2}, {50, -50, -2}, {50, 50, -2}, {-50, 50, -2}};
-  const std::vector<std::uint32_t> idx = {0, 1, 2, 0, 2, 3};
-  std::vector<std::uint32_t> opp(idx.size());
-  ASSERT_TRUE(build_opposite_vertices(idx, opp));
-  ASSERT_EQ(buf.draw(vp, wall, idx, opp), RasterStatus::ok);
+  draw_quad(buf, vp, wall);
   Parallelepiped behind;
   behind.centre = glm::dvec3(0.0, 0.0, -6.0);
   behind.half_edges = glm::dmat3(1.0);
@@ -168,7 +170,7 @@ TEST(OcclusionFootprint, NearPlaneOrthographicAndNonFiniteBoxesAreNeverHidden) {
   // Orthographic frames: not tested on the footprint (kept).
   const glm::mat4 ortho = glm::ortho(-8.0f, 8.0f, -5.0f, 5.0f, 0.5f, 50.0f);
   ASSERT_EQ(buf.begin(0.25f, occlusion_projection(ortho, DepthConvention::standard)), RasterStatus::ok);
-  ASSERT_EQ(buf.draw(ortho, wall, idx, opp), RasterStatus::ok);
+  draw_quad(buf, ortho, wall);
   EXPECT_TRUE(buf.parallelepiped_visible(ortho, behind));
 }
 
