@@ -60,6 +60,18 @@ inline float ortho_encoded_w(float z_ndc, bool reversed) noexcept {
   return 1.0f / (4.0f - t);
 }
 
+// The smallest clip w of a triangle's vertices and of the neighbours' vertices its coverage may
+// rely on (finite, beyond the near plane): 1 / it bounds every inverse depth a draw of the
+// triangle stores.
+double nearest_vertex_w(const glm::vec4* v, const glm::vec4* opp, const bool* has_opp, double near) noexcept {
+  double w =
+      std::min({static_cast<double>(v[0].w), static_cast<double>(v[1].w), static_cast<double>(v[2].w)});
+  for (int e = 0; e < 3; ++e) {
+    if (has_opp[e] && finite4(opp[e]) && opp[e].w >= near) w = std::min(w, static_cast<double>(opp[e].w));
+  }
+  return w;
+}
+
 // Pixel bounding box of the region where all `lines` (pixel coordinates) are >= 0 inside the
 // screen rectangle: the rectangle clipped by each half-plane (small, well-scaled coordinates).
 bool region_bounds(const PixelLine* lines, int count, double W, double H, int& px0, int& py0, int& px1,
@@ -510,6 +522,15 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
       ++stats_.rejected;
       return;
     }
+    // Hidden already (front to back, most late occluders are): what this draw stores in a pixel
+    // is at most the largest inverse depth of the triangle or the neighbour it relied on there
+    // (inverse depth is affine over each, so that is 1 / its nearest vertex's depth; the margins
+    // only lower it). When every tile of the box holds at least that at its farthest pixel, no
+    // pixel can change: skip the setup (the same result, at the cost of a few compares).
+    if (hidden_behind(bx0, by0, bx1, by1, nearest_vertex_w(v, opp, has_opp, near))) {
+      ++stats_.hidden;
+      return;
+    }
   }
   PlaneSetup plane;
   if (!make_plane(p[0], p[1], p[2], W, H, extent_x, extent_y, plane)) {
@@ -659,6 +680,22 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
       ++stats_.tiles_touched;
     }
   }
+}
+
+bool OcclusionBuffer::hidden_behind(int px0, int py0, int px1, int py1, double nearest_w) const noexcept {
+  if (!(nearest_w > 0.0)) return false;
+  // 1 / nearest_w rounded up to float, with room for the rounding of the division.
+  const double bound = (1.0 / nearest_w) * (1.0 + 1e-6);
+  float bound_f = static_cast<float>(bound);
+  if (static_cast<double>(bound_f) < bound) bound_f = std::nextafter(bound_f, inf);
+  for (int ty = py0 / tile_size; ty <= py1 / tile_size; ++ty) {
+    for (int tx = px0 / tile_size; tx <= px1 / tile_size; ++tx) {
+      const std::size_t t =
+          static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
+      if (!(tile_min_[t] >= bound_f)) return false;  // a clean tile's minimum is 0
+    }
+  }
+  return true;
 }
 
 bool OcclusionBuffer::rect_visible(const OcclusionRect& rect, float nearest) const noexcept {

@@ -125,6 +125,7 @@ struct OccluderDrawStats {
   std::uint64_t triangles{0};      ///< Triangles submitted.
   std::uint64_t clipped{0};        ///< Triangles reaching in front of the near plane (drawn beyond it).
   std::uint64_t rejected{0};       ///< Outside the view volume, degenerate, or with bad indices.
+  std::uint64_t hidden{0};         ///< Skipped: every tile they could write was nearer already.
   std::uint64_t tiles_touched{0};  ///< 8 x 8 tiles rasterised.
   std::uint64_t union_draws{0};    ///< Draws whose union coverage was resolved.
   std::uint64_t union_pixels{0};   ///< Pixels proven covered by union coverage.
@@ -263,6 +264,9 @@ class OcclusionBuffer {
   // relative_error: bound of each clip coordinate's relative error against the exact geometry.
   void draw_triangle(const glm::vec4* v, const glm::vec4* opposite, const bool* has_opposite,
                      double relative_error);
+  // True when every tile over pixels [px0, px1] x [py0, py1] holds at its farthest pixel an
+  // inverse depth of at least 1 / nearest_w (rounded up): a draw storing no more changes none.
+  [[nodiscard]] bool hidden_behind(int px0, int py0, int px1, int py1, double nearest_w) const noexcept;
   // Tiles are cleared lazily: begin() marks them all clean (empty), and a draw writes a tile's
   // pixels empty the first time it touches it, so a frame pays for the tiles it draws, not for
   // the whole buffer. Readers treat a clean tile as empty.

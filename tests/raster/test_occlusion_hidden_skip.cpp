@@ -1,0 +1,126 @@
+// OcclusionBuffer: a triangle whose every tile already holds its nearest vertex's depth (or its
+// neighbours') or nearer is skipped before its setup (OccluderDrawStats::hidden), and skipping
+// changes no pixel: the buffer equals the per-pixel nearest of every quad drawn alone into an
+// empty buffer (where nothing is skipped), bit for bit.
+#include <cullkit/raster/camera.hpp>
+#include <cullkit/raster/occlusion_buffer.hpp>
+
+#include <gtest/gtest.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include "occlusion_exact.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <span>
+#include <vector>
+
+namespace cullkit {
+namespace {
+
+constexpr int W = 96, H = 64;
+constexpr float near_w = 0.5f;
+
+glm::mat4 camera() {
+  return perspective_matrix(glm::radians(60.0f), 1.5f, near_w, 100.0f, DepthConvention::standard) *
+         look_at_matrix(glm::vec3(0.0f), glm::vec3(0, 0, -1), glm::vec3(0, 1, 0));
+}
+
+std::vector<float> depth_of(const OcclusionBuffer& b) {
+  std::vector<float> d(static_cast<std::size_t>(W) * H);
+  EXPECT_TRUE(b.read_depth(d));
+  return d;
+}
+
+TEST(OcclusionHiddenSkip, FrontToBackQuadsMatchEachQuadAlone) {
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  const glm::mat4 vp = camera();
+  std::uint64_t skipped = 0;
+  for (int round = 0; round < 20; ++round) {
+    // Quads (two triangles sharing the diagonal, so they cover whole tiles) of all sizes and
+    // slants, roughly front to back as the culler draws (many behind nearer ones, some not).
+    std::vector<glm::vec3> p;
+    std::vector<std::uint32_t> idx;
+    constexpr int quads = 40;
+    for (int q = 0; q < quads; ++q) {
+      const float z = -3.0f - 0.3f * static_cast<float>(q) + 1.5f * u(rng);
+      const glm::vec3 c(u(rng) * 2.0f, u(rng) * 1.5f, z);
+      const float sx = 0.1f + 2.0f * std::fabs(u(rng)), sy = 0.1f + 2.0f * std::fabs(u(rng));
+      const float tilt = 0.6f * u(rng);
+      const auto base = static_cast<std::uint32_t>(p.size());
+      p.push_back(c + glm::vec3(-sx, -sy, -tilt));
+      p.push_back(c + glm::vec3(sx, -sy, tilt));
+      p.push_back(c + glm::vec3(sx, sy, tilt));
+      p.push_back(c + glm::vec3(-sx, sy, -tilt));
+      for (std::uint32_t k : {0u, 1u, 2u, 0u, 2u, 3u}) idx.push_back(base + k);
+    }
+    std::vector<std::uint32_t> opp(idx.size());
+    ASSERT_TRUE(build_opposite_vertices(idx, opp));
+    OcclusionBuffer all;
+    ASSERT_EQ(all.resize(W, H), RasterStatus::ok);
+    ASSERT_EQ(all.begin(near_w), RasterStatus::ok);
+    ASSERT_EQ(all.draw(vp, p, idx, opp, OccluderCoverage::triangles_only), RasterStatus::ok);
+    skipped += all.stats().hidden;
+    std::vector<float> nearest(static_cast<std::size_t>(W) * H, std::numeric_limits<float>::infinity());
+    OcclusionBuffer one;
+    ASSERT_EQ(one.resize(W, H), RasterStatus::ok);
+    for (std::size_t t = 0; t < idx.size(); t += 6) {
+      std::vector<std::uint32_t> qi(idx.begin() + static_cast<std::ptrdiff_t>(t),
+                                    idx.begin() + static_cast<std::ptrdiff_t>(t + 6));
+      std::vector<std::uint32_t> qo(6);
+      ASSERT_TRUE(build_opposite_vertices(qi, qo));
+      ASSERT_EQ(one.begin(near_w), RasterStatus::ok);
+      ASSERT_EQ(one.draw(vp, p, qi, qo, OccluderCoverage::triangles_only), RasterStatus::ok);
+      ASSERT_EQ(one.stats().hidden, 0u);  // a reference without skips
+      const std::vector<float> d = depth_of(one);
+      for (std::size_t i = 0; i < d.size(); ++i) nearest[i] = std::min(nearest[i], d[i]);
+    }
+    const std::vector<float> d = depth_of(all);
+    for (std::size_t i = 0; i < d.size(); ++i) {
+      ASSERT_EQ(d[i], nearest[i]) << "round " << round << " pixel " << i;
+    }
+  }
+  EXPECT_GT(skipped, 500u) << skipped;  // the skip was exercised
+}
+
+TEST(OcclusionHiddenSkip, MeshBehindAWallIsSkippedWholeWithItsNeighbours) {
+  const glm::mat4 vp = camera();
+  // A wall filling the view at depth 3, then a closed box (every edge with a neighbour) behind it.
+  std::vector<glm::vec3> wall{{-10, -10, -3}, {10, -10, -3}, {10, 10, -3}, {-10, 10, -3}};
+  std::vector<std::uint32_t> wall_idx{0, 1, 2, 0, 2, 3};
+  std::vector<std::uint32_t> wall_opp(wall_idx.size());
+  ASSERT_TRUE(build_opposite_vertices(wall_idx, wall_opp));
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  box_mesh({-1, -1, -8}, {1, 1, -6}, p, idx);
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  OcclusionBuffer b;
+  ASSERT_EQ(b.resize(W, H), RasterStatus::ok);
+  ASSERT_EQ(b.begin(near_w), RasterStatus::ok);
+  ASSERT_EQ(b.draw(vp, wall, wall_idx, wall_opp), RasterStatus::ok);
+  const std::vector<float> before = depth_of(b);
+  const OccluderDrawStats s0 = b.stats();
+  ASSERT_EQ(b.draw(vp, p, idx, opp, OccluderCoverage::triangles_only), RasterStatus::ok);
+  const OccluderDrawStats s1 = b.stats();
+  EXPECT_EQ(s1.tiles_touched, s0.tiles_touched);
+  // Every box triangle covering a pixel square was skipped (the others are rejected first).
+  EXPECT_EQ((s1.hidden - s0.hidden) + (s1.rejected - s0.rejected), 12u);
+  EXPECT_GT(s1.hidden - s0.hidden, 0u);
+  EXPECT_EQ(depth_of(b), before);
+  // In front of the wall the same box is drawn.
+  std::vector<glm::vec3> near_box;
+  std::vector<std::uint32_t> near_idx;
+  box_mesh({-1, -1, -2.5f}, {1, 1, -1.5f}, near_box, near_idx);
+  std::vector<std::uint32_t> near_opp(near_idx.size());
+  ASSERT_TRUE(build_opposite_vertices(near_idx, near_opp));
+  ASSERT_EQ(b.draw(vp, near_box, near_idx, near_opp, OccluderCoverage::triangles_only), RasterStatus::ok);
+  EXPECT_GT(b.stats().tiles_touched, s1.tiles_touched);
+  EXPECT_LT(b.depth_at(W / 2, H / 2), 2.6f);
+}
+
+}  // namespace
+}  // namespace cullkit
