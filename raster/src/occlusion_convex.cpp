@@ -109,6 +109,12 @@ RasterStatus OcclusionBuffer::draw_convex(const glm::mat4& m, std::span<const gl
   const int px1 = std::min(width_ - 1, static_cast<int>(std::ceil(std::clamp(sx1, -2.0, W + 2.0))));
   const int py1 = std::min(height_ - 1, static_cast<int>(std::ceil(std::clamp(sy1, -2.0, H + 2.0))));
   if (px0 > px1 || py0 > py1) return RasterStatus::ok;
+  // Hidden already: nothing it writes exceeds 1 / (nearest vertex depth) (see below), so when
+  // every tile of its box is at least that near it changes no pixel; its setup is skipped.
+  if (hidden_behind(px0, py0, px1, py1, min_w)) {
+    ++stats_.hidden;
+    return RasterStatus::ok;
+  }
   // Orientation of the matrix's (x, y, w) rows over model space (column-major m[col][row]).
   const auto at = [&](int row, int col) { return dm[col][row]; };
   const int rows[3] = {0, 1, 3};

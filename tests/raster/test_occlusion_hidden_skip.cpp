@@ -122,5 +122,38 @@ TEST(OcclusionHiddenSkip, MeshBehindAWallIsSkippedWholeWithItsNeighbours) {
   EXPECT_LT(b.depth_at(W / 2, H / 2), 2.6f);
 }
 
+TEST(OcclusionHiddenSkip, ConvexOccluderBehindAWallIsSkipped) {
+  const glm::mat4 vp = camera();
+  std::vector<glm::vec3> wall{{-10, -10, -3}, {10, -10, -3}, {10, 10, -3}, {-10, 10, -3}};
+  std::vector<std::uint32_t> wall_idx{0, 1, 2, 0, 2, 3};
+  std::vector<std::uint32_t> wall_opp(wall_idx.size());
+  ASSERT_TRUE(build_opposite_vertices(wall_idx, wall_opp));
+  const auto convex_box = [](const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::vec3>& v,
+                             std::vector<std::uint32_t>& planes) {
+    std::vector<glm::vec3> p;
+    std::vector<std::uint32_t> idx;
+    box_mesh(lo, hi, p, idx);
+    return build_convex_occluder(p, idx, v, planes);
+  };
+  std::vector<glm::vec3> far_v, near_v;
+  std::vector<std::uint32_t> far_planes, near_planes;
+  ASSERT_TRUE(convex_box({-1, -1, -8}, {1, 1, -6}, far_v, far_planes));
+  ASSERT_TRUE(convex_box({-1, -1, -2.5f}, {1, 1, -1.5f}, near_v, near_planes));
+  OcclusionBuffer b;
+  ASSERT_EQ(b.resize(W, H), RasterStatus::ok);
+  ASSERT_EQ(b.begin(near_w), RasterStatus::ok);
+  ASSERT_EQ(b.draw(vp, wall, wall_idx, wall_opp), RasterStatus::ok);
+  const std::vector<float> before = depth_of(b);
+  const OccluderDrawStats s0 = b.stats();
+  ASSERT_EQ(b.draw_convex(vp, far_v, far_planes), RasterStatus::ok);
+  EXPECT_EQ(b.stats().hidden, s0.hidden + 1);
+  EXPECT_EQ(b.stats().convex_draws, s0.convex_draws);
+  EXPECT_EQ(depth_of(b), before);
+  ASSERT_EQ(b.draw_convex(vp, near_v, near_planes), RasterStatus::ok);
+  EXPECT_EQ(b.stats().hidden, s0.hidden + 1);
+  EXPECT_EQ(b.stats().convex_draws, s0.convex_draws + 1);
+  EXPECT_LT(b.depth_at(W / 2, H / 2), 2.6f);
+}
+
 }  // namespace
 }  // namespace cullkit

@@ -125,7 +125,8 @@ struct OccluderDrawStats {
   std::uint64_t triangles{0};      ///< Triangles submitted.
   std::uint64_t clipped{0};        ///< Triangles reaching in front of the near plane (drawn beyond it).
   std::uint64_t rejected{0};       ///< Outside the view volume, degenerate, or with bad indices.
-  std::uint64_t hidden{0};         ///< Skipped: every tile they could write was nearer already.
+  std::uint64_t hidden{0};         ///< Triangles and convex draws skipped: every tile they could
+                                   ///< write was nearer already.
   std::uint64_t tiles_touched{0};  ///< 8 x 8 tiles rasterised.
   std::uint64_t union_draws{0};    ///< Draws whose union coverage was resolved.
   std::uint64_t union_pixels{0};   ///< Pixels proven covered by union coverage.
