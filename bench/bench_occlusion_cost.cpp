@@ -13,7 +13,7 @@
 // Run: bin/cullkit_bench --benchmark_filter=OcclusionCost
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/oracle/visibility_oracle.hpp>
-#include <cullkit/scene/scene_generators.hpp>
+#include <cullkit/scene/open_scene.hpp>
 
 #include <benchmark/benchmark.h>
 #include <glm/gtc/matrix_transform.hpp>

@@ -220,7 +220,8 @@ TEST(OcclusionConvex, ConservativeAgainstExactRays) {
   }
   EXPECT_GT(covered, 3000);
   EXPECT_GT(expect_conservative(all, every, 0.5), 2000);
-  EXPECT_EQ(all.stats().convex_draws, meshes.size());
+  // Each drew, or was skipped whole behind the ones before it (OccluderDrawStats::hidden).
+  EXPECT_EQ(all.stats().convex_draws + all.stats().hidden, meshes.size());
 }
 
 // Convex hull of screen points (monotone chain), counter-clockwise.
