@@ -95,9 +95,8 @@ bool OcclusionBuffer::parallelepiped_visible(const glm::mat4& clip_from_world,
   // Quick answers first. The pixel under the projected centre lies in the footprint (the centre
   // is inside the box): open there, the box is visible. Then the whole rectangle: hidden at tile
   // level, or a first open pixel, which for a visible box often lies in its footprint too.
-  const glm::dvec4 cc = c;
-  if (cc.w > 0.0) {
-    const double cx = (cc.x / cc.w + 1.0) * half_w, cy = (1.0 - cc.y / cc.w) * half_h;
+  if (c.w > 0.0) {
+    const double cx = (c.x / c.w + 1.0) * half_w, cy = (1.0 - c.y / c.w) * half_h;
     if (cx >= 0.0 && cy >= 0.0 && cx < width_ && cy < height_) {
       const int px = static_cast<int>(cx), py = static_cast<int>(cy);
       if (rect_visible(OcclusionRect{px, py, px, py}, near_f)) return true;

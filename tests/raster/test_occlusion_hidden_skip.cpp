@@ -15,6 +15,7 @@
 #include <limits>
 #include <random>
 #include <span>
+#include <utility>
 #include <vector>
 
 namespace cullkit {
@@ -86,25 +87,50 @@ TEST(OcclusionHiddenSkip, FrontToBackQuadsMatchEachQuadAlone) {
   EXPECT_GT(skipped, 500u) << skipped;  // the skip was exercised
 }
 
-TEST(OcclusionHiddenSkip, MeshBehindAWallIsSkippedWholeWithItsNeighbours) {
-  const glm::mat4 vp = camera();
-  // A wall filling the view at depth 3, then a closed box (every edge with a neighbour) behind it.
-  std::vector<glm::vec3> wall{{-10, -10, -3}, {10, -10, -3}, {10, 10, -3}, {-10, 10, -3}};
-  std::vector<std::uint32_t> wall_idx{0, 1, 2, 0, 2, 3};
-  std::vector<std::uint32_t> wall_opp(wall_idx.size());
-  ASSERT_TRUE(build_opposite_vertices(wall_idx, wall_opp));
+// A mesh with its opposite-vertex table.
+struct TestMesh {
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx, opp;
+};
+
+TestMesh with_neighbours(std::vector<glm::vec3> p, std::vector<std::uint32_t> idx) {
+  TestMesh m{std::move(p), std::move(idx), {}};
+  m.opp.resize(m.idx.size());
+  EXPECT_TRUE(build_opposite_vertices(m.idx, m.opp));
+  return m;
+}
+
+// A wall filling the view at depth 3 (two triangles).
+TestMesh wall_mesh() {
+  return with_neighbours({{-10, -10, -3}, {10, -10, -3}, {10, 10, -3}, {-10, 10, -3}}, {0, 1, 2, 0, 2, 3});
+}
+
+// A closed box (every edge with a neighbour).
+TestMesh closed_box(const glm::vec3& lo, const glm::vec3& hi) {
   std::vector<glm::vec3> p;
   std::vector<std::uint32_t> idx;
-  box_mesh({-1, -1, -8}, {1, 1, -6}, p, idx);
-  std::vector<std::uint32_t> opp(idx.size());
-  ASSERT_TRUE(build_opposite_vertices(idx, opp));
-  OcclusionBuffer b;
+  box_mesh(lo, hi, p, idx);
+  return with_neighbours(std::move(p), std::move(idx));
+}
+
+// Sizes the buffer, begins a frame and draws the wall.
+void begin_with_wall(OcclusionBuffer& b, const glm::mat4& vp) {
+  const TestMesh wall = wall_mesh();
   ASSERT_EQ(b.resize(W, H), RasterStatus::ok);
   ASSERT_EQ(b.begin(near_w), RasterStatus::ok);
-  ASSERT_EQ(b.draw(vp, wall, wall_idx, wall_opp), RasterStatus::ok);
+  ASSERT_EQ(b.draw(vp, wall.p, wall.idx, wall.opp), RasterStatus::ok);
+}
+
+TEST(OcclusionHiddenSkip, MeshBehindAWallIsSkippedWholeWithItsNeighbours) {
+  const glm::mat4 vp = camera();
+  // A wall filling the view at depth 3, then a closed box behind it.
+  const TestMesh box = closed_box({-1, -1, -8}, {1, 1, -6});
+  OcclusionBuffer b;
+  begin_with_wall(b, vp);
+  ASSERT_FALSE(HasFatalFailure());
   const std::vector<float> before = depth_of(b);
   const OccluderDrawStats s0 = b.stats();
-  ASSERT_EQ(b.draw(vp, p, idx, opp, OccluderCoverage::triangles_only), RasterStatus::ok);
+  ASSERT_EQ(b.draw(vp, box.p, box.idx, box.opp, OccluderCoverage::triangles_only), RasterStatus::ok);
   const OccluderDrawStats s1 = b.stats();
   EXPECT_EQ(s1.tiles_touched, s0.tiles_touched);
   // Every box triangle covering a pixel square was skipped (the others are rejected first).
@@ -112,22 +138,15 @@ TEST(OcclusionHiddenSkip, MeshBehindAWallIsSkippedWholeWithItsNeighbours) {
   EXPECT_GT(s1.hidden - s0.hidden, 0u);
   EXPECT_EQ(depth_of(b), before);
   // In front of the wall the same box is drawn.
-  std::vector<glm::vec3> near_box;
-  std::vector<std::uint32_t> near_idx;
-  box_mesh({-1, -1, -2.5f}, {1, 1, -1.5f}, near_box, near_idx);
-  std::vector<std::uint32_t> near_opp(near_idx.size());
-  ASSERT_TRUE(build_opposite_vertices(near_idx, near_opp));
-  ASSERT_EQ(b.draw(vp, near_box, near_idx, near_opp, OccluderCoverage::triangles_only), RasterStatus::ok);
+  const TestMesh near_box = closed_box({-1, -1, -2.5f}, {1, 1, -1.5f});
+  ASSERT_EQ(b.draw(vp, near_box.p, near_box.idx, near_box.opp, OccluderCoverage::triangles_only),
+            RasterStatus::ok);
   EXPECT_GT(b.stats().tiles_touched, s1.tiles_touched);
   EXPECT_LT(b.depth_at(W / 2, H / 2), 2.6f);
 }
 
 TEST(OcclusionHiddenSkip, ConvexOccluderBehindAWallIsSkipped) {
   const glm::mat4 vp = camera();
-  std::vector<glm::vec3> wall{{-10, -10, -3}, {10, -10, -3}, {10, 10, -3}, {-10, 10, -3}};
-  std::vector<std::uint32_t> wall_idx{0, 1, 2, 0, 2, 3};
-  std::vector<std::uint32_t> wall_opp(wall_idx.size());
-  ASSERT_TRUE(build_opposite_vertices(wall_idx, wall_opp));
   const auto convex_box = [](const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::vec3>& v,
                              std::vector<std::uint32_t>& planes) {
     std::vector<glm::vec3> p;
@@ -140,9 +159,8 @@ TEST(OcclusionHiddenSkip, ConvexOccluderBehindAWallIsSkipped) {
   ASSERT_TRUE(convex_box({-1, -1, -8}, {1, 1, -6}, far_v, far_planes));
   ASSERT_TRUE(convex_box({-1, -1, -2.5f}, {1, 1, -1.5f}, near_v, near_planes));
   OcclusionBuffer b;
-  ASSERT_EQ(b.resize(W, H), RasterStatus::ok);
-  ASSERT_EQ(b.begin(near_w), RasterStatus::ok);
-  ASSERT_EQ(b.draw(vp, wall, wall_idx, wall_opp), RasterStatus::ok);
+  begin_with_wall(b, vp);
+  ASSERT_FALSE(HasFatalFailure());
   const std::vector<float> before = depth_of(b);
   const OccluderDrawStats s0 = b.stats();
   ASSERT_EQ(b.draw_convex(vp, far_v, far_planes), RasterStatus::ok);
