@@ -585,41 +585,51 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
   }
   tri.plane = to_float_plane(plane, floor, 1.0 / near, extent_x, extent_y, slack);
   // Neighbours across the edges of a triangle wholly beyond the near plane: input edge e joins
-  // vertices e and e + 1, the edge opposite vertex (e + 2) % 3.
-  int neighbours = 0;
+  // vertices e and e + 1, the edge opposite vertex (e + 2) % 3. A kernel reads edge i's
+  // neighbour only in tiles where edge i is active, so each is set up when the first such tile
+  // is rasterised (a fifth of them never are: their tiles are wholly inside the edge, rejected or
+  // nearer already); the same computation whenever it runs, so the same bits.
+  int input_edge_of[4] = {-1, -1, -1, -1};
+  std::uint32_t pending = 0;  // line indices whose neighbour is not set up yet
   if (in_front == 0) {
     for (int e = 0; e < 3; ++e) {
-      const int k = (e + 2) % 3;
-      const int i = edge_of_vertex[k];
+      const int i = edge_of_vertex[(e + 2) % 3];
       if (!has_opp[e] || i < 0) continue;
-      const glm::vec4& oc = opp[e];
-      if (!finite4(oc) || !(oc.w >= near)) continue;
-      const H3 o{oc.x, oc.y, oc.w};
-      const H3& a = p[e];
-      const H3& b = p[(e + 1) % 3];
-      // The neighbour must lie strictly on the other side of the shared edge on screen (all w > 0,
-      // so the sign of l . o is the side of o's projection).
-      const H3 l = cross(p[(k + 1) % 3], p[(k + 2) % 3]);
-      if (!(sign * dot(l, o) < -1e-9 * abs_dot(l, o))) continue;
-      PlaneSetup nplane;
-      if (!make_plane(a, b, o, W, H, extent_x, extent_y, nplane)) continue;
-      // Its other two edges, oriented towards its interior (b for the edge a-o, a for o-b).
-      const H3 la = cross(a, o), lb = cross(o, b);
-      const double sa = dot(la, b) > 0.0 ? 1.0 : -1.0, sb = dot(lb, a) > 0.0 ? 1.0 : -1.0;
-      const PixelLine fa = to_pixels({sa * la.x, sa * la.y, sa * la.w}, W, H);
-      const PixelLine fb = to_pixels({sb * lb.x, sb * lb.y, sb * lb.w}, W, H);
-      if (!(std::fabs(fa.a) + std::fabs(fa.b) > 0.0) || !(std::fabs(fb.a) + std::fabs(fb.b) > 0.0)) continue;
-      detail::OcclusionNeighbour& nbr = tri.neighbour[neighbours];
-      double nx = most_x, ny = most_y;
-      widen(oc, nx, ny);
-      const double nslack = slack_of(nx, ny);
-      nbr.f1 = to_float(make_edge(fa, extent_x, extent_y, nslack));
-      nbr.f2 = to_float(make_edge(fb, extent_x, extent_y, nslack));
-      nbr.plane =
-          to_float_plane(nplane, 1.0 / std::max({a.w, b.w, o.w}), 1.0 / near, extent_x, extent_y, nslack);
-      tri.neighbour_of_edge[i] = static_cast<std::int8_t>(neighbours++);
+      input_edge_of[i] = e;
+      pending |= 1u << i;
     }
   }
+  int neighbours = 0;
+  const auto set_up_neighbour = [&](int i) {
+    const int e = input_edge_of[i];
+    const int k = (e + 2) % 3;
+    const glm::vec4& oc = opp[e];
+    if (!finite4(oc) || !(oc.w >= near)) return;
+    const H3 o{oc.x, oc.y, oc.w};
+    const H3& a = p[e];
+    const H3& b = p[(e + 1) % 3];
+    // The neighbour must lie strictly on the other side of the shared edge on screen (all w > 0,
+    // so the sign of l . o is the side of o's projection).
+    const H3 l = cross(p[(k + 1) % 3], p[(k + 2) % 3]);
+    if (!(sign * dot(l, o) < -1e-9 * abs_dot(l, o))) return;
+    PlaneSetup nplane;
+    if (!make_plane(a, b, o, W, H, extent_x, extent_y, nplane)) return;
+    // Its other two edges, oriented towards its interior (b for the edge a-o, a for o-b).
+    const H3 la = cross(a, o), lb = cross(o, b);
+    const double sa = dot(la, b) > 0.0 ? 1.0 : -1.0, sb = dot(lb, a) > 0.0 ? 1.0 : -1.0;
+    const PixelLine fa = to_pixels({sa * la.x, sa * la.y, sa * la.w}, W, H);
+    const PixelLine fb = to_pixels({sb * lb.x, sb * lb.y, sb * lb.w}, W, H);
+    if (!(std::fabs(fa.a) + std::fabs(fa.b) > 0.0) || !(std::fabs(fb.a) + std::fabs(fb.b) > 0.0)) return;
+    detail::OcclusionNeighbour& nbr = tri.neighbour[neighbours];
+    double nx = most_x, ny = most_y;
+    widen(oc, nx, ny);
+    const double nslack = slack_of(nx, ny);
+    nbr.f1 = to_float(make_edge(fa, extent_x, extent_y, nslack));
+    nbr.f2 = to_float(make_edge(fb, extent_x, extent_y, nslack));
+    nbr.plane =
+        to_float_plane(nplane, 1.0 / std::max({a.w, b.w, o.w}), 1.0 / near, extent_x, extent_y, nslack);
+    tri.neighbour_of_edge[i] = static_cast<std::int8_t>(neighbours++);
+  };
   const detail::OcclusionTileKernel kernel = pick_kernel(simd_);
   // An upper bound of what the kernels compute from the float plane over a tile (their float
   // evaluation error included; neighbours' planes only lower it): a tile whose farthest pixel is
@@ -642,38 +652,59 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
       std::max(plane_p, 0.0) * last + std::max(plane_q, 0.0) * last + plane_r + plane_slack;
   for (int ty = ty0; ty <= ty1; ++ty) {
     const double y_lo = ty * tile_size;
-    // The span of tiles of this row that some edge does not reject outright, from each edge's
-    // best value a (8 tx) + (b y + offset) >= 0 solved for tx, widened by a tile for rounding;
-    // the tiles of the span are then classified one by one.
+    // The span of tiles of this row that no edge rejects outright. Edge i rejects tile tx when
+    // value(tx) = (a 8 tx + b y) + best offset < 0, computed exactly as the classification below
+    // does; rounding is monotone, so value(tx) is monotone in tx like the exact value and the
+    // tiles an edge keeps are a prefix or a suffix of the row. A guess from the solved equation
+    // is moved to that boundary by evaluating value() itself (a step or two), so the span holds
+    // exactly the tiles the classification keeps: none is visited only to be rejected.
     int span0 = tx0, span1 = tx1;
-    for (int i = 0; i < n; ++i) {
-      const double slope = edges[i].a * tile_size, at_zero = edges[i].b * y_lo + best_offset[i];
+    for (int i = 0; i < n && span0 <= span1; ++i) {
+      const double a = edges[i].a, b_y = edges[i].b * y_lo, offset = best_offset[i];
+      const auto rejects = [&](int tx) {
+        const double at = a * static_cast<double>(tx * tile_size) + b_y;
+        return at + offset < 0.0;
+      };
+      const double slope = a * tile_size, at_zero = b_y + offset;
       if (slope > 0.0) {
-        span0 = std::max(
-            span0, static_cast<int>(std::floor(std::clamp(-at_zero / slope, -1.0, tiles_x_ + 1.0))) - 1);
+        int g = std::clamp(static_cast<int>(std::floor(std::clamp(-at_zero / slope, -1.0, tiles_x_ + 1.0))),
+                           span0, span1 + 1);
+        while (g > span0 && !rejects(g - 1)) --g;
+        while (g <= span1 && rejects(g)) ++g;
+        span0 = g;
       } else if (slope < 0.0) {
-        span1 = std::min(span1,
-                         static_cast<int>(std::ceil(std::clamp(-at_zero / slope, -1.0, tiles_x_ + 1.0))) + 1);
-      } else if (at_zero < 0.0) {
+        int g = std::clamp(static_cast<int>(std::ceil(std::clamp(-at_zero / slope, -1.0, tiles_x_ + 1.0))),
+                           span0 - 1, span1);
+        while (g < span1 && !rejects(g + 1)) ++g;
+        while (g >= span0 && rejects(g)) --g;
+        span1 = g;
+      } else if (rejects(span0)) {
         span1 = span0 - 1;
       }
     }
     for (int tx = span0; tx <= span1; ++tx) {
       const double x_lo = tx * tile_size;
-      std::uint32_t active = 0, rejected = 0;
-      for (int i = 0; i < n; ++i) {
-        const double at = edges[i].a * x_lo + edges[i].b * y_lo;
-        // Every pixel square of the tile lies outside this edge: the triangle touches none of
-        // them (a neighbour that covers them draws them itself).
-        rejected |= static_cast<std::uint32_t>(at + best_offset[i] < 0.0);
-        active |= static_cast<std::uint32_t>(!(at + worst_offset[i] >= 0.0)) << i;
-      }
-      if (rejected != 0) continue;
+      // Nearer already first (the cheaper test; both only skip the tile).
       const std::size_t t =
           static_cast<std::size_t>(ty) * static_cast<std::size_t>(tiles_x_) + static_cast<std::size_t>(tx);
       const double nearest_inv =
           std::max(plane_p * x_lo + plane_q * y_lo + plane_offset, static_cast<double>(tri.plane.floor));
       if (nearest_inv <= static_cast<double>(tile_min_[t])) continue;
+      std::uint32_t active = 0, rejected = 0;
+      for (int i = 0; i < n; ++i) {
+        const double at = edges[i].a * x_lo + edges[i].b * y_lo;
+        // Every pixel square of the tile lies outside this edge: the triangle touches none of
+        // them (a neighbour that covers them draws them itself). The span above holds no such
+        // tile unless the values are NaN; kept as the rule itself.
+        rejected |= static_cast<std::uint32_t>(at + best_offset[i] < 0.0);
+        active |= static_cast<std::uint32_t>(!(at + worst_offset[i] >= 0.0)) << i;
+      }
+      if (rejected != 0) continue;
+      // The neighbours of the edges this tile tests, first use only.
+      for (std::uint32_t todo = active & pending; todo != 0; todo &= todo - 1) {
+        set_up_neighbour(std::countr_zero(todo));
+      }
+      pending &= ~active;
       touch_tile(t);
       tile_min_[t] =
           kernel(tri, active, tx * tile_size, ty * tile_size, inverse_depth_.data() + t * tile_pixels);
@@ -687,7 +718,7 @@ bool OcclusionBuffer::hidden_behind(int px0, int py0, int px1, int py1, double n
   // 1 / nearest_w rounded up to float, with room for the rounding of the division.
   const double bound = (1.0 / nearest_w) * (1.0 + 1e-6);
   float bound_f = static_cast<float>(bound);
-  if (static_cast<double>(bound_f) < bound) bound_f = std::nextafter(bound_f, inf);
+  if (static_cast<double>(bound_f) < bound) bound_f = detail::next_float_up(bound_f);
   for (int ty = py0 / tile_size; ty <= py1 / tile_size; ++ty) {
     for (int tx = px0 / tile_size; tx <= px1 / tile_size; ++tx) {
       const std::size_t t =

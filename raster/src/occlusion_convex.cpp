@@ -181,7 +181,7 @@ RasterStatus OcclusionBuffer::draw_convex(const glm::mat4& m, std::span<const gl
     }
   }
   float floor_f = static_cast<float>(1.0 / max_w);
-  if (static_cast<double>(floor_f) > 1.0 / max_w) floor_f = std::nextafter(floor_f, 0.0f);
+  if (static_cast<double>(floor_f) > 1.0 / max_w) floor_f = detail::next_float_down(floor_f);
   cv.floor = floor_f;
   ++stats_.convex_draws;
 

@@ -7,7 +7,9 @@
 #include "occlusion_setup.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 namespace cullkit::detail {
@@ -16,6 +18,21 @@ namespace cullkit::detail {
 // of roundings per value, each bounded by eps times the magnitudes involved).
 inline constexpr double float_eps = 1.0 / 8388608.0;  // 2^-23
 inline constexpr double error_factor = 8.0;
+
+// The next float above / below f: for a positive finite f its bits plus / minus one (what
+// std::nextafter returns, without its library call on the per-triangle path).
+inline float next_float_up(float f) noexcept {
+  if (f > 0.0f && f <= std::numeric_limits<float>::max()) {
+    return std::bit_cast<float>(std::bit_cast<std::uint32_t>(f) + 1u);
+  }
+  return std::nextafter(f, std::numeric_limits<float>::infinity());
+}
+inline float next_float_down(float f) noexcept {
+  if (f > 0.0f && f <= std::numeric_limits<float>::max()) {
+    return std::bit_cast<float>(std::bit_cast<std::uint32_t>(f) - 1u);
+  }
+  return std::nextafter(f, 0.0f);
+}
 
 // A homogeneous 2D point (clip x, y, w) or line (a, b, c: a x_ndc + b y_ndc + c = 0), double.
 struct H3 {
@@ -153,7 +170,7 @@ inline OcclusionPlane to_float_plane(const PlaneSetup& ps, double floor, double 
                              std::fabs(f.a) + std::fabs(f.b)) +
                         ps.error + 1e-9 * max_value + slack * (std::fabs(f.a) + std::fabs(f.b));
   float floor_f = static_cast<float>(floor);
-  if (static_cast<double>(floor_f) > floor) floor_f = std::nextafter(floor_f, 0.0f);
+  if (static_cast<double>(floor_f) > floor) floor_f = next_float_down(floor_f);
   return {static_cast<float>(f.a), static_cast<float>(f.b),
           static_cast<float>(f.c + std::min(f.a, 0.0) + std::min(f.b, 0.0) - margin), floor_f};
 }

@@ -13,6 +13,8 @@
 // half-open row rule counts a shared vertex once. Rounding can only move a crossing by far less
 // than the contour margin: a clean pixel's centre lies more than half a pixel from every contour
 // edge, so its count is exact wherever it matters.
+#include "occlusion_setup_math.hpp"
+
 #include <cullkit/raster/occlusion_buffer.hpp>
 
 #include <algorithm>
@@ -184,7 +186,7 @@ bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> 
                                    static_cast<double>(clip_[vi[2]].w)});
     const double bound = 1.0 / far_w;
     float bound_f = static_cast<float>(bound);
-    if (static_cast<double>(bound_f) > bound) bound_f = std::nextafter(bound_f, 0.0f);
+    if (static_cast<double>(bound_f) > bound) bound_f = detail::next_float_down(bound_f);
     const double bxmin = std::min({s[0].x, s[1].x, s[2].x}), bxmax = std::max({s[0].x, s[1].x, s[2].x});
     const double bymin = std::min({s[0].y, s[1].y, s[2].y}), bymax = std::max({s[0].y, s[1].y, s[2].y});
     const int bx0 = std::max(rx0, floor_in(bxmin - margin, W));
