@@ -448,18 +448,6 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
   const auto slack_of = [&](double mx, double my) {
     return relative_error > 0.0 ? 2.0 * relative_error * (mx * 0.5 * W + my * 0.5 * H) * 1.01 + 1e-7 : 0.0;
   };
-  double slack = 0.0;
-  if (in_front == 0) {
-    for (int k = 0; k < 3; ++k) widen(v[k], most_x, most_y);
-    slack = slack_of(most_x, most_y);
-  } else if (relative_error > 0.0) {
-    double ax = 0.0, ay = 0.0, aw = 0.0;
-    for (const H3& q : p) {
-      ax = std::max(ax, std::fabs(q.x)), ay = std::max(ay, std::fabs(q.y)), aw = std::max(aw, std::fabs(q.w));
-    }
-    slack =
-        1.01 * relative_error * ((ax + 2.0 * aw) * 0.5 * W + (ay + 2.0 * aw) * 0.5 * H) / near * 1.01 + 1e-7;
-  }
   // Pixel bounding box of the triangle's screen projection (only when it lies wholly beyond the
   // near plane, where the projection is finite and the triangle is its own clipped region).
   int bx0 = 0, by0 = 0, bx1 = -1, by1 = -1;
@@ -477,11 +465,25 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
       y = (1.0 - static_cast<double>(c.y) / c.w) * 0.5 * H;
     };
     for (int k = 0; k < 3; ++k) project(v[k], sx[k], sy[k]);
+    // The pixels the triangle's own projection touches, one pixel of margin for rounding; none
+    // (a quarter of a clustered mesh's triangles, off the screen) is a rejection, as is covering
+    // nothing below: testing it first gives the same result and counters for less.
+    const double txmin = std::min({sx[0], sx[1], sx[2]}), txmax = std::max({sx[0], sx[1], sx[2]});
+    const double tymin = std::min({sy[0], sy[1], sy[2]}), tymax = std::max({sy[0], sy[1], sy[2]});
+    bx0 = static_cast<int>(std::floor(std::clamp(txmin, -2.0, W + 2.0))) - 1;
+    by0 = static_cast<int>(std::floor(std::clamp(tymin, -2.0, H + 2.0))) - 1;
+    bx1 = static_cast<int>(std::ceil(std::clamp(txmax, -2.0, W + 2.0)));
+    by1 = static_cast<int>(std::ceil(std::clamp(tymax, -2.0, H + 2.0)));
+    bx0 = std::max(bx0, 0), by0 = std::max(by0, 0);
+    bx1 = std::min(bx1, width_ - 1), by1 = std::min(by1, height_ - 1);
+    if (bx0 > bx1 || by0 > by1) {
+      ++stats_.rejected;
+      return;
+    }
     const auto twice_area = [](double ax, double ay, double bx, double by, double cx, double cy) {
       return std::fabs((bx - ax) * (cy - ay) - (by - ay) * (cx - ax));
     };
-    double xmin = std::min({sx[0], sx[1], sx[2]}), xmax = std::max({sx[0], sx[1], sx[2]});
-    double ymin = std::min({sy[0], sy[1], sy[2]}), ymax = std::max({sy[0], sy[1], sy[2]});
+    double xmin = txmin, xmax = txmax, ymin = tymin, ymax = tymax;
     const double triangle_area2 = twice_area(sx[0], sy[0], sx[1], sy[1], sx[2], sy[2]);
     double union_area2 = triangle_area2;
     bool any_neighbour = false;
@@ -509,19 +511,6 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
       ++stats_.rejected;
       return;
     }
-    // The pixels the triangle's own projection touches, one pixel of margin for rounding.
-    const double txmin = std::min({sx[0], sx[1], sx[2]}), txmax = std::max({sx[0], sx[1], sx[2]});
-    const double tymin = std::min({sy[0], sy[1], sy[2]}), tymax = std::max({sy[0], sy[1], sy[2]});
-    bx0 = static_cast<int>(std::floor(std::clamp(txmin, -2.0, W + 2.0))) - 1;
-    by0 = static_cast<int>(std::floor(std::clamp(tymin, -2.0, H + 2.0))) - 1;
-    bx1 = static_cast<int>(std::ceil(std::clamp(txmax, -2.0, W + 2.0)));
-    by1 = static_cast<int>(std::ceil(std::clamp(tymax, -2.0, H + 2.0)));
-    bx0 = std::max(bx0, 0), by0 = std::max(by0, 0);
-    bx1 = std::min(bx1, width_ - 1), by1 = std::min(by1, height_ - 1);
-    if (bx0 > bx1 || by0 > by1) {
-      ++stats_.rejected;
-      return;
-    }
     // Hidden already (front to back, most late occluders are): what this draw stores in a pixel
     // is at most the largest inverse depth of the triangle or the neighbour it relied on there
     // (inverse depth is affine over each, so that is 1 / its nearest vertex's depth; the margins
@@ -531,6 +520,18 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
       ++stats_.hidden;
       return;
     }
+  }
+  double slack = 0.0;
+  if (in_front == 0) {
+    for (int k = 0; k < 3; ++k) widen(v[k], most_x, most_y);
+    slack = slack_of(most_x, most_y);
+  } else if (relative_error > 0.0) {
+    double ax = 0.0, ay = 0.0, aw = 0.0;
+    for (const H3& q : p) {
+      ax = std::max(ax, std::fabs(q.x)), ay = std::max(ay, std::fabs(q.y)), aw = std::max(aw, std::fabs(q.w));
+    }
+    slack =
+        1.01 * relative_error * ((ax + 2.0 * aw) * 0.5 * W + (ay + 2.0 * aw) * 0.5 * H) / near * 1.01 + 1e-7;
   }
   PlaneSetup plane;
   if (!make_plane(p[0], p[1], p[2], W, H, extent_x, extent_y, plane)) {
