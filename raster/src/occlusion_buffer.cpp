@@ -50,7 +50,16 @@ constexpr double occludee_margin = 1e-5;
 constexpr double clip_relative_error = 8.0 / 16777216.0;
 
 inline bool finite4(const glm::vec4& v) noexcept {
+#if defined(__SSE2__)
+  // Finite when no component has the all-ones exponent of inf and NaN: one mask and compare
+  // of the four (this runs several times per triangle).
+  static_assert(sizeof(glm::vec4) == 16);
+  const __m128i bits = _mm_loadu_si128(reinterpret_cast<const __m128i*>(&v));
+  const __m128i exponent = _mm_set1_epi32(0x7f800000);
+  return _mm_movemask_epi8(_mm_cmpeq_epi32(_mm_and_si128(bits, exponent), exponent)) == 0;
+#else
   return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z) && std::isfinite(v.w);
+#endif
 }
 
 // Orthographic re-encoding of the normalised depth t: w' = 1 / (4 - t), or -1 past t = 3.5.
