@@ -301,13 +301,12 @@ void OcclusionBuffer::clear_tile(std::size_t tile) noexcept {
   tile_dirty_[tile] = 1;
 }
 
-const glm::vec4& OcclusionBuffer::transformed(const glm::mat4& m, std::span<const glm::vec3> positions,
-                                              std::uint32_t i) {
+const glm::vec4& OcclusionBuffer::transformed(std::span<const glm::vec3> positions, std::uint32_t i) {
   if (stamp_[i] != draw_stamp_) {
     // In double (the products of float entries are exact) and rounded once, so that every clip
     // coordinate lies within clip_relative_error of the exact m * p whatever cancels in the sums
     // (large world coordinates near the camera); the setup's margins cover that error.
-    const glm::dvec4 exact = glm::dmat4(m) * glm::dvec4(glm::dvec3(positions[i]), 1.0);
+    const glm::dvec4 exact = draw_matrix_ * glm::dvec4(glm::dvec3(positions[i]), 1.0);
     clip_[i] = encode_occlusion_clip(glm::vec4(exact), mode_);
     stamp_[i] = draw_stamp_;
   }
@@ -326,6 +325,8 @@ RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3
   // Vertices are transformed on first use in this draw (a cluster references a few of its
   // primitive's vertices): a stamp per vertex says whether clip_ holds it already.
   reserve_vertices(positions.size());
+  // Converted once per draw rather than per vertex.
+  draw_matrix_ = glm::dmat4(m);
   if (++draw_stamp_ == 0) {
     std::fill(stamp_.begin(), stamp_.end(), 0u);
     std::fill(union_screen_stamp_.begin(), union_screen_stamp_.end(), 0u);
@@ -335,7 +336,7 @@ RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3
   // Union coverage first: where it applies (small triangles), the per-triangle rules would
   // cover next to nothing at several times its cost.
   if (coverage != OccluderCoverage::triangles_only && !opposite.empty() &&
-      draw_union(m, positions, indices, opposite, coverage == OccluderCoverage::union_only) &&
+      draw_union(positions, indices, opposite, coverage == OccluderCoverage::union_only) &&
       coverage == OccluderCoverage::automatic) {
     return RasterStatus::ok;
   }
@@ -347,14 +348,14 @@ RasterStatus OcclusionBuffer::draw(const glm::mat4& m, std::span<const glm::vec3
       ++stats_.rejected;
       continue;
     }
-    const glm::vec4 v[3] = {transformed(m, positions, i0), transformed(m, positions, i1),
-                            transformed(m, positions, i2)};
+    const glm::vec4 v[3] = {transformed(positions, i0), transformed(positions, i1),
+                            transformed(positions, i2)};
     glm::vec4 o[3];
     bool has[3] = {false, false, false};
     if (!opposite.empty()) {
       for (int e = 0; e < 3; ++e) {
         const std::uint32_t k = opposite[t + static_cast<std::size_t>(e)] & ~opposite_inconsistent;
-        if (k < n) o[e] = transformed(m, positions, k), has[e] = true;
+        if (k < n) o[e] = transformed(positions, k), has[e] = true;
       }
     }
     draw_triangle(v, o, has, clip_relative_error);

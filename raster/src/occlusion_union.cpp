@@ -57,8 +57,7 @@ inline double orient(const Screen& a, const Screen& b, const Screen& c) noexcept
 
 }  // namespace
 
-bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> positions,
-                                 std::span<const std::uint32_t> indices,
+bool OcclusionBuffer::draw_union(std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices,
                                  std::span<const std::uint32_t> opposite, bool forced) {
   // Too few triangles for the automatic rule (a box's 12): decided before any vertex is touched.
   if (!forced && indices.size() / 3 < union_min_triangles) return false;
@@ -83,7 +82,7 @@ bool OcclusionBuffer::draw_union(const glm::mat4& m, std::span<const glm::vec3> 
       const std::uint32_t i = indices[3 * t + static_cast<std::size_t>(k)];
       if (i >= n) return false;
       if (union_screen_stamp_[i] != draw_stamp_) {
-        const glm::vec4& c = transformed(m, positions, i);
+        const glm::vec4& c = transformed(positions, i);
         if (!(c.w >= near) || !std::isfinite(c.x) || !std::isfinite(c.y) || !std::isfinite(c.w)) return false;
         const double inv_w = 1.0 / static_cast<double>(c.w);
         screen_of[i] = {(static_cast<double>(c.x) * inv_w + 1.0) * 0.5 * W,

@@ -279,13 +279,12 @@ class OcclusionBuffer {
   // draw_clip's perspective path: the float span fill, the reference for what it does not take
   // (occlusion_span_fill.cpp).
   void draw_spans(std::span<const glm::vec4> clip);
-  // The clip vertex i of the current draw, transformed on first use (stamped).
-  const glm::vec4& transformed(const glm::mat4& m, std::span<const glm::vec3> positions, std::uint32_t i);
-  // Union coverage of one draw (occlusion_union.cpp); `forced` skips the small-triangle test.
-  // Returns whether it was applied.
-  bool draw_union(const glm::mat4& m, std::span<const glm::vec3> positions,
-                  std::span<const std::uint32_t> indices, std::span<const std::uint32_t> opposite,
-                  bool forced);
+  // The clip vertex i of the current draw (draw_matrix_), transformed on first use (stamped).
+  const glm::vec4& transformed(std::span<const glm::vec3> positions, std::uint32_t i);
+  // Union coverage of one draw (occlusion_union.cpp; under draw_matrix_); `forced` skips the
+  // small-triangle test. Returns whether it was applied.
+  bool draw_union(std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices,
+                  std::span<const std::uint32_t> opposite, bool forced);
 
   int width_{0}, height_{0};
   int tiles_x_{0}, tiles_y_{0};
@@ -298,6 +297,7 @@ class OcclusionBuffer {
   std::vector<float> tile_min_;           // per tile: minimum inverse depth (its farthest pixel)
   std::vector<std::uint8_t> tile_dirty_;  // per tile: its pixels were written this frame
   std::vector<glm::vec4> clip_;           // scratch: transformed vertices of the current draw
+  glm::dmat4 draw_matrix_{1.0};           // the current draw's matrix, in double (exact)
   std::vector<std::uint32_t> stamp_;      // per vertex: the draw that transformed it into clip_
   std::uint32_t draw_stamp_{0};
   // Union coverage scratch (occlusion_union.cpp): per row width + 1 winding deltas, per pixel a
