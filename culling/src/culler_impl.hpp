@@ -94,8 +94,9 @@ struct CullUnits {
   std::vector<std::uint32_t> convex_plane_begin;
   std::vector<glm::vec3> convex_vertices;
   std::vector<std::uint32_t> convex_planes;
-  // Per mesh: a convex occluder k (as above) for a box inside the largest solid primitive of a
-  // clustered mesh (inner_box.hpp), or no_index.
+  std::vector<std::uint32_t> convex_adjacent;  // per plane triple: planes of its occluder it meets
+  // Per mesh: a convex occluder k (as above) for a polytope inside the largest solid primitive of
+  // a clustered mesh (inner_polytope.hpp, else inner_box.hpp), or no_index.
   std::vector<std::uint32_t> mesh_inner_convex;
   // Per mesh-local cluster, built once per mesh and shared by its instances: the distinct vertices
   // its triangles use (world bounds of an instance transform only these) and the local-space
@@ -125,7 +126,7 @@ struct CullUnits {
     apply_to_each(f, mesh_prim_begin, prim_tri_begin, tri_cluster, mesh_cluster_first, local_primitive);
     apply_to_each(f, prim_opposite_begin, prim_opposite, local_opposite);
     apply_to_each(f, prim_convex, prim_convex_parts, convex_vertex_begin, convex_plane_begin, convex_vertices,
-                  convex_planes, mesh_inner_convex);
+                  convex_planes, convex_adjacent, mesh_inner_convex);
     apply_to_each(f, local_vertex_begin, local_vertices, local_cone, local_cluster_aabb, local_cluster_sphere,
                   local_cluster_obb);
     for_each_object_soa_buffer(f);

@@ -5,6 +5,7 @@
 
 #include <cullkit/raster/occlusion_buffer.hpp>
 #include <cullkit/scene/inner_box.hpp>
+#include <cullkit/scene/inner_polytope.hpp>
 #include <cullkit/scene/mesh_generators.hpp>
 #include <cullkit/spatial/bvh.hpp>
 
@@ -128,13 +129,17 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
   u.convex_plane_begin.assign(1, 0);
   u.convex_vertices.clear();
   u.convex_planes.clear();
+  u.convex_adjacent.clear();
   std::vector<glm::vec3> convex_vertices;
-  std::vector<std::uint32_t> convex_planes, part_vertex_begin, part_plane_begin;
-  // Appends one convex occluder: `vertices[v0, v1)` with plane triples `planes[q0, q1)`.
+  std::vector<std::uint32_t> convex_planes, convex_adjacent, part_vertex_begin, part_plane_begin;
+  // Appends one convex occluder: `vertices[v0, v1)` with plane triples `planes[q0, q1)` and their
+  // adjacency masks.
   const auto add_convex = [&](std::uint32_t v0, std::uint32_t v1, std::uint32_t q0, std::uint32_t q1) {
     u.convex_vertices.insert(u.convex_vertices.end(), convex_vertices.begin() + v0,
                              convex_vertices.begin() + v1);
     u.convex_planes.insert(u.convex_planes.end(), convex_planes.begin() + q0, convex_planes.begin() + q1);
+    u.convex_adjacent.insert(u.convex_adjacent.end(), convex_adjacent.begin() + q0 / 3,
+                             convex_adjacent.begin() + q1 / 3);
     u.convex_vertex_begin.push_back(static_cast<std::uint32_t>(u.convex_vertices.size()));
     u.convex_plane_begin.push_back(static_cast<std::uint32_t>(u.convex_planes.size()));
   };
@@ -154,13 +159,14 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
       // instance instead of one per triangle, and no cracks at shared edges or vertices; a
       // primitive of separate convex solids (a tower with a setback) as one solid per part.
       const auto first = static_cast<std::uint32_t>(u.convex_vertex_begin.size() - 1);
-      if (build_convex_occluder(prim.positions, prim.indices, convex_vertices, convex_planes)) {
+      if (build_convex_occluder(prim.positions, prim.indices, convex_vertices, convex_planes,
+                                convex_adjacent)) {
         u.prim_convex.push_back(first);
         u.prim_convex_parts.push_back(1);
         add_convex(0, static_cast<std::uint32_t>(convex_vertices.size()), 0,
                    static_cast<std::uint32_t>(convex_planes.size()));
       } else if (build_convex_parts(prim.positions, prim.indices, convex_vertices, convex_planes,
-                                    part_vertex_begin, part_plane_begin)) {
+                                    part_vertex_begin, part_plane_begin, convex_adjacent)) {
         const std::size_t parts = part_vertex_begin.size() - 1;
         u.prim_convex.push_back(first);
         u.prim_convex_parts.push_back(static_cast<std::uint32_t>(parts));
@@ -179,23 +185,33 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
           prim.indices, std::span<std::uint32_t>(u.prim_opposite.data() + at, prim.indices.size()));
     }
     const std::uint32_t lc0 = u.mesh_cluster_first[m], lc1 = u.mesh_cluster_first[m + 1];
-    // A clustered mesh's largest solid primitive gets a box inside it, drawn as one convex
-    // occluder (one setup where its thousands of sub-pixel triangles need a union draw).
+    // A clustered mesh's largest solid primitive gets a convex polytope inside it (a box, its
+    // corners cut where that is larger), drawn as one convex occluder: one setup where its
+    // thousands of sub-pixel triangles need a union draw. The inner box is the fallback should
+    // the exact convexity check refuse the polytope's float vertices.
     const Primitive* solid = nullptr;
     for (const Primitive& prim : mesh.primitives) {
       if (prim.solid && (solid == nullptr || prim.triangle_count() > solid->triangle_count())) solid = &prim;
     }
     if (lc0 < lc1 && solid != nullptr) {
-      if (const std::optional<Aabb> box = inner_box(solid->positions, solid->indices)) {
-        // The unit box's corners mapped to the box's own float corners (no rounding).
-        Primitive proxy = make_box(glm::vec3(1.0f));
-        for (glm::vec3& p : proxy.positions)
-          p = glm::mix(box->min, box->max, glm::greaterThan(p, glm::vec3(0.0f)));
-        if (build_convex_occluder(proxy.positions, proxy.indices, convex_vertices, convex_planes)) {
-          u.mesh_inner_convex[m] = static_cast<std::uint32_t>(u.convex_vertex_begin.size() - 1);
-          add_convex(0, static_cast<std::uint32_t>(convex_vertices.size()), 0,
-                     static_cast<std::uint32_t>(convex_planes.size()));
+      bool built = false;
+      if (const std::optional<InnerPolytope> inner = inner_polytope(solid->positions, solid->indices))
+        built = build_convex_occluder(inner->positions, inner->indices, convex_vertices, convex_planes,
+                                      convex_adjacent);
+      if (!built) {
+        if (const std::optional<Aabb> box = inner_box(solid->positions, solid->indices)) {
+          // The unit box's corners mapped to the box's own float corners (no rounding).
+          Primitive proxy = make_box(glm::vec3(1.0f));
+          for (glm::vec3& p : proxy.positions)
+            p = glm::mix(box->min, box->max, glm::greaterThan(p, glm::vec3(0.0f)));
+          built = build_convex_occluder(proxy.positions, proxy.indices, convex_vertices, convex_planes,
+                                        convex_adjacent);
         }
+      }
+      if (built) {
+        u.mesh_inner_convex[m] = static_cast<std::uint32_t>(u.convex_vertex_begin.size() - 1);
+        add_convex(0, static_cast<std::uint32_t>(convex_vertices.size()), 0,
+                   static_cast<std::uint32_t>(convex_planes.size()));
       }
     }
     for (std::uint32_t lc = lc0; lc < lc1;) {

@@ -91,8 +91,9 @@ bool draw_convex_parts(OcclusionFrame& of, const glm::mat4& m, std::uint32_t pri
     const std::uint32_t q0 = u.convex_plane_begin[k], q1 = u.convex_plane_begin[k + 1];
     const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
     if (of.ctx.occlusion.draw_convex(m, std::span<const glm::vec3>(u.convex_vertices.data() + v0, v1 - v0),
-                                     std::span<const std::uint32_t>(u.convex_planes.data() + q0, q1 - q0)) !=
-        RasterStatus::ok) {
+                                     std::span<const std::uint32_t>(u.convex_planes.data() + q0, q1 - q0),
+                                     std::span<const std::uint32_t>(u.convex_adjacent.data() + q0 / 3,
+                                                                    (q1 - q0) / 3)) != RasterStatus::ok) {
       return false;
     }
     of.charge((q1 - q0) / 3, tiles);  // one plane costs about what one triangle's setup does
@@ -145,31 +146,34 @@ void draw_object(OcclusionFrame& of, std::uint32_t o) {
   of.ctx.occluder_objects.push_back(o);  // reserved for every object: never reallocates
 }
 
-// The convex occluder of object o's inner box (CullUnits::mesh_inner_convex), or no_index.
+// The convex occluder inside object o's mesh (CullUnits::mesh_inner_convex), or no_index.
 std::uint32_t inner_box_of(const CullUnits& u, std::uint32_t o) noexcept {
   const std::int32_t mi = u.object_mesh[o];
   return mi < 0 ? no_index : u.mesh_inner_convex[static_cast<std::size_t>(mi)];
 }
 
-// Draws clustered object o's inner box (CullUnits::mesh_inner_convex) as a convex occluder when
-// its projected box `r` lies wholly beyond the near plane: the eye is then outside the mesh's
-// bounding box, where a point of winding number zero sees nothing behind the inner box
-// (inner_box.hpp). Charged its planes, like any convex occluder; not counted as a drawn object
-// (its clusters are still drawn, or not, on their own merits).
+// Draws clustered object o's inner polytope (CullUnits::mesh_inner_convex) as a convex occluder
+// when its projected box `r` lies wholly beyond the near plane: the eye is then outside the mesh's
+// bounding box, where a point of winding number zero sees nothing behind the polytope
+// (inner_polytope.hpp). Charged its planes, like any convex occluder, but drawn whatever the pay
+// rule says: it costs about what the object's own test does, and under the rule the first union
+// draws of dense meshes spent the free allowance, so later objects' polytopes were not drawn
+// (MetalRoughSpheresNoTextures: 0.80 against 0.84 of its hidden clusters culled). Not counted as a
+// drawn object (its clusters are still drawn, or not, on their own merits).
 void draw_inner_box(OcclusionFrame& of, std::uint32_t o, const ProjectedBox& r) {
   const CullUnits& u = of.c.units;
   const std::uint32_t k = inner_box_of(u, o);
   if (k == no_index || r.crosses_near || r.offscreen || !of.c.config.occlusion.inner_boxes) return;
   const std::uint32_t v0 = u.convex_vertex_begin[k], v1 = u.convex_vertex_begin[k + 1];
   const std::uint32_t q0 = u.convex_plane_begin[k], q1 = u.convex_plane_begin[k + 1];
-  if (!of.paying((q1 - q0) / 3)) return;
   const std::uint64_t tiles = of.ctx.occlusion.stats().tiles_touched;
   if (of.ctx.occlusion.draw_convex(of.f.view->view_projection * u.world[o],
                                    std::span<const glm::vec3>(u.convex_vertices.data() + v0, v1 - v0),
-                                   std::span<const std::uint32_t>(u.convex_planes.data() + q0, q1 - q0)) ==
-      RasterStatus::ok) {
+                                   std::span<const std::uint32_t>(u.convex_planes.data() + q0, q1 - q0),
+                                   std::span<const std::uint32_t>(u.convex_adjacent.data() + q0 / 3,
+                                                                  (q1 - q0) / 3)) == RasterStatus::ok) {
     of.charge((q1 - q0) / 3, tiles);
-    of.f.stats->occluder_triangles += 12;
+    of.f.stats->occluder_triangles += 2 * (v1 - v0) - 4;  // a convex polytope's, triangulated (Euler)
     ++of.f.stats->occluders_drawn;
   }
 }

@@ -12,6 +12,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 namespace cullkit {
@@ -52,8 +53,16 @@ int side(const IntPlane& pl, const IntPoint& p) noexcept {
 
 bool build_convex_occluder(std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices,
                            std::vector<glm::vec3>& vertices, std::vector<std::uint32_t>& planes) {
+  std::vector<std::uint32_t> adjacent;
+  return build_convex_occluder(positions, indices, vertices, planes, adjacent);
+}
+
+bool build_convex_occluder(std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices,
+                           std::vector<glm::vec3>& vertices, std::vector<std::uint32_t>& planes,
+                           std::vector<std::uint32_t>& adjacent) {
   vertices.clear();
   planes.clear();
+  adjacent.clear();
   const std::size_t triangles = indices.size() / 3;
   if (indices.size() % 3 != 0 || triangles < 4 || triangles > max_triangles) return false;
   // The common scale: every used coordinate times 2^shift is an integer below 2^40.
@@ -90,27 +99,36 @@ bool build_convex_occluder(std::span<const glm::vec3> positions, std::span<const
   const auto fail = [&] {
     vertices.clear();
     planes.clear();
+    adjacent.clear();
     return false;
   };
   if (points.size() < 4 || points.size() > max_vertices) return fail();
 
   // Closed and consistently oriented: every directed edge exactly once, and its reverse exactly
   // once (a degenerate triangle repeats a vertex and fails).
-  std::vector<std::uint64_t> edges;
+  // Each directed edge (a << 32 | b) with its triangle, sorted by edge.
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> edges;
   edges.reserve(indices.size());
   for (std::size_t t = 0; t < triangles; ++t) {
     for (int e = 0; e < 3; ++e) {
       const std::uint64_t a = welded[3 * t + static_cast<std::size_t>(e)];
       const std::uint64_t b = welded[3 * t + static_cast<std::size_t>((e + 1) % 3)];
       if (a == b) return fail();
-      edges.push_back(a << 32 | b);
+      edges.emplace_back(a << 32 | b, static_cast<std::uint32_t>(t));
     }
   }
   std::sort(edges.begin(), edges.end());
-  if (std::adjacent_find(edges.begin(), edges.end()) != edges.end()) return fail();
-  for (const std::uint64_t e : edges) {
+  const auto same_edge = [](const auto& x, const auto& y) { return x.first == y.first; };
+  if (std::adjacent_find(edges.begin(), edges.end(), same_edge) != edges.end()) return fail();
+  // The triangle across each edge (the one holding its reverse).
+  std::vector<std::uint32_t> across(edges.size());
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    const std::uint64_t e = edges[i].first;
     const std::uint64_t reverse = (e << 32) | (e >> 32);
-    if (!std::binary_search(edges.begin(), edges.end(), reverse)) return fail();
+    const auto it =
+        std::lower_bound(edges.begin(), edges.end(), std::pair<std::uint64_t, std::uint32_t>(reverse, 0));
+    if (it == edges.end() || it->first != reverse) return fail();
+    across[i] = it->second;
   }
 
   // Planes: convex when every vertex lies on one side (or on) of every face plane, the same side
@@ -132,21 +150,32 @@ bool build_convex_occluder(std::span<const glm::vec3> positions, std::span<const
   // Distinct planes: a triangle joins a kept plane when its three vertices lie exactly on it
   // (on a convex solid, faces on one supporting plane all face the same way).
   std::vector<std::size_t> kept;
+  std::vector<std::uint32_t> plane_of(triangles);
   for (std::size_t t = 0; t < triangles; ++t) {
     bool merged = false;
-    for (const std::size_t k : kept) {
-      if (side(face[k], points[welded[3 * t]]) == 0 && side(face[k], points[welded[3 * t + 1]]) == 0 &&
-          side(face[k], points[welded[3 * t + 2]]) == 0) {
+    for (std::size_t k = 0; k < kept.size(); ++k) {
+      const IntPlane& pl = face[kept[k]];
+      if (side(pl, points[welded[3 * t]]) == 0 && side(pl, points[welded[3 * t + 1]]) == 0 &&
+          side(pl, points[welded[3 * t + 2]]) == 0) {
+        plane_of[t] = static_cast<std::uint32_t>(k);
         merged = true;
         break;
       }
     }
     if (merged) continue;
     if (kept.size() == max_planes) return fail();
+    plane_of[t] = static_cast<std::uint32_t>(kept.size());
     kept.push_back(t);
     planes.push_back(welded[3 * t]);
     planes.push_back(welded[3 * t + (inward ? 2 : 1)]);
     planes.push_back(welded[3 * t + (inward ? 1 : 2)]);
+  }
+  // Planes meeting along an edge of the mesh: on a convex solid the edges between a plane facing
+  // the eye and one facing away are exactly the silhouette's (draw_convex).
+  adjacent.assign(kept.size(), 0u);
+  for (std::size_t i = 0; i < edges.size(); ++i) {
+    const std::uint32_t a = plane_of[edges[i].second], b = plane_of[across[i]];
+    if (a != b) adjacent[a] |= 1u << b;
   }
   return true;
 }

@@ -23,6 +23,15 @@ constexpr std::size_t max_parts = 16;
 bool build_convex_parts(std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices,
                         std::vector<glm::vec3>& vertices, std::vector<std::uint32_t>& planes,
                         std::vector<std::uint32_t>& vertex_begin, std::vector<std::uint32_t>& plane_begin) {
+  std::vector<std::uint32_t> adjacent;
+  return build_convex_parts(positions, indices, vertices, planes, vertex_begin, plane_begin, adjacent);
+}
+
+bool build_convex_parts(std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices,
+                        std::vector<glm::vec3>& vertices, std::vector<std::uint32_t>& planes,
+                        std::vector<std::uint32_t>& vertex_begin, std::vector<std::uint32_t>& plane_begin,
+                        std::vector<std::uint32_t>& adjacent) {
+  adjacent.clear();
   vertices.clear();
   planes.clear();
   vertex_begin.assign(1, 0);
@@ -57,22 +66,24 @@ bool build_convex_parts(std::span<const glm::vec3> positions, std::span<const st
   if (part_roots.size() < 2) return false;  // one part: build_convex_occluder() decides it
   std::vector<std::uint32_t> part_indices;
   std::vector<glm::vec3> part_vertices;
-  std::vector<std::uint32_t> part_planes;
+  std::vector<std::uint32_t> part_planes, part_adjacent;
   for (std::uint32_t part = 0; part < part_roots.size(); ++part) {
     part_indices.clear();
     for (std::uint32_t t = 0; t < triangles; ++t) {
       if (part_of[t] == part)
         part_indices.insert(part_indices.end(), indices.begin() + 3 * t, indices.begin() + 3 * t + 3);
     }
-    if (!build_convex_occluder(positions, part_indices, part_vertices, part_planes)) {
+    if (!build_convex_occluder(positions, part_indices, part_vertices, part_planes, part_adjacent)) {
       vertices.clear();
       planes.clear();
+      adjacent.clear();
       vertex_begin.assign(1, 0);
       plane_begin.assign(1, 0);
       return false;
     }
     vertices.insert(vertices.end(), part_vertices.begin(), part_vertices.end());
     planes.insert(planes.end(), part_planes.begin(), part_planes.end());
+    adjacent.insert(adjacent.end(), part_adjacent.begin(), part_adjacent.end());
     vertex_begin.push_back(static_cast<std::uint32_t>(vertices.size()));
     plane_begin.push_back(static_cast<std::uint32_t>(planes.size()));
   }

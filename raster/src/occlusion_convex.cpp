@@ -69,7 +69,8 @@ constexpr int tile_pixels = OcclusionBuffer::tile_size * OcclusionBuffer::tile_s
 }  // namespace
 
 RasterStatus OcclusionBuffer::draw_convex(const glm::mat4& m, std::span<const glm::vec3> vertices,
-                                          std::span<const std::uint32_t> planes) {
+                                          std::span<const std::uint32_t> planes,
+                                          std::span<const std::uint32_t> adjacent) {
   for (int c = 0; c < 4; ++c) {
     for (int r = 0; r < 4; ++r) {
       if (!std::isfinite(m[c][r])) return RasterStatus::non_finite_input;
@@ -80,6 +81,7 @@ RasterStatus OcclusionBuffer::draw_convex(const glm::mat4& m, std::span<const gl
     if (i >= vertices.size()) return RasterStatus::bad_index;
   }
   const std::size_t plane_count = planes.size() / 3;
+  if (!adjacent.empty() && adjacent.size() != plane_count) return RasterStatus::bad_index;
   if (mode_ != OcclusionProjection::perspective || plane_count < 4 || plane_count > max_planes ||
       vertices.size() > 4096) {
     return RasterStatus::declined;
@@ -163,7 +165,10 @@ RasterStatus OcclusionBuffer::draw_convex(const glm::mat4& m, std::span<const gl
     if (!front[f]) continue;
     cv.front[cv.front_count++] = to_float_plane(setup[f], 0.0, 1.0 / near, extent_x, extent_y, 0.0);
     for (std::size_t b = 0; b < plane_count; ++b) {
-      if (front[b]) continue;
+      // Only the silhouette's pairs when the adjacency is known: the projection of a convex solid
+      // is the convex polygon bounded by its silhouette edges, each between a front face and a
+      // back face meeting there, so the other pairs' tests are implied by these.
+      if (front[b] || (!adjacent.empty() && ((adjacent[f] >> b) & 1u) == 0)) continue;
       // i_f - i_b >= 0 over the square: the ray is inside plane b where it enters.
       PixelLine line{setup[f].f.a - setup[b].f.a, setup[f].f.b - setup[b].f.b, setup[f].f.c - setup[b].f.c};
       const double error = setup[f].error + setup[b].error;

@@ -8,10 +8,11 @@
 // eye outside the mesh's bounding box) crosses the surface.
 #include <cullkit/scene/inner_box.hpp>
 
+#include "winding_number.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 
 namespace cullkit {
 namespace {
@@ -47,14 +48,6 @@ bool separated(glm::dvec3 a, glm::dvec3 b, glm::dvec3 c, const DBox& box) {
   return false;
 }
 
-// Solid angle of triangle (a, b, c) seen from the origin (Van Oosterom and Strackee 1983).
-double solid_angle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
-  const double la = glm::length(a), lb = glm::length(b), lc = glm::length(c);
-  const double num = glm::dot(a, glm::cross(b, c));
-  const double den = la * lb * lc + glm::dot(a, b) * lc + glm::dot(b, c) * la + glm::dot(c, a) * lb;
-  return 2.0 * std::atan2(num, den);
-}
-
 }  // namespace
 
 std::optional<Aabb> inner_box(std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices) {
@@ -86,12 +79,6 @@ std::optional<Aabb> inner_box(std::span<const glm::vec3> positions, std::span<co
     }
     return true;
   };
-  const auto winding = [&](const glm::dvec3& o) {
-    double sum = 0.0;
-    for (std::size_t t = 0; t < triangles; ++t)
-      sum += solid_angle(corner(t, 0) - o, corner(t, 1) - o, corner(t, 2) - o);
-    return sum / (4.0 * std::numbers::pi);
-  };
 
   std::optional<Aabb> best;
   double best_volume = 0.0;
@@ -105,7 +92,7 @@ std::optional<Aabb> inner_box(std::span<const glm::vec3> positions, std::span<co
     if (!clear_of_surface(box_at(min_s))) continue;
     // The centre lies off the surface by at least the small box: its winding number is an integer
     // to within far less than 0.5.
-    if (!(std::abs(winding(centre)) >= 0.5)) continue;
+    if (!(std::abs(detail::winding_number(positions, indices.first(3 * triangles), centre)) >= 0.5)) continue;
     double ok = min_s, bad = 1.0;
     if (clear_of_surface(box_at(1.0))) ok = 1.0;
     for (int step = 0; step < 12 && ok < bad; ++step) {

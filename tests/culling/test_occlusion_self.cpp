@@ -2,10 +2,11 @@
 // clusters of a closed, oriented primitive that it culls are hidden by the same primitive's front
 // faces, checked per triangle against exact ray casts in double; it stays off where the argument
 // fails (the eye inside, the near plane cutting the object, open, flipped or inside-out meshes).
-// Inner boxes (OcclusionConfig::inner_boxes): a dense sphere hides boxes behind it by its inner
-// box alone, and nothing from inside.
+// Inner polytopes (OcclusionConfig::inner_boxes): a dense sphere hides boxes behind it by its inner
+// polytope alone, also one outside its inscribed cube's projection, and nothing from inside.
 #include <cullkit/culling/culler.hpp>
 #include <cullkit/raster/camera.hpp>
+#include <cullkit/scene/inner_box.hpp>
 #include <cullkit/scene/mesh.hpp>
 #include <cullkit/scene/mesh_generators.hpp>
 
@@ -15,6 +16,7 @@
 #include "ray_triangle_double.hpp"
 #include "test_scenes.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -221,6 +223,39 @@ TEST(OcclusionInnerBox, ADenseSphereHidesWhatIsBehindItsInnerBox) {
     for (std::size_t o = 1; o < out.size(); ++o)
       EXPECT_EQ(out[o], CullReason::visible) << "inside, box " << o;
   }
+}
+
+TEST(OcclusionInnerBox, TheCutBoxHidesWhatTheInscribedCubeCannot) {
+  // Seen along -z from 6 units, the sphere's cut box projects to the square of its middle section
+  // (half side about 0.68 at depth about 5.76: 0.118 in tan units), its inscribed cube to that of
+  // its near face (0.577 at 5.42: 0.1065). A box at tan 0.112 lies between the two.
+  Primitive sphere = make_uv_sphere(1.0f, 128, 64);
+  sphere.double_sided = true;
+  update_topology(sphere);
+  const std::optional<Aabb> cube = inner_box(sphere.positions, sphere.indices);
+  ASSERT_TRUE(cube.has_value());
+  double cube_tan = 0.0;
+  for (int i = 0; i < 8; ++i) {
+    const glm::dvec3 v((i & 1) ? cube->max.x : cube->min.x, 0.0, (i & 4) ? cube->max.z : cube->min.z);
+    cube_tan = std::max(cube_tan, v.x / (6.0 - v.z));
+  }
+  const float half = 0.015f;
+  const glm::vec3 behind[] = {{0.112f * 8.5f, 0.0f, -2.5f}};
+  const double box_tan = (behind[0].x - half) / (6.0 - (behind[0].z + half));
+  ASSERT_GT(box_tan, cube_tan + 0.002) << "outside the cube's projection by more than a pixel";
+  const Scene scene = test::mesh_and_boxes(std::move(sphere), half, behind);
+  CullerConfig cfg;
+  cfg.stages = CullStage::frustum | CullStage::occlusion;
+  cfg.occlusion.union_coverage = false;
+  cfg.occlusion.width = 1536;
+  cfg.occlusion.height = 768;
+  const Culler c = Culler::build(scene, cfg);
+  CullContext ctx = c.make_context();
+  std::vector<CullReason> out(c.object_count());
+  ASSERT_EQ(c.cull(look_view(glm::vec3(0, 0, 6), glm::vec3(0, 0, -1), 1280, 720, 100.0f), ctx, {out, {}}),
+            CullStatus::ok);
+  EXPECT_EQ(out[0], CullReason::visible);
+  EXPECT_EQ(out[1], CullReason::occlusion);
 }
 
 }  // namespace

@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "ray_triangle_double.hpp"
+#include "ray_parity.hpp"
 
 #include <cmath>
 #include <limits>
@@ -16,18 +16,6 @@
 
 namespace cullkit {
 namespace {
-
-// Crossings of the ray from p along d with the mesh's triangles (double, Moller-Trumbore);
-// odd = inside for a closed mesh in general position with respect to the ray.
-int crossings(const Primitive& m, const glm::dvec3& p, const glm::dvec3& d) {
-  int n = 0;
-  for (std::size_t t = 0; t + 2 < m.indices.size(); t += 3) {
-    const glm::dvec3 a(m.positions[m.indices[t]]), b(m.positions[m.indices[t + 1]]),
-        c(m.positions[m.indices[t + 2]]);
-    if (std::isfinite(test::ray_triangle(p, d, a, b, c))) ++n;
-  }
-  return n;
-}
 
 // Samples points of `box` (corners, face centres, random) and checks each is inside `m`.
 void expect_inside(const Primitive& m, const Aabb& box) {
@@ -39,7 +27,8 @@ void expect_inside(const Primitive& m, const Aabb& box) {
     if (i < 8) f = glm::dvec3(i & 1, (i >> 1) & 1, (i >> 2) & 1);  // the corners
     const glm::dvec3 p = lo + f * (hi - lo);
     const glm::dvec3 d = glm::normalize(glm::dvec3(unit(rng) - 0.5, unit(rng) - 0.5, unit(rng) - 0.5));
-    EXPECT_EQ(crossings(m, p, d) % 2, 1) << "point " << p.x << " " << p.y << " " << p.z << " is outside";
+    EXPECT_EQ(test::crossings(m, p, d) % 2, 1)
+        << "point " << p.x << " " << p.y << " " << p.z << " is outside";
   }
   for (const glm::vec3& v : m.positions) {
     const bool in = v.x > box.min.x && v.x < box.max.x && v.y > box.min.y && v.y < box.max.y &&

@@ -115,10 +115,11 @@ struct OcclusionConfig {
   /// proves every triangle back-facing, is culled as hidden by its own primitive's front faces
   /// (conservative; docs/culling.md). Needs no buffer, so it also runs while the stage rests.
   bool self_occlusion{true};
-  /// Inner boxes: a clustered object whose mesh has a box inside its largest solid primitive
-  /// (inner_box(), found at build) draws that box as a convex occluder when the object's box lies
-  /// wholly beyond the near plane (the eye is then outside the mesh). A few planes instead of a
-  /// union draw of thousands of triangles (conservative; docs/culling.md).
+  /// Inner polytopes: a clustered object whose mesh has a convex polytope inside its largest solid
+  /// primitive (inner_polytope(), else inner_box(), found at build) draws it as a convex occluder,
+  /// outside the pay rule, when the object's box lies wholly beyond the near plane (the eye is then
+  /// outside the mesh). A few planes instead of a union draw of thousands of triangles
+  /// (conservative; docs/culling.md).
   bool inner_boxes{true};
   /// Footprint tests: an object or cluster that its projected rectangle does not prove hidden is
   /// tested again on the exact projection of its oriented box (OcclusionBuffer::

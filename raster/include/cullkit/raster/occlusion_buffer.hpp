@@ -106,6 +106,12 @@ inline constexpr std::uint32_t opposite_inconsistent = 0x80000000u;
                                          std::span<const std::uint32_t> indices,
                                          std::vector<glm::vec3>& vertices,
                                          std::vector<std::uint32_t>& planes);
+/// As above, and `adjacent` one mask per plane: bit j of adjacent[k] set when planes k and j meet
+/// along an edge of the mesh (for draw_convex(), which then tests only the silhouette's edges).
+[[nodiscard]] bool build_convex_occluder(std::span<const glm::vec3> positions,
+                                         std::span<const std::uint32_t> indices,
+                                         std::vector<glm::vec3>& vertices, std::vector<std::uint32_t>& planes,
+                                         std::vector<std::uint32_t>& adjacent);
 
 /// Prepares a mesh of several separate closed convex solids (e.g. stacked boxes in one primitive)
 /// for draw_convex(), one occluder per connected part (triangles joined through vertices at the
@@ -119,6 +125,14 @@ inline constexpr std::uint32_t opposite_inconsistent = 0x80000000u;
                                       std::vector<glm::vec3>& vertices, std::vector<std::uint32_t>& planes,
                                       std::vector<std::uint32_t>& vertex_begin,
                                       std::vector<std::uint32_t>& plane_begin);
+/// As above, and `adjacent` one mask per plane triple (each part's, as build_convex_occluder()
+/// gives them, in the order of `planes`).
+[[nodiscard]] bool build_convex_parts(std::span<const glm::vec3> positions,
+                                      std::span<const std::uint32_t> indices,
+                                      std::vector<glm::vec3>& vertices, std::vector<std::uint32_t>& planes,
+                                      std::vector<std::uint32_t>& vertex_begin,
+                                      std::vector<std::uint32_t>& plane_begin,
+                                      std::vector<std::uint32_t>& adjacent);
 
 /// Counters of the draws since the last clear() (accumulated).
 struct OccluderDrawStats {
@@ -219,12 +233,17 @@ class OcclusionBuffer {
   /// planes) is no farther than its exit depth (the nearest of the back face planes), a test of
   /// affine functions of 1/depth, in double with the rounding bounded (docs/culling.md).
   /// Returns declined (drawing nothing) when a vertex lies at or before the near plane, the
-  /// frame is orthographic, more than 8 faces face the eye or the projection is degenerate: draw
-  /// the mesh's triangles then. non_finite_input for a non-finite matrix, bad_index for planes
-  /// not a multiple of 3 or an index out of range. Allocates nothing.
+  /// frame is orthographic, more than 8 faces face the eye, more than 16 edges bound the
+  /// projection or the projection is degenerate: draw the mesh's triangles then.
+  /// `adjacent` (optional, from build_convex_occluder(): one mask per plane) limits the edge tests
+  /// to pairs of planes meeting along an edge, the silhouette's; without it every front-back pair
+  /// of planes is tested (the same region, more tests). non_finite_input for a non-finite matrix,
+  /// bad_index for planes not a multiple of 3, an index out of range or `adjacent` of another
+  /// size. Allocates nothing.
   [[nodiscard]] RasterStatus draw_convex(const glm::mat4& clip_from_model,
                                          std::span<const glm::vec3> vertices,
-                                         std::span<const std::uint32_t> planes);
+                                         std::span<const std::uint32_t> planes,
+                                         std::span<const std::uint32_t> adjacent = {});
   /// Draws clip-space triangles (3 consecutive vertices each, no adjacency); vertices are encoded
   /// for the frame's mode first. Non-finite triangles are skipped (counted as rejected).
   [[nodiscard]] RasterStatus draw_clip(std::span<const glm::vec4> clip);
