@@ -350,9 +350,30 @@ bool cluster_footprint_visible(const OcclusionFrame& of, std::uint32_t k) {
   return !box || of.ctx.occlusion.parallelepiped_visible(of.f.view->view_projection, *box);
 }
 
-// Whether a unit that its rectangle did not prove hidden may be visible on its footprint.
+// Triangle tests (OcclusionConfig::triangle_tests), for a cluster its rectangle and footprint did
+// not prove hidden: false when each of its triangles is hidden on its own projection.
+bool cluster_triangles_visible(const OcclusionFrame& of, std::uint32_t k) {
+  if (!of.c.config.occlusion.triangle_tests) return true;
+  const CullUnits& u = of.c.units;
+  const ClusterInfo& ci = u.clusters[k];
+  const Mesh& mesh = of.c.scene->meshes[static_cast<std::size_t>(u.object_mesh[ci.object])];
+  const std::uint32_t lc = u.cluster_local[k];
+  const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
+  return of.ctx.occlusion.triangles_visible(
+      of.f.view->view_projection, u.world[ci.object], mesh.primitives[ci.primitive].positions,
+      std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0));
+}
+
+// Whether a cluster that its rectangle did not prove hidden may be visible on its footprint and
+// its triangles.
+bool cluster_refined_visible(const OcclusionFrame& of, std::uint32_t k) {
+  return cluster_footprint_visible(of, k) && cluster_triangles_visible(of, k);
+}
+
+// Whether a unit that its rectangle did not prove hidden may be visible on its footprint (and a
+// cluster on its triangles).
 bool footprint_visible(const OcclusionFrame& of, std::uint32_t unit) {
-  return (unit & cluster_flag) != 0 ? cluster_footprint_visible(of, unit & ~cluster_flag)
+  return (unit & cluster_flag) != 0 ? cluster_refined_visible(of, unit & ~cluster_flag)
                                     : object_footprint_visible(of, unit);
 }
 
@@ -406,7 +427,7 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
   for (const ContextImpl::Occludee& q : ctx.occludees) {
     const std::uint32_t k = q.unit & ~cluster_flag;
     const bool rect_hidden = !ctx.occlusion.rect_visible(OcclusionRect{q.x0, q.y0, q.x1, q.y1}, q.key);
-    if (rect_hidden || !cluster_footprint_visible(of, k)) {
+    if (rect_hidden || !cluster_refined_visible(of, k)) {
       cull_cluster(of, k, rect_hidden);
       continue;
     }

@@ -4,6 +4,8 @@
 // hull touches proves more boxes hidden at no risk.
 #include <cullkit/raster/occlusion_buffer.hpp>
 
+#include "occlusion_row_span.hpp"
+
 #include <algorithm>
 #include <array>
 #include <bit>
@@ -12,21 +14,8 @@
 #include <limits>
 
 namespace cullkit {
-namespace {
-
-// Margin in pixels added on each side of every row span and row band: far above the double
-// rounding of the projected corners (~1e-12 px on a 4096-pixel buffer), so the spans hold every
-// pixel the exact projection touches.
-constexpr double span_slack = 1e-6;
-
-// floor() of v clamped to [lo - 1, hi + 1] (no libm call; v finite).
-int floor_clamped(double v, int lo, int hi) noexcept {
-  const double c = std::clamp(v, static_cast<double>(lo) - 1.0, static_cast<double>(hi) + 1.0);
-  const int t = static_cast<int>(c);
-  return t - (c < static_cast<double>(t) ? 1 : 0);
-}
-
-}  // namespace
+using detail::floor_clamped;
+using detail::span_slack;
 
 bool OcclusionBuffer::parallelepiped_visible(const glm::mat4& clip_from_world,
                                              const Parallelepiped& box) const noexcept {
@@ -74,17 +63,9 @@ bool OcclusionBuffer::parallelepiped_visible(const glm::mat4& clip_from_world,
       for (int k = 0; k < 3; ++k) {
         const int j = i | (1 << k);
         if (j == i) continue;
-        double ax = sx[static_cast<std::size_t>(i)], ay = sy[static_cast<std::size_t>(i)];
-        double bx = sx[static_cast<std::size_t>(j)], by = sy[static_cast<std::size_t>(j)];
-        if (ay > by) std::swap(ax, bx), std::swap(ay, by);
-        if (by < b0 || ay > b1) continue;
-        if (by - ay > 0.0) {
-          const double slope = (bx - ax) / (by - ay);
-          const double xa = ax + slope * (std::max(ay, b0) - ay), xb = ax + slope * (std::min(by, b1) - ay);
-          lo = std::min({lo, xa, xb}), hi = std::max({hi, xa, xb});
-        } else {
-          lo = std::min({lo, ax, bx}), hi = std::max({hi, ax, bx});
-        }
+        detail::add_segment_in_band(sx[static_cast<std::size_t>(i)], sy[static_cast<std::size_t>(i)],
+                                    sx[static_cast<std::size_t>(j)], sy[static_cast<std::size_t>(j)], b0, b1,
+                                    lo, hi);
       }
     }
     if (!(lo <= hi)) return false;

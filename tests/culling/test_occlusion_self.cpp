@@ -35,7 +35,8 @@ Scene sphere_scene(Primitive p, const LocalTransform& t = {}) {
   return test::one_mesh_scene(std::move(p), t);
 }
 
-// The culler with only self-occlusion able to cull: no occluder is ever drawn.
+// The culler with only self-occlusion able to cull: no occluder is ever drawn, and no footprint
+// or triangle test runs (those also drop clusters whose own triangles lie off screen).
 Culler self_only_culler(const Scene& scene, bool self_occlusion = true) {
   CullerConfig cfg;
   cfg.stages = CullStage::frustum | CullStage::occlusion;
@@ -44,6 +45,8 @@ Culler self_only_culler(const Scene& scene, bool self_occlusion = true) {
   cfg.occlusion.futile_frames = 0;
   cfg.occlusion.self_occlusion = self_occlusion;
   cfg.occlusion.inner_boxes = false;
+  cfg.occlusion.footprint_tests = false;
+  cfg.occlusion.triangle_tests = false;
   return Culler::build(scene, cfg);
 }
 

@@ -127,6 +127,10 @@ struct OcclusionConfig {
   /// box fitted to its vertices at build. A slab seen at an angle covers a fraction of its
   /// rectangle. Conservative (boxes padded for rounding; docs/culling.md); perspective views only.
   bool footprint_tests{true};
+  /// Triangle tests: a cluster that its rectangle and footprint do not prove hidden is tested on
+  /// its own triangles, each on the pixels its projection touches at its own nearest depth
+  /// (OcclusionBuffer::triangles_visible; conservative, docs/culling.md).
+  bool triangle_tests{true};
   /// Temporal rest, per view slot of a context (conservative: a resting stage culls nothing).
   /// After futile_frames consecutive frames in which the stage culled at most futile_fraction of
   /// the units (objects and clusters) it tested, it rests for up to rest_frames frames, keeping

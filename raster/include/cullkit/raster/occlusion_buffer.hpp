@@ -265,6 +265,15 @@ class OcclusionBuffer {
   /// before the near plane and for orthographic frames. Corners are projected in double.
   [[nodiscard]] bool parallelepiped_visible(const glm::mat4& clip_from_world,
                                             const Parallelepiped& box) const noexcept;
+  /// False when every triangle (model-space `positions` and `indices`, as a float transform
+  /// `world_from_model` places them: each vertex padded by 2^-18 of the magnitudes involved) is
+  /// proven hidden: every pixel its projection touches, row by row, holds a depth nearer than its
+  /// nearest vertex. Tighter than a box for a bent or slanted patch (a mesh cluster). True when
+  /// one may be visible, always for a vertex at or before the near plane, an index out of range,
+  /// non-finite input and orthographic frames. Vertices are transformed in double.
+  [[nodiscard]] bool triangles_visible(const glm::mat4& clip_from_world, const glm::mat4& world_from_model,
+                                       std::span<const glm::vec3> positions,
+                                       std::span<const std::uint32_t> indices) const noexcept;
 
   /// Farthest occluder depth of pixel (x, y): +infinity when empty or outside the buffer.
   [[nodiscard]] float depth_at(int x, int y) const noexcept;

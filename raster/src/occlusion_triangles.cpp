@@ -1,0 +1,119 @@
+// Occludee test on a mesh's own triangles: OcclusionBuffer::triangles_visible(). A cluster's
+// oriented box still reaches past its triangles (a patch bent around a corner, a strip along a
+// wall's foot), and its nearest corner lies in front of most of them; each triangle tested on the
+// pixels its projection touches, at its own nearest depth, proves more clusters hidden.
+//
+// Float placement: an engine (or the Embree oracle) places a vertex with a float transform, which
+// rounds each coordinate by less than pad = 2^-18 (the magnitudes involved) (parallelepiped.cpp
+// explains the bound). A world displacement d with |d_i| <= pad moves clip x by at most
+// pad |row_x|_1 and w by at most pad |row_w|_1 =: dw, so x / w by at most
+// (pad |row_x|_1 + |x / w| dw) / (w - dw): the float-placed triangle projects into the double one
+// widened by the largest such screen pad of its vertices, at a depth of at least min_i (w_i - dw_i).
+#include <cullkit/raster/occlusion_buffer.hpp>
+
+#include "occlusion_row_span.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+
+namespace cullkit {
+namespace {
+
+// See parallelepiped.cpp: 64 float ulps of the magnitudes a float affine transform rounds against.
+constexpr double relative_pad = 1.0 / 262144.0;
+
+}  // namespace
+
+bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const glm::mat4& world_from_model,
+                                        std::span<const glm::vec3> positions,
+                                        std::span<const std::uint32_t> indices) const noexcept {
+  if (mode_ != OcclusionProjection::perspective || width_ <= 0 || height_ <= 0) return true;
+  const glm::dmat4 vp(clip_from_world), wm(world_from_model);
+  // Column-major: vp[col][row]. The 1-norms of the x, y and w rows over world x, y, z.
+  const auto row_norm = [&](int row) {
+    return std::fabs(vp[0][row]) + std::fabs(vp[1][row]) + std::fabs(vp[2][row]);
+  };
+  const double nx = row_norm(0), ny = row_norm(1), nw = row_norm(3);
+  const double map_norm = std::max(
+      {glm::length(glm::dvec3(wm[0])), glm::length(glm::dvec3(wm[1])), glm::length(glm::dvec3(wm[2]))});
+  const double half_w = 0.5 * width_, half_h = 0.5 * height_;
+  const double near = static_cast<double>(near_);
+  // Projected vertices, cached by index (a cluster's triangles share most of their vertices):
+  // direct-mapped, so each slot holds the last index that hashed to it.
+  struct Projected {
+    std::uint32_t index;
+    bool ok;  // wholly beyond the near plane, finite
+    double sx, sy, w_min, pad_x, pad_y;
+  };
+  constexpr std::uint32_t cache_size = 64;
+  Projected cache[cache_size];
+  for (Projected& e : cache) e.index = 0xffffffffu;
+  const auto project = [&](std::uint32_t i) -> const Projected& {
+    Projected& e = cache[i % cache_size];
+    if (e.index == i) return e;
+    e.index = i;
+    const glm::dvec3 p(positions[i]);
+    const glm::dvec3 world = glm::dvec3(wm * glm::dvec4(p, 1.0));
+    const double local_mag = std::max({std::fabs(p.x), std::fabs(p.y), std::fabs(p.z)});
+    const double world_mag = std::max({std::fabs(world.x), std::fabs(world.y), std::fabs(world.z)});
+    const double pad = relative_pad * (world_mag + local_mag * map_norm);
+    const glm::dvec4 c = vp * glm::dvec4(world, 1.0);
+    const double dw = pad * nw;
+    e.w_min = c.w - dw;
+    // Not wholly beyond the near plane (NaN included): never hidden.
+    e.ok = e.w_min > near && std::isfinite(c.x) && std::isfinite(c.y);
+    if (!e.ok) return e;
+    const double x = c.x / c.w, y = c.y / c.w;
+    e.sx = (x + 1.0) * half_w, e.sy = (1.0 - y) * half_h;
+    e.pad_x = half_w * (pad * nx + std::fabs(x) * dw) / e.w_min;
+    e.pad_y = half_h * (pad * ny + std::fabs(y) * dw) / e.w_min;
+    return e;
+  };
+  for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
+    double sx[3], sy[3];
+    double nearest = std::numeric_limits<double>::infinity(), pad_x = 0.0, pad_y = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const std::uint32_t i = indices[t + static_cast<std::size_t>(k)];
+      if (i >= positions.size()) return true;
+      const Projected& e = project(i);
+      if (!e.ok) return true;
+      sx[k] = e.sx, sy[k] = e.sy;
+      pad_x = std::max(pad_x, e.pad_x), pad_y = std::max(pad_y, e.pad_y);
+      nearest = std::min(nearest, e.w_min);
+    }
+    const double slack_x = pad_x + detail::span_slack, slack_y = pad_y + detail::span_slack;
+    const double xmin = std::min({sx[0], sx[1], sx[2]}) - slack_x,
+                 xmax = std::max({sx[0], sx[1], sx[2]}) + slack_x;
+    const double ymin = std::min({sy[0], sy[1], sy[2]}) - slack_y,
+                 ymax = std::max({sy[0], sy[1], sy[2]}) + slack_y;
+    if (!std::isfinite(xmin + xmax + ymin + ymax)) return true;
+    if (!(xmax >= 0.0 && ymax >= 0.0 && xmin < width_ && ymin < height_)) continue;  // off screen
+    float near_f = static_cast<float>(nearest);
+    if (static_cast<double>(near_f) > nearest)
+      near_f = std::bit_cast<float>(std::bit_cast<std::uint32_t>(near_f) - 1u);
+    const OcclusionRect rect{std::max(detail::floor_clamped(xmin, 0, width_ - 1), 0),
+                             std::max(detail::floor_clamped(ymin, 0, height_ - 1), 0),
+                             std::min(detail::floor_clamped(xmax, 0, width_ - 1), width_ - 1),
+                             std::min(detail::floor_clamped(ymax, 0, height_ - 1), height_ - 1)};
+    if (!rect_visible(rect, near_f)) continue;
+    // Row by row: the widened triangle (the triangle plus the pad box) meets the band [y, y + 1]
+    // where the triangle meets the band widened by the y pad, in its x range there widened by the
+    // x pad.
+    for (int y = rect.y0; y <= rect.y1; ++y) {
+      const double b0 = y - slack_y, b1 = y + 1 + slack_y;
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (int k = 0; k < 3; ++k)
+        detail::add_segment_in_band(sx[k], sy[k], sx[(k + 1) % 3], sy[(k + 1) % 3], b0, b1, lo, hi);
+      if (!(lo <= hi)) continue;
+      const OcclusionRect row{std::max(detail::floor_clamped(lo - slack_x, 0, width_ - 1), rect.x0), y,
+                              std::min(detail::floor_clamped(hi + slack_x, 0, width_ - 1), rect.x1), y};
+      if (row.x0 <= row.x1 && rect_visible(row, near_f)) return true;
+    }
+  }
+  return false;
+}
+
+}  // namespace cullkit

@@ -1,0 +1,169 @@
+// OcclusionBuffer::triangles_visible(): triangles proven hidden are hidden at every point, as a
+// float transform places them (dense samples, placed in float and projected in double, against
+// the stored depth); the test proves at least what the box of the triangles proves, strictly more
+// for triangles along an occluder's slanted edge; and it never hides a triangle reaching the near
+// plane, on an orthographic frame, with an index out of range or with non-finite input.
+#include <cullkit/raster/occlusion_buffer.hpp>
+
+#include <gtest/gtest.h>
+
+#include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
+#include "occlusion_exact.hpp"
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <vector>
+
+namespace cullkit {
+namespace {
+
+constexpr int width = 192, height = 128;
+
+// Every sample of every triangle (barycentric grid, edges and corners included), placed by the
+// float matrix `world` and projected in double, lies behind the stored depth of its pixel.
+void expect_hidden_everywhere(const OcclusionBuffer& buf, const glm::mat4& vp, const glm::mat4& world,
+                              const std::vector<glm::vec3>& p, const std::vector<std::uint32_t>& idx) {
+  const glm::dmat4 m(vp);
+  constexpr int n = 16;
+  for (std::size_t t = 0; t < idx.size(); t += 3) {
+    for (int i = 0; i <= n; ++i) {
+      for (int j = 0; i + j <= n; ++j) {
+        const float a = float(i) / n, b = float(j) / n;
+        const glm::vec3 local = p[idx[t]] + a * (p[idx[t + 1]] - p[idx[t]]) + b * (p[idx[t + 2]] - p[idx[t]]);
+        const glm::vec3 placed = glm::vec3(world * glm::vec4(local, 1.0f));  // float, as engines do
+        const glm::dvec4 c = m * glm::dvec4(glm::dvec3(placed), 1.0);
+        ASSERT_GT(c.w, 0.0);
+        const double sx = (c.x / c.w + 1.0) * 0.5 * width, sy = (1.0 - c.y / c.w) * 0.5 * height;
+        const int px = static_cast<int>(std::floor(sx)), py = static_cast<int>(std::floor(sy));
+        if (px < 0 || py < 0 || px >= width || py >= height) continue;
+        ASSERT_LT(static_cast<double>(buf.depth_at(px, py)), c.w)
+            << "sample (" << sx << ", " << sy << ") at depth " << c.w << " is not behind the buffer";
+      }
+    }
+  }
+}
+
+// Thin walls between the camera (looking down -z) and the tested triangles.
+void draw_occluders(OcclusionBuffer& buf, const glm::mat4& vp, std::mt19937& rng) {
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  for (int k = 0; k < 6; ++k) {
+    const glm::vec3 c(u(rng) * 4.0f, u(rng) * 3.0f, -4.5f + u(rng));
+    const glm::vec3 e(1.0f + std::fabs(u(rng)) * 2.0f, 1.0f + std::fabs(u(rng)) * 2.0f, 0.2f);
+    box_mesh(c - e, c + e, p, idx);
+  }
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
+}
+
+// A random patch of 1 to 8 triangles near `centre` (local space) and a random rotated, scaled,
+// translated placement of it.
+void random_patch(std::mt19937& rng, std::vector<glm::vec3>& p, std::vector<std::uint32_t>& idx,
+                  glm::mat4& world) {
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  p.clear(), idx.clear();
+  const int n = 1 + static_cast<int>((u(rng) + 1.0f) * 3.99f);
+  for (int k = 0; k < n + 2; ++k) p.emplace_back(u(rng) * 1.2f, u(rng) * 1.2f, u(rng) * 0.6f);
+  for (int k = 0; k < n; ++k) idx.insert(idx.end(), {0u, std::uint32_t(k + 1), std::uint32_t(k + 2)});
+  const glm::quat q = glm::normalize(glm::quat(u(rng), u(rng), u(rng), u(rng)));
+  const glm::vec3 at(u(rng) * 5.0f + 300.0f, u(rng) * 3.5f - 200.0f, -10.0f + u(rng) * 4.0f + 100.0f);
+  world = glm::translate(glm::mat4(1.0f), at) * glm::mat4_cast(q) *
+          glm::scale(glm::mat4(1.0f), glm::vec3(1.0f + 0.5f * u(rng)));
+}
+
+TEST(OcclusionTriangles, HiddenTrianglesAreHiddenEverywhereAndTheBoxNeverProvesMore) {
+  // The camera sits at (300, -200, 100) so placement rounds at magnitudes of hundreds.
+  const glm::mat4 vp = test_view_projection() * glm::translate(glm::mat4(1.0f), glm::vec3(-300, 200, -100));
+  std::mt19937 rng(5);
+  OcclusionBuffer buf;
+  ASSERT_EQ(buf.resize(width, height), RasterStatus::ok);
+  int hidden = 0, only_triangles = 0;
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  glm::mat4 world;
+  for (int frame = 0; frame < 20; ++frame) {
+    ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+    draw_occluders(buf, test_view_projection(), rng);
+    for (int i = 0; i < 200; ++i) {
+      random_patch(rng, p, idx, world);
+      Aabb box;
+      for (const glm::vec3& v : p) box.expand(glm::vec3(world * glm::vec4(v, 1.0f)));
+      const glm::vec3 pad = 1e-5f * (glm::abs(box.min) + glm::abs(box.max));
+      box = Aabb{box.min - pad, box.max + pad};
+      const bool triangles = buf.triangles_visible(vp, world, p, idx);
+      const bool rect = buf.box_visible(vp, box);
+      if (!rect) {
+        EXPECT_FALSE(triangles) << "the box proved triangles hidden that their own test did not";
+      }
+      if (!triangles) {
+        ++hidden;
+        only_triangles += rect ? 1 : 0;
+        expect_hidden_everywhere(buf, vp, world, p, idx);
+      }
+    }
+  }
+  EXPECT_GT(hidden, 300);
+  EXPECT_GT(only_triangles, 50) << "the triangles' own test proves more than their box";
+}
+
+TEST(OcclusionTriangles, SlantedStripBehindASlantedEdge) {
+  // An occluder covering the lower left of the screen (a big triangle whose edge is the diagonal
+  // from top-left to bottom-right), and behind it a thin strip along that edge: its box reaches
+  // across the edge into the open upper right, its triangles do not.
+  const glm::mat4 vp = test_view_projection();
+  OcclusionBuffer buf;
+  ASSERT_EQ(buf.resize(width, height), RasterStatus::ok);
+  ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+  const std::vector<glm::vec3> wall = {{-20, 15, -5}, {-20, -15, -5}, {20, -15, -5}};
+  const std::vector<std::uint32_t> tri = {0, 1, 2};
+  ASSERT_EQ(buf.draw(vp, wall, tri, {}), RasterStatus::ok);
+  // The diagonal at depth 10: y = -0.75 x (through (-20, 15) and (20, -15)), the strip 0.6 below.
+  const auto strip = [](float offset) {
+    return std::vector<glm::vec3>{{-6, 4.5f - offset, -10},
+                                  {6, -4.5f - offset, -10},
+                                  {6, -4.5f - offset - 0.3f, -10},
+                                  {-6, 4.5f - offset - 0.3f, -10}};
+  };
+  const std::vector<std::uint32_t> quad = {0, 1, 2, 0, 2, 3};
+  const glm::mat4 id(1.0f);
+  EXPECT_FALSE(buf.triangles_visible(vp, id, strip(0.6f), quad));
+  Aabb box;
+  for (const glm::vec3& v : strip(0.6f)) box.expand(v);
+  EXPECT_TRUE(buf.box_visible(vp, box)) << "its box is not hidden";
+  EXPECT_TRUE(buf.triangles_visible(vp, id, strip(-0.6f), quad)) << "across the edge it is visible";
+}
+
+TEST(OcclusionTriangles, NeverHiddenWhereTheTestDoesNotHold) {
+  const glm::mat4 vp = test_view_projection();
+  OcclusionBuffer buf;
+  ASSERT_EQ(buf.resize(width, height), RasterStatus::ok);
+  ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+  const std::vector<glm::vec3> wall = {{-50, -50, -3}, {50, -50, -3}, {50, 50, -3}, {-50, 50, -3}};
+  const std::vector<std::uint32_t> quad = {0, 1, 2, 0, 2, 3};
+  std::vector<std::uint32_t> opp(quad.size());
+  ASSERT_TRUE(build_opposite_vertices(quad, opp));
+  ASSERT_EQ(buf.draw(vp, wall, quad, opp), RasterStatus::ok);
+  const glm::mat4 id(1.0f);
+  const std::vector<glm::vec3> behind = {{-1, -1, -8}, {1, -1, -8}, {0, 1, -8}};
+  const std::vector<std::uint32_t> one = {0, 1, 2};
+  EXPECT_FALSE(buf.triangles_visible(vp, id, behind, one)) << "the control: hidden";
+  std::vector<glm::vec3> near = behind;
+  near[2].z = 1.0f;  // behind the eye
+  EXPECT_TRUE(buf.triangles_visible(vp, id, near, one));
+  std::vector<glm::vec3> nan = behind;
+  nan[1].x = std::numeric_limits<float>::quiet_NaN();
+  EXPECT_TRUE(buf.triangles_visible(vp, id, nan, one));
+  EXPECT_TRUE(buf.triangles_visible(vp, id, behind, std::vector<std::uint32_t>{0, 1, 3}));
+  OcclusionBuffer ortho;
+  ASSERT_EQ(ortho.resize(width, height), RasterStatus::ok);
+  ASSERT_EQ(ortho.begin(0.25f, OcclusionProjection::orthographic_standard), RasterStatus::ok);
+  EXPECT_TRUE(ortho.triangles_visible(vp, id, behind, one));
+  EXPECT_FALSE(buf.triangles_visible(vp, id, behind, {})) << "no triangle: nothing to see";
+}
+
+}  // namespace
+}  // namespace cullkit
