@@ -62,6 +62,17 @@ inline bool finite4(const glm::vec4& v) noexcept {
 #endif
 }
 
+// floor and ceil of a finite value already clamped to a small range (|v| < 2^31), inline: on
+// the x86-64 baseline the library calls cost more than the rest of a triangle's pixel box.
+inline int floor_small(double v) noexcept {
+  const int t = static_cast<int>(v);
+  return t - (static_cast<double>(t) > v ? 1 : 0);
+}
+inline int ceil_small(double v) noexcept {
+  const int t = static_cast<int>(v);
+  return t + (static_cast<double>(t) < v ? 1 : 0);
+}
+
 // Orthographic re-encoding of the normalised depth t: w' = 1 / (4 - t), or -1 past t = 3.5.
 inline float ortho_encoded_w(float z_ndc, bool reversed) noexcept {
   const float t = reversed ? 1.0f - z_ndc : (z_ndc + 1.0f) * 0.5f;
@@ -110,10 +121,10 @@ bool region_bounds(const PixelLine* lines, int count, double W, double H, int& p
     ymin = std::min(ymin, static_cast<double>(poly[cur][i].y)),
     ymax = std::max(ymax, static_cast<double>(poly[cur][i].y));
   }
-  px0 = std::max(0, static_cast<int>(std::floor(xmin)));
-  py0 = std::max(0, static_cast<int>(std::floor(ymin)));
-  px1 = std::min(static_cast<int>(W) - 1, static_cast<int>(std::ceil(xmax)) - 1);
-  py1 = std::min(static_cast<int>(H) - 1, static_cast<int>(std::ceil(ymax)) - 1);
+  px0 = std::max(0, floor_small(xmin));
+  py0 = std::max(0, floor_small(ymin));
+  px1 = std::min(static_cast<int>(W) - 1, ceil_small(xmax) - 1);
+  py1 = std::min(static_cast<int>(H) - 1, ceil_small(ymax) - 1);
   return px0 <= px1 && py0 <= py1;
 }
 
@@ -480,10 +491,10 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
     // nothing below: testing it first gives the same result and counters for less.
     const double txmin = std::min({sx[0], sx[1], sx[2]}), txmax = std::max({sx[0], sx[1], sx[2]});
     const double tymin = std::min({sy[0], sy[1], sy[2]}), tymax = std::max({sy[0], sy[1], sy[2]});
-    bx0 = static_cast<int>(std::floor(std::clamp(txmin, -2.0, W + 2.0))) - 1;
-    by0 = static_cast<int>(std::floor(std::clamp(tymin, -2.0, H + 2.0))) - 1;
-    bx1 = static_cast<int>(std::ceil(std::clamp(txmax, -2.0, W + 2.0)));
-    by1 = static_cast<int>(std::ceil(std::clamp(tymax, -2.0, H + 2.0)));
+    bx0 = floor_small(std::clamp(txmin, -2.0, W + 2.0)) - 1;
+    by0 = floor_small(std::clamp(tymin, -2.0, H + 2.0)) - 1;
+    bx1 = ceil_small(std::clamp(txmax, -2.0, W + 2.0));
+    by1 = ceil_small(std::clamp(tymax, -2.0, H + 2.0));
     bx0 = std::max(bx0, 0), by0 = std::max(by0, 0);
     bx1 = std::min(bx1, width_ - 1), by1 = std::min(by1, height_ - 1);
     if (bx0 > bx1 || by0 > by1) {
@@ -678,14 +689,12 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
       };
       const double slope = a * tile_size, at_zero = b_y + offset;
       if (slope > 0.0) {
-        int g = std::clamp(static_cast<int>(std::floor(std::clamp(-at_zero / slope, -1.0, tiles_x_ + 1.0))),
-                           span0, span1 + 1);
+        int g = std::clamp(floor_small(std::clamp(-at_zero / slope, -1.0, tiles_x_ + 1.0)), span0, span1 + 1);
         while (g > span0 && !rejects(g - 1)) --g;
         while (g <= span1 && rejects(g)) ++g;
         span0 = g;
       } else if (slope < 0.0) {
-        int g = std::clamp(static_cast<int>(std::ceil(std::clamp(-at_zero / slope, -1.0, tiles_x_ + 1.0))),
-                           span0 - 1, span1);
+        int g = std::clamp(ceil_small(std::clamp(-at_zero / slope, -1.0, tiles_x_ + 1.0)), span0 - 1, span1);
         while (g < span1 && !rejects(g + 1)) ++g;
         while (g >= span0 && rejects(g)) --g;
         span1 = g;
