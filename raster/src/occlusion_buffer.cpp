@@ -555,7 +555,10 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
         1.01 * relative_error * ((ax + 2.0 * aw) * 0.5 * W + (ay + 2.0 * aw) * 0.5 * H) / near * 1.01 + 1e-7;
   }
   PlaneSetup plane;
-  if (!make_plane(p[0], p[1], p[2], W, H, extent_x, extent_y, plane)) {
+  // The edge lines, line[k] opposite vertex k: the plane's, the edges' and the neighbours' setup
+  // share them.
+  const H3 line[3] = {cross(p[1], p[2]), cross(p[2], p[0]), cross(p[0], p[1])};
+  if (!make_plane(p[0], p[1], p[2], line[0], line[1], line[2], W, H, extent_x, extent_y, plane)) {
     ++stats_.rejected;
     return;
   }
@@ -569,7 +572,7 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
   int n = 0;
   int edge_of_vertex[3];
   for (int k = 0; k < 3; ++k) {
-    const H3 l = cross(p[(k + 1) % 3], p[(k + 2) % 3]);
+    const H3& l = line[k];
     PixelLine e = to_pixels({sign * l.x, sign * l.y, sign * l.w}, W, H);
     if (!(std::fabs(e.a) + std::fabs(e.b) > 1e-300 * std::fabs(e.c))) {
       edge_of_vertex[k] = -1;  // a line at infinity: a constant sign over the screen
@@ -632,10 +635,10 @@ void OcclusionBuffer::draw_triangle(const glm::vec4* v, const glm::vec4* opp, co
     const H3& b = p[(e + 1) % 3];
     // The neighbour must lie strictly on the other side of the shared edge on screen (all w > 0,
     // so the sign of l . o is the side of o's projection).
-    const H3 l = cross(p[(k + 1) % 3], p[(k + 2) % 3]);
+    const H3& l = line[k];
     if (!(sign * dot(l, o) < -1e-9 * abs_dot(l, o))) return;
     PlaneSetup nplane;
-    if (!make_plane(a, b, o, W, H, extent_x, extent_y, nplane)) return;
+    if (!make_plane(a, b, o, cross(b, o), cross(o, a), line[k], W, H, extent_x, extent_y, nplane)) return;
     // Its other two edges, oriented towards its interior (b for the edge a-o, a for o-b).
     const H3 la = cross(a, o), lb = cross(o, b);
     const double sa = dot(la, b) > 0.0 ? 1.0 : -1.0, sb = dot(lb, a) > 0.0 ? 1.0 : -1.0;

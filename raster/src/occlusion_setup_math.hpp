@@ -90,9 +90,10 @@ struct PlaneSetup {
   double error;  // bound of |computed - exact| of f over the buffer, before float margins
   double det;    // det[p0 p1 p2]
 };
-inline bool make_plane(const H3& p0, const H3& p1, const H3& p2, double W, double H, double extent_x,
-                       double extent_y, PlaneSetup& out) noexcept {
-  const H3 l0 = cross(p1, p2), l1 = cross(p2, p0), l2 = cross(p0, p1);
+// The lines l0 = p1 x p2, l1 = p2 x p0, l2 = p0 x p1 come from the caller, who needs them for the
+// triangle's edges too (cross() of those vertices, exactly).
+inline bool make_plane(const H3& p0, const H3& p1, const H3& p2, const H3& l0, const H3& l1, const H3& l2,
+                       double W, double H, double extent_x, double extent_y, PlaneSetup& out) noexcept {
   const double det = dot(l0, p0);
   // |rounding of det| <= a few eps times the magnitudes of its terms.
   const double det_terms = abs_dot(l0, p0) +
