@@ -52,6 +52,7 @@ struct OcclusionFrame {
   std::uint64_t budget;     // triangles left under max_occluder_triangles
   std::uint64_t drawn{0};   // occluder work this frame, in triangles (see charge())
   std::uint64_t hidden{0};  // units proven hidden so far (objects, clusters, nodes' objects)
+  PlaneSet near_only{};     // the view's near plane alone (objects wholly beyond it)
 
   // Counts a draw's work against the free allowance: its triangles, plus one per
   // tiles_per_triangle 8 x 8 tiles it rasterised, so that screen-filling triangles pay for their
@@ -359,9 +360,12 @@ bool cluster_triangles_visible(const OcclusionFrame& of, std::uint32_t k) {
   const Mesh& mesh = of.c.scene->meshes[static_cast<std::size_t>(u.object_mesh[ci.object])];
   const std::uint32_t lc = u.cluster_local[k];
   const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[lc + 1];
+  // A solid primitive's back faces are hidden by its own front faces when the eye is outside it,
+  // which its object's box lying wholly beyond the near plane ensures (as for self-occlusion).
+  const bool skip_back_faces = ci.solid && classify(of.near_only, u.aabb[ci.object]) == Containment::inside;
   return of.ctx.occlusion.triangles_visible(
       of.f.view->view_projection, u.world[ci.object], mesh.primitives[ci.primitive].positions,
-      std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0));
+      std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0), skip_back_faces);
 }
 
 // Whether a cluster that its rectangle did not prove hidden may be visible on its footprint and
@@ -569,6 +573,7 @@ void run_occlusion_pass(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
       (1.0f + 1e-5f);
   const int w = cfg.width, h = cfg.height;
   OcclusionFrame of{c, ctx, f, cfg.max_occluder_triangles};
+  (void)of.near_only.add(f.frustum.planes[frustum_near_plane]);
   (void)ctx.occlusion.begin(near_depth, mode);
   ctx.occlusion_ran = true;
   std::fill(ctx.drawn.begin(), ctx.drawn.end(), 0);

@@ -29,7 +29,8 @@ constexpr double relative_pad = 1.0 / 262144.0;
 
 bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const glm::mat4& world_from_model,
                                         std::span<const glm::vec3> positions,
-                                        std::span<const std::uint32_t> indices) const noexcept {
+                                        std::span<const std::uint32_t> indices,
+                                        bool skip_back_faces) const noexcept {
   if (mode_ != OcclusionProjection::perspective || width_ <= 0 || height_ <= 0) return true;
   const glm::dmat4 vp(clip_from_world), wm(world_from_model);
   // Column-major: vp[col][row]. The 1-norms of the x, y and w rows over world x, y, z.
@@ -47,6 +48,8 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
     std::uint32_t index;
     bool ok;  // wholly beyond the near plane, finite
     double sx, sy, w_min, pad_x, pad_y;
+    glm::dvec3 clip;  // (x, y, w)
+    double clip_pad;  // bound of the float placement's move of `clip` (2-norm)
   };
   constexpr std::uint32_t cache_size = 64;
   Projected cache[cache_size];
@@ -70,20 +73,47 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
     e.sx = (x + 1.0) * half_w, e.sy = (1.0 - y) * half_h;
     e.pad_x = half_w * (pad * nx + std::fabs(x) * dw) / e.w_min;
     e.pad_y = half_h * (pad * ny + std::fabs(y) * dw) / e.w_min;
+    e.clip = glm::dvec3(c.x, c.y, c.w);
+    e.clip_pad = pad * std::sqrt(nx * nx + ny * ny + nw * nw);
     return e;
+  };
+  // Back faces (skip_back_faces): the eye lies on a triangle's inner side when det[c0 c1 c2] of its
+  // clip (x, y, w) vertices has the sign of det(world 3x3) det(clip (x, y, w) rows): the eye maps
+  // to (0, 0, 0), so c_i = L (P_i - E), and det[P0 - E, P1 - E, P2 - E] = n . (P0 - E) for the
+  // counter-clockwise normal n. Only a determinant beyond the float placement's reach counts.
+  const auto at = [&](int row, int col) { return vp[col][row]; };
+  const int rows[3] = {0, 1, 3};
+  const double det_l = at(rows[0], 0) * (at(rows[1], 1) * at(rows[2], 2) - at(rows[1], 2) * at(rows[2], 1)) -
+                       at(rows[0], 1) * (at(rows[1], 0) * at(rows[2], 2) - at(rows[1], 2) * at(rows[2], 0)) +
+                       at(rows[0], 2) * (at(rows[1], 0) * at(rows[2], 1) - at(rows[1], 1) * at(rows[2], 0));
+  const double det_w = glm::determinant(glm::dmat3(wm));
+  const double back_sign = det_l * det_w > 0.0 ? 1.0 : (det_l * det_w < 0.0 ? -1.0 : 0.0);
+  const auto clearly_back = [&](const Projected& a, const Projected& b, const Projected& c) {
+    const glm::dvec3 bc = glm::cross(b.clip, c.clip), ca = glm::cross(c.clip, a.clip),
+                     ab = glm::cross(a.clip, b.clip);
+    const double d = glm::dot(a.clip, bc);
+    const double e = std::max({a.clip_pad, b.clip_pad, c.clip_pad});
+    const double mag = glm::length(a.clip) + glm::length(b.clip) + glm::length(c.clip);
+    // First order: each vertex's move times the cross product of the other two; then the rest.
+    const double bound = 2.0 * (a.clip_pad * glm::length(bc) + b.clip_pad * glm::length(ca) +
+                                c.clip_pad * glm::length(ab) + 3.0 * e * e * mag + e * e * e) +
+                         1e-12 * std::fabs(glm::dot(glm::abs(a.clip), glm::abs(bc)));
+    return back_sign * d > bound;
   };
   for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
     double sx[3], sy[3];
     double nearest = std::numeric_limits<double>::infinity(), pad_x = 0.0, pad_y = 0.0;
+    Projected v[3];
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t i = indices[t + static_cast<std::size_t>(k)];
       if (i >= positions.size()) return true;
-      const Projected& e = project(i);
-      if (!e.ok) return true;
-      sx[k] = e.sx, sy[k] = e.sy;
-      pad_x = std::max(pad_x, e.pad_x), pad_y = std::max(pad_y, e.pad_y);
-      nearest = std::min(nearest, e.w_min);
+      v[k] = project(i);
+      if (!v[k].ok) return true;
+      sx[k] = v[k].sx, sy[k] = v[k].sy;
+      pad_x = std::max(pad_x, v[k].pad_x), pad_y = std::max(pad_y, v[k].pad_y);
+      nearest = std::min(nearest, v[k].w_min);
     }
+    if (skip_back_faces && clearly_back(v[0], v[1], v[2])) continue;
     const double slack_x = pad_x + detail::span_slack, slack_y = pad_y + detail::span_slack;
     const double xmin = std::min({sx[0], sx[1], sx[2]}) - slack_x,
                  xmax = std::max({sx[0], sx[1], sx[2]}) + slack_x;

@@ -2,7 +2,10 @@
 // float transform places them (dense samples, placed in float and projected in double, against
 // the stored depth); the test proves at least what the box of the triangles proves, strictly more
 // for triangles along an occluder's slanted edge; and it never hides a triangle reaching the near
-// plane, on an orthographic frame, with an index out of range or with non-finite input.
+// plane, on an orthographic frame, with an index out of range or with non-finite input. With
+// skip_back_faces, a closed box's faces turned away from the eye are not tested (mirrored
+// placements included), faces seen edge-on are, and part of a box proven hidden so has every
+// sample of its front faces behind the stored depth.
 #include <cullkit/raster/occlusion_buffer.hpp>
 
 #include <gtest/gtest.h>
@@ -163,6 +166,90 @@ TEST(OcclusionTriangles, NeverHiddenWhereTheTestDoesNotHold) {
   ASSERT_EQ(ortho.begin(0.25f, OcclusionProjection::orthographic_standard), RasterStatus::ok);
   EXPECT_TRUE(ortho.triangles_visible(vp, id, behind, one));
   EXPECT_FALSE(buf.triangles_visible(vp, id, behind, {})) << "no triangle: nothing to see";
+}
+
+// The triangles of a closed box (outward, counter-clockwise) whose outward normal is `normal`.
+std::vector<std::uint32_t> face_of(const std::vector<glm::vec3>& p, const std::vector<std::uint32_t>& idx,
+                                   const glm::vec3& normal) {
+  std::vector<std::uint32_t> out;
+  for (std::size_t t = 0; t < idx.size(); t += 3) {
+    const glm::vec3 n = glm::cross(p[idx[t + 1]] - p[idx[t]], p[idx[t + 2]] - p[idx[t]]);
+    if (glm::dot(glm::normalize(n), normal) > 0.99f) out.insert(out.end(), {idx[t], idx[t + 1], idx[t + 2]});
+  }
+  return out;
+}
+
+TEST(OcclusionTriangles, BackFacesOfAClosedMeshAreNotTested) {
+  const glm::mat4 vp = test_view_projection();  // eye at the origin, looking down -z
+  OcclusionBuffer empty;
+  ASSERT_EQ(empty.resize(width, height), RasterStatus::ok);
+  ASSERT_EQ(empty.begin(0.5f), RasterStatus::ok);
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  box_mesh(glm::vec3(-1.0f), glm::vec3(1.0f), p, idx);
+  const std::vector<std::uint32_t> far_face = face_of(p, idx, {0, 0, -1}),
+                                   near_face = face_of(p, idx, {0, 0, 1});
+  ASSERT_EQ(far_face.size(), 6u);
+  for (const bool mirrored : {false, true}) {
+    // Mirrored: x -> -x, which turns the mesh's winding inward in world space.
+    const glm::mat4 world = glm::translate(glm::mat4(1.0f), glm::vec3(0.3f, 0.2f, -8.0f)) *
+                            glm::scale(glm::mat4(1.0f), glm::vec3(mirrored ? -1.0f : 1.0f, 1.0f, 1.0f));
+    EXPECT_TRUE(empty.triangles_visible(vp, world, p, far_face)) << "tested: nothing hides it";
+    EXPECT_FALSE(empty.triangles_visible(vp, world, p, far_face, true)) << "a back face: not tested";
+    EXPECT_TRUE(empty.triangles_visible(vp, world, p, near_face, true)) << "a front face is tested";
+  }
+  // Seen edge-on (the eye in the plane x = 1 of a side face): tested, never skipped.
+  const glm::mat4 edge_on = glm::translate(glm::mat4(1.0f), glm::vec3(-1.0f, 0.0f, -8.0f));
+  EXPECT_TRUE(empty.triangles_visible(vp, edge_on, p, face_of(p, idx, {1, 0, 0}), true));
+  // Turned away by 1e-6, less than a float placement at magnitude 8 may move it: tested too.
+  const glm::mat4 nearly = glm::translate(glm::mat4(1.0f), glm::vec3(-1.0f + 1e-6f, 0.0f, -8.0f));
+  EXPECT_TRUE(empty.triangles_visible(vp, nearly, p, face_of(p, idx, {1, 0, 0}), true));
+  const glm::mat4 clearly = glm::translate(glm::mat4(1.0f), glm::vec3(-0.99f, 0.0f, -8.0f));
+  EXPECT_FALSE(empty.triangles_visible(vp, clearly, p, face_of(p, idx, {1, 0, 0}), true)) << "turned away";
+}
+
+TEST(OcclusionTriangles, ClosedBoxesHiddenWithoutTheirBackFacesHaveHiddenFrontFaces) {
+  const glm::mat4 vp = test_view_projection();
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  OcclusionBuffer buf;
+  ASSERT_EQ(buf.resize(width, height), RasterStatus::ok);
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  box_mesh(glm::vec3(-0.5f), glm::vec3(0.5f), p, idx);
+  int hidden = 0, only_skipping = 0;
+  for (int frame = 0; frame < 20; ++frame) {
+    ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+    draw_occluders(buf, vp, rng);
+    for (int i = 0; i < 100; ++i) {
+      const glm::quat q = glm::normalize(glm::quat(u(rng), u(rng), u(rng), u(rng)));
+      const glm::vec3 s(0.5f + std::fabs(u(rng)), 0.5f + std::fabs(u(rng)), u(rng) > 0.0f ? 1.0f : -1.0f);
+      const glm::mat4 world =
+          glm::translate(glm::mat4(1.0f), glm::vec3(u(rng) * 5.0f, u(rng) * 3.5f, -10.0f + u(rng) * 4.0f)) *
+          glm::mat4_cast(q) * glm::scale(glm::mat4(1.0f), s);
+      // A cluster of the box: a random half of its triangles (the rest of the box still hides
+      // its back faces).
+      std::vector<std::uint32_t> cluster;
+      for (std::size_t t = 0; t < idx.size(); t += 3) {
+        if (u(rng) > 0.0f) cluster.insert(cluster.end(), {idx[t], idx[t + 1], idx[t + 2]});
+      }
+      if (buf.triangles_visible(vp, world, p, cluster, true)) continue;
+      ++hidden;
+      only_skipping += buf.triangles_visible(vp, world, p, cluster) ? 1 : 0;
+      // Its front faces (in world space, from the double placement) are hidden everywhere.
+      std::vector<std::uint32_t> front;
+      for (std::size_t t = 0; t < cluster.size(); t += 3) {
+        const glm::dvec3 a(world * glm::vec4(p[cluster[t]], 1.0f)),
+            b(world * glm::vec4(p[cluster[t + 1]], 1.0f)), c(world * glm::vec4(p[cluster[t + 2]], 1.0f));
+        const double facing =
+            glm::dot(glm::cross(b - a, c - a), -a) * (glm::determinant(glm::mat3(world)) > 0 ? 1 : -1);
+        if (facing >= 0.0) front.insert(front.end(), {cluster[t], cluster[t + 1], cluster[t + 2]});
+      }
+      expect_hidden_everywhere(buf, vp, world, p, front);
+    }
+  }
+  EXPECT_GT(hidden, 100);
+  EXPECT_GT(only_skipping, 0) << "skipping the back faces proves boxes hidden that testing them does not";
 }
 
 }  // namespace

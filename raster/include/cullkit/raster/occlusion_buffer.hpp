@@ -271,9 +271,13 @@ class OcclusionBuffer {
   /// nearest vertex. Tighter than a box for a bent or slanted patch (a mesh cluster). True when
   /// one may be visible, always for a vertex at or before the near plane, an index out of range,
   /// non-finite input and orthographic frames. Vertices are transformed in double.
+  /// `skip_back_faces`: the triangles are part of a closed, consistently oriented, outward mesh
+  /// (counter-clockwise seen from outside) and the eye is outside it; triangles facing away
+  /// (beyond the float placement's reach) are then hidden by its own front faces and not tested.
   [[nodiscard]] bool triangles_visible(const glm::mat4& clip_from_world, const glm::mat4& world_from_model,
                                        std::span<const glm::vec3> positions,
-                                       std::span<const std::uint32_t> indices) const noexcept;
+                                       std::span<const std::uint32_t> indices,
+                                       bool skip_back_faces = false) const noexcept;
 
   /// Farthest occluder depth of pixel (x, y): +infinity when empty or outside the buffer.
   [[nodiscard]] float depth_at(int x, int y) const noexcept;
