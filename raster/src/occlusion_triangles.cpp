@@ -100,6 +100,7 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
                          1e-12 * std::fabs(glm::dot(glm::abs(a.clip), glm::abs(bc)));
     return back_sign * d > bound;
   };
+  bool on_screen = false;
   for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
     double sx[3], sy[3];
     double nearest = std::numeric_limits<double>::infinity(), pad_x = 0.0, pad_y = 0.0;
@@ -113,7 +114,6 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
       pad_x = std::max(pad_x, v[k].pad_x), pad_y = std::max(pad_y, v[k].pad_y);
       nearest = std::min(nearest, v[k].w_min);
     }
-    if (skip_back_faces && clearly_back(v[0], v[1], v[2])) continue;
     const double slack_x = pad_x + detail::span_slack, slack_y = pad_y + detail::span_slack;
     const double xmin = std::min({sx[0], sx[1], sx[2]}) - slack_x,
                  xmax = std::max({sx[0], sx[1], sx[2]}) + slack_x;
@@ -121,6 +121,8 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
                  ymax = std::max({sy[0], sy[1], sy[2]}) + slack_y;
     if (!std::isfinite(xmin + xmax + ymin + ymax)) return true;
     if (!(xmax >= 0.0 && ymax >= 0.0 && xmin < width_ && ymin < height_)) continue;  // off screen
+    on_screen = true;
+    if (skip_back_faces && clearly_back(v[0], v[1], v[2])) continue;
     float near_f = static_cast<float>(nearest);
     if (static_cast<double>(near_f) > nearest)
       near_f = std::bit_cast<float>(std::bit_cast<std::uint32_t>(near_f) - 1u);
@@ -143,7 +145,9 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
       if (row.x0 <= row.x1 && rect_visible(row, near_f)) return true;
     }
   }
-  return false;
+  // Hidden when some triangle reached the screen and every one that did is hidden; triangles all
+  // off screen are the frustum's business, kept as rectangles off screen are.
+  return !on_screen;
 }
 
 }  // namespace cullkit

@@ -2,7 +2,8 @@
 // float transform places them (dense samples, placed in float and projected in double, against
 // the stored depth); the test proves at least what the box of the triangles proves, strictly more
 // for triangles along an occluder's slanted edge; and it never hides a triangle reaching the near
-// plane, on an orthographic frame, with an index out of range or with non-finite input. With
+// plane, on an orthographic frame, with an index out of range, with non-finite input or wholly off
+// screen. With
 // skip_back_faces, a closed box's faces turned away from the eye are not tested (mirrored
 // placements included), faces seen edge-on are, and part of a box proven hidden so has every
 // sample of its front faces behind the stored depth.
@@ -165,7 +166,15 @@ TEST(OcclusionTriangles, NeverHiddenWhereTheTestDoesNotHold) {
   ASSERT_EQ(ortho.resize(width, height), RasterStatus::ok);
   ASSERT_EQ(ortho.begin(0.25f, OcclusionProjection::orthographic_standard), RasterStatus::ok);
   EXPECT_TRUE(ortho.triangles_visible(vp, id, behind, one));
-  EXPECT_FALSE(buf.triangles_visible(vp, id, behind, {})) << "no triangle: nothing to see";
+  EXPECT_TRUE(buf.triangles_visible(vp, id, behind, {})) << "nothing on screen: kept";
+  // Wholly off screen (far to the right): kept, as a rectangle off screen is (the frustum's call).
+  std::vector<glm::vec3> aside = behind;
+  for (glm::vec3& v : aside) v.x += 100.0f;
+  EXPECT_TRUE(buf.triangles_visible(vp, id, aside, one));
+  // Partly off screen: only the part on screen counts, and it is hidden.
+  std::vector<glm::vec3> two = behind;
+  two.insert(two.end(), aside.begin(), aside.end());
+  EXPECT_FALSE(buf.triangles_visible(vp, id, two, std::vector<std::uint32_t>{0, 1, 2, 3, 4, 5}));
 }
 
 // The triangles of a closed box (outward, counter-clockwise) whose outward normal is `normal`.

@@ -270,7 +270,8 @@ class OcclusionBuffer {
   /// proven hidden: every pixel its projection touches, row by row, holds a depth nearer than its
   /// nearest vertex. Tighter than a box for a bent or slanted patch (a mesh cluster). True when
   /// one may be visible, always for a vertex at or before the near plane, an index out of range,
-  /// non-finite input and orthographic frames. Vertices are transformed in double.
+  /// non-finite input, orthographic frames and when no triangle reaches the screen (off screen is
+  /// the frustum's business). Vertices are transformed in double.
   /// `skip_back_faces`: the triangles are part of a closed, consistently oriented, outward mesh
   /// (counter-clockwise seen from outside) and the eye is outside it; triangles facing away
   /// (beyond the float placement's reach) are then hidden by its own front faces and not tested.
