@@ -8,7 +8,7 @@
 // eye outside the mesh's bounding box) crosses the surface.
 #include <cullkit/scene/inner_box.hpp>
 
-#include "winding_number.hpp"
+#include "inner_solid.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -51,24 +51,11 @@ bool separated(glm::dvec3 a, glm::dvec3 b, glm::dvec3 c, const DBox& box) {
 }  // namespace
 
 std::optional<Aabb> inner_box(std::span<const glm::vec3> positions, std::span<const std::uint32_t> indices) {
-  const std::size_t triangles = indices.size() / 3;
-  if (triangles == 0 || positions.empty()) return std::nullopt;
-  glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
-  glm::dvec3 mean(0.0);
-  for (std::size_t i = 0; i < 3 * triangles; ++i) {
-    if (indices[i] >= positions.size()) return std::nullopt;
-    const glm::dvec3 p(positions[indices[i]]);
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) return std::nullopt;
-    lo = glm::min(lo, p), hi = glm::max(hi, p);
-    mean += p;
-  }
-  mean /= static_cast<double>(3 * triangles);
-  const glm::dvec3 half = (hi - lo) * 0.5;
-  if (!(std::min({half.x, half.y, half.z}) > 0.0)) return std::nullopt;  // flat: no volume
-  // Far above the rounding of the double arithmetic on float inputs (about 1e-15 relative).
-  const double scale = std::max(
-      {std::abs(lo.x), std::abs(lo.y), std::abs(lo.z), std::abs(hi.x), std::abs(hi.y), std::abs(hi.z)});
-  const double margin = 1e-6 * scale;
+  const std::optional<detail::SolidExtent> extent = detail::solid_extent(positions, indices);
+  if (!extent) return std::nullopt;
+  const glm::dvec3 lo = extent->lo, hi = extent->hi, mean = extent->mean;
+  const double margin = extent->margin;
+  const std::size_t triangles = extent->indices.size() / 3;
   const auto corner = [&](std::size_t t, int k) {
     return glm::dvec3(positions[indices[3 * t + static_cast<std::size_t>(k)]]);
   };
@@ -92,7 +79,7 @@ std::optional<Aabb> inner_box(std::span<const glm::vec3> positions, std::span<co
     if (!clear_of_surface(box_at(min_s))) continue;
     // The centre lies off the surface by at least the small box: its winding number is an integer
     // to within far less than 0.5.
-    if (!(std::abs(detail::winding_number(positions, indices.first(3 * triangles), centre)) >= 0.5)) continue;
+    if (!(std::abs(detail::winding_number(positions, extent->indices, centre)) >= 0.5)) continue;
     double ok = min_s, bad = 1.0;
     if (clear_of_surface(box_at(1.0))) ok = 1.0;
     for (int step = 0; step < 12 && ok < bad; ++step) {

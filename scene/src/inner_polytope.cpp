@@ -15,7 +15,7 @@
 // triangle meets it (a separating axis is a proof), and its centre's winding number is non-zero.
 #include <cullkit/scene/inner_polytope.hpp>
 
-#include "winding_number.hpp"
+#include "inner_solid.hpp"
 
 #include <algorithm>
 #include <array>
@@ -155,27 +155,13 @@ double surface_area(const InnerPolytope& p) {
 
 std::optional<InnerPolytope> inner_polytope(std::span<const glm::vec3> positions,
                                             std::span<const std::uint32_t> indices) {
-  const std::size_t triangles = indices.size() / 3;
-  if (triangles == 0 || positions.empty()) return std::nullopt;
-  glm::dvec3 lo(std::numeric_limits<double>::infinity()), hi(-std::numeric_limits<double>::infinity());
-  glm::dvec3 mean(0.0);
-  for (std::size_t i = 0; i < 3 * triangles; ++i) {
-    if (indices[i] >= positions.size()) return std::nullopt;
-    const glm::dvec3 p(positions[indices[i]]);
-    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) return std::nullopt;
-    lo = glm::min(lo, p), hi = glm::max(hi, p);
-    mean += p;
-  }
-  mean /= static_cast<double>(3 * triangles);
-  const glm::dvec3 half = (hi - lo) * 0.5;
-  if (!(std::min({half.x, half.y, half.z}) > 0.0)) return std::nullopt;  // flat: no volume
-  // Far above the rounding of the double arithmetic on float inputs (about 1e-15 relative) and of
-  // the vertices to float (2^-24 relative per coordinate).
-  const double scale = std::max(
-      {std::abs(lo.x), std::abs(lo.y), std::abs(lo.z), std::abs(hi.x), std::abs(hi.y), std::abs(hi.z)});
-  const double margin = 1e-6 * scale;
+  const std::optional<detail::SolidExtent> extent = detail::solid_extent(positions, indices);
+  if (!extent) return std::nullopt;
+  const glm::dvec3 lo = extent->lo, hi = extent->hi, mean = extent->mean, half = (hi - lo) * 0.5;
+  const double margin = extent->margin;
   const PolytopeDirections dirs = directions(half);
-  const std::span<const std::uint32_t> used = indices.first(3 * triangles);
+  const std::span<const std::uint32_t> used = extent->indices;
+  const std::size_t triangles = used.size() / 3;
 
   std::optional<InnerPolytope> best;
   double best_area = 0.0;

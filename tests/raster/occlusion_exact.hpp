@@ -1,6 +1,7 @@
 #pragma once
 // Shared helpers of the occlusion-buffer tests: exact (double) ray casts against clip-space
-// triangles, the conservativeness check of a drawn buffer against them, and a box mesh.
+// triangles, the conservativeness check of a drawn buffer against them, a box mesh, and random
+// walls to hide things behind.
 #include <cullkit/raster/camera.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
 
@@ -12,6 +13,7 @@
 #include <cstdint>
 #include <cstring>
 #include <limits>
+#include <random>
 #include <vector>
 
 namespace cullkit {
@@ -114,6 +116,22 @@ inline void box_mesh(const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::
   for (const auto& t : f) {
     for (std::uint32_t k : t) idx.push_back(base + k);
   }
+}
+
+// Six thin walls (boxes 0.4 deep, 2 to 6 wide and high) 3.5 to 5.5 in front of
+// test_view_projection()'s eye, looking down -z, drawn as one occluder with its adjacency.
+inline void draw_random_walls(OcclusionBuffer& buf, const glm::mat4& vp, std::mt19937& rng) {
+  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
+  std::vector<glm::vec3> p;
+  std::vector<std::uint32_t> idx;
+  for (int k = 0; k < 6; ++k) {
+    const glm::vec3 c(u(rng) * 4.0f, u(rng) * 3.0f, -4.5f + u(rng));
+    const glm::vec3 e(1.0f + std::fabs(u(rng)) * 2.0f, 1.0f + std::fabs(u(rng)) * 2.0f, 0.2f);
+    box_mesh(c - e, c + e, p, idx);
+  }
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
 }
 
 }  // namespace cullkit

@@ -75,21 +75,6 @@ Parallelepiped random_box(std::mt19937& rng) {
   return b;
 }
 
-// Random boxes as occluders between the camera and the tested boxes.
-void draw_occluders(OcclusionBuffer& buf, const glm::mat4& vp, std::mt19937& rng) {
-  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  std::vector<glm::vec3> p;
-  std::vector<std::uint32_t> idx;
-  for (int k = 0; k < 6; ++k) {
-    const glm::vec3 c(u(rng) * 4.0f, u(rng) * 3.0f, -4.5f + u(rng));
-    const glm::vec3 e(1.0f + std::fabs(u(rng)) * 2.0f, 1.0f + std::fabs(u(rng)) * 2.0f, 0.2f);
-    box_mesh(c - e, c + e, p, idx);
-  }
-  std::vector<std::uint32_t> opp(idx.size());
-  ASSERT_TRUE(build_opposite_vertices(idx, opp));
-  ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
-}
-
 // Draws the quad a b c d (two triangles sharing the diagonal a c, with their neighbour table).
 void draw_quad(OcclusionBuffer& buf, const glm::mat4& vp, const std::vector<glm::vec3>& quad) {
   const std::vector<std::uint32_t> idx = {0, 1, 2, 0, 2, 3};
@@ -106,7 +91,7 @@ TEST(OcclusionFootprint, HiddenBoxesAreHiddenEverywhereAndTheRectangleNeverProve
   int hidden = 0, only_footprint = 0;
   for (int frame = 0; frame < 20; ++frame) {
     ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
-    draw_occluders(buf, vp, rng);
+    draw_random_walls(buf, vp, rng);
     for (int i = 0; i < 200; ++i) {
       const Parallelepiped b = random_box(rng);
       const bool footprint = buf.parallelepiped_visible(vp, b);

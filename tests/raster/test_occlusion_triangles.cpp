@@ -49,22 +49,7 @@ void expect_hidden_everywhere(const OcclusionBuffer& buf, const glm::mat4& vp, c
   }
 }
 
-// Thin walls between the camera (looking down -z) and the tested triangles.
-void draw_occluders(OcclusionBuffer& buf, const glm::mat4& vp, std::mt19937& rng) {
-  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  std::vector<glm::vec3> p;
-  std::vector<std::uint32_t> idx;
-  for (int k = 0; k < 6; ++k) {
-    const glm::vec3 c(u(rng) * 4.0f, u(rng) * 3.0f, -4.5f + u(rng));
-    const glm::vec3 e(1.0f + std::fabs(u(rng)) * 2.0f, 1.0f + std::fabs(u(rng)) * 2.0f, 0.2f);
-    box_mesh(c - e, c + e, p, idx);
-  }
-  std::vector<std::uint32_t> opp(idx.size());
-  ASSERT_TRUE(build_opposite_vertices(idx, opp));
-  ASSERT_EQ(buf.draw(vp, p, idx, opp), RasterStatus::ok);
-}
-
-// A random patch of 1 to 8 triangles near `centre` (local space) and a random rotated, scaled,
+// A random patch of 1 to 8 triangles (a fan in local space) and a random rotated, scaled,
 // translated placement of it.
 void random_patch(std::mt19937& rng, std::vector<glm::vec3>& p, std::vector<std::uint32_t>& idx,
                   glm::mat4& world) {
@@ -91,7 +76,7 @@ TEST(OcclusionTriangles, HiddenTrianglesAreHiddenEverywhereAndTheBoxNeverProvesM
   glm::mat4 world;
   for (int frame = 0; frame < 20; ++frame) {
     ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
-    draw_occluders(buf, test_view_projection(), rng);
+    draw_random_walls(buf, test_view_projection(), rng);
     for (int i = 0; i < 200; ++i) {
       random_patch(rng, p, idx, world);
       Aabb box;
@@ -229,7 +214,7 @@ TEST(OcclusionTriangles, ClosedBoxesHiddenWithoutTheirBackFacesHaveHiddenFrontFa
   int hidden = 0, only_skipping = 0;
   for (int frame = 0; frame < 20; ++frame) {
     ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
-    draw_occluders(buf, vp, rng);
+    draw_random_walls(buf, vp, rng);
     for (int i = 0; i < 100; ++i) {
       const glm::quat q = glm::normalize(glm::quat(u(rng), u(rng), u(rng), u(rng)));
       const glm::vec3 s(0.5f + std::fabs(u(rng)), 0.5f + std::fabs(u(rng)), u(rng) > 0.0f ? 1.0f : -1.0f);

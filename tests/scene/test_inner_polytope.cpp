@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include "ray_parity.hpp"
+#include "test_solids.hpp"
 
 #include <cmath>
 #include <limits>
@@ -131,12 +132,8 @@ TEST(InnerPolytope, BoxGetsItselfUncut) {
 }
 
 TEST(InnerPolytope, StarShapedAndFarFromTheOrigin) {
-  // A bumpy sphere (non-convex): r = 1 + 0.35 sin(3 phi) sin(2 theta), then moved far away.
-  Primitive m = make_uv_sphere(1.0f, 64, 32);
-  for (glm::vec3& v : m.positions) {
-    const float phi = std::atan2(v.z, v.x), theta = std::acos(std::clamp(v.y, -1.0f, 1.0f));
-    v *= 1.0f + 0.35f * std::sin(3.0f * phi) * std::sin(2.0f * theta);
-  }
+  // A bumpy sphere (non-convex), then moved far away.
+  Primitive m = test::bumpy_sphere();
   auto q = inner_polytope(m.positions, m.indices);
   ASSERT_TRUE(q.has_value());
   expect_closed_convex(*q);
@@ -150,11 +147,7 @@ TEST(InnerPolytope, StarShapedAndFarFromTheOrigin) {
 TEST(InnerPolytope, NoneWhereNeitherCentreIsInside) {
   const Primitive torus = make_torus(2.0f, 0.5f, 32, 16);
   EXPECT_FALSE(inner_polytope(torus.positions, torus.indices).has_value()) << "the hole";
-  Primitive two = make_uv_sphere(1.0f, 16, 8);
-  const Primitive b = two;
-  const auto base = static_cast<std::uint32_t>(two.positions.size());
-  for (const glm::vec3& v : b.positions) two.positions.push_back(v + glm::vec3(5.0f, 0.0f, 0.0f));
-  for (std::uint32_t i : b.indices) two.indices.push_back(i + base);
+  const Primitive two = test::two_spheres();
   EXPECT_FALSE(inner_polytope(two.positions, two.indices).has_value());
 }
 
