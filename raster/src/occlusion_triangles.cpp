@@ -67,7 +67,8 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
     const double dw = pad * nw;
     e.w_min = c.w - dw;
     // Not wholly beyond the near plane (NaN included): never hidden.
-    e.ok = e.w_min > near && std::isfinite(c.x) && std::isfinite(c.y);
+    e.ok = e.w_min > near && std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.w) &&
+           std::isfinite(pad);
     if (!e.ok) return e;
     const double x = c.x / c.w, y = c.y / c.w;
     e.sx = (x + 1.0) * half_w, e.sy = (1.0 - y) * half_h;

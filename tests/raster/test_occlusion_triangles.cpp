@@ -146,6 +146,9 @@ TEST(OcclusionTriangles, NeverHiddenWhereTheTestDoesNotHold) {
   std::vector<glm::vec3> nan = behind;
   nan[1].x = std::numeric_limits<float>::quiet_NaN();
   EXPECT_TRUE(buf.triangles_visible(vp, id, nan, one));
+  std::vector<glm::vec3> far = behind;
+  far[0].z = -std::numeric_limits<float>::infinity();  // w = +infinity
+  EXPECT_TRUE(buf.triangles_visible(vp, id, far, one));
   EXPECT_TRUE(buf.triangles_visible(vp, id, behind, std::vector<std::uint32_t>{0, 1, 3}));
   OcclusionBuffer ortho;
   ASSERT_EQ(ortho.resize(width, height), RasterStatus::ok);
