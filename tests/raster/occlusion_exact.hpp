@@ -118,6 +118,19 @@ inline void box_mesh(const glm::vec3& lo, const glm::vec3& hi, std::vector<glm::
   }
 }
 
+// The world point p (projected in double by vp) is behind the stored depth of its pixel, or off
+// the buffer: the check that a proven-hidden shape is hidden at each of its samples.
+inline void expect_behind_buffer(const OcclusionBuffer& buf, const glm::dmat4& vp, const glm::dvec3& p) {
+  const int width = buf.width(), height = buf.height();
+  const glm::dvec4 c = vp * glm::dvec4(p, 1.0);
+  ASSERT_GT(c.w, 0.0);
+  const double sx = (c.x / c.w + 1.0) * 0.5 * width, sy = (1.0 - c.y / c.w) * 0.5 * height;
+  const int px = static_cast<int>(std::floor(sx)), py = static_cast<int>(std::floor(sy));
+  if (px < 0 || py < 0 || px >= width || py >= height) return;
+  ASSERT_LT(static_cast<double>(buf.depth_at(px, py)), c.w)
+      << "sample (" << sx << ", " << sy << ") at depth " << c.w << " is not behind the buffer";
+}
+
 // Six thin walls (boxes 0.4 deep, 2 to 6 wide and high) 3.5 to 5.5 in front of
 // test_view_projection()'s eye, looking down -z, drawn as one occluder with its adjacency.
 inline void draw_random_walls(OcclusionBuffer& buf, const glm::mat4& vp, std::mt19937& rng) {

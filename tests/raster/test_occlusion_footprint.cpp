@@ -48,13 +48,8 @@ void expect_hidden_everywhere(const OcclusionBuffer& buf, const glm::mat4& vp, c
           t[(axis + 1) % 3] = -1.0 + 2.0 * i / n;
           t[(axis + 2) % 3] = -1.0 + 2.0 * j / n;
           const glm::dvec3 p = b.centre + b.half_edges * t;
-          const glm::dvec4 c = m * glm::dvec4(p, 1.0);
-          ASSERT_GT(c.w, 0.0);
-          const double sx = (c.x / c.w + 1.0) * 0.5 * width, sy = (1.0 - c.y / c.w) * 0.5 * height;
-          const int px = static_cast<int>(std::floor(sx)), py = static_cast<int>(std::floor(sy));
-          if (px < 0 || py < 0 || px >= width || py >= height) continue;
-          ASSERT_LT(static_cast<double>(buf.depth_at(px, py)), c.w)
-              << "sample (" << sx << ", " << sy << ") at depth " << c.w << " is not behind the buffer";
+          expect_behind_buffer(buf, m, p);
+          if (::testing::Test::HasFatalFailure()) return;
         }
       }
     }

@@ -37,13 +37,8 @@ void expect_hidden_everywhere(const OcclusionBuffer& buf, const glm::mat4& vp, c
         const float a = float(i) / n, b = float(j) / n;
         const glm::vec3 local = p[idx[t]] + a * (p[idx[t + 1]] - p[idx[t]]) + b * (p[idx[t + 2]] - p[idx[t]]);
         const glm::vec3 placed = glm::vec3(world * glm::vec4(local, 1.0f));  // float, as engines do
-        const glm::dvec4 c = m * glm::dvec4(glm::dvec3(placed), 1.0);
-        ASSERT_GT(c.w, 0.0);
-        const double sx = (c.x / c.w + 1.0) * 0.5 * width, sy = (1.0 - c.y / c.w) * 0.5 * height;
-        const int px = static_cast<int>(std::floor(sx)), py = static_cast<int>(std::floor(sy));
-        if (px < 0 || py < 0 || px >= width || py >= height) continue;
-        ASSERT_LT(static_cast<double>(buf.depth_at(px, py)), c.w)
-            << "sample (" << sx << ", " << sy << ") at depth " << c.w << " is not behind the buffer";
+        expect_behind_buffer(buf, m, glm::dvec3(placed));
+        if (::testing::Test::HasFatalFailure()) return;
       }
     }
   }
