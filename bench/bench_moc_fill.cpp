@@ -1,7 +1,8 @@
 // Depth-only fill rate side by side with Intel's Masked Occlusion Culling (docs/peers.md): the
 // three shared triangle sets (../shared/bench) at 512x256 and 1920x1080, single thread, drawn by
 // MOC AVX2 (RenderTriangles, BACKFACE_NONE), cullkit's DepthRasterizer (threads = 1) and
-// cullkit's conservative OcclusionBuffer (draw_clip). All three read the same loaded vertices in
+// cullkit's conservative buffers (draw_clip): the per-pixel OcclusionBuffer and the coverage-mask
+// MaskedOcclusionBuffer. All of them read the same loaded vertices in
 // the same process, so their ratios are meaningful even on a noisy machine. Only the draw is
 // timed: each buffer is cleared with the timer paused (the clears differ in size: a float per
 // pixel for DepthRasterizer, a few bits and two depths per pixel group for MOC). Time is the
@@ -11,6 +12,7 @@
 // Names: BM_MocFill/SET/WxH/RASTERIZER; counter Mtri (a rate: Mtri/s).
 // Run: bin/cullkit_bench --benchmark_filter=MocFill (or Fill, with BM_DepthFill).
 #include <cullkit/raster/depth_rasterizer.hpp>
+#include <cullkit/raster/masked_occlusion_buffer.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
 
 #include <benchmark/benchmark.h>
@@ -31,7 +33,7 @@ namespace {
 // w = 0.5 clips nothing, so no rasterizer pays for clipping and none skips a triangle.
 constexpr float fill_near_w = 0.5f;
 
-enum class FillRasterizer { moc_avx2, depth_rasterizer, occlusion_buffer };
+enum class FillRasterizer { moc_avx2, depth_rasterizer, occlusion_buffer, masked_buffer };
 
 const char* to_string(FillRasterizer r) {
   switch (r) {
@@ -41,6 +43,8 @@ const char* to_string(FillRasterizer r) {
       return "depth_rasterizer";
     case FillRasterizer::occlusion_buffer:
       return "occlusion_buffer";
+    case FillRasterizer::masked_buffer:
+      return "masked_buffer";
   }
   return "?";
 }
@@ -70,10 +74,12 @@ void fill_depth_rasterizer(benchmark::State& state, const std::vector<glm::vec4>
   state.SetLabel("threads=1");
 }
 
+// OcclusionBuffer or MaskedOcclusionBuffer: the same calls.
+template <class Buffer>
 void fill_occlusion_buffer(benchmark::State& state, const std::vector<glm::vec4>& tris, int w, int h) {
-  OcclusionBuffer ob;
+  Buffer ob;
   if (ob.resize(w, h) != RasterStatus::ok) {
-    state.SkipWithError("OcclusionBuffer::resize failed");
+    state.SkipWithError("resize failed");
     return;
   }
   for (auto _ : state) {
@@ -81,7 +87,7 @@ void fill_occlusion_buffer(benchmark::State& state, const std::vector<glm::vec4>
     const RasterStatus begun = ob.begin(fill_near_w);
     state.ResumeTiming();
     if (begun != RasterStatus::ok || ob.draw_clip(tris) != RasterStatus::ok) {
-      state.SkipWithError("OcclusionBuffer::draw_clip failed");
+      state.SkipWithError("draw_clip failed");
       return;
     }
     benchmark::ClobberMemory();
@@ -130,7 +136,10 @@ void BM_MocFill(benchmark::State& state, int set, int size, FillRasterizer raste
       fill_depth_rasterizer(state, *tris, w, h);
       break;
     case FillRasterizer::occlusion_buffer:
-      fill_occlusion_buffer(state, *tris, w, h);
+      fill_occlusion_buffer<OcclusionBuffer>(state, *tris, w, h);
+      break;
+    case FillRasterizer::masked_buffer:
+      fill_occlusion_buffer<MaskedOcclusionBuffer>(state, *tris, w, h);
       break;
   }
   report_rate(state, tris->size() / 3);
@@ -142,8 +151,8 @@ const bool registered = [] {
     std::string stem = bench::triangle_sets[set];
     stem = stem.substr(0, stem.find('.'));
     for (int size : {1, 0}) {
-      for (FillRasterizer r :
-           {FillRasterizer::moc_avx2, FillRasterizer::depth_rasterizer, FillRasterizer::occlusion_buffer}) {
+      for (FillRasterizer r : {FillRasterizer::moc_avx2, FillRasterizer::depth_rasterizer,
+                               FillRasterizer::occlusion_buffer, FillRasterizer::masked_buffer}) {
         const std::string name = "BM_MocFill/" + stem + "/" + std::to_string(bench::fill_sizes[size][0]) +
                                  "x" + std::to_string(bench::fill_sizes[size][1]) + "/" + to_string(r);
         benchmark::RegisterBenchmark(name.c_str(), BM_MocFill, set, size, r)->Unit(benchmark::kMillisecond);

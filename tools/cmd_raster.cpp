@@ -1,12 +1,14 @@
 // `cullkit raster`: depth-only fill rate of a clip-space triangle set (the exact DepthRasterizer,
-// or with --occlusion the conservative OcclusionBuffer of occlusion culling), or per-pixel depth
-// of a scene compared with Embree rays through the pixel centres.
+// with --occlusion the conservative per-pixel OcclusionBuffer of occlusion culling, with --masked
+// the conservative coverage-mask MaskedOcclusionBuffer), or per-pixel depth of a scene compared
+// with Embree rays through the pixel centres.
 #include <cullkit/oracle/raster_check.hpp>
 #include "cli_common.hpp"
 #include "commands.hpp"
 #include "scene_source.hpp"
 
 #include <cullkit/raster/depth_rasterizer.hpp>
+#include <cullkit/raster/masked_occlusion_buffer.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
 #include <cullkit/scene/scene_generators.hpp>
 
@@ -16,6 +18,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -30,10 +33,11 @@ struct RasterArgs {
   bool json{false};
   bool compare_embree{false};
   bool occlusion{false};
+  bool masked{false};
   int views{4};
 };
 
-// Near plane of the --occlusion fill: the shared sets keep every w in [1, 10], so w = 0.5 clips
+// Near plane of the --occlusion and --masked fills: the shared sets keep every w in [1, 10], so w = 0.5 clips
 // nothing (the value the MOC comparison in bench/bench_moc_fill.cpp uses too).
 constexpr float occlusion_fill_near = 0.5f;
 
@@ -72,25 +76,34 @@ int run_fill(const RasterArgs& a) {
     std::fprintf(stderr, "error: %s: %s\n", a.input.c_str(), error.c_str());
     return 1;
   }
-  // The occlusion buffer draws on the calling thread only.
-  const int threads = a.occlusion ? 1 : a.threads > 0 ? a.threads : tbb::this_task_arena::max_concurrency();
+  // The occlusion buffers draw on the calling thread only.
+  const bool conservative = a.occlusion || a.masked;
+  const int threads = conservative ? 1 : a.threads > 0 ? a.threads : tbb::this_task_arena::max_concurrency();
   std::vector<float> depth(std::size_t(size.width) * std::size_t(size.height));
   DepthRasterizer r;
   DepthRasterOptions o;
   o.cull = CullMode::none;
   o.threads = threads;
   OcclusionBuffer ob;
-  if (a.occlusion && ob.resize(size.width, size.height) != RasterStatus::ok) {
-    std::fprintf(stderr, "error: --size: the occlusion buffer takes 1..4096 pixels per side\n");
+  MaskedOcclusionBuffer mb;
+  if ((a.occlusion && ob.resize(size.width, size.height) != RasterStatus::ok) ||
+      (a.masked && mb.resize(size.width, size.height) != RasterStatus::ok)) {
+    std::fprintf(stderr, "error: --size: the occlusion buffers take 1..4096 pixels per side\n");
     return 2;
   }
+  const auto draw = [&]() {
+    if (a.masked) return mb.draw_clip(clip);
+    if (a.occlusion) return ob.draw_clip(clip);
+    return r.render(clip, depth, size.width, size.height, o);
+  };
   std::vector<double> ms;
   for (int rep = 0; rep < 12; ++rep) {
     std::fill(depth.begin(), depth.end(), 1.0f);
-    RasterStatus s = a.occlusion ? ob.begin(occlusion_fill_near) : RasterStatus::ok;
+    RasterStatus s = a.masked      ? mb.begin(occlusion_fill_near)
+                     : a.occlusion ? ob.begin(occlusion_fill_near)
+                                   : RasterStatus::ok;
     const auto t0 = std::chrono::steady_clock::now();
-    if (s == RasterStatus::ok)
-      s = a.occlusion ? ob.draw_clip(clip) : r.render(clip, depth, size.width, size.height, o);
+    if (s == RasterStatus::ok) s = draw();
     const auto t1 = std::chrono::steady_clock::now();
     if (s != RasterStatus::ok) {
       std::fprintf(stderr, "error: %s: %s\n", a.input.c_str(), to_string(s));
@@ -102,8 +115,16 @@ int run_fill(const RasterArgs& a) {
   const double median = 0.5 * (ms[ms.size() / 2] + ms[(ms.size() - 1) / 2]);
   const std::size_t tris = clip.size() / 3;
   const double mtris = double(tris) / (median * 1e-3) / 1e6;
-  const char* rasterizer = a.occlusion ? "occlusion_buffer" : "depth_rasterizer";
-  const char* simd = to_string(a.occlusion ? ob.simd() : depth_raster_simd_level(o.simd));
+  const char* rasterizer = a.masked ? "masked_buffer" : a.occlusion ? "occlusion_buffer" : "depth_rasterizer";
+  const char* simd = to_string(a.masked      ? mb.simd()
+                               : a.occlusion ? ob.simd()
+                                             : depth_raster_simd_level(o.simd));
+  // Pixels the last draw covered (a finite depth; the exact rasterizer's cleared value is 1).
+  if (a.masked) (void)mb.read_depth(depth);
+  if (a.occlusion) (void)ob.read_depth(depth);
+  const float empty = conservative ? std::numeric_limits<float>::infinity() : 1.0f;
+  const auto covered =
+      static_cast<std::size_t>(std::count_if(depth.begin(), depth.end(), [&](float d) { return d < empty; }));
   if (a.json) {
     print_json({{"triangles", tris},
                 {"size", std::to_string(size.width) + "x" + std::to_string(size.height)},
@@ -111,10 +132,14 @@ int run_fill(const RasterArgs& a) {
                 {"simd", simd},
                 {"threads", threads},
                 {"median_ms", median},
-                {"mtris_per_s", mtris}});
+                {"mtris_per_s", mtris},
+                {"covered_pixels", covered}});
   } else {
-    std::printf("%zu triangles at %dx%d, %s (%s), %d thread(s): median %.3f ms over %zu runs, %.2f Mtris/s\n",
-                tris, size.width, size.height, rasterizer, simd, threads, median, ms.size(), mtris);
+    std::printf(
+        "%zu triangles at %dx%d, %s (%s), %d thread(s): median %.3f ms over %zu runs, %.2f Mtris/s, %zu "
+        "pixels "
+        "covered\n",
+        tris, size.width, size.height, rasterizer, simd, threads, median, ms.size(), mtris, covered);
   }
   return 0;
 }
@@ -164,6 +189,9 @@ CommandRunner add_raster_command(CLI::App& root) {
   cmd->add_flag(
       "--occlusion", args->occlusion,
       "Fill the conservative occlusion buffer (occlusion culling's rasterizer, one thread) instead");
+  cmd->add_flag("--masked", args->masked,
+                "Fill the conservative coverage-mask buffer (MaskedOcclusionBuffer, one thread) instead")
+      ->excludes("--occlusion");
   cmd->add_option("--views", args->views, "Seeded views for --compare-embree (default 4)");
   return [args, cmd] {
     try {

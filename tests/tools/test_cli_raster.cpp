@@ -44,6 +44,23 @@ TEST(CliRaster, OcclusionFillRateJson) {
             2);
 }
 
+TEST(CliRaster, MaskedFillCoversNoMoreThanThePerPixelBuffer) {
+  CULLKIT_REQUIRE_SHARED_DATA(data);
+  const std::string base =
+      "raster " + (data / "bench" / "tri-medium-100k.f32").string() + " --size 512x256 --json";
+  const auto masked = run_cli_stdout(base + " --masked");
+  const auto pixels = run_cli_stdout(base + " --occlusion");
+  ASSERT_EQ(masked.code, 0) << masked.out;
+  ASSERT_EQ(pixels.code, 0) << pixels.out;
+  const auto m = nlohmann::json::parse(masked.out), p = nlohmann::json::parse(pixels.out);
+  EXPECT_EQ(m["rasterizer"], "masked_buffer");
+  EXPECT_EQ(m["threads"], 1);
+  // The same squares, merged into two layers per tile: never more, most of them.
+  EXPECT_LE(m["covered_pixels"].get<long>(), p["covered_pixels"].get<long>());
+  EXPECT_GT(m["covered_pixels"].get<long>(), p["covered_pixels"].get<long>() * 8 / 10);
+  EXPECT_NE(run_cli_stdout(base + " --masked --occlusion").code, 0);
+}
+
 TEST(CliRaster, FillRateWorksWithoutSharedData) {
   // A generated file: two triangles.
   const auto path = std::filesystem::temp_directory_path() / "cullkit_cli_raster_two.f32";
