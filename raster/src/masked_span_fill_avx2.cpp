@@ -11,7 +11,6 @@ namespace cullkit::detail {
 namespace {
 
 #include "occlusion_lanes_avx2.hpp"
-#include "occlusion_span_setup_kernel.hpp"
 
 // The mask rows: one 8 x 32-bit register; lane r's span from two per-lane shifts.
 struct B {

@@ -1,7 +1,7 @@
 #pragma once
 // Internal: the span fill into MaskedOcclusionBuffer (masked_span_fill.hpp), written once over an
 // 8-lane float type V (occlusion_lanes_*.hpp). Each translation unit includes it inside its own
-// anonymous namespace after V, occlusion_span_setup_kernel.hpp and the 8 x 32-bit mask type B:
+// anonymous namespace after V and the 8 x 32-bit mask type B (it brings the shared setup):
 // span_bits(start, end, x_lo) (lane r: the bits of columns start..end of the tile row starting at
 // column x_lo, start and end integer-valued floats; empty when start > end) and the operations
 // masked_update_tile() takes (masked_tile.hpp).
@@ -12,6 +12,8 @@
 // max(p x + (q y + R), floor) at the corner of the covered squares' bounding rectangle where the
 // affine p x + q y is smallest, evaluated with the same float operations as the per-pixel fill
 // at a pixel inside the buffer, which the setup's depth margin covers.
+
+#include "occlusion_span_setup_kernel.hpp"
 
 template <class V>
 MaskedSpanFillResult masked_span_fill(const glm::vec4* v, int count, const MaskedTiles& tiles) noexcept {

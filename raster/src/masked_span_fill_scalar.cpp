@@ -10,7 +10,6 @@ namespace cullkit::detail {
 namespace {
 
 #include "occlusion_lanes_scalar.hpp"
-#include "occlusion_span_setup_kernel.hpp"
 
 // The mask rows: plain integers (masked_tile.hpp).
 using B = MaskRows;

@@ -11,7 +11,6 @@ namespace cullkit::detail {
 namespace {
 
 #include "occlusion_lanes_sse41.hpp"
-#include "occlusion_span_setup_kernel.hpp"
 
 // The mask rows: two 4 x 32-bit registers; spans built per lane (SSE4.1 has no per-lane shifts).
 struct B {

@@ -13,7 +13,6 @@ namespace {
 
 #include "occlusion_lanes_avx2.hpp"
 #include "occlusion_span_fill_kernel.hpp"
-#include "occlusion_span_setup_kernel.hpp"
 
 }  // namespace
 

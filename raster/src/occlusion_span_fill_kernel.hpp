@@ -1,13 +1,15 @@
 #pragma once
 // Internal: the span fill (occlusion_span_fill.hpp) into the per-pixel OcclusionBuffer, written
 // once over an 8-lane float type V (occlusion_lanes_*.hpp: scalar loops, SSE4.1 pairs or AVX2).
-// Each translation unit includes it inside its own anonymous namespace after V and
+// Each translation unit includes it inside its own anonymous namespace after V; it brings
 // occlusion_span_setup_kernel.hpp (the setup and row spans it shares with the masked fill). V's
 // operations: V::splat, V::ramp (base + 0..7), V::gather (lane l reads base[l * stride]), V::load,
 // store, + - * /, abs, min, max (x86 semantics: the second operand when unordered), ceil, floor,
 // ge, gt, le, lt (false when unordered), mand, mor, select, bits (lane mask as 8 bits),
 // V::first (lanes 0..count-1), reduce_min, reduce_max.
 // Only IEEE-rounded operations are used, in one fixed order, so every V gives the same bits.
+
+#include "occlusion_span_setup_kernel.hpp"
 
 template <class V>
 OcclusionSpanFillResult span_fill(const glm::vec4* v, int count, const OcclusionSpanFillTarget& tg) noexcept {

@@ -12,7 +12,6 @@ namespace {
 
 #include "occlusion_lanes_scalar.hpp"
 #include "occlusion_span_fill_kernel.hpp"
-#include "occlusion_span_setup_kernel.hpp"
 
 }  // namespace
 

@@ -3,12 +3,12 @@
 //
 // Screen positions are snapped to 1/256 pixel (subpixel_bits = 8): X = round(x_s * 256). For a
 // triangle made counter-clockwise in pixel coordinates (positive doubled area), edge i runs from
-// vertex i to vertex i+1 and the edge function (Pineda 1988) E_i(P) = A_i X + B_i Y + C_i with A_i = Y_i - Y_{i+1},
-// B_i = X_{i+1} - X_i is > 0 strictly inside. Top-left rule: a sample exactly on an edge belongs
-// to the triangle only when the edge is a left edge (A > 0) or a top edge (A == 0, B > 0, i.e. the
-// interior lies towards +y in pixel coordinates); E'_i = E_i - (top_left ? 0 : 1) >= 0 is then
-// the exact, half-open coverage test. A shared edge has opposite (A, B) in its two triangles, so
-// exactly one owns a sample on it: no gaps, no double cover.
+// vertex i to vertex i+1 and the edge function (Pineda 1988) E_i(P) = A_i X + B_i Y + C_i with A_i = Y_i -
+// Y_{i+1}, B_i = X_{i+1} - X_i is > 0 strictly inside. Top-left rule: a sample exactly on an edge belongs to
+// the triangle only when the edge is a left edge (A > 0) or a top edge (A == 0, B > 0, i.e. the interior lies
+// towards +y in pixel coordinates); E'_i = E_i - (top_left ? 0 : 1) >= 0 is then the exact, half-open
+// coverage test. A shared edge has opposite (A, B) in its two triangles, so exactly one owns a sample on it:
+// no gaps, no double cover.
 //
 // The depth-only kernels evaluate S_i(px, py) = floor(E'_i(pixel centre) / 256), which changes by
 // exactly A_i per pixel in x and B_i per pixel in y (the pixel step of E' is 256 A_i), and has the
