@@ -101,6 +101,13 @@ static inline void masked_outside_rows(int tx, int ty, int width, int height, st
 ///    to z0, still a lower bound).
 ///  * A mask covering every pixel of the tile inside the buffer becomes the new z0 (each pixel
 ///    holds at least z1 then) and empties.
+/// c ? a : b on float bits, with no branch (compilers turn ?: on floats into jumps, and which
+/// way a tile goes is data, not pattern: mispredicted, they cost more than the whole update).
+static inline std::uint32_t masked_select(bool c, float a, float b) noexcept {
+  const std::uint32_t m = 0u - static_cast<std::uint32_t>(c);
+  return (std::bit_cast<std::uint32_t>(a) & m) | (std::bit_cast<std::uint32_t>(b) & ~m);
+}
+
 template <class B>
 static inline bool masked_update_tile(const MaskedTiles& tiles, std::size_t t, int tx, int ty, B cover,
                                       float zt) noexcept {
@@ -108,23 +115,24 @@ static inline bool masked_update_tile(const MaskedTiles& tiles, std::size_t t, i
   const float z0 = masked_depth_word(tile, masked_z0_word);
   const float z1 = masked_depth_word(tile, masked_z1_word);
   const B old = B::load(tile);
-  // Selects and non-short-circuit logic rather than branches: which way a tile goes is data.
+  // Bitwise logic and selects only: no data-dependent branch.
   const bool skip = !(zt > z0) | none(cover);
-  const bool replace = none(old) | ((zt < z1) & (z1 - zt > zt - z0));
+  const bool replace = (!skip) & (none(old) | ((zt < z1) & (z1 - zt > zt - z0)));
+  // Skipped: the old mask unchanged (replace is false, the cover dropped).
   const B mask = clear_if(old, replace) | clear_if(cover, skip);
-  const float z1_new = replace ? zt : std::min(z1, zt);
+  const float z1_new = std::bit_cast<float>(
+      masked_select(skip, z1, std::bit_cast<float>(masked_select(replace, zt, std::min(z1, zt)))));
   B full = mask;
   if ((tx + 1) * masked_tile_width > tiles.width || (ty + 1) * masked_tile_height > tiles.height) {
     std::uint32_t out[masked_tile_height];
     masked_outside_rows(tx, ty, tiles.width, tiles.height, out);
     full = mask | B::load(out);
   }
-  const bool merged = !skip & all_set(full);
-  // Skipped: the old tile stored back unchanged (replace then only empties an empty mask).
-  const B stored = skip ? old : clear_if(mask, merged);
-  stored.store(tile);
-  tile[masked_z0_word] = std::bit_cast<std::uint32_t>(merged ? z1_new : z0);
-  tile[masked_z1_word] = std::bit_cast<std::uint32_t>(skip ? z1 : (merged ? 0.0f : z1_new));
+  // A stored mask is never full (it would have merged), so a skipped tile never merges here.
+  const bool merged = all_set(full);
+  clear_if(mask, merged).store(tile);
+  tile[masked_z0_word] = masked_select(merged, z1_new, z0);
+  tile[masked_z1_word] = masked_select(merged, 0.0f, z1_new);
   return !skip;
 }
 
