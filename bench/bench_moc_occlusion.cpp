@@ -7,7 +7,8 @@
 // pixel, so H = survivors nobody sees. Then, for the same views, timed:
 //   cullkit                   Culler::cull: CullStats frustum.ms + occlusion.ms
 //   moc_same_occluders        MOC AVX2 at the culler's occlusion size: ClearBuffer, the
-//                             occluder triangles cullkit drew, TestRect of every survivor's box
+//                             occluder triangles cullkit drew (the inner polytopes of dense
+//                             closed meshes first), TestRect of every survivor's box
 //   moc_largest10             the largest 10% of survivors (projected rectangle) drawn, front
 //                             to back, then every survivor tested (the table)
 //   moc_all_survivors         every survivor front to back: TestRect, then drawn (the issue's
@@ -26,6 +27,9 @@
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/raster/framebuffer.hpp>  // RasterStatus
 #include <cullkit/raster/occlusion_buffer.hpp>
+#include <cullkit/scene/inner_box.hpp>
+#include <cullkit/scene/inner_polytope.hpp>
+#include <cullkit/scene/mesh_generators.hpp>
 #include <cullkit/scene/open_scene.hpp>
 
 #include <benchmark/benchmark.h>
@@ -66,6 +70,7 @@ struct ViewRecord {
   float near_w{0.0f};                           // clip w of the near plane
   std::vector<std::uint32_t> survivors;         // unit ids kept by the frustum stage
   std::vector<std::uint32_t> occluders;         // unit ids cullkit drew, in its draw order
+  std::vector<std::uint32_t> inner_occluders;   // objects whose inner polytope the stage may draw
   std::vector<std::uint8_t> cullkit_culled;     // per survivor: cullkit's occlusion stage culled it
   std::vector<std::uint8_t> seen;               // per survivor: the oracle sees it
   std::vector<std::uint32_t> object_survivors;  // objects with a surviving unit
@@ -85,6 +90,10 @@ struct OcclusionScene {
   std::vector<std::vector<std::uint32_t>> cluster_indices;  // per cluster: its triangles' indices
   std::vector<std::vector<std::uint32_t>> opposite_tables;  // per draw: adjacency (owned here)
   std::vector<glm::mat4> object_world;
+  // Per mesh: the convex solid inside its largest closed primitive that the occlusion stage draws
+  // for clustered objects (OcclusionConfig::inner_boxes), as triangles; empty when it has none.
+  std::vector<Primitive> mesh_inner;
+  std::vector<std::vector<std::uint32_t>> mesh_inner_opposite;
   std::vector<ViewRecord> views;
   int buffer_width{0}, buffer_height{0};
   std::uint64_t cullkit_occluder_units{0}, cullkit_occluder_triangles{0};
@@ -95,6 +104,43 @@ float near_plane_w(const View& v) {
   // the eye is -n (as the culler's occlusion stage derives it).
   const PlaneSet planes = frustum_from_matrix(v.view_projection, v.depth);
   return -planes.distance(frustum_near_plane, v.eye);
+}
+
+// The occlusion stage's inner occluders (culling_units.cpp), found with the same public calls:
+// for a clustered mesh, inner_polytope() of its largest closed primitive when
+// build_convex_occluder() accepts it, else its inner_box(); as triangles, for MOC.
+void build_inner_occluders(OcclusionScene& s) {
+  const Culler& c = *s.culler;
+  const Scene& scene = *s.scene;
+  s.mesh_inner.assign(scene.meshes.size(), Primitive{});
+  s.mesh_inner_opposite.assign(scene.meshes.size(), {});
+  std::vector<char> clustered(scene.meshes.size(), 0);
+  for (std::uint32_t o = 0; o < s.objects; ++o) {
+    if (c.object_clusters(o).second > 0) clustered[std::size_t(scene.graph.mesh(c.object_node(o)))] = 1;
+  }
+  std::vector<glm::vec3> vertices;
+  std::vector<std::uint32_t> planes;
+  for (std::size_t m = 0; m < scene.meshes.size(); ++m) {
+    if (!clustered[m]) continue;
+    const Primitive* solid = nullptr;
+    for (const Primitive& prim : scene.meshes[m].primitives) {
+      if (prim.solid && (solid == nullptr || prim.triangle_count() > solid->triangle_count())) solid = &prim;
+    }
+    if (solid == nullptr) continue;
+    Primitive& inner = s.mesh_inner[m];
+    if (const auto polytope = inner_polytope(solid->positions, solid->indices);
+        polytope && build_convex_occluder(polytope->positions, polytope->indices, vertices, planes)) {
+      inner.positions = polytope->positions;
+      inner.indices = polytope->indices;
+    } else if (const auto box = inner_box(solid->positions, solid->indices)) {
+      inner = make_box(glm::vec3(1.0f));
+      for (glm::vec3& p : inner.positions)
+        p = glm::mix(box->min, box->max, glm::greaterThan(p, glm::vec3(0.0f)));
+    }
+    auto& opp = s.mesh_inner_opposite[m];
+    opp.resize(inner.indices.size());
+    if (!build_opposite_vertices(inner.indices, opp)) opp.clear();
+  }
 }
 
 void build_units(OcclusionScene& s) {
@@ -152,6 +198,17 @@ void build_units(OcclusionScene& s) {
     if (build_opposite_vertices(d.indices, opp)) d.opposite = opp;
     s.draws.push_back(d);
   }
+  build_inner_occluders(s);
+}
+
+// Every corner of `box` beyond the near plane (clip w > near_w).
+bool beyond_near(const View& view, const Aabb& box, float near_w) {
+  for (int i = 0; i < 8; ++i) {
+    const glm::vec3 p((i & 1) ? box.max.x : box.min.x, (i & 2) ? box.max.y : box.min.y,
+                      (i & 4) ? box.max.z : box.min.z);
+    if (!((view.view_projection * glm::vec4(p, 1.0f)).w > near_w)) return false;
+  }
+  return true;
 }
 
 void build_views(OcclusionScene& s) {
@@ -197,6 +254,11 @@ void build_views(OcclusionScene& s) {
       if (any) {
         r.object_survivors.push_back(o);
         r.object_seen.push_back(seen_objects[o]);
+        // The stage draws an inner occluder only for an object wholly beyond the near plane;
+        // here every such surviving object gets it (at least what the stage drew).
+        const std::size_t m = std::size_t(s.scene->graph.mesh(c.object_node(o)));
+        if (kn > 0 && !s.mesh_inner[m].indices.empty() && beyond_near(view, c.object_bounds(o), r.near_w))
+          r.inner_occluders.push_back(o);
       }
     }
     for (std::uint32_t o : ctx.occluder_objects()) r.occluders.push_back(o);
@@ -374,6 +436,19 @@ void moc_draw_unit(MaskedOcclusionCulling& moc, const OcclusionScene& s, std::ui
   ++m.occluders;
 }
 
+// Object o's inner occluder (its mesh's, under its world matrix), as MOC triangles.
+void moc_draw_inner(MaskedOcclusionCulling& moc, const OcclusionScene& s, std::uint32_t o,
+                    const glm::mat4& vp, MethodScratch& m) {
+  const Primitive& inner = s.mesh_inner[std::size_t(s.scene->graph.mesh(s.culler->object_node(o)))];
+  const glm::mat4 clip_from_model = vp * s.object_world[o];
+  const int n = int(inner.indices.size() / 3);
+  moc.RenderTriangles(&inner.positions[0].x, inner.indices.data(), n, &clip_from_model[0][0],
+                      MaskedOcclusionCulling::BACKFACE_NONE, MaskedOcclusionCulling::CLIP_PLANE_ALL,
+                      MaskedOcclusionCulling::VertexLayout(12, 4, 8));
+  m.occluder_triangles += std::uint64_t(n);
+  ++m.occluders;
+}
+
 bool moc_hidden(const MaskedOcclusionCulling& moc, const BoxRect& r) {
   if (r.crosses_near) return false;
   return moc.TestRect(r.xmin, r.ymin, r.xmax, r.ymax, r.wmin) == MaskedOcclusionCulling::OCCLUDED;
@@ -389,6 +464,7 @@ void moc_view(MaskedOcclusionCulling& moc, const OcclusionScene& s, const ViewRe
   m.culled.assign(n, 0);
   for (std::size_t i = 0; i < n; ++i) m.rects[i] = project(vp, s.unit_box[v.survivors[i]], v.near_w);
   if (method == Method::moc_same) {
+    for (std::uint32_t o : v.inner_occluders) moc_draw_inner(moc, s, o, vp, m);
     for (std::uint32_t u : v.occluders) moc_draw_unit(moc, s, u, vp, m);
     for (std::size_t i = 0; i < n; ++i) m.culled[i] = moc_hidden(moc, m.rects[i]);
     return;
@@ -424,6 +500,13 @@ void ob_view(OcclusionBuffer& ob, const OcclusionScene& s, const ViewRecord& v, 
   const std::size_t n = v.survivors.size();
   m.culled.assign(n, 0);
   if (ob.begin(v.near_w) != RasterStatus::ok) return;
+  for (std::uint32_t o : v.inner_occluders) {
+    const std::size_t mesh = std::size_t(s.scene->graph.mesh(s.culler->object_node(o)));
+    const Primitive& inner = s.mesh_inner[mesh];
+    (void)ob.draw(vp * s.object_world[o], inner.positions, inner.indices, s.mesh_inner_opposite[mesh]);
+    m.occluder_triangles += inner.indices.size() / 3;
+    ++m.occluders;
+  }
   for (std::uint32_t u : v.occluders) {
     const glm::mat4 clip_from_model = vp * s.object_world[s.unit_object[u]];
     for (std::uint32_t d = s.unit_draw_begin[u]; d < s.unit_draw_begin[u + 1]; ++d) {
