@@ -255,14 +255,15 @@ bool already_drawn(const OcclusionFrame& of, std::uint32_t unit) noexcept {
   return of.ctx.cluster_drawn[k] != 0 || of.ctx.drawn[of.c.units.clusters[k].object] != 0;
 }
 
-// Draws a unit once per frame.
+// Draws a unit once per frame. A cluster of an object drawn whole by union coverage is drawn as
+// that whole, or (OcclusionConfig::union_whole_only) not at all when the whole does not pay.
 void draw_unit(OcclusionFrame& of, std::uint32_t unit) {
   if (already_drawn(of, unit)) return;
   if (unit & cluster_flag) {
     const std::uint32_t o = of.c.units.clusters[unit & ~cluster_flag].object;
-    if (union_occluder(of, o) && of.paying(OcclusionFrame::union_charge(of.c.units.triangles[o]))) {
-      draw_object_union(of, o);
-      if (of.ctx.drawn[o] != 0) return;
+    if (union_occluder(of, o)) {
+      if (of.paying(OcclusionFrame::union_charge(of.c.units.triangles[o]))) draw_object_union(of, o);
+      if (of.ctx.drawn[o] != 0 || of.c.config.occlusion.union_whole_only) return;
     }
     draw_cluster(of, unit & ~cluster_flag);
     of.ctx.cluster_drawn[unit & ~cluster_flag] = 1;
@@ -289,15 +290,21 @@ bool large_enough(const OcclusionConfig& cfg, const CullUnits& u, std::uint32_t 
 }
 
 // A cluster too fine to occlude on its own is still worth it when its object is drawn whole by
-// union coverage (and that pays).
+// union coverage (and that pays). With union_whole_only, a cluster of such an object is worth
+// drawing only as that whole: one cluster at a time, its per-triangle draws cost about three times
+// as much per triangle as the union's and cover less, and the pay rule admitted them one small
+// cluster after another where it refused the whole (see OcclusionConfig::union_whole_only).
 bool worth_drawing(const OcclusionFrame& of, std::uint32_t unit, float area) noexcept {
   const OcclusionConfig& cfg = of.c.config.occlusion;
   if (!cfg.visible_become_occluders) return false;
+  const bool cluster = (unit & cluster_flag) != 0;
+  const std::uint32_t o = cluster ? of.c.units.clusters[unit & ~cluster_flag].object : unit;
+  const auto whole_pays = [&] {
+    return of.ctx.drawn[o] == 0 && of.paying(OcclusionFrame::union_charge(of.c.units.triangles[o]));
+  };
+  if (cluster && cfg.union_whole_only && union_occluder(of, o)) return whole_pays();
   if (of.paying(unit_triangles(of.c.units, unit)) && large_enough(cfg, of.c.units, unit, area)) return true;
-  if ((unit & cluster_flag) == 0) return false;
-  const std::uint32_t o = of.c.units.clusters[unit & ~cluster_flag].object;
-  return of.ctx.drawn[o] == 0 && union_occluder(of, o) &&
-         of.paying(OcclusionFrame::union_charge(of.c.units.triangles[o]));
+  return cluster && union_occluder(of, o) && whole_pays();
 }
 
 // Designated occluders and, optionally, last frame's visible set.

@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
 #include <vector>
 
 namespace cullkit {
@@ -256,6 +257,51 @@ TEST(Culler, DenseMeshesOccludeByUnionCoverage) {
     for (std::size_t o = 1; o < out.size(); ++o) {
       EXPECT_EQ(out[o], union_coverage ? CullReason::occlusion : CullReason::visible)
           << "box " << o << ", union coverage " << union_coverage;
+    }
+  }
+}
+
+TEST(Culler, DenseMeshesAreDrawnWholeOrNotAtAll) {
+  // A clustered sphere of 16k triangles, near enough that its clusters are large enough to be
+  // drawn one by one, with nothing hidden yet: its union draw (charged a quarter, 4032) fits an allowance of
+  // 5000, not one of 1000, which one cluster at a time would fill. With union_whole_only the
+  // sphere is drawn whole or not at all; without it, a part of it is drawn under the small
+  // allowance. Either way a frame that hides nothing stays within its allowance.
+  const glm::vec3 behind[] = {{0.0f, 0.0f, -2.5f}, {0.25f, 0.2f, -2.0f}};
+  const Scene scene = test::mesh_and_boxes(make_uv_sphere(1.0f, 128, 64), 0.1f, behind);
+  const std::uint64_t sphere_triangles = scene.meshes[0].primitives[0].triangle_count();
+  ASSERT_TRUE(sphere_triangles > 4 * 1000u && sphere_triangles <= 4 * 5000u);  // union charge: a quarter
+  for (const bool whole_only : {true, false}) {
+    for (const std::uint32_t allowance : {1000u, 5000u}) {
+      CullerConfig cfg;
+      cfg.stages = CullStage::frustum | CullStage::occlusion;
+      cfg.occlusion.inner_boxes = false;  // its polytope would be drawn outside the rule
+      cfg.occlusion.union_whole_only = whole_only;
+      cfg.occlusion.occluder_free_triangles = allowance;
+      const Culler c = Culler::build(scene, cfg);
+      ASSERT_GT(c.cluster_count(), 100u);
+      CullContext ctx = c.make_context();
+      std::vector<CullReason> out(c.object_count());
+      CullStats st;
+      ASSERT_EQ(c.cull(view_at(glm::vec3(0, 0, 3), glm::vec3(0, 0, -1), 640, 360), ctx, {out, {}}, &st),
+                CullStatus::ok);
+      EXPECT_EQ(out[0], CullReason::visible);
+      const std::string what = std::string(whole_only ? "whole only" : "parts allowed") + ", allowance " +
+                               std::to_string(allowance);
+      if (allowance == 5000u) {
+        EXPECT_EQ(st.occluder_triangles, sphere_triangles) << what;
+        EXPECT_TRUE(ctx.occluder_clusters().empty()) << what;
+        for (std::size_t o = 1; o < out.size(); ++o) EXPECT_EQ(out[o], CullReason::occlusion) << what;
+      } else if (whole_only) {
+        // Only the two boxes (12 triangles each, seen past the undrawn sphere) are drawn.
+        EXPECT_EQ(st.occluder_triangles, 24u) << what;
+        EXPECT_TRUE(ctx.occluder_clusters().empty()) << what;
+        for (const std::uint32_t o : ctx.occluder_objects()) EXPECT_NE(o, 0u) << what;
+      } else {
+        EXPECT_GT(st.occluder_triangles, 0u) << what;
+        EXPECT_LE(st.occluder_triangles, allowance) << what;
+        EXPECT_FALSE(ctx.occluder_clusters().empty()) << what;
+      }
     }
   }
 }

@@ -110,6 +110,13 @@ struct OcclusionConfig {
   /// union, so meshes of sub-pixel triangles occlude. Conservative; off = per-triangle rules only.
   bool union_coverage{true};
   float union_pixels_per_triangle{16.0f};  ///< See union_coverage.
+  /// An object that union coverage draws whole is drawn only whole: when its union does not pay
+  /// (occluder_free_triangles) or does not fit max_occluder_triangles, its clusters are not drawn
+  /// one by one either. Per-triangle draws of its sub-pixel triangles cost about three times as
+  /// much per triangle as the union draw and cover less of it, yet the pay rule admitted them one
+  /// small cluster after another where it refused the whole. Off: such clusters are drawn on
+  /// their own when the whole does not pay.
+  bool union_whole_only{true};
   /// Self-occlusion: a cluster of a closed, consistently oriented primitive (Primitive::solid,
   /// either sidedness) whose object lies wholly beyond the near plane, and whose normal cone
   /// proves every triangle back-facing, is culled as hidden by its own primitive's front faces
