@@ -461,12 +461,19 @@ struct ViewScratch {
   std::vector<std::uint32_t> node_stamp;
   std::uint32_t bvh_stamp{0};
   bool bvh_stamp_valid{false};
+  // Loose octree / quadtree, single-view traversal: per tree node classified this frame,
+  // tree_stamp == tree_stamp_value when it intersected the frustum, + 1 inside, + 2 outside
+  // (nodes below an inside node are not classified). The hierarchical occlusion pass walks the
+  // tree front to back and prunes the outside ones. tree_stamp_valid as bvh_stamp_valid.
+  std::vector<std::uint32_t> tree_stamp;
+  std::uint32_t tree_stamp_value{0};
+  bool tree_stamp_valid{false};
 
   /// Calls f on every buffer.
   template <class F>
   void for_each_buffer(F&& f) const {
     apply_to_each(f, survivors, survivor_inside, node_hints, object_hints, cluster_reason, previous_visible);
-    apply_to_each(f, node_stamp);
+    apply_to_each(f, node_stamp, tree_stamp);
   }
 };
 

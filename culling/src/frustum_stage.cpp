@@ -160,6 +160,28 @@ bool follow_motion(const CullerImpl& c, std::span<StageFrame> frames, MultiViewV
   return true;
 }
 
+// Single view of a loose octree / quadtree: the traversal records each node's classification
+// (ViewScratch::tree_stamp) for the hierarchical occlusion pass. The array follows the tree's
+// allocated node count, so it grows (allocates) only when the tree does.
+void stamp_loose_tree(const CullerImpl& c, MultiViewVisitor& vis, ViewScratch& vs) {
+  std::size_t nodes = 0;
+  visit_spatial_index(*c.spatial, [&](const auto& index) {
+    using I = std::decay_t<decltype(index)>;
+    if constexpr (std::is_same_v<I, LooseOctree> || std::is_same_v<I, LooseQuadtree>)
+      nodes = index.allocated_nodes();
+  });
+  if (nodes == 0) return;
+  if (vs.tree_stamp.size() < nodes) vs.tree_stamp.resize(nodes, 0u);
+  if (vs.tree_stamp_value >= 0xfffffff0u) {
+    std::fill(vs.tree_stamp.begin(), vs.tree_stamp.end(), 0u);
+    vs.tree_stamp_value = 0;
+  }
+  vs.tree_stamp_value += 3;
+  vs.tree_stamp_valid = true;
+  vis.node_stamp = vs.tree_stamp.data();
+  vis.stamp = vs.tree_stamp_value;
+}
+
 // The multi-view visitor over the frames' planes, outputs, survivor lists and coherency hints.
 MultiViewVisitor make_visitor(const CullerImpl& c, std::span<StageFrame> frames) {
   MultiViewVisitor vis;
@@ -213,6 +235,12 @@ SharedTraversal traverse_all_views(const CullerImpl& c, ContextImpl& ctx, std::s
         vis.nodes_visited = moving.nodes_visited;
         vis.nodes_inside = moving.nodes_inside;
       }
+      break;
+    case CullStructure::octree:
+    case CullStructure::quadtree:
+      for (StageFrame& f : frames) f.scratch->tree_stamp_valid = false;
+      if (frames.size() == 1) stamp_loose_tree(c, vis, *frames[0].scratch);
+      frustum_spatial(c, ctx, vis);
       break;
     default:
       frustum_spatial(c, ctx, vis);

@@ -22,6 +22,10 @@ struct MultiViewVisitor {
   std::uint32_t last_inside{0};
   std::uint64_t nodes_visited{0};
   std::uint64_t nodes_inside{0};
+  // Single view: per node index, stamp (intersecting), stamp + 1 (inside) or stamp + 2 (outside)
+  // for the hierarchical occlusion pass (ViewScratch::tree_stamp); null = not recorded.
+  std::uint32_t* node_stamp{nullptr};
+  std::uint32_t stamp{0};
 
   static constexpr PlaneMask alive_bit = 0x80u;
   static constexpr PlaneMask plane_bits = 0x3fu;
@@ -66,6 +70,11 @@ struct MultiViewVisitor {
     ++nodes_visited;
     const NodeClassification c = classify(bounds, mask, node_hints, node);
     if (c.containment == Containment::inside) ++nodes_inside;
+    if (node_stamp != nullptr) {
+      node_stamp[node] = stamp + (c.containment == Containment::inside    ? 1u
+                                  : c.containment == Containment::outside ? 2u
+                                                                          : 0u);
+    }
     return c;
   }
   template <class B>

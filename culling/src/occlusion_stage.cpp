@@ -25,6 +25,7 @@
 #include <iterator>
 #include <limits>
 #include <optional>
+#include <type_traits>
 
 namespace cullkit::detail {
 namespace {
@@ -448,6 +449,28 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
   return any;
 }
 
+// The end of a hierarchical walk: survivors it kept (unit_state 2) stay; the others (hidden
+// themselves, or never reached because an ancestor node was hidden) are culled with their
+// clusters. unit_state is reset for the next frame.
+void cull_unreached(OcclusionFrame& of) {
+  ContextImpl& ctx = of.ctx;
+  ViewScratch& vs = *of.f.scratch;
+  const CullUnits& u = of.c.units;
+  StageCounters& sc = of.f.stats->occlusion;
+  sc.objects_culled += compact_survivors(vs, [&](std::uint32_t o, bool) {
+    const bool kept = ctx.unit_state[o] == 2;
+    ctx.unit_state[o] = 0;
+    if (kept) return true;
+    const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
+    if (k0 == k1) sc.triangles_culled += u.triangles[o];
+    for (std::uint32_t k = k0; k < k1; ++k) {
+      if (vs.cluster_reason[k] == CullReason::visible) cull_cluster(of, k);
+    }
+    of.f.objects[o] = CullReason::occlusion;
+    return false;
+  });
+}
+
 // Hierarchical occludee tests: the nodes the BVH fast path found in the frustum (its stamps),
 // nearer child first, each node box tested against the buffer before its subtree (a node box
 // contains its objects' boxes, so a hidden node hides all of them), visible units drawn as
@@ -457,7 +480,6 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
   ContextImpl& ctx = of.ctx;
   ViewScratch& vs = *of.f.scratch;
   const CullUnits& u = of.c.units;
-  StageCounters& sc = of.f.stats->occlusion;
   for (std::uint32_t o : vs.survivors) ctx.unit_state[o] = 1;
   const std::uint32_t visited = vs.bvh_stamp;
   const glm::vec3 eye = of.f.view->eye;
@@ -537,18 +559,79 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
     if (ctx.unit_state[o] == 1 && !t.holds(o) && occlude_object(of, proj, o, u.aabb[o]))
       ctx.unit_state[o] = 2;
   }
-  sc.objects_culled += compact_survivors(vs, [&](std::uint32_t o, bool) {
-    const bool kept = ctx.unit_state[o] == 2;
-    ctx.unit_state[o] = 0;
-    if (kept) return true;
-    const std::uint32_t k0 = u.cluster_begin[o], k1 = u.cluster_begin[o + 1];
-    if (k0 == k1) sc.triangles_culled += u.triangles[o];
-    for (std::uint32_t k = k0; k < k1; ++k) {
-      if (vs.cluster_reason[k] == CullReason::visible) cull_cluster(of, k);
+  cull_unreached(of);
+}
+
+// Hierarchical occludee tests on a loose octree or quadtree, through its front-to-back visitor
+// interface: nodes nearest first, each node's loose box (which contains every object below it)
+// tested against the buffer before its subtree, objects drawn as occluders as they are met, as
+// occlude_hierarchically() does for the BVH. Nodes the frustum traversal found outside
+// (ViewScratch::tree_stamp) are pruned: no survivor lies below them (a survivor's every ancestor
+// was classified not outside, or lies below an inside node and was not classified). So a survivor
+// the walk never reaches lies below a hidden node. Survivors not in the tree (added or moved
+// beside it) are tested one by one after the walk.
+template <class Tree>
+void occlude_loose_tree(OcclusionFrame& of, const Tree& tree, const ProjectionFrame& proj) {
+  ContextImpl& ctx = of.ctx;
+  ViewScratch& vs = *of.f.scratch;
+  const CullUnits& u = of.c.units;
+  const DynamicState& d = of.c.dyn;
+  for (std::uint32_t o : vs.survivors) ctx.unit_state[o] = 1;
+  // A node's objects come right after it, before its children: each node's are buffered and
+  // processed nearest first when the walk moves on (as a BVH leaf's are), so that the nearer
+  // ones are drawn before the farther ones are tested.
+  struct Near {
+    float distance2;
+    std::uint32_t object;
+  };
+  struct Walker {
+    OcclusionFrame& of;
+    const ProjectionFrame& proj;
+    const std::uint32_t* stamp;
+    std::uint32_t outside;
+    Near pending[64];
+    std::uint32_t count{0};
+    void flush() {
+      std::sort(pending, pending + count, [](const Near& a, const Near& b) {
+        return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.object < b.object);
+      });
+      for (std::uint32_t i = 0; i < count; ++i) {
+        const std::uint32_t o = pending[i].object;
+        of.ctx.unit_state[o] = occlude_object(of, proj, o, of.c.units.aabb[o]) ? 2 : 3;
+      }
+      count = 0;
     }
-    of.f.objects[o] = CullReason::occlusion;
-    return false;
-  });
+    bool enter(NodeIndex n, const Aabb& box) {
+      flush();
+      if (stamp[n] == outside) return false;
+      const ProjectedBox pb = proj(box);
+      if (pb.offscreen || pb.crosses_near || of.ctx.occlusion.rect_visible(pb.rect, pb.nearest)) return true;
+      ++of.hidden;  // a hidden subtree, credited to the pay rule as one unit
+      return false;
+    }
+    bool visit(PrimitiveId o) {
+      if (of.ctx.unit_state[o] != 1) return true;
+      if (count == std::size(pending)) flush();
+      const Aabb& b = of.c.units.aabb[o];
+      const glm::vec3 d = glm::max(glm::max(b.min - of.f.view->eye, of.f.view->eye - b.max), glm::vec3(0.0f));
+      pending[count++] = {glm::dot(d, d), o};
+      of.ctx.unit_state[o] = 4;  // pending: met once
+      return true;
+    }
+  };
+  Walker walker{of, proj, vs.tree_stamp.data(), vs.tree_stamp_value + 2u, {}, 0};
+  tree.front_to_back(of.f.view->eye, walker, ctx.query_scratch);
+  walker.flush();
+  const auto in_tree = [&](std::uint32_t o) {
+    return o < d.tree_ref.size() && d.tree_ref[o] != no_index && d.tree_ref[o] != DynamicState::overflow &&
+           !(o < d.detached.size() && d.detached[o] != 0) &&
+           !(o < d.side_pos.size() && d.side_pos[o] != no_index);
+  };
+  for (const std::uint32_t o : vs.survivors) {
+    if (ctx.unit_state[o] == 1 && !in_tree(o))
+      ctx.unit_state[o] = occlude_object(of, proj, o, u.aabb[o]) ? 2 : 3;
+  }
+  cull_unreached(of);
 }
 
 // Front to back by (nearest depth, unit): keys are > near plane >= 0, as depth_sort() needs.
@@ -592,6 +675,21 @@ void run_occlusion_pass(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
     draw_initial_occluders(of);
     occlude_hierarchically(of, c.spatial->flat_bvh, ProjectionFrame{vp, near_depth, w, h, mode});
     return;
+  }
+  const bool tree_stamped = vs.tree_stamp_valid;
+  vs.tree_stamp_valid = false;
+  if (cfg.hierarchical && tree_stamped && c.spatial) {
+    bool walked = false;
+    visit_spatial_index(*c.spatial, [&](const auto& index) {
+      using I = std::decay_t<decltype(index)>;
+      if constexpr (std::is_same_v<I, LooseOctree> || std::is_same_v<I, LooseQuadtree>) {
+        if (vs.tree_stamp.size() < index.allocated_nodes()) return;
+        draw_initial_occluders(of);
+        occlude_loose_tree(of, index, ProjectionFrame{vp, near_depth, w, h, mode});
+        walked = true;
+      }
+    });
+    if (walked) return;
   }
 
   // Occludees (front to back) and occluder candidates by projected area; objects reaching in

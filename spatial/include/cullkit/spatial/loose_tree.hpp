@@ -172,6 +172,16 @@ class LooseTree {
   [[nodiscard]] std::size_t allocated_nodes() const noexcept { return nodes_.size(); }
   /// The configuration (world made square/cubic).
   [[nodiscard]] const LooseTreeConfig& config() const noexcept { return config_; }
+  /// Tight cell of node n (its centre +- its half edge; for Dim = 2 the loose box's y range).
+  [[nodiscard]] Aabb cell_box(std::uint32_t n) const noexcept {
+    const Node& node = nodes_[n];
+    Aabb b{node.center - glm::vec3(node.half), node.center + glm::vec3(node.half)};
+    if constexpr (Dim == 2) {
+      b.min.y = node.ymin;
+      b.max.y = node.ymax;
+    }
+    return b;
+  }
   /// Loose box of node n (for Dim = 2 its y range is the grown range of the subtree's objects).
   [[nodiscard]] Aabb loose_box(std::uint32_t n) const noexcept {
     const Node& node = nodes_[n];
@@ -296,8 +306,9 @@ class LooseTree {
     return found;
   }
 
-  /// Cells nearest-first from the eye (children sorted by distance to their loose boxes);
-  /// overflow objects come first.
+  /// Cells nearest-first from the eye (children sorted by distance to their tight cells: the
+  /// loose boxes of up to all children of a node contain an eye inside it, which would leave
+  /// their order to chance); overflow objects come first. enter() gets each node's loose box.
   template <class O>
   void front_to_back(const glm::vec3& eye, O& visitor, QueryScratch&) const {
     static_assert(OrderedVisitor<O, Aabb>, "visitor must satisfy OrderedVisitor<O, Aabb>");
@@ -321,7 +332,7 @@ class LooseTree {
       std::array<Item, arity> kids;
       for (std::uint32_t k = 0; k < arity; ++k) {
         const std::uint32_t c = node.first_child + k;
-        kids[k] = {c, detail::box_distance_squared(loose_box(c), eye)};
+        kids[k] = {c, detail::box_distance_squared(cell_box(c), eye)};
       }
       std::sort(kids.begin(), kids.end(), [](const Item& a, const Item& b) { return a.d > b.d; });
       for (const Item& k : kids) stack.push(k);
