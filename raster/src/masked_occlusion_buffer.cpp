@@ -5,6 +5,7 @@
 #include <cullkit/raster/depth_rasterizer.hpp>
 #include <cullkit/raster/masked_occlusion_buffer.hpp>
 
+#include "depth_readback.hpp"
 #include "masked_reference_triangle.hpp"
 #include "masked_span_fill.hpp"
 
@@ -54,7 +55,6 @@ RasterStatus MaskedOcclusionBuffer::begin(float near) {
 RasterStatus MaskedOcclusionBuffer::draw_clip(std::span<const glm::vec4> clip) {
   if (clip.size() % 3 != 0) return RasterStatus::bad_index;
   if (width_ == 0) return RasterStatus::ok;
-  constexpr int lanes = detail::occlusion_span_fill_lanes;
   // The fast path takes vertices at w >= near_w, a float at or beyond the near plane.
   float near_w = near_;
   const detail::MaskedTiles tiles{storage_.data() + first_tile_, width_, height_, tiles_x_, near_w};
@@ -65,17 +65,9 @@ RasterStatus MaskedOcclusionBuffer::draw_clip(std::span<const glm::vec4> clip) {
   } else if (simd_ == SimdLevel::sse41) {
     fill = detail::masked_span_fill_sse41;
   }
-  for (std::size_t t = 0; t < clip.size(); t += 3 * lanes) {
-    const std::size_t count = std::min<std::size_t>(lanes, (clip.size() - t) / 3);
-    const glm::vec4* v = clip.data() + t;
-    // The last batch is padded (the kernel reads eight triangles; lanes past `count` are idle).
-    glm::vec4 padded[3 * lanes];
-    if (count < lanes) {
-      std::fill(std::copy(v, v + 3 * count, padded), padded + 3 * lanes, glm::vec4(0.0f));
-      v = padded;
-    }
-    const detail::MaskedSpanFillResult r = fill(v, static_cast<int>(count), tiles);
-    stats_.triangles += count;
+  detail::for_each_span_batch(clip, [&](const glm::vec4* v, int count) {
+    const detail::MaskedSpanFillResult r = fill(v, count, tiles);
+    stats_.triangles += static_cast<std::uint64_t>(count);
     stats_.rejected += r.rejected;
     stats_.tiles_touched += r.tiles_touched;
     for (std::uint32_t left = r.reference; left != 0; left &= left - 1) {
@@ -85,7 +77,7 @@ RasterStatus MaskedOcclusionBuffer::draw_clip(std::span<const glm::vec4> clip) {
           v + 3 * l, tiles, static_cast<double>(near_), stats_.tiles_touched);
       if (outcome != detail::MaskedReferenceOutcome::drawn) ++stats_.rejected;
     }
-  }
+  });
   return RasterStatus::ok;
 }
 
@@ -142,14 +134,7 @@ float MaskedOcclusionBuffer::depth_at(int x, int y) const noexcept {
 }
 
 bool MaskedOcclusionBuffer::read_depth(std::span<float> out) const noexcept {
-  if (out.size() != static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_)) return false;
-  for (int y = 0; y < height_; ++y) {
-    for (int x = 0; x < width_; ++x) {
-      out[static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x)] =
-          depth_at(x, y);
-    }
-  }
-  return true;
+  return detail::read_depth_rows(*this, out);
 }
 
 std::size_t MaskedOcclusionBuffer::capacity_bytes() const noexcept {

@@ -1,6 +1,7 @@
 // Conservative tiled occlusion buffer (contract in occlusion_buffer.hpp): double-precision
 // clipping and setup, float tile kernels (occlusion_kernel_*.cpp), tile-level minimum for the
 // rectangle tests.
+#include "depth_readback.hpp"
 #include "occlusion_prefilter.hpp"
 #include "occlusion_setup.hpp"
 #include "occlusion_setup_math.hpp"
@@ -876,14 +877,7 @@ float OcclusionBuffer::depth_at(int x, int y) const noexcept {
 }
 
 bool OcclusionBuffer::read_depth(std::span<float> out) const noexcept {
-  if (out.size() != static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_)) return false;
-  for (int y = 0; y < height_; ++y) {
-    for (int x = 0; x < width_; ++x) {
-      out[static_cast<std::size_t>(y) * static_cast<std::size_t>(width_) + static_cast<std::size_t>(x)] =
-          depth_at(x, y);
-    }
-  }
-  return true;
+  return detail::read_depth_rows(*this, out);
 }
 
 std::size_t OcclusionBuffer::capacity_bytes() const noexcept {

@@ -14,7 +14,6 @@
 namespace cullkit {
 
 void OcclusionBuffer::draw_spans(std::span<const glm::vec4> clip) {
-  constexpr int lanes = detail::occlusion_span_fill_lanes;
   // The reference's tightened near plane, rounded up to float.
   const double near = static_cast<double>(near_) * (1.0 + 1e-6);
   float near_w = static_cast<float>(near);
@@ -31,16 +30,8 @@ void OcclusionBuffer::draw_spans(std::span<const glm::vec4> clip) {
     fill = detail::occlusion_span_fill_sse41;
   }
   const bool none[3] = {false, false, false};
-  for (std::size_t t = 0; t < clip.size(); t += 3 * lanes) {
-    const std::size_t count = std::min<std::size_t>(lanes, (clip.size() - t) / 3);
-    const glm::vec4* v = clip.data() + t;
-    // The last batch is padded (the kernel reads eight triangles; lanes past `count` are idle).
-    glm::vec4 padded[3 * lanes];
-    if (count < lanes) {
-      std::fill(std::copy(v, v + 3 * count, padded), padded + 3 * lanes, glm::vec4(0.0f));
-      v = padded;
-    }
-    const detail::OcclusionSpanFillResult r = fill(v, static_cast<int>(count), target);
+  detail::for_each_span_batch(clip, [&](const glm::vec4* v, int count) {
+    const detail::OcclusionSpanFillResult r = fill(v, count, target);
     stats_.triangles += r.drawn;
     stats_.rejected += r.rejected;
     stats_.tiles_touched += r.tiles_touched;
@@ -49,7 +40,7 @@ void OcclusionBuffer::draw_spans(std::span<const glm::vec4> clip) {
       // Perspective clip coordinates are the caller's, exact: no coverage slack.
       draw_triangle(v + 3 * l, v + 3 * l, none, 0.0);
     }
-  }
+  });
 }
 
 }  // namespace cullkit

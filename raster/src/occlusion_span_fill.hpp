@@ -26,7 +26,10 @@
 
 #include <glm/glm.hpp>
 
+#include <algorithm>
+#include <cstddef>
 #include <cstdint>
+#include <span>
 
 namespace cullkit::detail {
 
@@ -51,6 +54,24 @@ struct OcclusionSpanFillResult {
   std::uint32_t rejected{0};       ///< Of those, the ones that cover no pixel square.
   std::uint64_t tiles_touched{0};  ///< 8 x 8 tiles written.
 };
+
+/// Calls batch(v, count) for each run of up to eight triangles of `clip` (3 vertices each, a
+/// multiple of 3), in order; the last run is copied and padded with zero vertices (the kernels
+/// read eight triangles; lanes past `count` are idle).
+template <class F>
+void for_each_span_batch(std::span<const glm::vec4> clip, F&& batch) {
+  constexpr int lanes = occlusion_span_fill_lanes;
+  for (std::size_t t = 0; t < clip.size(); t += 3 * lanes) {
+    const std::size_t count = std::min<std::size_t>(lanes, (clip.size() - t) / 3);
+    const glm::vec4* v = clip.data() + t;
+    glm::vec4 padded[3 * lanes];
+    if (count < lanes) {
+      std::fill(std::copy(v, v + 3 * count, padded), padded + 3 * lanes, glm::vec4(0.0f));
+      v = padded;
+    }
+    batch(v, static_cast<int>(count));
+  }
+}
 
 /// Draws triangles 0..count-1 (count <= 8) of `v` (3 clip vertices each, perspective) into
 /// `target`; the scalar reference build.

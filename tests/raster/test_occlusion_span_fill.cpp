@@ -176,21 +176,12 @@ TEST(OcclusionSpanFill, LargeAndNonFiniteCoordinatesGoToTheReference) {
   // so a triangle with |x|, |y| = 1e10 or 3e38 around the viewport still fills it, a NaN one
   // draws nothing, and the counters add up.
   for (const float big : {1e10f, 3e38f}) {
-    const std::vector<glm::vec4> tris = {
-        {-big, -big, 0, 2}, {big, -big, 0, 2},        {0, big, 0, 2}, {0, 0, 0, 1}, {std::nanf(""), 0, 0, 1},
-        {0, 1, 0, 1},       {0, 0, std::nanf(""), 1}, {1, 0, 0, 1},   {0, 1, 0, 1}};
+    const std::vector<glm::vec4> tris = huge_and_nan_triangles(big);
     OcclusionBuffer buf;
     ASSERT_EQ(buf.resize(128, 64), RasterStatus::ok);
     ASSERT_EQ(buf.begin(near_w), RasterStatus::ok);
     ASSERT_EQ(buf.draw_clip(tris), RasterStatus::ok);
-    int open = 0;
-    for (int y = 0; y < 64; ++y) {
-      for (int x = 0; x < 128; ++x) {
-        const float d = buf.depth_at(x, y);
-        open += !(d >= 2.0f && d < 2.001f);
-      }
-    }
-    EXPECT_EQ(open, 0) << big;
+    EXPECT_EQ(pixels_outside_depth(buf, 2.0f, 2.001f), 0) << big;
     EXPECT_EQ(buf.stats().triangles, 3u);
     EXPECT_EQ(buf.stats().rejected, 2u);
   }

@@ -111,4 +111,25 @@ inline std::vector<glm::vec4> adversarial_soup(int count, int width, int height,
   return tris;
 }
 
+// A triangle with |x|, |y| = big around the viewport at w = 2, then one with a NaN x and one
+// with a NaN z (both to be rejected): 9 vertices.
+inline std::vector<glm::vec4> huge_and_nan_triangles(float big) {
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  return {{-big, -big, 0, 2}, {big, -big, 0, 2}, {0, big, 0, 2}, {0, 0, 0, 1}, {nan, 0, 0, 1},
+          {0, 1, 0, 1},       {0, 0, nan, 1},    {1, 0, 0, 1},   {0, 1, 0, 1}};
+}
+
+// Pixels of `buf` whose depth is not in [lo, hi).
+template <class Buffer>
+int pixels_outside_depth(const Buffer& buf, float lo, float hi) {
+  int open = 0;
+  for (int y = 0; y < buf.height(); ++y) {
+    for (int x = 0; x < buf.width(); ++x) {
+      const float d = buf.depth_at(x, y);
+      open += !(d >= lo && d < hi);
+    }
+  }
+  return open;
+}
+
 }  // namespace cullkit
