@@ -51,6 +51,7 @@ struct OcclusionFrame {
   ContextImpl& ctx;
   StageFrame& f;
   std::uint64_t budget;     // triangles left under max_occluder_triangles
+  std::uint64_t allowance;  // this frame's free allowance (occluder_free_triangles, or less)
   std::uint64_t drawn{0};   // occluder work this frame, in triangles (see charge())
   std::uint64_t hidden{0};  // units proven hidden so far (objects, clusters, nodes' objects)
   PlaneSet near_only{};     // the view's near plane alone (objects wholly beyond it)
@@ -76,8 +77,8 @@ struct OcclusionFrame {
   [[nodiscard]] bool paying(std::uint64_t triangles) const noexcept {
     const OcclusionConfig& cfg = c.config.occlusion;
     const std::uint64_t after = drawn + triangles;
-    if (cfg.occluder_triangles_per_hidden == 0 || after <= cfg.occluder_free_triangles) return true;
-    return after - cfg.occluder_free_triangles <= hidden * cfg.occluder_triangles_per_hidden;
+    if (cfg.occluder_triangles_per_hidden == 0 || after <= allowance) return true;
+    return after - allowance <= hidden * cfg.occluder_triangles_per_hidden;
   }
 };
 
@@ -645,7 +646,7 @@ void sort_front_to_back(ContextImpl& ctx) {
   if (sorted.data() != ctx.occludees.data()) ctx.occludees.swap(ctx.occludee_sort_buffer);
 }
 
-void run_occlusion_pass(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
+void run_occlusion_pass(const CullerImpl& c, ContextImpl& ctx, StageFrame& f, std::uint64_t allowance) {
   ctx.occluder_objects.clear();
   ctx.occluder_clusters.clear();
   const OcclusionConfig& cfg = c.config.occlusion;
@@ -662,7 +663,7 @@ void run_occlusion_pass(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
                std::numeric_limits<float>::min()) *
       (1.0f + 1e-5f);
   const int w = cfg.width, h = cfg.height;
-  OcclusionFrame of{c, ctx, f, cfg.max_occluder_triangles};
+  OcclusionFrame of{c, ctx, f, cfg.max_occluder_triangles, allowance};
   (void)of.near_only.add(f.frustum.planes[frustum_near_plane]);
   (void)ctx.occlusion.begin(near_depth, mode);
   ctx.occlusion_ran = true;
@@ -808,6 +809,8 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   // towards the buffer's futility (a lone sphere would otherwise never let the buffer rest).
   if (cfg.self_occlusion) cull_self_occluded(c, f);
   const std::size_t survivors = vs.survivors.size();
+  const std::size_t change =
+      survivors > rest.survivors ? survivors - rest.survivors : rest.survivors - survivors;
   // Futile probes beyond the first futile_frames: each doubles the rest and the turn that ends it.
   const auto doublings = [&] {
     return std::min({rest.futile - std::min(rest.futile, cfg.futile_frames), cfg.max_rest_doublings, 16u});
@@ -815,8 +818,6 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   if (cfg.futile_frames > 0 && rest.rest_left > 0) {
     const float degrees = std::min(180.0f, cfg.reprobe_degrees * static_cast<float>(1u << doublings()));
     const bool turned = glm::dot(forward, rest.forward) < std::cos(glm::radians(degrees));
-    const std::size_t change =
-        survivors > rest.survivors ? survivors - rest.survivors : rest.survivors - survivors;
     if (!turned && 4 * change <= rest.survivors) {
       --rest.rest_left;
       ctx.occluder_objects.clear();
@@ -828,9 +829,20 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
     }
     rest.rest_left = 0;
   }
+  // The pay rule across frames (OcclusionConfig::futile_halvings): while a still view gathers the
+  // futile frames that start a rest, each frame's free allowance is halved futile_halvings times
+  // per futile frame before it, since drawing there just hid next to nothing. Probes after a rest
+  // (and turned views) get the whole allowance: they test whether the view has changed.
+  std::uint64_t allowance = cfg.occluder_free_triangles;
+  if (cfg.futile_frames > 0 && rest.futile > 0 && rest.futile < cfg.futile_frames &&
+      4 * change <= rest.survivors &&
+      glm::dot(forward, rest.forward) >= std::cos(glm::radians(cfg.reprobe_degrees))) {
+    allowance >>=
+        std::min<std::uint64_t>(std::uint64_t{rest.futile} * std::min(cfg.futile_halvings, 16u), 63);
+  }
   StageCounters& sc = f.stats->occlusion;
   const std::uint64_t culled_before = sc.objects_culled + sc.clusters_culled;
-  run_occlusion_pass(c, ctx, f);
+  run_occlusion_pass(c, ctx, f, allowance);
   if (cfg.futile_frames == 0) return;
   const auto culled = static_cast<double>(sc.objects_culled + sc.clusters_culled - culled_before);
   // Units the pass met: those self-occlusion culled (all of culled_before) are left out.

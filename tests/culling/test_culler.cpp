@@ -10,6 +10,7 @@
 #include "look_view.hpp"
 #include "test_scenes.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -302,6 +303,66 @@ TEST(Culler, DenseMeshesAreDrawnWholeOrNotAtAll) {
         EXPECT_LE(st.occluder_triangles, allowance) << what;
         EXPECT_FALSE(ctx.occluder_clusters().empty()) << what;
       }
+    }
+  }
+}
+
+TEST(Culler, FutileFramesOfAStillViewShrinkTheFreeAllowance) {
+  // A row of unclustered tori side by side, nothing behind them: drawing hides nothing. Frame 1
+  // draws more than half the free allowance (and within it); each further frame of the same view
+  // before the rest starts is futile and stays within the allowance halved futile_halvings times
+  // per futile frame before it. After the rest, a probe of the same view, and then a view turned
+  // by 20 degrees (past the doubled reprobe turn), get the whole allowance back. With
+  // futile_halvings 0 every frame draws what frame 1 did.
+  Scene scene;
+  Mesh torus;
+  torus.primitives.push_back(make_torus(1.0f, 0.3f, 32, 16));
+  const std::int32_t mi = scene.add_mesh(std::move(torus));
+  for (int i = 0; i < 12; ++i) {
+    LocalTransform t;
+    t.translation = glm::vec3(3.0f * static_cast<float>(i) - 16.5f, 0.0f, 0.0f);
+    t.rotation = glm::angleAxis(1.5707964f, glm::vec3(1, 0, 0));  // its ring facing the camera
+    (void)scene.graph.add_node(invalid_node, "torus", t, mi);
+  }
+  scene.graph.update_all();
+  const View still = view_at(glm::vec3(0, 0, 20), glm::vec3(0, 0, -1), 640, 360);
+  const View turned = view_at(glm::vec3(0, 0, 20), glm::vec3(std::sin(0.35f), 0, -std::cos(0.35f)), 640, 360);
+  for (const std::uint32_t halvings : {2u, 0u}) {
+    CullerConfig cfg;
+    cfg.stages = CullStage::frustum | CullStage::occlusion;
+    cfg.clusters.enabled = false;
+    cfg.occlusion.futile_halvings = halvings;
+    const std::uint64_t allowance = cfg.occlusion.occluder_free_triangles;
+    const Culler c = Culler::build(scene, cfg);
+    CullContext ctx = c.make_context();
+    std::vector<CullReason> out(c.object_count());
+    std::uint64_t first = 0;
+    for (std::uint32_t frame = 0; frame < cfg.occlusion.futile_frames; ++frame) {
+      CullStats st;
+      ASSERT_EQ(c.cull(still, ctx, {out, {}}, &st), CullStatus::ok);
+      ASSERT_FALSE(st.occlusion_rested) << "frame " << frame;
+      EXPECT_EQ(st.occlusion.objects_culled, 0u) << "frame " << frame;
+      if (frame == 0) {
+        first = st.occluder_triangles;
+        EXPECT_GT(first, allowance / 2);
+        EXPECT_LE(first, allowance);
+      } else if (halvings == 0) {
+        EXPECT_EQ(st.occluder_triangles, first) << "frame " << frame;
+      } else {
+        EXPECT_LE(st.occluder_triangles, allowance >> (halvings * frame)) << "frame " << frame;
+      }
+    }
+    for (std::uint32_t frame = 0; frame < cfg.occlusion.rest_frames; ++frame) {
+      CullStats rested;
+      ASSERT_EQ(c.cull(still, ctx, {out, {}}, &rested), CullStatus::ok);
+      EXPECT_TRUE(rested.occlusion_rested) << "rest frame " << frame;
+    }
+    for (const View* v : {&still, &turned}) {
+      CullStats probe;
+      ASSERT_EQ(c.cull(*v, ctx, {out, {}}, &probe), CullStatus::ok);
+      EXPECT_FALSE(probe.occlusion_rested);
+      EXPECT_GT(probe.occluder_triangles, allowance / 2)
+          << (v == &still ? "still" : "turned") << ", halvings " << halvings;
     }
   }
 }

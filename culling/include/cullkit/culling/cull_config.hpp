@@ -94,6 +94,7 @@ struct OcclusionConfig {
   /// hierarchical walk units reaching in front of the near plane obey the rule too, so a frame
   /// that hides nothing draws at most this many triangles (the per-unit path draws its first
   /// max_occluders candidates regardless). Keeps the stage cheap where drawing hides nothing.
+  /// Smaller on the futile frames of a still view before it rests (futile_halvings).
   std::uint32_t occluder_free_triangles{4096};
   std::uint32_t occluder_triangles_per_hidden{256};  ///< See occluder_free_triangles.
   std::uint32_t batch_size{64};                      ///< Occludees tested per batch before the found-visible
@@ -154,6 +155,14 @@ struct OcclusionConfig {
   float reprobe_degrees{5.0f};                      ///< See futile_frames.
   std::uint32_t max_rest_doublings{4};              ///< See futile_frames (at most 16).
   std::vector<std::uint32_t> designated_occluders;  ///< Object indices always drawn as occluders.
+  /// The pay rule across frames: while a still view gathers the futile frames that start a rest
+  /// (frames 2 to futile_frames of a futile run, turned by at most reprobe_degrees since the last
+  /// one and with frustum survivors within a quarter of its), each frame gets
+  /// occluder_free_triangles halved futile_halvings times per futile frame before it (4096, then
+  /// 1024, 256, 64 by default): drawing there just hid next to nothing. Probes after a rest and
+  /// turned views get the whole allowance, since they test whether the view has changed.
+  /// Conservative (it only draws less). 0 = off; ignored when futile_frames is 0.
+  std::uint32_t futile_halvings{2};
   /// NON-CONSERVATIVE when > 0: cull a unit when fewer than n of its occlusion-buffer pixels
   /// would be visible (a screen-size LOD threshold). Default 0 = conservative.
   std::uint32_t fragment_threshold{0};
