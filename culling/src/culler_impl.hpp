@@ -461,7 +461,7 @@ struct ViewScratch {
   std::vector<std::uint32_t> node_stamp;
   std::uint32_t bvh_stamp{0};
   bool bvh_stamp_valid{false};
-  // Loose octree / quadtree, single-view traversal: per tree node classified this frame,
+  // Loose octree / quadtree, KD-tree, BSP, single-view traversal: per tree node classified this frame,
   // tree_stamp == tree_stamp_value when it intersected the frustum, + 1 inside, + 2 outside
   // (nodes below an inside node are not classified). The hierarchical occlusion pass walks the
   // tree front to back and prunes the outside ones. tree_stamp_valid as bvh_stamp_valid.

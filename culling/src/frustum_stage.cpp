@@ -160,16 +160,12 @@ bool follow_motion(const CullerImpl& c, std::span<StageFrame> frames, MultiViewV
   return true;
 }
 
-// Single view of a loose octree / quadtree: the traversal records each node's classification
-// (ViewScratch::tree_stamp) for the hierarchical occlusion pass. The array follows the tree's
-// allocated node count, so it grows (allocates) only when the tree does.
-void stamp_loose_tree(const CullerImpl& c, MultiViewVisitor& vis, ViewScratch& vs) {
+// Single view of a loose octree / quadtree, KD-tree or BSP: the traversal records each node's
+// classification (ViewScratch::tree_stamp) for the hierarchical occlusion pass. The array follows
+// the tree's node count, so it grows (allocates) only when the tree does.
+void stamp_tree(const CullerImpl& c, MultiViewVisitor& vis, ViewScratch& vs) {
   std::size_t nodes = 0;
-  visit_spatial_index(*c.spatial, [&](const auto& index) {
-    using I = std::decay_t<decltype(index)>;
-    if constexpr (std::is_same_v<I, LooseOctree> || std::is_same_v<I, LooseQuadtree>)
-      nodes = index.allocated_nodes();
-  });
+  visit_spatial_index(*c.spatial, [&](const auto& index) { nodes = ordered_tree_nodes(index); });
   if (nodes == 0) return;
   if (vs.tree_stamp.size() < nodes) vs.tree_stamp.resize(nodes, 0u);
   if (vs.tree_stamp_value >= 0xfffffff0u) {
@@ -236,13 +232,9 @@ SharedTraversal traverse_all_views(const CullerImpl& c, ContextImpl& ctx, std::s
         vis.nodes_inside = moving.nodes_inside;
       }
       break;
-    case CullStructure::octree:
-    case CullStructure::quadtree:
-      for (StageFrame& f : frames) f.scratch->tree_stamp_valid = false;
-      if (frames.size() == 1) stamp_loose_tree(c, vis, *frames[0].scratch);
-      frustum_spatial(c, ctx, vis);
-      break;
     default:
+      for (StageFrame& f : frames) f.scratch->tree_stamp_valid = false;
+      if (frames.size() == 1) stamp_tree(c, vis, *frames[0].scratch);
       frustum_spatial(c, ctx, vis);
       break;
   }

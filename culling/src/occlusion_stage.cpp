@@ -563,16 +563,17 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
   cull_unreached(of);
 }
 
-// Hierarchical occludee tests on a loose octree or quadtree, through its front-to-back visitor
-// interface: nodes nearest first, each node's loose box (which contains every object below it)
-// tested against the buffer before its subtree, objects drawn as occluders as they are met, as
-// occlude_hierarchically() does for the BVH. Nodes the frustum traversal found outside
-// (ViewScratch::tree_stamp) are pruned: no survivor lies below them (a survivor's every ancestor
-// was classified not outside, or lies below an inside node and was not classified). So a survivor
-// the walk never reaches lies below a hidden node. Survivors not in the tree (added or moved
-// beside it) are tested one by one after the walk.
+// Hierarchical occludee tests on a loose octree or quadtree, KD-tree or BSP, through its
+// front-to-back visitor interface: nodes nearest first, each node's box (loose box, or content
+// box: it contains every object box below it) tested against the buffer before its subtree,
+// objects drawn as occluders as they are met, as occlude_hierarchically() does for the BVH. Nodes
+// the frustum traversal found outside (ViewScratch::tree_stamp) are pruned: no survivor lies only
+// below them (a survivor was emitted from a node whose every ancestor was classified not outside,
+// or lies below an inside node and was not classified). So a survivor the walk never reaches lies
+// below a hidden node. Survivors not in the tree (added, moved or too large for it: side list,
+// detached, overflow) are tested one by one after the walk.
 template <class Tree>
-void occlude_loose_tree(OcclusionFrame& of, const Tree& tree, const ProjectionFrame& proj) {
+void occlude_ordered(OcclusionFrame& of, const Tree& tree, const ProjectionFrame& proj) {
   ContextImpl& ctx = of.ctx;
   ViewScratch& vs = *of.f.scratch;
   const CullUnits& u = of.c.units;
@@ -682,11 +683,11 @@ void run_occlusion_pass(const CullerImpl& c, ContextImpl& ctx, StageFrame& f, st
   if (cfg.hierarchical && tree_stamped && c.spatial) {
     bool walked = false;
     visit_spatial_index(*c.spatial, [&](const auto& index) {
-      using I = std::decay_t<decltype(index)>;
-      if constexpr (std::is_same_v<I, LooseOctree> || std::is_same_v<I, LooseQuadtree>) {
-        if (vs.tree_stamp.size() < index.allocated_nodes()) return;
+      const std::size_t nodes = ordered_tree_nodes(index);
+      if constexpr (!std::is_same_v<std::decay_t<decltype(index)>, Bvh>) {
+        if (nodes == 0 || vs.tree_stamp.size() < nodes) return;
         draw_initial_occluders(of);
-        occlude_loose_tree(of, index, ProjectionFrame{vp, near_depth, w, h, mode});
+        occlude_ordered(of, index, ProjectionFrame{vp, near_depth, w, h, mode});
         walked = true;
       }
     });

@@ -65,4 +65,17 @@ void visit_spatial_index(const SpatialStructures& s, Visit&& visit) {
       s.index);
 }
 
+// Node slots of a tree the hierarchical occlusion pass can walk through its front-to-back visitor
+// interface (loose octree, loose quadtree, KD-tree, BSP; node indices below this count), or 0.
+template <class Index>
+std::size_t ordered_tree_nodes(const Index& index) noexcept {
+  if constexpr (std::is_same_v<Index, LooseOctree> || std::is_same_v<Index, LooseQuadtree>) {
+    return index.allocated_nodes();
+  } else if constexpr (std::is_same_v<Index, KdTree> || std::is_same_v<Index, Bsp>) {
+    return index.nodes().size();
+  } else {
+    return 0;
+  }
+}
+
 }  // namespace cullkit::detail

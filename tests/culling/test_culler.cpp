@@ -125,7 +125,7 @@ TEST(Culler, MultiViewEqualsSingleViews) {
     CullerConfig cfg;
     cfg.structure = st;
     cfg.stages = CullStage::frustum | CullStage::occlusion;
-    // Hierarchical occludee tests run for single-view cull() on the BVH and the loose trees only;
+    // Hierarchical occludee tests run for single-view cull() on the trees only;
     // cull_views() with several views tests every survivor on its own, so the two agree with it off.
     cfg.occlusion.hierarchical = false;
     const Culler c = Culler::build(scene, cfg);

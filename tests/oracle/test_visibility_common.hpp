@@ -45,11 +45,11 @@ inline std::vector<SweepCase> standard_cases(bool with_portals) {
   add("frustum+occlusion/bvh", CullStage::frustum | CullStage::occlusion, CullStructure::bvh);
   add("all/bvh", CullStage::all, CullStructure::bvh);
   add("occlusion/flat", CullStage::occlusion, CullStructure::flat);
-  // Hierarchical occlusion on the loose trees (front-to-back visitor walk); the KD-tree's
-  // per-unit path.
+  // Hierarchical occlusion on the other trees (front-to-back visitor walk).
   add("frustum+occlusion/octree", CullStage::frustum | CullStage::occlusion, CullStructure::octree);
   add("all/quadtree", CullStage::all, CullStructure::quadtree);
   add("frustum+occlusion/kdtree", CullStage::frustum | CullStage::occlusion, CullStructure::kdtree);
+  add("frustum+occlusion/bsp", CullStage::frustum | CullStage::occlusion, CullStructure::bsp);
   add("all/graph-aabb", CullStage::all, CullStructure::graph);
   if (with_portals) {
     add("portal+frustum/flat", CullStage::portal | CullStage::frustum, CullStructure::flat);

@@ -1,9 +1,10 @@
 // Occlusion culling of moving objects against the Embree oracle: a city whose objects move frame
 // after frame (gen:...,moving=F) through the engine object API (set_world, update), the oracle
-// following the same scene (VisibilityOracle::update). With the loose octree and quadtree the
-// occlusion stage walks the tree front to back and prunes hidden nodes; with the BVH, its stamped
-// static tree. No structure culls an object the oracle sees, and each culls a real share of the
-// hidden ones; the loose trees' walk culls about as many as their per-unit path.
+// following the same scene (VisibilityOracle::update). With the loose octree and quadtree, the
+// KD-tree and the BSP the occlusion stage walks the tree front to back and prunes hidden nodes
+// (the KD-tree and BSP keep moved objects' stale entries and test them beside the tree); with the
+// BVH, its stamped static tree. No structure culls an object the oracle sees, and each culls a
+// real share of the hidden ones; each tree walk culls about as many as its per-unit path.
 #include <cullkit/oracle/visibility_oracle.hpp>
 #include <cullkit/scene/open_scene.hpp>
 #include <cullkit/scene/scene_motion.hpp>
@@ -78,7 +79,8 @@ Tally run(CullStructure structure, bool hierarchical, const char* spec, int fram
 TEST(VisibilityMovingOcclusion, EveryTreeStaysConservativeAndCulls) {
   const int frames = 12 / test::sanitizer_divisor() + 2;
   const char* spec = "gen:city:n=2500,seed=6,moving=0.3";
-  for (const CullStructure s : {CullStructure::octree, CullStructure::quadtree, CullStructure::bvh}) {
+  for (const CullStructure s : {CullStructure::octree, CullStructure::quadtree, CullStructure::kdtree,
+                                CullStructure::bsp, CullStructure::bvh}) {
     const Tally walk = run(s, true, spec, frames);
     EXPECT_GT(walk.hidden, 1000u) << to_string(s);
     EXPECT_GT(walk.culled, walk.hidden / 2) << to_string(s);

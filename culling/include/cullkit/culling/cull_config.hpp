@@ -101,10 +101,10 @@ struct OcclusionConfig {
                                                      ///< ones are drawn as occluders (front-to-back).
   bool visible_become_occluders{true};  ///< Draw visible units as occluders for what lies behind.
   bool use_previous_visible{false};     ///< Also draw last frame's visible set (kept in context).
-  /// Hierarchical occludee tests (BVH, loose octree and quadtree structures, single-view cull()):
+  /// Hierarchical occludee tests (BVH, octree, quadtree, KD-tree and BSP, single-view cull()):
   /// the tree's nodes in the frustum walked front to back, each node box tested before its
-  /// subtree, visible units drawn as occluders as they are met. Off (and for the other
-  /// structures): every survivor tested on its own, largest occluders first.
+  /// subtree, visible units drawn as occluders as they are met. Off (and for flat and graph):
+  /// every survivor tested on its own, largest occluders first.
   bool hierarchical{true};
   /// Union coverage for dense meshes (OcclusionBuffer, OccluderCoverage): an object whose
   /// triangles average under union_pixels_per_triangle pixels of its projected box, wholly beyond
