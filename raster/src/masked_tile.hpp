@@ -90,6 +90,13 @@ static inline void masked_outside_rows(int tx, int ty, int width, int height, st
   for (int r = 0; r < masked_tile_height; ++r) rows[r] = r < inside_rows ? outside : ~0u;
 }
 
+/// c ? a : b on float bits, with no branch (compilers turn ?: on floats into jumps, and which
+/// way a tile goes is data, not pattern: mispredicted, they cost more than the whole update).
+static inline std::uint32_t masked_select(bool c, float a, float b) noexcept {
+  const std::uint32_t m = 0u - static_cast<std::uint32_t>(c);
+  return (std::bit_cast<std::uint32_t>(a) & m) | (std::bit_cast<std::uint32_t>(b) & ~m);
+}
+
 /// Merges coverage `cover` (8 rows) at lower bound `zt` into tile t (tile column tx, row ty).
 /// Returns whether the tile changed.
 ///  * zt <= z0: every pixel already holds at least zt; nothing to do.
@@ -101,13 +108,6 @@ static inline void masked_outside_rows(int tx, int ty, int width, int height, st
 ///    to z0, still a lower bound).
 ///  * A mask covering every pixel of the tile inside the buffer becomes the new z0 (each pixel
 ///    holds at least z1 then) and empties.
-/// c ? a : b on float bits, with no branch (compilers turn ?: on floats into jumps, and which
-/// way a tile goes is data, not pattern: mispredicted, they cost more than the whole update).
-static inline std::uint32_t masked_select(bool c, float a, float b) noexcept {
-  const std::uint32_t m = 0u - static_cast<std::uint32_t>(c);
-  return (std::bit_cast<std::uint32_t>(a) & m) | (std::bit_cast<std::uint32_t>(b) & ~m);
-}
-
 template <class B>
 static inline bool masked_update_tile(const MaskedTiles& tiles, std::size_t t, int tx, int ty, B cover,
                                       float zt) noexcept {
