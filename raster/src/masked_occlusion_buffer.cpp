@@ -8,6 +8,7 @@
 #include "depth_readback.hpp"
 #include "masked_reference_triangle.hpp"
 #include "masked_span_fill.hpp"
+#include "occludee_threshold.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -20,12 +21,6 @@ namespace {
 constexpr float inf = std::numeric_limits<float>::infinity();
 static_assert(MaskedOcclusionBuffer::tile_width == detail::masked_tile_width &&
               MaskedOcclusionBuffer::tile_height == detail::masked_tile_height);
-
-// Inverse-depth threshold of an occludee test at depth `nearest` (> 0), OcclusionBuffer's: a
-// pixel hides the occludee when its stored inverse depth exceeds it.
-float occludee_threshold(float nearest) noexcept {
-  return static_cast<float>(1.0 / static_cast<double>(nearest) * (1.0 + 1e-5));
-}
 
 }  // namespace
 
@@ -55,9 +50,8 @@ RasterStatus MaskedOcclusionBuffer::begin(float near) {
 RasterStatus MaskedOcclusionBuffer::draw_clip(std::span<const glm::vec4> clip) {
   if (clip.size() % 3 != 0) return RasterStatus::bad_index;
   if (width_ == 0) return RasterStatus::ok;
-  // The fast path takes vertices at w >= near_w, a float at or beyond the near plane.
-  float near_w = near_;
-  const detail::MaskedTiles tiles{storage_.data() + first_tile_, width_, height_, tiles_x_, near_w};
+  // The fast path takes vertices at w >= near_, wholly beyond the near plane.
+  const detail::MaskedTiles tiles{storage_.data() + first_tile_, width_, height_, tiles_x_, near_};
   using Fill = detail::MaskedSpanFillResult (*)(const glm::vec4*, int, const detail::MaskedTiles&);
   Fill fill = detail::masked_span_fill_scalar;
   if (simd_ == SimdLevel::avx2) {
@@ -99,7 +93,7 @@ bool MaskedOcclusionBuffer::rect_visible(const OcclusionRect& rect, float neares
   const int x1 = std::min(rect.x1, width_ - 1), y1 = std::min(rect.y1, height_ - 1);
   if (x0 > x1 || y0 > y1) return false;
   if (!(nearest > 0.0f)) return true;
-  const float threshold = occludee_threshold(nearest);
+  const float threshold = detail::occludee_threshold(nearest);
   for (int ty = y0 / tile_height; ty <= y1 / tile_height; ++ty) {
     for (int tx = x0 / tile_width; tx <= x1 / tile_width; ++tx) {
       const std::size_t t =

@@ -2,6 +2,7 @@
 // clipping and setup, float tile kernels (occlusion_kernel_*.cpp), tile-level minimum for the
 // rectangle tests.
 #include "depth_readback.hpp"
+#include "occludee_threshold.hpp"
 #include "occlusion_prefilter.hpp"
 #include "occlusion_setup.hpp"
 #include "occlusion_setup_math.hpp"
@@ -43,8 +44,7 @@ using detail::to_pixels;
 
 constexpr float inf = std::numeric_limits<float>::infinity();
 constexpr int tile_pixels = OcclusionBuffer::tile_size * OcclusionBuffer::tile_size;
-// Relative margin of the occludee test: hidden only when the occluder is nearer by this much.
-constexpr double occludee_margin = 1e-5;
+using detail::occludee_threshold;
 // Relative error of a drawn clip coordinate against the exact m * p: one rounding to float of
 // the double product (transformed()), a few more through the orthographic encoding; 8 x 2^-24.
 // Caller-given clip coordinates (draw_clip) are exact, so this over-covers them.
@@ -758,12 +758,6 @@ bool OcclusionBuffer::rect_visible(const OcclusionRect& rect, float nearest) con
 }
 
 namespace {
-
-// Inverse-depth threshold of an occludee test at depth `nearest` (> 0): a pixel hides the occludee
-// when its stored inverse depth exceeds it.
-float occludee_threshold(float nearest) noexcept {
-  return static_cast<float>(1.0 / static_cast<double>(nearest) * (1.0 + occludee_margin));
-}
 
 // The part of `rect` (clamped to the width x height buffer) in each tile that the tile's minimum
 // does not prove hidden at `threshold`, tiles in row order: calls f(t, xa, xb, ya, yb) with the
