@@ -450,6 +450,25 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
   return any;
 }
 
+// Squared distance from `eye` to box `b` (0 inside): the walks' nearest-first key.
+float box_distance2(const Aabb& b, const glm::vec3& eye) noexcept {
+  const glm::vec3 d = glm::max(glm::max(b.min - eye, eye - b.max), glm::vec3(0.0f));
+  return glm::dot(d, d);
+}
+
+// An object met by a walk, with its nearest-first key.
+struct NearObject {
+  float distance2;
+  std::uint32_t object;
+};
+
+// Sorts objects nearest first (ties by id, so the order is deterministic).
+void sort_nearest(NearObject* objects, std::uint32_t count) {
+  std::sort(objects, objects + count, [](const NearObject& a, const NearObject& b) {
+    return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.object < b.object);
+  });
+}
+
 // The end of a hierarchical walk: survivors it kept (unit_state 2) stay; the others (hidden
 // themselves, or never reached because an ancestor node was hidden) are culled with their
 // clusters. unit_state is reset for the next frame.
@@ -484,10 +503,7 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
   for (std::uint32_t o : vs.survivors) ctx.unit_state[o] = 1;
   const std::uint32_t visited = vs.bvh_stamp;
   const glm::vec3 eye = of.f.view->eye;
-  const auto distance2 = [&](const Aabb& b) {
-    const glm::vec3 d = glm::max(glm::max(b.min - eye, eye - b.max), glm::vec3(0.0f));
-    return glm::dot(d, d);
-  };
+  const auto distance2 = [&](const Aabb& b) { return box_distance2(b, eye); };
   struct Item {
     std::uint32_t node;
     bool inside;  // an ancestor was inside the frustum: every node below survives
@@ -516,11 +532,7 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
     if (nd.count > 0) {
       // The leaf's survivors nearest first (a leaf holds several objects), so the near ones are
       // drawn before the far ones are tested, as between subtrees.
-      struct Near {
-        float distance2;
-        std::uint32_t object;
-      };
-      Near order[64];
+      NearObject order[64];
       std::uint32_t n = 0;
       for (std::uint32_t i = nd.first; i < nd.first + nd.count; ++i) {
         if (!(t.ex[i] >= 0.0f)) continue;  // emptied slot: its id is elsewhere now, or removed
@@ -532,9 +544,7 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
         }
         order[n++] = {distance2(u.aabb[o]), o};
       }
-      std::sort(order, order + n, [](const Near& a, const Near& b) {
-        return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.object < b.object);
-      });
+      sort_nearest(order, n);
       // Each object's own world box (the tree keeps no min/max copy: refit reads these).
       for (std::uint32_t k = 0; k < n; ++k) {
         if (occlude_object(of, proj, order[k].object, u.aabb[order[k].object]))
@@ -582,21 +592,15 @@ void occlude_ordered(OcclusionFrame& of, const Tree& tree, const ProjectionFrame
   // A node's objects come right after it, before its children: each node's are buffered and
   // processed nearest first when the walk moves on (as a BVH leaf's are), so that the nearer
   // ones are drawn before the farther ones are tested.
-  struct Near {
-    float distance2;
-    std::uint32_t object;
-  };
   struct Walker {
     OcclusionFrame& of;
     const ProjectionFrame& proj;
     const std::uint32_t* stamp;
     std::uint32_t outside;
-    Near pending[64];
+    NearObject pending[64];
     std::uint32_t count{0};
     void flush() {
-      std::sort(pending, pending + count, [](const Near& a, const Near& b) {
-        return a.distance2 < b.distance2 || (a.distance2 == b.distance2 && a.object < b.object);
-      });
+      sort_nearest(pending, count);
       for (std::uint32_t i = 0; i < count; ++i) {
         const std::uint32_t o = pending[i].object;
         of.ctx.unit_state[o] = occlude_object(of, proj, o, of.c.units.aabb[o]) ? 2 : 3;
@@ -614,9 +618,7 @@ void occlude_ordered(OcclusionFrame& of, const Tree& tree, const ProjectionFrame
     bool visit(PrimitiveId o) {
       if (of.ctx.unit_state[o] != 1) return true;
       if (count == std::size(pending)) flush();
-      const Aabb& b = of.c.units.aabb[o];
-      const glm::vec3 d = glm::max(glm::max(b.min - of.f.view->eye, of.f.view->eye - b.max), glm::vec3(0.0f));
-      pending[count++] = {glm::dot(d, d), o};
+      pending[count++] = {box_distance2(of.c.units.aabb[o], of.f.view->eye), o};
       of.ctx.unit_state[o] = 4;  // pending: met once
       return true;
     }
