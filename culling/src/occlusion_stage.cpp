@@ -221,6 +221,19 @@ bool union_occluder(const OcclusionFrame& of, std::uint32_t o) noexcept {
          pixels < cfg.union_pixels_per_triangle * static_cast<float>(of.c.units.triangles[o]);
 }
 
+// Whether clustered object o, which union coverage draws whole, is drawn only whole
+// (OcclusionConfig::union_whole_only): when its union draw fits a frame's whole free allowance and
+// max_occluder_triangles. A mesh too large for that (a level exported as one mesh, seen from
+// outside) would otherwise never occlude at all until something else had hidden enough, so its
+// clusters are still drawn one by one.
+bool whole_only(const OcclusionFrame& of, std::uint32_t o) noexcept {
+  const OcclusionConfig& cfg = of.c.config.occlusion;
+  const std::uint32_t triangles = of.c.units.triangles[o];
+  return cfg.union_whole_only && triangles <= cfg.max_occluder_triangles &&
+         (cfg.occluder_triangles_per_hidden == 0 ||
+          OcclusionFrame::union_charge(triangles) <= cfg.occluder_free_triangles);
+}
+
 // Draws clustered object o whole by union coverage: per primitive, the run of its clusters'
 // triangles in local_indices with their adjacency (every neighbour inside the run).
 void draw_object_union(OcclusionFrame& of, std::uint32_t o) {
@@ -265,7 +278,7 @@ void draw_unit(OcclusionFrame& of, std::uint32_t unit) {
     const std::uint32_t o = of.c.units.clusters[unit & ~cluster_flag].object;
     if (union_occluder(of, o)) {
       if (of.paying(OcclusionFrame::union_charge(of.c.units.triangles[o]))) draw_object_union(of, o);
-      if (of.ctx.drawn[o] != 0 || of.c.config.occlusion.union_whole_only) return;
+      if (of.ctx.drawn[o] != 0 || whole_only(of, o)) return;
     }
     draw_cluster(of, unit & ~cluster_flag);
     of.ctx.cluster_drawn[unit & ~cluster_flag] = 1;
@@ -304,7 +317,7 @@ bool worth_drawing(const OcclusionFrame& of, std::uint32_t unit, float area) noe
   const auto whole_pays = [&] {
     return of.ctx.drawn[o] == 0 && of.paying(OcclusionFrame::union_charge(of.c.units.triangles[o]));
   };
-  if (cluster && cfg.union_whole_only && union_occluder(of, o)) return whole_pays();
+  if (cluster && whole_only(of, o) && union_occluder(of, o)) return whole_pays();
   if (of.paying(unit_triangles(of.c.units, unit)) && large_enough(cfg, of.c.units, unit, area)) return true;
   return cluster && union_occluder(of, o) && whole_pays();
 }

@@ -263,20 +263,33 @@ TEST(Culler, DenseMeshesOccludeByUnionCoverage) {
 }
 
 TEST(Culler, DenseMeshesAreDrawnWholeOrNotAtAll) {
-  // A clustered sphere of 16k triangles, near enough that its clusters are large enough to be
-  // drawn one by one, with nothing hidden yet: its union draw (charged a quarter, 4032) fits an allowance of
-  // 5000, not one of 1000, which one cluster at a time would fill. With union_whole_only the
-  // sphere is drawn whole or not at all; without it, a part of it is drawn under the small
-  // allowance. Either way a frame that hides nothing stays within its allowance.
+  // Clustered spheres of 16k triangles, near enough that their clusters are large enough to be
+  // drawn one by one. A union draw is charged a quarter of its triangles (4032): it fits a free
+  // allowance of 5000, not one of 1000.
+  // - One sphere, allowance 5000: drawn whole, with or without union_whole_only.
+  // - One sphere, allowance 1000: no frame could draw it whole, so its clusters are drawn one by
+  //   one within the allowance either way (a level exported as one mesh still occludes).
+  // - Two spheres, allowance 5000: the nearer is drawn whole; the farther's union no longer pays.
+  //   With union_whole_only none of its clusters are drawn; without, some are.
+  // A frame that hides nothing stays within its allowance throughout.
   const glm::vec3 behind[] = {{0.0f, 0.0f, -2.5f}, {0.25f, 0.2f, -2.0f}};
-  const Scene scene = test::mesh_and_boxes(make_uv_sphere(1.0f, 128, 64), 0.1f, behind);
-  const std::uint64_t sphere_triangles = scene.meshes[0].primitives[0].triangle_count();
+  const Primitive sphere = make_uv_sphere(1.0f, 128, 64);
+  const std::uint64_t sphere_triangles = sphere.triangle_count();
   ASSERT_TRUE(sphere_triangles > 4 * 1000u && sphere_triangles <= 4 * 5000u);  // union charge: a quarter
+  const Scene one = test::mesh_and_boxes(sphere, 0.1f, behind);
+  Scene two = test::mesh_and_boxes(sphere, 0.1f, behind);
+  LocalTransform aside;
+  aside.translation = glm::vec3(2.6f, 0.0f, -0.5f);  // beside the first, farther from the eye
+  (void)two.graph.add_node(invalid_node, "second sphere", aside, 0);
+  two.graph.update_all();
   for (const bool whole_only : {true, false}) {
-    for (const std::uint32_t allowance : {1000u, 5000u}) {
+    for (const int kind : {0, 1, 2}) {
+      const Scene& scene = kind == 2 ? two : one;
+      const std::uint32_t allowance = kind == 1 ? 1000u : 5000u;
       CullerConfig cfg;
       cfg.stages = CullStage::frustum | CullStage::occlusion;
-      cfg.occlusion.inner_boxes = false;  // its polytope would be drawn outside the rule
+      cfg.occlusion.inner_boxes = false;     // its polytope would be drawn outside the rule
+      cfg.occlusion.self_occlusion = false;  // no hidden credit from back faces
       cfg.occlusion.union_whole_only = whole_only;
       cfg.occlusion.occluder_free_triangles = allowance;
       const Culler c = Culler::build(scene, cfg);
@@ -287,21 +300,36 @@ TEST(Culler, DenseMeshesAreDrawnWholeOrNotAtAll) {
       ASSERT_EQ(c.cull(view_at(glm::vec3(0, 0, 3), glm::vec3(0, 0, -1), 640, 360), ctx, {out, {}}, &st),
                 CullStatus::ok);
       EXPECT_EQ(out[0], CullReason::visible);
-      const std::string what = std::string(whole_only ? "whole only" : "parts allowed") + ", allowance " +
-                               std::to_string(allowance);
-      if (allowance == 5000u) {
+      const std::string what = std::string(whole_only ? "whole only" : "parts allowed") + ", case " +
+                               std::to_string(kind);
+      const auto drawn_whole = [&](std::uint32_t o) {
+        const auto objects = ctx.occluder_objects();
+        return std::find(objects.begin(), objects.end(), o) != objects.end();
+      };
+      if (kind == 0) {
         EXPECT_EQ(st.occluder_triangles, sphere_triangles) << what;
         EXPECT_TRUE(ctx.occluder_clusters().empty()) << what;
         for (std::size_t o = 1; o < out.size(); ++o) EXPECT_EQ(out[o], CullReason::occlusion) << what;
-      } else if (whole_only) {
-        // Only the two boxes (12 triangles each, seen past the undrawn sphere) are drawn.
-        EXPECT_EQ(st.occluder_triangles, 24u) << what;
-        EXPECT_TRUE(ctx.occluder_clusters().empty()) << what;
-        for (const std::uint32_t o : ctx.occluder_objects()) EXPECT_NE(o, 0u) << what;
-      } else {
+      } else if (kind == 1) {
+        EXPECT_FALSE(drawn_whole(0)) << what;
         EXPECT_GT(st.occluder_triangles, 0u) << what;
         EXPECT_LE(st.occluder_triangles, allowance) << what;
         EXPECT_FALSE(ctx.occluder_clusters().empty()) << what;
+      } else {
+        const std::uint32_t second = static_cast<std::uint32_t>(out.size() - 1);
+        EXPECT_EQ(out[second], CullReason::visible) << what;
+        EXPECT_TRUE(drawn_whole(0)) << what;
+        EXPECT_FALSE(drawn_whole(second)) << what;
+        std::size_t second_clusters = 0;
+        for (const std::uint32_t k : ctx.occluder_clusters()) {
+          second_clusters += c.cluster(k).object == second ? 1u : 0u;
+        }
+        if (whole_only) {
+          EXPECT_EQ(second_clusters, 0u) << what;
+          EXPECT_EQ(st.occluder_triangles, sphere_triangles) << what;
+        } else {
+          EXPECT_GT(second_clusters, 0u) << what;
+        }
       }
     }
   }
