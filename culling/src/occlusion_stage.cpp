@@ -858,6 +858,12 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   }
   StageCounters& sc = f.stats->occlusion;
   const std::uint64_t culled_before = sc.objects_culled + sc.clusters_culled;
+  // Few units to test, little to gain (OcclusionConfig::occluder_free_triangles_per_unit): the
+  // units this pass meets, those self-occlusion culled left out.
+  if (cfg.occluder_free_triangles_per_unit > 0) {
+    const std::uint64_t units = sc.objects_tested + sc.clusters_tested - culled_before;
+    allowance = std::min<std::uint64_t>(allowance, std::uint64_t{cfg.occluder_free_triangles_per_unit} * units);
+  }
   run_occlusion_pass(c, ctx, f, allowance);
   if (cfg.futile_frames == 0) return;
   const auto culled = static_cast<double>(sc.objects_culled + sc.clusters_culled - culled_before);

@@ -195,6 +195,7 @@ TEST(Culler, OneLargeOccluderCannotOverrunTheFreeAllowance) {
       cfg.occlusion.min_occluder_area = 0.0f;
       cfg.occlusion.min_occluder_pixels_per_triangle = 0.0f;
       cfg.occlusion.occluder_free_triangles = allowance;
+      cfg.occlusion.occluder_free_triangles_per_unit = 0;  // one unit: the allowance alone
       const Culler c = Culler::build(scene, cfg);
       CullContext ctx = c.make_context();
       std::vector<CullReason> out(c.object_count());
@@ -360,6 +361,7 @@ TEST(Culler, FutileFramesOfAStillViewShrinkTheFreeAllowance) {
     cfg.stages = CullStage::frustum | CullStage::occlusion;
     cfg.clusters.enabled = false;
     cfg.occlusion.futile_halvings = halvings;
+    cfg.occlusion.occluder_free_triangles_per_unit = 0;  // twelve units: the allowance alone
     const std::uint64_t allowance = cfg.occlusion.occluder_free_triangles;
     const Culler c = Culler::build(scene, cfg);
     CullContext ctx = c.make_context();
@@ -393,6 +395,85 @@ TEST(Culler, FutileFramesOfAStillViewShrinkTheFreeAllowance) {
           << (v == &still ? "still" : "turned") << ", halvings " << halvings;
     }
   }
+}
+
+TEST(Culler, FewUnitsToTestCapTheFreeAllowance) {
+  // A row of unclustered tori side by side, nothing behind them: drawing hides nothing, so a
+  // frame draws at most its free allowance, which occluder_free_triangles_per_unit caps at that
+  // many triangles per unit the stage tests (12 here).
+  Scene scene;
+  Mesh torus;
+  torus.primitives.push_back(make_torus(1.0f, 0.3f, 32, 16));
+  const std::uint64_t torus_triangles = torus.primitives[0].triangle_count();
+  ASSERT_EQ(torus_triangles, 1024u);
+  const std::int32_t mi = scene.add_mesh(std::move(torus));
+  for (int i = 0; i < 12; ++i) {
+    LocalTransform t;
+    t.translation = glm::vec3(3.0f * static_cast<float>(i) - 16.5f, 0.0f, 0.0f);
+    t.rotation = glm::angleAxis(1.5707964f, glm::vec3(1, 0, 0));  // its ring facing the camera
+    (void)scene.graph.add_node(invalid_node, "torus", t, mi);
+  }
+  scene.graph.update_all();
+  const View still = view_at(glm::vec3(0, 0, 20), glm::vec3(0, 0, -1), 640, 360);
+  std::uint64_t uncapped = 0;
+  for (const std::uint32_t per_unit : {0u, 64u, 128u}) {
+    CullerConfig cfg;
+    cfg.stages = CullStage::frustum | CullStage::occlusion;
+    cfg.clusters.enabled = false;
+    cfg.occlusion.occluder_free_triangles_per_unit = per_unit;
+    const Culler c = Culler::build(scene, cfg);
+    CullContext ctx = c.make_context();
+    std::vector<CullReason> out(c.object_count());
+    CullStats st;
+    ASSERT_EQ(c.cull(still, ctx, {out, {}}, &st), CullStatus::ok);
+    ASSERT_EQ(st.occlusion.objects_tested, 12u);
+    EXPECT_EQ(st.occlusion.objects_culled, 0u);
+    if (per_unit == 0) {
+      uncapped = st.occluder_triangles;
+      EXPECT_GT(uncapped, cfg.occlusion.occluder_free_triangles / 2);
+    } else {
+      // 12 x 64 = 768 admits no torus of 1024 triangles; 12 x 128 = 1536 admits one.
+      EXPECT_LE(st.occluder_triangles, 12u * per_unit) << "per unit " << per_unit;
+      EXPECT_EQ(st.occluder_triangles, per_unit == 64u ? 0u : torus_triangles) << "per unit " << per_unit;
+    }
+  }
+}
+
+TEST(Culler, ManyUnitsBehindAnOccluderStillPayForIt) {
+  // A torus of 1024 triangles and 40 small boxes behind its tube: 41 units to test, so the
+  // default cap of the free allowance (64 per unit) admits the torus and the boxes are culled.
+  Scene scene;
+  Mesh ring;
+  ring.primitives.push_back(make_torus(1.0f, 0.6f, 32, 16));
+  const std::uint32_t ring_triangles = ring.primitives[0].triangle_count();
+  const std::int32_t ri = scene.add_mesh(std::move(ring));
+  LocalTransform front;
+  front.rotation = glm::angleAxis(1.5707964f, glm::vec3(1, 0, 0));  // its ring facing the camera
+  (void)scene.graph.add_node(invalid_node, "torus", front, ri);
+  Mesh box;
+  box.primitives.push_back(make_box(glm::vec3(0.02f)));
+  const std::int32_t bi = scene.add_mesh(std::move(box));
+  for (int i = 0; i < 40; ++i) {
+    LocalTransform t;
+    const float a = 0.157f * static_cast<float>(i);
+    t.translation = glm::vec3(std::cos(a), std::sin(a), -3.0f);  // behind the tube's centre line
+    (void)scene.graph.add_node(invalid_node, "box", t, bi);
+  }
+  scene.graph.update_all();
+  CullerConfig cfg;
+  cfg.stages = CullStage::frustum | CullStage::occlusion;
+  cfg.clusters.enabled = false;
+  ASSERT_GT(std::uint64_t{cfg.occlusion.occluder_free_triangles_per_unit} * 41u, ring_triangles);
+  const Culler c = Culler::build(scene, cfg);
+  CullContext ctx = c.make_context();
+  std::vector<CullReason> out(c.object_count());
+  CullStats st;
+  ASSERT_EQ(c.cull(view_at(glm::vec3(0, 0, 6), glm::vec3(0, 0, -1), 640, 360), ctx, {out, {}}, &st),
+            CullStatus::ok);
+  EXPECT_EQ(out[0], CullReason::visible);
+  std::size_t culled = 0;
+  for (std::size_t o = 1; o < out.size(); ++o) culled += out[o] == CullReason::occlusion ? 1u : 0u;
+  EXPECT_GT(culled, 30u) << st.occluder_triangles << " occluder triangles";
 }
 
 }  // namespace

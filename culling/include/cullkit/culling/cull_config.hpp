@@ -94,9 +94,15 @@ struct OcclusionConfig {
   /// hierarchical walk units reaching in front of the near plane obey the rule too, so a frame
   /// that hides nothing draws at most this many triangles (the per-unit path draws its first
   /// max_occluders candidates regardless). Keeps the stage cheap where drawing hides nothing.
-  /// Smaller on the futile frames of a still view before it rests (futile_halvings).
+  /// Smaller on the futile frames of a still view before it rests (futile_halvings), and on
+  /// frames with few units to test (occluder_free_triangles_per_unit).
   std::uint32_t occluder_free_triangles{4096};
   std::uint32_t occluder_triangles_per_hidden{256};  ///< See occluder_free_triangles.
+  /// The free allowance is at most this many triangles per unit (object or cluster) the stage
+  /// tests in the frame: where only a few units could be hidden, thousands of occluder triangles
+  /// cannot pay for themselves (0 = no such cap). Occluders drawn while units are being proven
+  /// hidden still earn occluder_triangles_per_hidden each.
+  std::uint32_t occluder_free_triangles_per_unit{64};
   std::uint32_t batch_size{64};                      ///< Occludees tested per batch before the found-visible
                                                      ///< ones are drawn as occluders (front-to-back).
   bool visible_become_occluders{true};  ///< Draw visible units as occluders for what lies behind.
