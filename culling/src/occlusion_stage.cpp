@@ -862,7 +862,8 @@ void run_occlusion_stage(const CullerImpl& c, ContextImpl& ctx, StageFrame& f) {
   // units this pass meets, those self-occlusion culled left out.
   if (cfg.occluder_free_triangles_per_unit > 0) {
     const std::uint64_t units = sc.objects_tested + sc.clusters_tested - culled_before;
-    allowance = std::min<std::uint64_t>(allowance, std::uint64_t{cfg.occluder_free_triangles_per_unit} * units);
+    allowance =
+        std::min<std::uint64_t>(allowance, std::uint64_t{cfg.occluder_free_triangles_per_unit} * units);
   }
   run_occlusion_pass(c, ctx, f, allowance);
   if (cfg.futile_frames == 0) return;

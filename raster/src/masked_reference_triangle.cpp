@@ -50,6 +50,34 @@ float round_down(double value) noexcept {
   return f;
 }
 
+// Rows [first, last] of a height-H screen that can hold a square of the projection of the
+// triangle's part at w >= near (h: its screen-homogeneous vertices): the y extent of that part's
+// vertices (clipped at w = near), each widened by a row and by 2^-20 of its magnitude, far above
+// the rounding of the few operations that computed it. Only a speed-up: the row solve below
+// decides every square, and rows it would not reach cover less, never more.
+void row_range(const glm::dvec3* h, double near, double H, int& first, int& last) noexcept {
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  const auto add = [&](const glm::dvec3& p) {
+    const double y = p.y / p.z;
+    const double slack = 1.0 + std::fabs(y) / 1048576.0;
+    lo = std::min(lo, y - slack), hi = std::max(hi, y + slack);
+  };
+  for (int k = 0; k < 3; ++k) {
+    const glm::dvec3& p = h[k];
+    const glm::dvec3& q = h[(k + 1) % 3];
+    if (p.z >= near) add(p);
+    if ((p.z >= near) != (q.z >= near)) {
+      // The edge crosses w = near: its point there, from the end beyond the plane.
+      const glm::dvec3& a = p.z >= near ? p : q;
+      const glm::dvec3& b = p.z >= near ? q : p;
+      const double t = (a.z - near) / (a.z - b.z);
+      add(a + t * (b - a));
+    }
+  }
+  first = static_cast<int>(std::clamp(std::floor(lo), 0.0, H));
+  last = static_cast<int>(std::clamp(std::floor(hi), -1.0, H - 1.0));
+}
+
 }  // namespace
 
 MaskedReferenceOutcome masked_reference_triangle(const glm::vec4* v, const MaskedTiles& tiles, double near,
@@ -100,8 +128,9 @@ MaskedReferenceOutcome masked_reference_triangle(const glm::vec4* v, const Maske
   };
   constexpr int TH = masked_tile_height, TW = masked_tile_width;
   bool drawn = false;
-  const int tile_rows = (tiles.height + TH - 1) / TH;
-  for (int ty = 0; ty < tile_rows; ++ty) {
+  int row_first = 0, row_last = -1;
+  row_range(h, near, H, row_first, row_last);
+  for (int ty = row_first / TH; ty <= row_last / TH && row_first <= row_last; ++ty) {
     int first[TH], last[TH];
     int lo = tiles.width, hi = -1;
     for (int r = 0; r < TH; ++r) {

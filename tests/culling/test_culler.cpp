@@ -301,8 +301,8 @@ TEST(Culler, DenseMeshesAreDrawnWholeOrNotAtAll) {
       ASSERT_EQ(c.cull(view_at(glm::vec3(0, 0, 3), glm::vec3(0, 0, -1), 640, 360), ctx, {out, {}}, &st),
                 CullStatus::ok);
       EXPECT_EQ(out[0], CullReason::visible);
-      const std::string what = std::string(whole_only ? "whole only" : "parts allowed") + ", case " +
-                               std::to_string(kind);
+      const std::string what =
+          std::string(whole_only ? "whole only" : "parts allowed") + ", case " + std::to_string(kind);
       const auto drawn_whole = [&](std::uint32_t o) {
         const auto objects = ctx.occluder_objects();
         return std::find(objects.begin(), objects.end(), o) != objects.end();

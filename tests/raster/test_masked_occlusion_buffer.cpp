@@ -2,8 +2,9 @@
 // drawn triangle covering its square no nearer than stored (exact double-precision rays), for
 // adversarial input (slivers, huge, near-crossing, guard band, 1e10 and 3e38, non-finite); each
 // pixel is never tighter than the per-pixel OcclusionBuffer drawing the same triangles and covers
-// exactly its pixels for one triangle; its scalar, SSE4.1 and AVX2 kernels give identical bits;
-// rectangle tests agree with the stored depths; bad input is refused.
+// exactly its pixels for one triangle, and at least its pixels for one near-crossing triangle;
+// its scalar, SSE4.1 and AVX2 kernels give identical bits; rectangle tests agree with the stored
+// depths; bad input is refused.
 #include <cullkit/raster/masked_occlusion_buffer.hpp>
 #include <cullkit/raster/occlusion_buffer.hpp>
 #include <cullkit/scene/cpu_features.hpp>
@@ -151,6 +152,49 @@ TEST(MaskedOcclusionBuffer, SimdLevelsGiveIdenticalBits) {
       EXPECT_EQ(buf.stats().reference, reference_stats.reference);
     }
   }
+}
+
+TEST(MaskedOcclusionBuffer, NearCrossingTrianglesCoverThePerPixelBuffersPixels) {
+  // One triangle at a time with a vertex before the near plane (a quarter of them behind the
+  // eye), small and large, all drawn by the double-precision reference, which solves only the
+  // rows the triangle's part beyond the near plane can reach: every row the per-pixel buffer
+  // covers is covered here too, and (nearly) every pixel of it.
+  const int W = 203, H = 117;
+  MaskedOcclusionBuffer masked;
+  OcclusionBuffer pixels;
+  ASSERT_EQ(masked.resize(W, H), RasterStatus::ok);
+  ASSERT_EQ(pixels.resize(W, H), RasterStatus::ok);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<float> u(0.0f, 1.0f);
+  long both = 0, per_pixel = 0, rows = 0;
+  for (int round = 0; round < 400; ++round) {
+    const float extent = round % 2 ? 0.1f : 1.5f;
+    const float cx = 2.2f * u(rng) - 1.1f, cy = 2.2f * u(rng) - 1.1f;
+    std::vector<glm::vec4> tri;
+    for (int k = 0; k < 3; ++k) {
+      const float w = k == 0 ? 0.5f * u(rng) - (round % 4 == 0 ? 0.5f : 0.0f) : 0.5f + 2.0f * u(rng);
+      const float s = std::max(w, 0.3f);
+      tri.emplace_back((cx + extent * (2.0f * u(rng) - 1.0f)) * s, (cy + extent * (2.0f * u(rng) - 1.0f)) * s,
+                       0.0f, w);
+    }
+    ASSERT_EQ(masked.begin(soup_near_w), RasterStatus::ok);
+    ASSERT_EQ(pixels.begin(soup_near_w), RasterStatus::ok);
+    ASSERT_EQ(masked.draw_clip(tri), RasterStatus::ok);
+    ASSERT_EQ(pixels.draw_clip(tri), RasterStatus::ok);
+    ASSERT_EQ(masked.stats().reference, 1u) << "round " << round;
+    for (int y = 0; y < H; ++y) {
+      bool row_masked = false, row_pixels = false;
+      for (int x = 0; x < W; ++x) {
+        const bool m = masked.depth_at(x, y) != inf, p = pixels.depth_at(x, y) != inf;
+        per_pixel += p, both += m && p;
+        row_masked |= m, row_pixels |= p;
+      }
+      rows += row_pixels;
+      ASSERT_TRUE(row_masked || !row_pixels) << "row " << y << " of round " << round;
+    }
+  }
+  EXPECT_GT(rows, 2000);
+  EXPECT_GE(both, per_pixel * 999 / 1000) << both << " of " << per_pixel;
 }
 
 TEST(MaskedOcclusionBuffer, HugeAndNearCrossingTrianglesFillTheViewport) {

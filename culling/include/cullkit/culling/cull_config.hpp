@@ -103,8 +103,8 @@ struct OcclusionConfig {
   /// cannot pay for themselves (0 = no such cap). Occluders drawn while units are being proven
   /// hidden still earn occluder_triangles_per_hidden each.
   std::uint32_t occluder_free_triangles_per_unit{64};
-  std::uint32_t batch_size{64};                      ///< Occludees tested per batch before the found-visible
-                                                     ///< ones are drawn as occluders (front-to-back).
+  std::uint32_t batch_size{64};         ///< Occludees tested per batch before the found-visible
+                                        ///< ones are drawn as occluders (front-to-back).
   bool visible_become_occluders{true};  ///< Draw visible units as occluders for what lies behind.
   bool use_previous_visible{false};     ///< Also draw last frame's visible set (kept in context).
   /// Hierarchical occludee tests (BVH, octree, quadtree, KD-tree and BSP, single-view cull()):
