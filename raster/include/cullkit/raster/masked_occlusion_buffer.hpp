@@ -2,7 +2,7 @@
 // Coverage-mask occlusion buffer: the depth representation of Andersson, Hasselgren and
 // Akenine-Moeller, "Masked Software Occlusion Culling" (HPG 2016), drawn by cullkit's conservative
 // span fill. Per 32 x 8 tile it keeps a 256-bit coverage mask and two depths instead of a depth
-// per pixel: 40 bytes per 256 pixels (a 1920 x 1080 buffer is 320 KB and stays in cache), so
+// per pixel: one 64-byte line per 256 pixels (a 1920 x 1080 buffer is 520 KB instead of 8 MB), so
 // drawing large occluders costs per tile, not per pixel. OcclusionBuffer keeps a depth per pixel:
 // tighter (every pixel its own plane bound) and with the culler's occluder forms (indexed meshes
 // with adjacency, convex solids, union coverage); this buffer is for clip-space triangle streams.
