@@ -336,13 +336,8 @@ TEST(Culler, DenseMeshesAreDrawnWholeOrNotAtAll) {
   }
 }
 
-TEST(Culler, FutileFramesOfAStillViewShrinkTheFreeAllowance) {
-  // A row of unclustered tori side by side, nothing behind them: drawing hides nothing. Frame 1
-  // draws more than half the free allowance (and within it); each further frame of the same view
-  // before the rest starts is futile and stays within the allowance halved futile_halvings times
-  // per futile frame before it. After the rest, a probe of the same view, and then a view turned
-  // by 20 degrees (past the doubled reprobe turn), get the whole allowance back. With
-  // futile_halvings 0 every frame draws what frame 1 did.
+// Twelve tori of 1024 triangles side by side along x, their rings facing a camera on +z.
+Scene torus_row() {
   Scene scene;
   Mesh torus;
   torus.primitives.push_back(make_torus(1.0f, 0.3f, 32, 16));
@@ -354,6 +349,17 @@ TEST(Culler, FutileFramesOfAStillViewShrinkTheFreeAllowance) {
     (void)scene.graph.add_node(invalid_node, "torus", t, mi);
   }
   scene.graph.update_all();
+  return scene;
+}
+
+TEST(Culler, FutileFramesOfAStillViewShrinkTheFreeAllowance) {
+  // A row of unclustered tori side by side, nothing behind them: drawing hides nothing. Frame 1
+  // draws more than half the free allowance (and within it); each further frame of the same view
+  // before the rest starts is futile and stays within the allowance halved futile_halvings times
+  // per futile frame before it. After the rest, a probe of the same view, and then a view turned
+  // by 20 degrees (past the doubled reprobe turn), get the whole allowance back. With
+  // futile_halvings 0 every frame draws what frame 1 did.
+  const Scene scene = torus_row();
   const View still = view_at(glm::vec3(0, 0, 20), glm::vec3(0, 0, -1), 640, 360);
   const View turned = view_at(glm::vec3(0, 0, 20), glm::vec3(std::sin(0.35f), 0, -std::cos(0.35f)), 640, 360);
   for (const std::uint32_t halvings : {2u, 0u}) {
@@ -401,19 +407,9 @@ TEST(Culler, FewUnitsToTestCapTheFreeAllowance) {
   // A row of unclustered tori side by side, nothing behind them: drawing hides nothing, so a
   // frame draws at most its free allowance, which occluder_free_triangles_per_unit caps at that
   // many triangles per unit the stage tests (12 here).
-  Scene scene;
-  Mesh torus;
-  torus.primitives.push_back(make_torus(1.0f, 0.3f, 32, 16));
-  const std::uint64_t torus_triangles = torus.primitives[0].triangle_count();
+  const Scene scene = torus_row();
+  const std::uint64_t torus_triangles = scene.meshes[0].primitives[0].triangle_count();
   ASSERT_EQ(torus_triangles, 1024u);
-  const std::int32_t mi = scene.add_mesh(std::move(torus));
-  for (int i = 0; i < 12; ++i) {
-    LocalTransform t;
-    t.translation = glm::vec3(3.0f * static_cast<float>(i) - 16.5f, 0.0f, 0.0f);
-    t.rotation = glm::angleAxis(1.5707964f, glm::vec3(1, 0, 0));  // its ring facing the camera
-    (void)scene.graph.add_node(invalid_node, "torus", t, mi);
-  }
-  scene.graph.update_all();
   const View still = view_at(glm::vec3(0, 0, 20), glm::vec3(0, 0, -1), 640, 360);
   std::uint64_t uncapped = 0;
   for (const std::uint32_t per_unit : {0u, 64u, 128u}) {
