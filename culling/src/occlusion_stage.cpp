@@ -206,32 +206,27 @@ void draw_cluster(OcclusionFrame& of, std::uint32_t k) {
 }
 
 // Whether clustered object o is drawn whole by union coverage (OcclusionConfig::union_coverage):
-// its box wholly beyond the near plane, at least a tile of pixels, and its triangles averaging
-// under union_pixels_per_triangle pixels of that box.
+// its union draw fits a frame's free allowance and max_occluder_triangles, its box lies wholly
+// beyond the near plane, covers at least a tile of pixels, and its triangles average under
+// union_pixels_per_triangle pixels of that box. A larger mesh (a level exported as one mesh, seen
+// from outside) is drawn cluster by cluster: one union draw of it cost more than a frame's whole
+// allowance and, its layers overlapping, hid less than its clusters do (zdm2 from outside: 288
+// hidden clusters at 7.2 ms per view against 688 at 5.4 ms).
 bool union_occluder(const OcclusionFrame& of, std::uint32_t o) noexcept {
   const OcclusionConfig& cfg = of.c.config.occlusion;
   if (!cfg.union_coverage) return false;
+  const std::uint32_t triangles = of.c.units.triangles[o];
+  if (triangles > cfg.max_occluder_triangles ||
+      (cfg.occluder_triangles_per_hidden != 0 &&
+       OcclusionFrame::union_charge(triangles) > cfg.occluder_free_triangles))
+    return false;
   const OcclusionBuffer& ob = of.ctx.occlusion;
   const ProjectedBox r = project_box(of.f.view->view_projection, of.c.units.aabb[o], ob.near_depth(),
                                      ob.width(), ob.height(), ob.projection());
   if (r.crosses_near || r.offscreen) return false;
   const float pixels = r.area * static_cast<float>(ob.width()) * static_cast<float>(ob.height());
   constexpr float tile_pixels = OcclusionBuffer::tile_size * OcclusionBuffer::tile_size;
-  return pixels >= tile_pixels &&
-         pixels < cfg.union_pixels_per_triangle * static_cast<float>(of.c.units.triangles[o]);
-}
-
-// Whether clustered object o, which union coverage draws whole, is drawn only whole
-// (OcclusionConfig::union_whole_only): when its union draw fits a frame's whole free allowance and
-// max_occluder_triangles. A mesh too large for that (a level exported as one mesh, seen from
-// outside) would otherwise never occlude at all until something else had hidden enough, so its
-// clusters are still drawn one by one.
-bool whole_only(const OcclusionFrame& of, std::uint32_t o) noexcept {
-  const OcclusionConfig& cfg = of.c.config.occlusion;
-  const std::uint32_t triangles = of.c.units.triangles[o];
-  return cfg.union_whole_only && triangles <= cfg.max_occluder_triangles &&
-         (cfg.occluder_triangles_per_hidden == 0 ||
-          OcclusionFrame::union_charge(triangles) <= cfg.occluder_free_triangles);
+  return pixels >= tile_pixels && pixels < cfg.union_pixels_per_triangle * static_cast<float>(triangles);
 }
 
 // Draws clustered object o whole by union coverage: per primitive, the run of its clusters'
@@ -278,7 +273,7 @@ void draw_unit(OcclusionFrame& of, std::uint32_t unit) {
     const std::uint32_t o = of.c.units.clusters[unit & ~cluster_flag].object;
     if (union_occluder(of, o)) {
       if (of.paying(OcclusionFrame::union_charge(of.c.units.triangles[o]))) draw_object_union(of, o);
-      if (of.ctx.drawn[o] != 0 || whole_only(of, o)) return;
+      if (of.ctx.drawn[o] != 0 || of.c.config.occlusion.union_whole_only) return;
     }
     draw_cluster(of, unit & ~cluster_flag);
     of.ctx.cluster_drawn[unit & ~cluster_flag] = 1;
@@ -317,7 +312,7 @@ bool worth_drawing(const OcclusionFrame& of, std::uint32_t unit, float area) noe
   const auto whole_pays = [&] {
     return of.ctx.drawn[o] == 0 && of.paying(OcclusionFrame::union_charge(of.c.units.triangles[o]));
   };
-  if (cluster && whole_only(of, o) && union_occluder(of, o)) return whole_pays();
+  if (cluster && cfg.union_whole_only && union_occluder(of, o)) return whole_pays();
   if (of.paying(unit_triangles(of.c.units, unit)) && large_enough(cfg, of.c.units, unit, area)) return true;
   return cluster && union_occluder(of, o) && whole_pays();
 }

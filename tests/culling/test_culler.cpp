@@ -268,8 +268,9 @@ TEST(Culler, DenseMeshesAreDrawnWholeOrNotAtAll) {
   // drawn one by one. A union draw is charged a quarter of its triangles (4032): it fits a free
   // allowance of 5000, not one of 1000.
   // - One sphere, allowance 5000: drawn whole, with or without union_whole_only.
-  // - One sphere, allowance 1000: no frame could draw it whole, so its clusters are drawn one by
-  //   one within the allowance either way (a level exported as one mesh still occludes).
+  // - One sphere, allowance 1000: no frame could draw it whole, so union coverage leaves it to
+  //   its clusters, drawn one by one within the allowance either way (a level exported as one
+  //   mesh still occludes).
   // - Two spheres, allowance 5000: the nearer is drawn whole; the farther's union no longer pays.
   //   With union_whole_only none of its clusters are drawn; without, some are.
   // A frame that hides nothing stays within its allowance throughout.

@@ -115,18 +115,18 @@ struct OcclusionConfig {
   /// Union coverage for dense meshes (OcclusionBuffer, OccluderCoverage): an object whose
   /// triangles average under union_pixels_per_triangle pixels of its projected box, wholly beyond
   /// the near plane, is drawn whole (all its clusters at once) by the coverage of its triangles'
-  /// union, so meshes of sub-pixel triangles occlude. Conservative; off = per-triangle rules only.
+  /// union, so meshes of sub-pixel triangles occlude. Only objects whose union draw (charged a
+  /// quarter of their triangles) fits occluder_free_triangles and max_occluder_triangles: larger
+  /// ones (a level exported as one mesh) are drawn cluster by cluster. Conservative; off =
+  /// per-triangle rules only.
   bool union_coverage{true};
   float union_pixels_per_triangle{16.0f};  ///< See union_coverage.
   /// An object that union coverage draws whole is drawn only whole: when its union does not pay
   /// (occluder_free_triangles) or does not fit max_occluder_triangles, its clusters are not drawn
   /// one by one either. Per-triangle draws of its sub-pixel triangles cost about three times as
   /// much per triangle as the union draw and cover less of it, yet the pay rule admitted them one
-  /// small cluster after another where it refused the whole. Applies only to objects whose union
-  /// draw fits a frame's whole free allowance and max_occluder_triangles: a larger mesh (a level
-  /// exported as one mesh, seen from outside) could never be drawn whole before something else was
-  /// hidden, so its clusters are still drawn one by one. Off: such clusters are drawn on their own
-  /// whenever the whole does not pay.
+  /// small cluster after another where it refused the whole. Off: such clusters are drawn on
+  /// their own when the whole does not pay.
   bool union_whole_only{true};
   /// Self-occlusion: a cluster of a closed, consistently oriented primitive (Primitive::solid,
   /// either sidedness) whose object lies wholly beyond the near plane, and whose normal cone
