@@ -52,26 +52,29 @@ float round_down(double value) noexcept {
 
 // Rows [first, last] of a height-H screen that can hold a square of the projection of the
 // triangle's part at w >= near (h: its screen-homogeneous vertices): the y extent of that part's
-// vertices (clipped at w = near), each widened by a row and by 2^-20 of its magnitude, far above
-// the rounding of the few operations that computed it. Only a speed-up: the row solve below
-// decides every square, and rows it would not reach cover less, never more.
+// vertices (clipped at w = near), each widened by a row plus 2^-40 of the magnitudes its
+// computation rounded (a few double operations, each within 2^-53 of them). Only a speed-up:
+// the row solve below decides every square, and a row it would not reach covers less, never more.
 void row_range(const glm::dvec3* h, double near, double H, int& first, int& last) noexcept {
+  constexpr double tolerance = 1.0 / 1099511627776.0;  // 2^-40
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  const auto add = [&](const glm::dvec3& p) {
+  // p: a point of the part; magnitude_y and magnitude_z: bounds of the terms its y and z summed.
+  const auto add = [&](const glm::dvec3& p, double magnitude_y, double magnitude_z) {
     const double y = p.y / p.z;
-    const double slack = 1.0 + std::fabs(y) / 1048576.0;
+    const double slack =
+        1.0 + tolerance * ((magnitude_y + std::fabs(y) * magnitude_z) / std::fabs(p.z) + std::fabs(y));
     lo = std::min(lo, y - slack), hi = std::max(hi, y + slack);
   };
   for (int k = 0; k < 3; ++k) {
     const glm::dvec3& p = h[k];
     const glm::dvec3& q = h[(k + 1) % 3];
-    if (p.z >= near) add(p);
+    if (p.z >= near) add(p, std::fabs(p.y), std::fabs(p.z));
     if ((p.z >= near) != (q.z >= near)) {
-      // The edge crosses w = near: its point there, from the end beyond the plane.
+      // The edge crosses w = near: its point there, from the end beyond the plane (0 <= t < 1).
       const glm::dvec3& a = p.z >= near ? p : q;
       const glm::dvec3& b = p.z >= near ? q : p;
       const double t = (a.z - near) / (a.z - b.z);
-      add(a + t * (b - a));
+      add(a + t * (b - a), std::fabs(a.y) + std::fabs(b.y), std::fabs(a.z) + std::fabs(b.z));
     }
   }
   first = static_cast<int>(std::clamp(std::floor(lo), 0.0, H));
