@@ -462,9 +462,9 @@ struct ViewScratch {
   std::uint32_t bvh_stamp{0};
   bool bvh_stamp_valid{false};
   // Loose octree / quadtree, KD-tree, BSP, single-view traversal: per tree node classified this frame,
-  // tree_stamp == tree_stamp_value when it intersected the frustum, + 1 inside, + 2 outside
-  // (nodes below an inside node are not classified). The hierarchical occlusion pass walks the
-  // tree front to back and prunes the outside ones. tree_stamp_valid as bvh_stamp_valid.
+  // tree_stamp == tree_stamp_value + 1 when it lay outside the frustum, tree_stamp_value when it
+  // did not (nodes below an inside node are not classified). The hierarchical occlusion pass
+  // walks the tree front to back and prunes the outside ones. tree_stamp_valid as bvh_stamp_valid.
   std::vector<std::uint32_t> tree_stamp;
   std::uint32_t tree_stamp_value{0};
   bool tree_stamp_valid{false};

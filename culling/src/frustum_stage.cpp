@@ -172,7 +172,7 @@ void stamp_tree(const CullerImpl& c, MultiViewVisitor& vis, ViewScratch& vs) {
     std::fill(vs.tree_stamp.begin(), vs.tree_stamp.end(), 0u);
     vs.tree_stamp_value = 0;
   }
-  vs.tree_stamp_value += 3;
+  vs.tree_stamp_value += 2;
   vs.tree_stamp_valid = true;
   vis.node_stamp = vs.tree_stamp.data();
   vis.stamp = vs.tree_stamp_value;

@@ -22,8 +22,8 @@ struct MultiViewVisitor {
   std::uint32_t last_inside{0};
   std::uint64_t nodes_visited{0};
   std::uint64_t nodes_inside{0};
-  // Single view: per node index, stamp (intersecting), stamp + 1 (inside) or stamp + 2 (outside)
-  // for the hierarchical occlusion pass (ViewScratch::tree_stamp); null = not recorded.
+  // Single view: per node index, stamp + 1 (outside) or stamp (intersecting or inside) for the
+  // hierarchical occlusion pass (ViewScratch::tree_stamp); null = not recorded.
   std::uint32_t* node_stamp{nullptr};
   std::uint32_t stamp{0};
 
@@ -71,9 +71,7 @@ struct MultiViewVisitor {
     const NodeClassification c = classify(bounds, mask, node_hints, node);
     if (c.containment == Containment::inside) ++nodes_inside;
     if (node_stamp != nullptr) {
-      node_stamp[node] = stamp + (c.containment == Containment::inside    ? 1u
-                                  : c.containment == Containment::outside ? 2u
-                                                                          : 0u);
+      node_stamp[node] = stamp + (c.containment == Containment::outside ? 1u : 0u);
     }
     return c;
   }

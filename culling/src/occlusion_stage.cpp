@@ -631,7 +631,7 @@ void occlude_ordered(OcclusionFrame& of, const Tree& tree, const ProjectionFrame
       return true;
     }
   };
-  Walker walker{of, proj, vs.tree_stamp.data(), vs.tree_stamp_value + 2u, {}, 0};
+  Walker walker{of, proj, vs.tree_stamp.data(), vs.tree_stamp_value + 1u, {}, 0};
   tree.front_to_back(of.f.view->eye, walker, ctx.query_scratch);
   walker.flush();
   const auto in_tree = [&](std::uint32_t o) {
