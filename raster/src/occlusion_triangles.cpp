@@ -1,7 +1,8 @@
 // Occludee test on a mesh's own triangles: OcclusionBuffer::triangles_visible(). A cluster's
 // oriented box still reaches past its triangles (a patch bent around a corner, a strip along a
 // wall's foot), and its nearest corner lies in front of most of them; each triangle tested on the
-// pixels its projection touches, at its own nearest depth, proves more clusters hidden.
+// pixels its projection touches, row by row at the row's own nearest depth, proves more clusters
+// hidden.
 //
 // Float placement: an engine (or the Embree oracle) places a vertex with a float transform, which
 // rounds each coordinate by less than pad = 2^-18 (the magnitudes involved) (parallelepiped.cpp
@@ -24,6 +25,28 @@ namespace {
 
 // See parallelepiped.cpp: 64 float ulps of the magnitudes a float affine transform rounds against.
 constexpr double relative_pad = 1.0 / 262144.0;
+
+// Largest 1/w over the screen segment (ax, ay)-(bx, by), whose ends have inverse depths ia and
+// ib, clipped to the band b0 <= y <= b1; 0 when it misses the band. 1/w is affine in screen
+// space over a triangle, so along the segment it is the lerp of the ends' at the screen parameter.
+// Raised by 1e-12 of the larger end's for the rounding of the parameter and the lerp.
+double max_inverse_depth_in_band(double ax, double ay, double ia, double bx, double by, double ib, double b0,
+                                 double b1) noexcept {
+  if (ay > by) std::swap(ax, bx), std::swap(ay, by), std::swap(ia, ib);
+  (void)ax, (void)bx;
+  if (by < b0 || ay > b1) return 0.0;
+  const double pad = 1e-12 * std::max(ia, ib);
+  if (!(by - ay > 0.0)) return std::max(ia, ib) + pad;
+  const double t0 = (std::max(ay, b0) - ay) / (by - ay), t1 = (std::min(by, b1) - ay) / (by - ay);
+  return std::max(ia + (ib - ia) * t0, ia + (ib - ia) * t1) + pad;
+}
+
+// The largest float <= v (v > 0 finite).
+float float_below(double v) noexcept {
+  float f = static_cast<float>(v);
+  if (static_cast<double>(f) > v) f = std::bit_cast<float>(std::bit_cast<std::uint32_t>(f) - 1u);
+  return f;
+}
 
 }  // namespace
 
@@ -48,6 +71,7 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
     std::uint32_t index;
     bool ok;  // wholly beyond the near plane, finite
     double sx, sy, w_min, pad_x, pad_y;
+    double dw;        // bound of the float placement's move of w (w_min = w - dw)
     glm::dvec3 clip;  // (x, y, w)
     double clip_pad;  // bound of the float placement's move of `clip` (2-norm)
   };
@@ -66,6 +90,7 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
     const glm::dvec4 c = vp * glm::dvec4(world, 1.0);
     const double dw = pad * nw;
     e.w_min = c.w - dw;
+    e.dw = dw;
     // Not wholly beyond the near plane (NaN included): never hidden.
     e.ok = e.w_min > near && std::isfinite(c.x) && std::isfinite(c.y) && std::isfinite(c.w) &&
            std::isfinite(pad);
@@ -104,7 +129,8 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
   bool on_screen = false;
   for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
     double sx[3], sy[3];
-    double nearest = std::numeric_limits<double>::infinity(), pad_x = 0.0, pad_y = 0.0;
+    double nearest = std::numeric_limits<double>::infinity(), pad_x = 0.0, pad_y = 0.0, dw_max = 0.0;
+    double iw[3];
     Projected v[3];
     for (int k = 0; k < 3; ++k) {
       const std::uint32_t i = indices[t + static_cast<std::size_t>(k)];
@@ -114,6 +140,8 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
       sx[k] = v[k].sx, sy[k] = v[k].sy;
       pad_x = std::max(pad_x, v[k].pad_x), pad_y = std::max(pad_y, v[k].pad_y);
       nearest = std::min(nearest, v[k].w_min);
+      dw_max = std::max(dw_max, v[k].dw);
+      iw[k] = 1.0 / v[k].clip.z;
     }
     const double slack_x = pad_x + detail::span_slack, slack_y = pad_y + detail::span_slack;
     const double xmin = std::min({sx[0], sx[1], sx[2]}) - slack_x,
@@ -124,9 +152,7 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
     if (!(xmax >= 0.0 && ymax >= 0.0 && xmin < width_ && ymin < height_)) continue;  // off screen
     on_screen = true;
     if (skip_back_faces && clearly_back(v[0], v[1], v[2])) continue;
-    float near_f = static_cast<float>(nearest);
-    if (static_cast<double>(near_f) > nearest)
-      near_f = std::bit_cast<float>(std::bit_cast<std::uint32_t>(near_f) - 1u);
+    const float near_f = float_below(nearest);
     const OcclusionRect rect{std::max(detail::floor_clamped(xmin, 0, width_ - 1), 0),
                              std::max(detail::floor_clamped(ymin, 0, height_ - 1), 0),
                              std::min(detail::floor_clamped(xmax, 0, width_ - 1), width_ - 1),
@@ -143,7 +169,20 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
       if (!(lo <= hi)) continue;
       const OcclusionRect row{std::max(detail::floor_clamped(lo - slack_x, 0, width_ - 1), rect.x0), y,
                               std::min(detail::floor_clamped(hi + slack_x, 0, width_ - 1), rect.x1), y};
-      if (row.x0 <= row.x1 && rect_visible(row, near_f)) return true;
+      if (row.x0 > row.x1) continue;
+      // The row's own nearest depth: a point of the float-placed triangle in this pixel row has the
+      // clip barycentrics of a point of this one in the band, at a depth w of at most dw_max more;
+      // over the band's part of the triangle, 1/w peaks at a vertex of that part (a vertex inside
+      // the band or an edge's crossing of its border). On a floor or a wall seen at a slant, the
+      // triangle's nearest vertex lies far in front of most of its rows.
+      double iw_row = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        const int j = (k + 1) % 3;
+        iw_row =
+            std::max(iw_row, max_inverse_depth_in_band(sx[k], sy[k], iw[k], sx[j], sy[j], iw[j], b0, b1));
+      }
+      const double row_nearest = iw_row > 0.0 ? std::max(nearest, 1.0 / iw_row - dw_max) : nearest;
+      if (rect_visible(row, float_below(row_nearest))) return true;
     }
   }
   // Hidden when some triangle reached the screen and every one that did is hidden; triangles all

@@ -121,6 +121,38 @@ TEST(OcclusionTriangles, SlantedStripBehindASlantedEdge) {
   EXPECT_TRUE(buf.triangles_visible(vp, id, strip(-0.6f), quad)) << "across the edge it is visible";
 }
 
+TEST(OcclusionTriangles, EachRowAtItsOwnNearestDepth) {
+  // A floor at y = -1 from 2 to 40 ahead, and below it, at y = -1.5, a long triangle from 6 to 20
+  // ahead: hidden everywhere, since each of its points lies behind the floor on its own view ray,
+  // but its far rows lie behind the floor only farther than its nearest vertex (6): the rows must
+  // be tested at their own nearest depth. Raised above the floor it is visible.
+  const glm::mat4 vp = test_view_projection();  // eye at the origin, looking down -z
+  OcclusionBuffer buf;
+  ASSERT_EQ(buf.resize(width, height), RasterStatus::ok);
+  ASSERT_EQ(buf.begin(0.5f), RasterStatus::ok);
+  const std::vector<glm::vec3> floor = {{-60, -1, -2}, {60, -1, -2}, {60, -1, -40}, {-60, -1, -40}};
+  const std::vector<std::uint32_t> quad = {0, 1, 2, 0, 2, 3};
+  std::vector<std::uint32_t> opp(quad.size());
+  ASSERT_TRUE(build_opposite_vertices(quad, opp));
+  ASSERT_EQ(buf.draw(vp, floor, quad, opp), RasterStatus::ok);
+  const auto strip = [](float y) {
+    return std::vector<glm::vec3>{{-1.5f, y, -6}, {1.5f, y, -6}, {0, y, -20}};
+  };
+  const std::vector<std::uint32_t> one = {0, 1, 2};
+  const glm::mat4 id(1.0f);
+  EXPECT_FALSE(buf.triangles_visible(vp, id, strip(-1.5f), one));
+  expect_hidden_everywhere(buf, vp, id, strip(-1.5f), one);
+  // At its nearest vertex's depth its far end is not hidden: one depth for the whole triangle
+  // would not prove it.
+  Aabb far_end;
+  far_end.expand(glm::vec3(-0.2f, -1.5f, -19.0f));
+  far_end.expand(glm::vec3(0.2f, -1.5f, -20.0f));
+  const ProjectedBox pb = project_box(vp, far_end, 0.5f, width, height);
+  ASSERT_FALSE(pb.crosses_near);
+  EXPECT_TRUE(buf.rect_visible(pb.rect, 6.0f));
+  EXPECT_TRUE(buf.triangles_visible(vp, id, strip(-0.5f), one)) << "above the floor";
+}
+
 TEST(OcclusionTriangles, NeverHiddenWhereTheTestDoesNotHold) {
   const glm::mat4 vp = test_view_projection();
   OcclusionBuffer buf;
