@@ -458,6 +458,37 @@ bool occlude_object(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32
   return any;
 }
 
+// OcclusionConfig::retest_kept_clusters: the kept clusters of object o tested again on their
+// rectangles against the finished buffer. Returns whether a cluster of o may still be visible
+// (one reaching in front of the near plane or off screen always is). Refined tests (footprint,
+// triangles) are not repeated: on the shared scenes they added 3-50% to the stage's time for a
+// third as many clusters again.
+bool retest_clusters(OcclusionFrame& of, const ProjectionFrame& proj, std::uint32_t o) {
+  const CullUnits& u = of.c.units;
+  bool any = false;
+  for (std::uint32_t k = u.cluster_begin[o]; k < u.cluster_begin[o + 1]; ++k) {
+    if (of.f.scratch->cluster_reason[k] != CullReason::visible) continue;
+    const ProjectedBox rk = proj(u.clusters[k].aabb);
+    if (!rk.crosses_near && !rk.offscreen && !of.ctx.occlusion.rect_visible(rk.rect, rk.nearest)) {
+      cull_cluster(of, k, false);  // the frame's draws are over: nothing left to pay for
+    } else {
+      any = true;
+    }
+  }
+  return any;
+}
+
+// The walks' second look (retest_clusters()) at every kept clustered survivor: an object left
+// with no visible cluster is culled with them (unit_state 3).
+void retest_kept(OcclusionFrame& of, const ProjectionFrame& proj) {
+  if (!of.c.config.occlusion.retest_kept_clusters) return;
+  const CullUnits& u = of.c.units;
+  for (const std::uint32_t o : of.f.scratch->survivors) {
+    if (of.ctx.unit_state[o] != 2 || u.cluster_begin[o] == u.cluster_begin[o + 1]) continue;
+    if (!retest_clusters(of, proj, o)) of.ctx.unit_state[o] = 3;
+  }
+}
+
 // Squared distance from `eye` to box `b` (0 inside): the walks' nearest-first key.
 float box_distance2(const Aabb& b, const glm::vec3& eye) noexcept {
   const glm::vec3 d = glm::max(glm::max(b.min - eye, eye - b.max), glm::vec3(0.0f));
@@ -578,6 +609,7 @@ void occlude_hierarchically(OcclusionFrame& of, const FlatBvh& t, const Projecti
     if (ctx.unit_state[o] == 1 && !t.holds(o) && occlude_object(of, proj, o, u.aabb[o]))
       ctx.unit_state[o] = 2;
   }
+  retest_kept(of, proj);
   cull_unreached(of);
 }
 
@@ -643,6 +675,7 @@ void occlude_ordered(OcclusionFrame& of, const Tree& tree, const ProjectionFrame
     if (ctx.unit_state[o] == 1 && !in_tree(o))
       ctx.unit_state[o] = occlude_object(of, proj, o, u.aabb[o]) ? 2 : 3;
   }
+  retest_kept(of, proj);
   cull_unreached(of);
 }
 
@@ -786,6 +819,17 @@ void run_occlusion_pass(const CullerImpl& c, ContextImpl& ctx, StageFrame& f, st
       for (std::uint32_t unit : ctx.occluders) draw_unit(of, unit);
     }
     ctx.occluders.clear();
+  }
+  // The second look (OcclusionConfig::retest_kept_clusters): the kept clusters against the
+  // finished buffer, on the rectangles projected above.
+  if (cfg.retest_kept_clusters) {
+    for (const ContextImpl::Occludee& r : ctx.occludees) {
+      if ((r.unit & cluster_flag) == 0) continue;
+      const std::uint32_t k = r.unit & ~cluster_flag;
+      if (vs.cluster_reason[k] == CullReason::visible &&
+          !ctx.occlusion.rect_visible(OcclusionRect{r.x0, r.y0, r.x1, r.y1}, r.key))
+        cull_cluster(of, k, false);
+    }
   }
   // Objects: culled when every remaining cluster was culled (clustered) or the object itself was.
   sc.objects_culled += compact_survivors(vs, [&](std::uint32_t o, bool) {

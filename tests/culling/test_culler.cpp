@@ -473,5 +473,54 @@ TEST(Culler, ManyUnitsBehindAnOccluderStillPayForIt) {
   EXPECT_GT(culled, 30u) << st.occluder_triangles << " occluder triangles";
 }
 
+TEST(Culler, SecondLookCullsWhatLaterOccludersHide) {
+  // A clustered floor reaching from under the eye far down the view, and a wall across it 12
+  // units ahead. The walk meets the floor first (its box is nearer) and tests its clusters before
+  // the wall is drawn: the clusters behind the wall are kept by that test, and culled by the
+  // second look at the finished buffer. None in front of the wall is ever culled.
+  Scene scene;
+  Mesh floor;
+  floor.primitives.push_back(make_grid(64, 64, 40.0f, 80.0f));
+  const std::int32_t fi = scene.add_mesh(std::move(floor));
+  LocalTransform below;
+  below.translation = glm::vec3(0.0f, -1.0f, -35.0f);  // z from +5 to -75
+  (void)scene.graph.add_node(invalid_node, "floor", below, fi);
+  Mesh wall;
+  wall.primitives.push_back(make_box(glm::vec3(30.0f, 4.0f, 0.25f)));
+  const std::int32_t wi = scene.add_mesh(std::move(wall));
+  LocalTransform ahead;
+  ahead.translation = glm::vec3(0.0f, 1.0f, -12.0f);
+  (void)scene.graph.add_node(invalid_node, "wall", ahead, wi);
+  scene.graph.update_all();
+  std::size_t culled_behind[2] = {0, 0};
+  for (const bool second_look : {false, true}) {
+    CullerConfig cfg;
+    cfg.stages = CullStage::frustum | CullStage::occlusion;
+    cfg.occlusion.retest_kept_clusters = second_look;
+    const Culler c = Culler::build(scene, cfg);
+    ASSERT_GT(c.cluster_count(), 20u);
+    CullContext ctx = c.make_context();
+    std::vector<CullReason> objects(c.object_count()), clusters(c.cluster_count());
+    ASSERT_EQ(c.cull(view_at(glm::vec3(0, 0, 0), glm::vec3(0, 0, -1), 640, 360), ctx, {objects, clusters}),
+              CullStatus::ok);
+    std::size_t behind = 0;
+    for (std::uint32_t k = 0; k < c.cluster_count(); ++k) {
+      const Aabb& b = c.cluster(k).aabb;
+      if (clusters[k] == CullReason::frustum) continue;
+      if (b.min.z > -11.75f) {
+        EXPECT_NE(clusters[k], CullReason::occlusion) << "cluster " << k << " lies in front of the wall";
+      } else if (b.max.z < -12.25f) {
+        ++behind;
+        culled_behind[second_look] += clusters[k] == CullReason::occlusion ? 1u : 0u;
+      }
+    }
+    ASSERT_GT(behind, 10u);
+    if (second_look) {
+      EXPECT_EQ(culled_behind[1], behind) << "every cluster behind the wall";
+    }
+  }
+  EXPECT_LT(culled_behind[0], culled_behind[1]) << "without the second look some were kept";
+}
+
 }  // namespace
 }  // namespace cullkit

@@ -149,6 +149,11 @@ struct OcclusionConfig {
   /// its own triangles, each on the pixels its projection touches at its own nearest depth
   /// (OcclusionBuffer::triangles_visible; conservative, docs/culling.md).
   bool triangle_tests{true};
+  /// Second look: once the walk (or the per-unit batches) is done, every cluster it kept is tested
+  /// again, on its rectangle, against the finished buffer. The walk tests an object's clusters
+  /// before the occluders of the objects it meets later are drawn, so some clusters hidden by
+  /// those were kept. Conservative; one rectangle test per kept cluster.
+  bool retest_kept_clusters{true};
   /// Temporal rest, per view slot of a context (conservative: a resting stage culls nothing).
   /// After futile_frames consecutive frames in which the stage culled at most futile_fraction of
   /// the units (objects and clusters) it tested, it rests for up to rest_frames frames, keeping
