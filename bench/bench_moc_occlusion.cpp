@@ -62,7 +62,7 @@ constexpr int view_width = 640, view_height = 360;
 struct DrawRange {
   std::span<const glm::vec3> positions;
   std::span<const std::uint32_t> indices;
-  std::span<const std::uint32_t> opposite;  // build_opposite_vertices() table for `indices`
+  std::span<const std::uint32_t> opposite;  // build_welded_opposite_vertices() table for `indices`
 };
 
 struct ViewRecord {
@@ -139,7 +139,7 @@ void build_inner_occluders(OcclusionScene& s) {
     }
     auto& opp = s.mesh_inner_opposite[m];
     opp.resize(inner.indices.size());
-    if (!build_opposite_vertices(inner.indices, opp)) opp.clear();
+    if (!build_welded_opposite_vertices(inner.positions, inner.indices, opp)) opp.clear();
   }
 }
 
@@ -195,7 +195,7 @@ void build_units(OcclusionScene& s) {
     // Adjacency makes the OcclusionBuffer's coverage watertight across shared edges.
     auto& opp = s.opposite_tables[i];
     opp.resize(d.indices.size());
-    if (build_opposite_vertices(d.indices, opp)) d.opposite = opp;
+    if (build_welded_opposite_vertices(d.positions, d.indices, opp)) d.opposite = opp;
     s.draws.push_back(d);
   }
   build_inner_occluders(s);

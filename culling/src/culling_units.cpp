@@ -181,8 +181,9 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
       const std::size_t at = u.prim_opposite.size();
       u.prim_opposite_begin.push_back(static_cast<std::uint32_t>(at));
       u.prim_opposite.resize(at + prim.indices.size());
-      (void)build_opposite_vertices(
-          prim.indices, std::span<std::uint32_t>(u.prim_opposite.data() + at, prim.indices.size()));
+      (void)build_welded_opposite_vertices(
+          prim.positions, prim.indices,
+          std::span<std::uint32_t>(u.prim_opposite.data() + at, prim.indices.size()));
     }
     const std::uint32_t lc0 = u.mesh_cluster_first[m], lc1 = u.mesh_cluster_first[m + 1];
     // A clustered mesh's largest solid primitive gets a convex polytope inside it (a box, its
@@ -218,8 +219,10 @@ void build_occluder_adjacency(const Scene& scene, CullUnits& u) {
       std::uint32_t end = lc + 1;
       while (end < lc1 && u.local_primitive[end] == u.local_primitive[lc]) ++end;
       const std::uint32_t i0 = u.local_index_begin[lc], i1 = u.local_index_begin[end];
-      (void)build_opposite_vertices(std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0),
-                                    std::span<std::uint32_t>(u.local_opposite.data() + i0, i1 - i0));
+      const Primitive& prim = mesh.primitives[u.local_primitive[lc]];
+      (void)build_welded_opposite_vertices(
+          prim.positions, std::span<const std::uint32_t>(u.local_indices.data() + i0, i1 - i0),
+          std::span<std::uint32_t>(u.local_opposite.data() + i0, i1 - i0));
       lc = end;
     }
   }

@@ -2,6 +2,7 @@
 // third vertex of the one other triangle that shares its two vertex indices, flagged when the
 // two traverse it in the same direction.
 #include <cullkit/raster/occlusion_buffer.hpp>
+#include <cullkit/scene/weld.hpp>
 
 #include <algorithm>
 #include <vector>
@@ -46,6 +47,22 @@ bool build_opposite_vertices(std::span<const std::uint32_t> indices, std::span<s
     i = j;
   }
   return true;
+}
+
+bool build_welded_opposite_vertices(std::span<const glm::vec3> positions,
+                                    std::span<const std::uint32_t> indices,
+                                    std::span<std::uint32_t> opposite) {
+  if (indices.size() % 3 != 0 || opposite.size() != indices.size()) return false;
+  for (const std::uint32_t i : indices) {
+    if (i >= positions.size()) return false;
+  }
+  // Each vertex replaced by the first vertex at its position: the table over those indices is
+  // the welded one, and its entries are vertices of the mesh already.
+  std::vector<std::uint32_t> welded, first;
+  if (!weld_points(positions, welded, first)) return false;
+  std::vector<std::uint32_t> representative(indices.size());
+  for (std::size_t k = 0; k < indices.size(); ++k) representative[k] = first[welded[indices[k]]];
+  return build_opposite_vertices(representative, opposite);
 }
 
 }  // namespace cullkit

@@ -451,6 +451,75 @@ TEST(OcclusionBuffer, UnionCoverageIsConservativeOnFoldedHoledAndFlippedMeshes) 
   EXPECT_GT(union_pixels, 500);  // and covers pixels the test then checks
 }
 
+// The mesh as a triangle soup: every triangle its own three vertices (glTF meshes split vertices
+// at every normal and UV seam; flat-shaded ones at every edge).
+void split_every_vertex(std::vector<glm::vec3>& p, std::vector<std::uint32_t>& idx) {
+  std::vector<glm::vec3> out;
+  for (std::uint32_t& i : idx) {
+    out.push_back(p[i]);
+    i = static_cast<std::uint32_t>(out.size() - 1);
+  }
+  p = std::move(out);
+}
+
+TEST(OcclusionBuffer, SeamsAreWatertightOnceWelded) {
+  // The two-triangle wall and the dense sphere as triangle soups: adjacency by index finds no
+  // neighbour (the wall's diagonal stays open, the sphere's union is all contour); welded by
+  // position it covers what the indexed meshes cover, conservatively.
+  const glm::mat4 vp = test_view_projection();
+  std::vector<glm::vec3> wall = {{-3, -2, -5}, {3, -2, -5}, {3, 2, -5}, {-3, 2, -5}};
+  std::vector<std::uint32_t> quad = {0, 1, 2, 0, 2, 3};
+  split_every_vertex(wall, quad);
+  std::vector<std::uint32_t> by_index(quad.size()), welded(quad.size());
+  ASSERT_TRUE(build_opposite_vertices(quad, by_index));
+  ASSERT_TRUE(build_welded_opposite_vertices(wall, quad, welded));
+  const auto open_pixels = [&](const std::vector<std::uint32_t>& opp) {
+    OcclusionBuffer buf;
+    EXPECT_EQ(buf.resize(96, 64), RasterStatus::ok);
+    EXPECT_EQ(buf.begin(0.5f), RasterStatus::ok);
+    EXPECT_EQ(buf.draw(vp, wall, quad, opp), RasterStatus::ok);
+    expect_conservative(buf, to_clip(vp, wall, quad), 0.5);
+    const glm::vec4 a = vp * glm::vec4(-3, -2, -5, 1.0f), c = vp * glm::vec4(3, 2, -5, 1.0f);
+    const double x0 = (a.x / a.w + 1) * 48, x1 = (c.x / c.w + 1) * 48;
+    const double y0 = (1 - c.y / c.w) * 32, y1 = (1 - a.y / a.w) * 32;
+    int open = 0;
+    for (int y = 0; y < 64; ++y) {
+      for (int x = 0; x < 96; ++x) {
+        if (x < x0 + 1 || x + 1 > x1 - 1 || y < y0 + 1 || y + 1 > y1 - 1) continue;
+        open += buf.depth_at(x, y) == inf;
+      }
+    }
+    return open;
+  };
+  EXPECT_GT(open_pixels(by_index), 50);
+  EXPECT_EQ(open_pixels(welded), 0);
+
+  std::vector<glm::vec3> sphere;
+  std::vector<std::uint32_t> idx;
+  sphere_mesh({0.3f, -0.2f, -6.0f}, 1.5f, 40, 80, sphere, idx);
+  const std::vector<glm::vec3> indexed_p = sphere;
+  const std::vector<std::uint32_t> indexed_idx = idx;
+  split_every_vertex(sphere, idx);
+  std::vector<std::uint32_t> opp(idx.size());
+  ASSERT_TRUE(build_welded_opposite_vertices(sphere, idx, opp));
+  for (std::uint32_t o : opp) ASSERT_EQ(o & opposite_inconsistent, 0u);
+  const auto union_pixels = [&](const std::vector<glm::vec3>& p, const std::vector<std::uint32_t>& i,
+                                const std::vector<std::uint32_t>& o) {
+    OcclusionBuffer buf;
+    EXPECT_EQ(buf.resize(96, 64), RasterStatus::ok);
+    EXPECT_EQ(buf.begin(0.5f), RasterStatus::ok);
+    EXPECT_EQ(buf.draw(vp, p, i, o, OccluderCoverage::union_only), RasterStatus::ok);
+    return expect_conservative(buf, to_clip(vp, p, i), 0.5);
+  };
+  std::vector<std::uint32_t> indexed_opp(indexed_idx.size());
+  ASSERT_TRUE(build_opposite_vertices(indexed_idx, indexed_opp));
+  const int indexed = union_pixels(indexed_p, indexed_idx, indexed_opp);
+  EXPECT_GT(indexed, 300);
+  EXPECT_EQ(union_pixels(sphere, idx, opp), indexed);
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  EXPECT_EQ(union_pixels(sphere, idx, opp), 0) << "a soup's union by index is all contour";
+}
+
 TEST(OcclusionBuffer, UnionCoverageNeedsTheDrawBeyondTheNearPlane) {
   // One vertex in front of the near plane: the draw keeps the per-triangle rules only.
   const glm::mat4 vp = test_view_projection();
@@ -551,6 +620,35 @@ TEST(OppositeVertices, ManifoldNonManifoldAndSizes) {
   EXPECT_EQ(opp[2], 3u | opposite_inconsistent);
   EXPECT_EQ(opp[3], 1u | opposite_inconsistent);
   EXPECT_EQ(opp[0], no_opposite_vertex);
+}
+
+TEST(OppositeVertices, WeldedByPosition) {
+  // A quad whose triangles have their own vertices, listed out of order: A (2, 4), B (3), C (1,
+  // 5), D (0); triangles A B C and A C D. By index no edge is shared; welded, edge C-A of the
+  // first meets edge A-C of the second, and each entry names a vertex at the other's third
+  // position (D is vertex 0, B vertex 3: not the corners' numbers).
+  const std::vector<glm::vec3> p = {{0, 1, 0}, {1, 1, 0}, {0, 0, 0}, {1, 0, 0}, {0, 0, 0}, {1, 1, 0}};
+  const std::vector<std::uint32_t> idx = {2, 3, 1, 4, 5, 0};
+  std::vector<std::uint32_t> opp(6);
+  ASSERT_TRUE(build_opposite_vertices(idx, opp));
+  for (std::uint32_t o : opp) EXPECT_EQ(o, no_opposite_vertex);
+  ASSERT_TRUE(build_welded_opposite_vertices(p, idx, opp));
+  EXPECT_EQ(opp[2], 0u);
+  EXPECT_EQ(opp[3], 3u);
+  EXPECT_EQ(opp[0], no_opposite_vertex);
+  EXPECT_EQ(opp[4], no_opposite_vertex);
+  // The second triangle flipped (A D C... as C A D): both traverse the shared edge C -> A.
+  const std::vector<std::uint32_t> flipped = {2, 3, 1, 5, 4, 0};
+  ASSERT_TRUE(build_welded_opposite_vertices(p, flipped, opp));
+  EXPECT_EQ(opp[2], 0u | opposite_inconsistent);
+  EXPECT_EQ(opp[3], 3u | opposite_inconsistent);
+  // Bad sizes and an index outside the positions: refused, nothing written.
+  std::vector<std::uint32_t> short_out(5, 7u);
+  EXPECT_FALSE(build_welded_opposite_vertices(p, idx, short_out));
+  const std::vector<std::uint32_t> bad = {0, 1, 6};
+  std::vector<std::uint32_t> out3(3, 7u);
+  EXPECT_FALSE(build_welded_opposite_vertices(p, bad, out3));
+  for (std::uint32_t o : out3) EXPECT_EQ(o, 7u);
 }
 
 }  // namespace

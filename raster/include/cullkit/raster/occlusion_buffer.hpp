@@ -92,6 +92,15 @@ inline constexpr std::uint32_t opposite_inconsistent = 0x80000000u;
 /// indices.size() % 3 != 0.
 [[nodiscard]] bool build_opposite_vertices(std::span<const std::uint32_t> indices,
                                            std::span<std::uint32_t> opposite);
+/// build_opposite_vertices() over the mesh welded by exact position (weld.hpp): two triangles
+/// share an edge when its two corners have the same positions, whatever their indices (glTF splits
+/// vertices at normal and UV seams, so a wall's panels and a box's hard edges would otherwise
+/// have no neighbour and leave the pixels along them open). Each entry is the index of a vertex
+/// at the neighbour's third position. Returns false (and writes nothing) on the sizes above or an
+/// index outside `positions`.
+[[nodiscard]] bool build_welded_opposite_vertices(std::span<const glm::vec3> positions,
+                                                  std::span<const std::uint32_t> indices,
+                                                  std::span<std::uint32_t> opposite);
 
 /// Prepares a mesh for OcclusionBuffer::draw_convex(): succeeds when the mesh is closed and
 /// consistently oriented once welded by exact position (every directed edge met once, and its
