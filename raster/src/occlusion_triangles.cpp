@@ -26,14 +26,13 @@ namespace {
 // See parallelepiped.cpp: 64 float ulps of the magnitudes a float affine transform rounds against.
 constexpr double relative_pad = 1.0 / 262144.0;
 
-// Largest 1/w over the screen segment (ax, ay)-(bx, by), whose ends have inverse depths ia and
-// ib, clipped to the band b0 <= y <= b1; 0 when it misses the band. 1/w is affine in screen
-// space over a triangle, so along the segment it is the lerp of the ends' at the screen parameter.
-// Raised by 1e-12 of the larger end's for the rounding of the parameter and the lerp.
-double max_inverse_depth_in_band(double ax, double ay, double ia, double bx, double by, double ib, double b0,
-                                 double b1) noexcept {
-  if (ay > by) std::swap(ax, bx), std::swap(ay, by), std::swap(ia, ib);
-  (void)ax, (void)bx;
+// Largest 1/w over a screen segment clipped to the band b0 <= y <= b1, its ends at screen
+// heights ay and by with inverse depths ia and ib; 0 when it misses the band. 1/w is affine in
+// screen space over a triangle, so along the segment it is the lerp of the ends' at the screen
+// parameter (the same in x and y). Raised by 1e-12 of the larger end's for the rounding of the
+// parameter and the lerp.
+double max_inverse_depth_in_band(double ay, double ia, double by, double ib, double b0, double b1) noexcept {
+  if (ay > by) std::swap(ay, by), std::swap(ia, ib);
   if (by < b0 || ay > b1) return 0.0;
   const double pad = 1e-12 * std::max(ia, ib);
   if (!(by - ay > 0.0)) return std::max(ia, ib) + pad;
@@ -178,8 +177,7 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
       double iw_row = 0.0;
       for (int k = 0; k < 3; ++k) {
         const int j = (k + 1) % 3;
-        iw_row =
-            std::max(iw_row, max_inverse_depth_in_band(sx[k], sy[k], iw[k], sx[j], sy[j], iw[j], b0, b1));
+        iw_row = std::max(iw_row, max_inverse_depth_in_band(sy[k], iw[k], sy[j], iw[j], b0, b1));
       }
       const double row_nearest = iw_row > 0.0 ? std::max(nearest, 1.0 / iw_row - dw_max) : nearest;
       if (rect_visible(row, float_below(row_nearest))) return true;

@@ -1,6 +1,6 @@
 // Opposite-vertex adjacency of a triangle list (see occlusion_buffer.hpp): for every edge, the
 // third vertex of the one other triangle that shares its two vertex indices, flagged when the
-// two traverse it in the same direction.
+// two traverse it in the same direction; and the same over the mesh welded by exact position.
 #include <cullkit/raster/occlusion_buffer.hpp>
 #include <cullkit/scene/weld.hpp>
 

@@ -146,8 +146,8 @@ struct OcclusionConfig {
   /// rectangle. Conservative (boxes padded for rounding; docs/culling.md); perspective views only.
   bool footprint_tests{true};
   /// Triangle tests: a cluster that its rectangle and footprint do not prove hidden is tested on
-  /// its own triangles, each on the pixels its projection touches at its own nearest depth
-  /// (OcclusionBuffer::triangles_visible; conservative, docs/culling.md).
+  /// its own triangles, each on the pixels its projection touches, row by row at the nearest depth
+  /// of its part in the row (OcclusionBuffer::triangles_visible; conservative, docs/culling.md).
   bool triangle_tests{true};
   /// Second look: once the walk (or the per-unit batches) is done, every cluster it kept is tested
   /// again, on its rectangle, against the finished buffer. The walk tests an object's clusters

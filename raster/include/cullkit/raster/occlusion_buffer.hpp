@@ -276,9 +276,9 @@ class OcclusionBuffer {
                                             const Parallelepiped& box) const noexcept;
   /// False when every triangle (model-space `positions` and `indices`, as a float transform
   /// `world_from_model` places them: each vertex padded by 2^-18 of the magnitudes involved) is
-  /// proven hidden: every pixel its projection touches, row by row, holds a depth nearer than its
-  /// nearest vertex. Tighter than a box for a bent or slanted patch (a mesh cluster). True when
-  /// one may be visible, always for a vertex at or before the near plane, an index out of range,
+  /// proven hidden: every pixel its projection touches, row by row, holds a depth nearer than the
+  /// nearest point of its part in that row. Tighter than a box for a bent or slanted patch (a mesh cluster).
+  /// True when one may be visible, always for a vertex at or before the near plane, an index out of range,
   /// non-finite input, orthographic frames and when no triangle reaches the screen (off screen is
   /// the frustum's business). Vertices are transformed in double.
   /// `skip_back_faces`: the triangles are part of a closed, consistently oriented, outward mesh
