@@ -234,11 +234,7 @@ ProjectedBox project_box(const glm::mat4& vp, const Aabb& b, float near, int w, 
   }
   // Rounded down: never farther than the nearest corner (the occludee test's relative margin
   // covers the orthographic encoding's float rounding).
-  r.nearest = static_cast<float>(nearest);
-  // The next float towards zero of a positive finite float is the one whose bits are one less.
-  if (static_cast<double>(r.nearest) > nearest) {
-    r.nearest = std::bit_cast<float>(std::bit_cast<std::uint32_t>(r.nearest) - 1u);
-  }
+  r.nearest = detail::float_at_most(nearest);
   const double fw = w, fh = h;
   if (!(xmax >= 0.0 && ymax >= 0.0 && xmin < fw && ymin < fh)) {
     r.offscreen = true;

@@ -185,9 +185,7 @@ RasterStatus OcclusionBuffer::draw_convex(const glm::mat4& m, std::span<const gl
       cv.edge[cv.edge_count++] = to_float(e);
     }
   }
-  float floor_f = static_cast<float>(1.0 / max_w);
-  if (static_cast<double>(floor_f) > 1.0 / max_w) floor_f = detail::next_float_down(floor_f);
-  cv.floor = floor_f;
+  cv.floor = detail::float_at_most(1.0 / max_w);
   ++stats_.convex_draws;
 
   // Nothing it writes exceeds 1 / (nearest vertex depth): tiles already at least that near are

@@ -5,10 +5,10 @@
 #include <cullkit/raster/occlusion_buffer.hpp>
 
 #include "occlusion_row_span.hpp"
+#include "occlusion_setup_math.hpp"
 
 #include <algorithm>
 #include <array>
-#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -46,9 +46,7 @@ bool OcclusionBuffer::parallelepiped_visible(const glm::mat4& clip_from_world,
   if (!std::isfinite(xmin + xmax + ymin + ymax)) return true;
   if (!(xmax >= 0.0 && ymax >= 0.0 && xmin < width_ && ymin < height_)) return false;  // off screen
   // The nearest corner, rounded down to float (never farther).
-  float near_f = static_cast<float>(nearest);
-  if (static_cast<double>(near_f) > nearest)
-    near_f = std::bit_cast<float>(std::bit_cast<std::uint32_t>(near_f) - 1u);
+  const float near_f = detail::float_at_most(nearest);
   const OcclusionRect rect{std::max(floor_clamped(xmin - span_slack, 0, width_ - 1), 0),
                            std::max(floor_clamped(ymin - span_slack, 0, height_ - 1), 0),
                            std::min(floor_clamped(xmax + span_slack, 0, width_ - 1), width_ - 1),

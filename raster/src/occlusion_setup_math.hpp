@@ -33,6 +33,11 @@ inline float next_float_down(float f) noexcept {
   }
   return std::nextafter(f, 0.0f);
 }
+// The largest float <= v (v >= 0): a double depth bound rounded to float without moving it.
+inline float float_at_most(double v) noexcept {
+  const float f = static_cast<float>(v);
+  return static_cast<double>(f) > v ? next_float_down(f) : f;
+}
 
 // A homogeneous 2D point (clip x, y, w) or line (a, b, c: a x_ndc + b y_ndc + c = 0), double.
 struct H3 {
@@ -170,8 +175,7 @@ inline OcclusionPlane to_float_plane(const PlaneSetup& ps, double floor, double 
                             (std::fabs(f.a) * extent_x + std::fabs(f.b) * extent_y + std::fabs(f.c) +
                              std::fabs(f.a) + std::fabs(f.b)) +
                         ps.error + 1e-9 * max_value + slack * (std::fabs(f.a) + std::fabs(f.b));
-  float floor_f = static_cast<float>(floor);
-  if (static_cast<double>(floor_f) > floor) floor_f = next_float_down(floor_f);
+  const float floor_f = float_at_most(floor);
   return {static_cast<float>(f.a), static_cast<float>(f.b),
           static_cast<float>(f.c + std::min(f.a, 0.0) + std::min(f.b, 0.0) - margin), floor_f};
 }

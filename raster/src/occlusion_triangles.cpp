@@ -13,9 +13,9 @@
 #include <cullkit/raster/occlusion_buffer.hpp>
 
 #include "occlusion_row_span.hpp"
+#include "occlusion_setup_math.hpp"
 
 #include <algorithm>
-#include <bit>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -38,13 +38,6 @@ double max_inverse_depth_in_band(double ay, double ia, double by, double ib, dou
   if (!(by - ay > 0.0)) return std::max(ia, ib) + pad;
   const double t0 = (std::max(ay, b0) - ay) / (by - ay), t1 = (std::min(by, b1) - ay) / (by - ay);
   return std::max(ia + (ib - ia) * t0, ia + (ib - ia) * t1) + pad;
-}
-
-// The largest float <= v (v > 0 finite).
-float float_below(double v) noexcept {
-  float f = static_cast<float>(v);
-  if (static_cast<double>(f) > v) f = std::bit_cast<float>(std::bit_cast<std::uint32_t>(f) - 1u);
-  return f;
 }
 
 }  // namespace
@@ -151,7 +144,7 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
     if (!(xmax >= 0.0 && ymax >= 0.0 && xmin < width_ && ymin < height_)) continue;  // off screen
     on_screen = true;
     if (skip_back_faces && clearly_back(v[0], v[1], v[2])) continue;
-    const float near_f = float_below(nearest);
+    const float near_f = detail::float_at_most(nearest);
     const OcclusionRect rect{std::max(detail::floor_clamped(xmin, 0, width_ - 1), 0),
                              std::max(detail::floor_clamped(ymin, 0, height_ - 1), 0),
                              std::min(detail::floor_clamped(xmax, 0, width_ - 1), width_ - 1),
@@ -180,7 +173,7 @@ bool OcclusionBuffer::triangles_visible(const glm::mat4& clip_from_world, const 
         iw_row = std::max(iw_row, max_inverse_depth_in_band(sy[k], iw[k], sy[j], iw[j], b0, b1));
       }
       const double row_nearest = iw_row > 0.0 ? std::max(nearest, 1.0 / iw_row - dw_max) : nearest;
-      if (rect_visible(row, float_below(row_nearest))) return true;
+      if (rect_visible(row, detail::float_at_most(row_nearest))) return true;
     }
   }
   // Hidden when some triangle reached the screen and every one that did is hidden; triangles all

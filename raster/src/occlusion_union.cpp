@@ -184,8 +184,7 @@ bool OcclusionBuffer::draw_union(std::span<const glm::vec3> positions, std::span
     const double far_w = std::max({static_cast<double>(clip_[vi[0]].w), static_cast<double>(clip_[vi[1]].w),
                                    static_cast<double>(clip_[vi[2]].w)});
     const double bound = 1.0 / far_w;
-    float bound_f = static_cast<float>(bound);
-    if (static_cast<double>(bound_f) > bound) bound_f = detail::next_float_down(bound_f);
+    const float bound_f = detail::float_at_most(bound);
     const double bxmin = std::min({s[0].x, s[1].x, s[2].x}), bxmax = std::max({s[0].x, s[1].x, s[2].x});
     const double bymin = std::min({s[0].y, s[1].y, s[2].y}), bymax = std::max({s[0].y, s[1].y, s[2].y});
     const int bx0 = std::max(rx0, floor_in(bxmin - margin, W));
