@@ -18,4 +18,5 @@ foreach(kernel depth_kernel_avx2 occlusion_kernel_avx2 shaded_kernel_avx2 occlus
     cullkit_enable_avx2(${CMAKE_CURRENT_SOURCE_DIR}/src/${kernel}.cpp)
   endif()
 endforeach()
-cullkit_enable_avx512(${CMAKE_CURRENT_SOURCE_DIR}/src/occlusion_kernel_avx512.cpp)
+cullkit_enable_avx512(${CMAKE_CURRENT_SOURCE_DIR}/src/occlusion_kernel_avx512.cpp
+                      ${CMAKE_CURRENT_SOURCE_DIR}/src/masked_span_fill_avx512.cpp)

@@ -30,7 +30,6 @@ RasterStatus MaskedOcclusionBuffer::resize(int width, int height, SimdLevel simd
   tiles_x_ = (width + tile_width - 1) / tile_width;
   tiles_y_ = (height + tile_height - 1) / tile_height;
   simd_ = resolve_simd_level(simd);
-  if (simd_ == SimdLevel::avx512) simd_ = SimdLevel::avx2;
   const std::size_t tiles = static_cast<std::size_t>(tiles_x_) * static_cast<std::size_t>(tiles_y_);
   // One 64-byte line per tile: the storage over-allocated by a line and its start aligned.
   storage_.assign((tiles + 1) * detail::masked_tile_words, 0u);
@@ -54,7 +53,9 @@ RasterStatus MaskedOcclusionBuffer::draw_clip(std::span<const glm::vec4> clip) {
   const detail::MaskedTiles tiles{storage_.data() + first_tile_, width_, height_, tiles_x_, near_};
   using Fill = detail::MaskedSpanFillResult (*)(const glm::vec4*, int, const detail::MaskedTiles&);
   Fill fill = detail::masked_span_fill_scalar;
-  if (simd_ == SimdLevel::avx2) {
+  if (simd_ == SimdLevel::avx512) {
+    fill = detail::masked_span_fill_avx512;
+  } else if (simd_ == SimdLevel::avx2) {
     fill = detail::masked_span_fill_avx2;
   } else if (simd_ == SimdLevel::sse41) {
     fill = detail::masked_span_fill_sse41;

@@ -34,5 +34,9 @@ struct MaskedSpanFillResult {
 /// The same with AVX2 (only call when cpu_has_avx2()); identical results.
 [[nodiscard]] MaskedSpanFillResult masked_span_fill_avx2(const glm::vec4* v, int count,
                                                          const MaskedTiles& tiles) noexcept;
+/// The same with AVX-512F, sixteen pixel rows per vector (only call when cpu_has_avx512());
+/// identical results.
+[[nodiscard]] MaskedSpanFillResult masked_span_fill_avx512(const glm::vec4* v, int count,
+                                                           const MaskedTiles& tiles) noexcept;
 
 }  // namespace cullkit::detail

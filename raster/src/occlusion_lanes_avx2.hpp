@@ -5,6 +5,7 @@
 // so each unit has its own copy built with its own flags.
 
 struct V {
+  static constexpr int lanes = 8;  // one per triangle in the setup, one per pixel row in the spans
   using mask = __m256;
   __m256 v;
   static V splat(float f) noexcept { return {_mm256_set1_ps(f)}; }

@@ -5,6 +5,7 @@
 // list; include it inside an anonymous namespace, so each unit has its own copy built with its own flags.
 
 struct V {
+  static constexpr int lanes = 8;  // one per triangle in the setup, one per pixel row in the spans
   using mask = std::uint32_t;  // bit l = lane l
   float v[8];
   static V splat(float f) noexcept {

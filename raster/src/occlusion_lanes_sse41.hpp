@@ -9,6 +9,7 @@ struct M {
 };
 
 struct V {
+  static constexpr int lanes = 8;  // one per triangle in the setup, one per pixel row in the spans
   using mask = M;
   __m128 lo, hi;
   static V splat(float f) noexcept { return {_mm_set1_ps(f), _mm_set1_ps(f)}; }

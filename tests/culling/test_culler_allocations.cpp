@@ -19,6 +19,11 @@
 #include <string>
 #include <vector>
 
+// The replacement operator delete frees with std::free what the replacement operator new took
+// from std::malloc; GCC (at -O1, where it inlines them into their callers differently) reads
+// that as freeing an operator new pointer.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 namespace {
 
 // Whether allocations are counted now (only around the frames under test, on any thread).

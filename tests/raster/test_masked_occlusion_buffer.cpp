@@ -125,8 +125,9 @@ TEST(MaskedOcclusionBuffer, SimdLevelsGiveIdenticalBits) {
         adversarial_soup(2003, size.x, size.y, 17u + static_cast<unsigned>(size.x));
     std::vector<float> reference;
     MaskedDrawStats reference_stats;
-    for (const SimdLevel level : {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2}) {
-      if ((level == SimdLevel::sse41 && !cpu_has_sse41()) || (level == SimdLevel::avx2 && !cpu_has_avx2())) {
+    for (const SimdLevel level : {SimdLevel::scalar, SimdLevel::sse41, SimdLevel::avx2, SimdLevel::avx512}) {
+      if ((level == SimdLevel::sse41 && !cpu_has_sse41()) || (level == SimdLevel::avx2 && !cpu_has_avx2()) ||
+          (level == SimdLevel::avx512 && !cpu_has_avx512())) {
         continue;
       }
       MaskedOcclusionBuffer buf;

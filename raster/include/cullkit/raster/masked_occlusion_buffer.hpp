@@ -57,7 +57,7 @@ class MaskedOcclusionBuffer {
   [[nodiscard]] int width() const noexcept { return width_; }
   /// Height in pixels.
   [[nodiscard]] int height() const noexcept { return height_; }
-  /// Kernel in use (never `best`; AVX-512 machines use the AVX2 kernel).
+  /// Kernel in use (never `best`).
   [[nodiscard]] SimdLevel simd() const noexcept { return simd_; }
   /// Draws perspective clip-space triangles (3 consecutive vertices each, either winding) where
   /// they lie beyond the near plane. Non-finite triangles are skipped (counted as rejected);
