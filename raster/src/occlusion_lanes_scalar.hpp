@@ -6,7 +6,7 @@
 
 struct V {
   static constexpr int lanes = 8;  // one per triangle in the setup, one per pixel row in the spans
-  using mask = std::uint32_t;  // bit l = lane l
+  using mask = std::uint32_t;      // bit l = lane l
   float v[8];
   static V splat(float f) noexcept {
     V r;
