@@ -10,30 +10,12 @@
 namespace cullkit::detail {
 namespace {
 
+#include "masked_rows_avx2.hpp"
 #include "occlusion_lanes_avx2.hpp"
 
-// The mask rows: one 8 x 32-bit register; lane r's span from two per-lane shifts.
-struct B {
-  __m256i v;
-  static B load(const std::uint32_t* p) noexcept {
-    return {_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p))};
-  }
-  void store(std::uint32_t* p) const noexcept { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
-};
-inline B operator|(B a, B b) noexcept {
-  return {_mm256_or_si256(a.v, b.v)};
-}
-inline bool none(B a) noexcept {
-  return _mm256_testz_si256(a.v, a.v) != 0;
-}
-inline B clear_if(B a, bool c) noexcept {
-  return {_mm256_andnot_si256(_mm256_set1_epi32(-static_cast<int>(c)), a.v)};
-}
-inline bool all_set(B a) noexcept {
-  return _mm256_testc_si256(a.v, _mm256_set1_epi32(-1)) != 0;
-}
-// Bits s..e-1 with s = clamp(start - x_lo, 0, 2^24), e = clamp(end - x_lo + 1, 0, 2^24): ones
-// shifted left by s, less ones shifted left by e (VPSLLVD gives 0 for counts of 32 and more).
+// Lane r's span from two per-lane shifts: bits s..e-1 with s = clamp(start - x_lo, 0, 2^24), e = clamp(end -
+// x_lo + 1, 0, 2^24): ones shifted left by s, less ones shifted left by e (VPSLLVD gives 0 for counts of 32
+// and more).
 inline B span_bits(V start, V end, int x_lo) noexcept {
   const __m256 base = _mm256_set1_ps(static_cast<float>(x_lo));
   const __m256 zero = _mm256_setzero_ps();

@@ -17,6 +17,7 @@
 namespace cullkit::detail {
 namespace {
 
+#include "masked_rows_avx2.hpp"
 #include "occlusion_lanes_avx2.hpp"
 
 // Sixteen pixel rows (two tile rows) per value: the row type of span_rows().
@@ -67,27 +68,6 @@ inline std::uint32_t bits(__mmask16 m) noexcept {
 // a where m is set, else b (as _mm256_blendv_ps(b, a, m)).
 inline V16 select(__mmask16 m, V16 a, V16 b) noexcept {
   return {_mm512_mask_blend_ps(m, b.v, a.v)};
-}
-
-// The mask rows of one tile: one 8 x 32-bit register, as in the AVX2 build.
-struct B {
-  __m256i v;
-  static B load(const std::uint32_t* p) noexcept {
-    return {_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p))};
-  }
-  void store(std::uint32_t* p) const noexcept { _mm256_storeu_si256(reinterpret_cast<__m256i*>(p), v); }
-};
-inline B operator|(B a, B b) noexcept {
-  return {_mm256_or_si256(a.v, b.v)};
-}
-inline bool none(B a) noexcept {
-  return _mm256_testz_si256(a.v, a.v) != 0;
-}
-inline B clear_if(B a, bool c) noexcept {
-  return {_mm256_andnot_si256(_mm256_set1_epi32(-static_cast<int>(c)), a.v)};
-}
-inline bool all_set(B a) noexcept {
-  return _mm256_testc_si256(a.v, _mm256_set1_epi32(-1)) != 0;
 }
 
 // The rows of two vertically adjacent tiles: lanes 0..7 the upper tile's, 8..15 the lower's.
