@@ -6,7 +6,7 @@ target_compile_options(cullkit_build_flags INTERFACE
   $<BUILD_INTERFACE:-Wall -Wextra -Wpedantic -Werror>)
 if(CULLKIT_SANITIZE)
   # -O1 (after the build type's -O3, so it wins): the level AddressSanitizer recommends; it builds
-  # the tree in well under half the time of -O3 with sanitizers, which is most of the suite's time.
+  # the tree in about half the time of -O3 with sanitizers, which was most of the suite's time.
   target_compile_options(cullkit_build_flags INTERFACE
     $<BUILD_INTERFACE:-O1 -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer>)
   target_link_options(cullkit_build_flags INTERFACE
